@@ -1,0 +1,8 @@
+"""touchframe: multi-touch exploration of DTI fiber tracts in their anatomical context.
+
+The core package holds the pure, clock-explicit part of the data flow (see DESIGN.md):
+touch samples -> input pipeline -> gesture machine -> commands -> scene.  Devices and
+renderers live in their own import packages and are wired together only by the CLI/app.
+"""
+
+__version__ = "0.1.0"

@@ -1,0 +1,7 @@
+"""``python -m touchframe`` is the ``touchframe`` command."""
+
+import sys
+
+from touchframe.cli import main
+
+sys.exit(main())

@@ -1,0 +1,1 @@
+"""Benchmarks behind ``touchframe bench ...``: medians, sizes, and a same-run baseline."""

@@ -1,0 +1,50 @@
+"""The values that flow through the input side: raw contact samples and clean touch events.
+
+Both are small immutable tuples (``NamedTuple``) rather than dataclasses because millions of
+them are made per second in replay and benchmarks, and tuple construction is the cheapest
+immutable record CPython has.  Coordinates are normalized to the display surface
+(x right, y down, origin top-left, both in [0, 1]); time is float seconds from log start.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+DOWN = "down"
+MOVE = "move"
+UP = "up"
+CONTACT_TYPES = (DOWN, MOVE, UP)
+
+TAP = "tap"
+DOUBLE_TAP = "double_tap"
+CANCEL = "cancel"
+
+
+class Contact(NamedTuple):
+    """One raw sample from a device or a log, *before* debounce.
+
+    ``id`` is the device's contact id: it may be reused after an ``up``, and a two-camera
+    board may swap or renumber it mid-touch.
+    """
+
+    t: float
+    id: int
+    type: str
+    x: float
+    y: float
+
+
+class TouchEvent(NamedTuple):
+    """A cleaned touch event for the gesture machine.
+
+    ``type`` is ``down``/``move``/``up`` for a touch with a stable ``id`` (pipeline ids,
+    unrelated to device ids), or ``tap``/``double_tap`` (emitted after the release that
+    completes them; ``id`` is the touch that completed it), or ``cancel`` (the source
+    ended every active touch: disconnect or read error).
+    """
+
+    t: float
+    id: int
+    type: str
+    x: float
+    y: float

@@ -1,0 +1,67 @@
+"""The pipeline as a fold over its stages (see the package docstring for the order)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from touchframe.events import CANCEL, Contact, TouchEvent
+from touchframe.pipeline.continuity import Continuity
+from touchframe.pipeline.dejitter import Dejitter
+from touchframe.pipeline.ghosts import Ghosts
+from touchframe.pipeline.retain import Retain
+from touchframe.settings import Settings
+from touchframe.surface import Surface
+
+
+@dataclass(frozen=True, slots=True)
+class PipelineStats:
+    """What the pipeline absorbed: printed by replays so a user sees the debounce work."""
+
+    dropped_samples: int
+    id_swaps: int
+    ghosts: int
+    retained_lifts: int
+    jitter_moves: int
+
+
+class Pipeline:
+    def __init__(self, settings: Settings, surface: Surface, max_contacts: int | None = None) -> None:
+        th = settings.resolve(surface)
+        self.continuity = Continuity(th)
+        self.ghosts = Ghosts(th, max_contacts)
+        self.retain = Retain(th)
+        self.dejitter = Dejitter(th)
+        self.stages = (self.ghosts, self.retain, self.dejitter)
+        self.t = float("-inf")
+
+    def push(self, contact: Contact) -> list[TouchEvent]:
+        """Feed one raw sample (in time order); returns the clean events it releases."""
+        events = self.continuity.feed_contact(contact)  # drops non-finite samples
+        if events and contact.t > self.t:
+            self.t = contact.t
+        t = self.t
+        for stage in self.stages:
+            events = stage.feed(events, t)
+        return events
+
+    def tick(self, t: float) -> list[TouchEvent]:
+        """Advance the clock to ``t`` with no sample: releases expired holds."""
+        if t > self.t and math.isfinite(t):
+            self.t = t
+        events: list[TouchEvent] = []
+        for stage in self.stages:
+            events = stage.feed(events, self.t)
+        return events
+
+    def cancel(self, t: float) -> list[TouchEvent]:
+        """The source went away (unplug, read error): forget every touch, emit one cancel."""
+        for stage in (self.continuity, *self.stages):
+            stage.reset()
+        if t > self.t and math.isfinite(t):
+            self.t = t
+        return [TouchEvent(self.t, 0, CANCEL, 0.0, 0.0)]
+
+    def stats(self) -> PipelineStats:
+        return PipelineStats(self.continuity.dropped, self.continuity.swaps, self.ghosts.ghosts,
+                             self.retain.retained, self.dejitter.suppressed)

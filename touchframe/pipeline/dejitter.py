@@ -1,0 +1,47 @@
+"""Stage 4: dejitter by hysteresis.
+
+A resting finger on a camera board wanders by a pixel or two; a trackball would turn the
+brain with it.  A ``move`` is passed on only when it lies more than ``jitter_mm`` from the
+last position passed on (kivy's dejitter post-processor does the same).  The ``up`` is
+reported at the last position passed on, so a release never adds a jump of its own.
+Consequence: motion is quantized to about ``jitter_mm``, far below what a finger can aim.
+"""
+
+from __future__ import annotations
+
+from touchframe.events import DOWN, MOVE, UP, TouchEvent
+from touchframe.settings import Thresholds
+
+
+class Dejitter:
+    def __init__(self, th: Thresholds) -> None:
+        self.w = th.width_mm
+        self.h = th.height_mm
+        self.limit_sq = th.settings.jitter_mm ** 2
+        self.last: dict[int, tuple[float, float]] = {}
+        self.suppressed = 0
+
+    def reset(self) -> None:
+        self.last.clear()
+
+    def feed(self, events: list[TouchEvent], t: float) -> list[TouchEvent]:
+        out: list[TouchEvent] = []
+        for e in events:
+            kind = e.type
+            if kind == MOVE:
+                last = self.last.get(e.id)
+                if last is not None:
+                    dx = (e.x - last[0]) * self.w
+                    dy = (e.y - last[1]) * self.h
+                    if dx * dx + dy * dy <= self.limit_sq:
+                        self.suppressed += 1
+                        continue
+                self.last[e.id] = (e.x, e.y)
+            elif kind == DOWN:
+                self.last[e.id] = (e.x, e.y)
+            elif kind == UP:
+                last = self.last.pop(e.id, None)
+                if last is not None and last != (e.x, e.y):
+                    e = TouchEvent(e.t, e.id, UP, last[0], last[1])
+            out.append(e)
+        return out

@@ -1,0 +1,171 @@
+"""Stage 3: retain-touch debounce, and tap / double-tap detection.
+
+Both answer the same question about a lift: is it the end of a touch, or a glitch inside a
+gesture?  So they live in one stage and share one rule.
+
+**Retain-touch.**  A finger dragging across a wall often loses contact for a few frames.
+When a touch lifts, its ``up`` is held back; a new touch within ``retain_mm`` of the lift
+point before the hold expires continues the *same* touch (same id, a ``move``), and the
+gesture never notices.  When the hold expires, the ``up`` is emitted (stamped at the expiry:
+that is the latency a real release pays)::
+
+    raw     ────────┐  40 ms ┌────────        ──► one touch, no up/down
+    out     ─────────────────────────
+
+    raw     ────────┐                         ──► up at t_lift + retain_s
+    out     ────────────────┐
+
+**Taps.**  A double tap *is* a lift followed by a touch at the same place, so retain-touch
+alone would swallow it.  They are told apart by what came before the lift: retain-touch only
+holds a touch that was part of a gesture — down longer than ``tap_max_s`` or moved more than
+``tap_max_mm``.  A *tap-like* touch (short and still) is held only ``tap_gap_s`` (30 ms, less
+than any human lift-and-retouch, so only device renumbering glitches are merged), then it
+ends and, if no other finger was down meanwhile, it is a ``tap``.  Any other touch ending in
+between (a swipe) forgets the first tap.  A second tap that starts
+within ``double_tap_gap_s`` of the first one's lift and within ``double_tap_mm`` of it is a
+``double_tap`` (emitted at its release, instead of a second ``tap``)::
+
+    raw     ─┐ 80 ms ┌─        tap-like (120 ms, still)
+    out     ──┐      ┌──┐ + double_tap       the 80 ms gap is NOT retained
+
+A touch that comes down *away* from every held lift while no finger is down ends the held
+touches at once: the user has moved on, and a held touch would make the new one look like a
+second finger.
+
+The cost: an accidental lift during the first ``tap_max_s`` of a touch that has not moved
+yet is not absorbed; the touch restarts at the same place, which no gesture minds (nothing
+has happened yet).
+"""
+
+from __future__ import annotations
+
+import math
+
+from touchframe.events import DOUBLE_TAP, DOWN, MOVE, TAP, UP, TouchEvent
+from touchframe.settings import Thresholds
+
+
+class _Track:
+    __slots__ = ("solo", "t0", "travel", "x", "x0", "y", "y0")
+
+    def __init__(self, t0: float, x: float, y: float, solo: bool) -> None:
+        self.t0 = t0
+        self.x0 = self.x = x
+        self.y0 = self.y = y
+        self.travel = 0.0
+        self.solo = solo
+
+
+class Retain:
+    def __init__(self, th: Thresholds) -> None:
+        s = th.settings
+        self.w = th.width_mm
+        self.h = th.height_mm
+        self.s = s
+        self.active: dict[int, _Track] = {}
+        self.alias: dict[int, int] = {}
+        # held lifts: id -> (deadline, t_lift, x, y, track, tap_like)
+        self.held: dict[int, tuple[float, float, float, float, _Track, bool]] = {}
+        self.next_deadline = math.inf
+        self.last_tap: tuple[float, float, float] | None = None  # (t_lift, x, y)
+        self.retained = 0
+
+    def reset(self) -> None:
+        self.active.clear()
+        self.alias.clear()
+        self.held.clear()
+        self.next_deadline = math.inf
+        self.last_tap = None
+
+    def _is_tap_like(self, track: _Track, t_lift: float) -> bool:
+        return t_lift - track.t0 <= self.s.tap_max_s and track.travel <= self.s.tap_max_mm
+
+    def _expire(self, t: float, out: list[TouchEvent], everything: bool = False) -> None:
+        """Emit the ups whose hold ended by ``t`` (all of them if ``everything``: stamped at
+        ``t`` when their hold had not ended yet)."""
+        for ident, (deadline, t_lift, x, y, track, tap_like) in sorted(
+            self.held.items(), key=lambda kv: kv[1][0]
+        ):
+            if deadline > t and not everything:
+                break
+            stamp = min(deadline, t)
+            del self.held[ident]
+            out.append(TouchEvent(stamp, ident, UP, x, y))
+            if not (tap_like and track.solo and not self.active):
+                self.last_tap = None  # a swipe between two taps: no double tap
+                continue
+            last = self.last_tap
+            if (last is not None and track.t0 - last[0] <= self.s.double_tap_gap_s
+                    and math.hypot((x - last[1]) * self.w, (y - last[2]) * self.h)
+                    <= self.s.double_tap_mm):
+                out.append(TouchEvent(stamp, ident, DOUBLE_TAP, x, y))
+                self.last_tap = None
+            else:
+                out.append(TouchEvent(stamp, ident, TAP, x, y))
+                self.last_tap = (t_lift, x, y)
+        self.next_deadline = min((h[0] for h in self.held.values()), default=math.inf)
+
+    def _continue_held(self, e: TouchEvent) -> int | None:
+        """The id of a held lift that this new touch continues, if any (nearest wins)."""
+        best, best_d = None, self.s.retain_mm
+        for ident, (_, _, x, y, _, _) in self.held.items():
+            d = math.hypot((e.x - x) * self.w, (e.y - y) * self.h)
+            if d <= best_d:
+                best, best_d = ident, d
+        return best
+
+    def feed(self, events: list[TouchEvent], t: float) -> list[TouchEvent]:
+        out: list[TouchEvent] = []
+        for e in events:
+            if e.t >= self.next_deadline:
+                self._expire(e.t, out)
+            kind = e.type
+            if kind == MOVE:
+                ident = self.alias.get(e.id, e.id)
+                track = self.active.get(ident)
+                if track is None:
+                    continue
+                d = math.hypot((e.x - track.x0) * self.w, (e.y - track.y0) * self.h)
+                if d > track.travel:
+                    track.travel = d
+                track.x = e.x
+                track.y = e.y
+                out.append(e if ident == e.id else TouchEvent(e.t, ident, MOVE, e.x, e.y))
+            elif kind == DOWN:
+                held = self._continue_held(e) if self.held else None
+                if held is not None:
+                    track = self.held.pop(held)[4]
+                    self.next_deadline = min((h[0] for h in self.held.values()),
+                                             default=math.inf)
+                    self.alias[e.id] = held
+                    self.active[held] = track
+                    self.retained += 1
+                    track.x = e.x
+                    track.y = e.y
+                    out.append(TouchEvent(e.t, held, MOVE, e.x, e.y))
+                    continue
+                if self.held and not self.active:
+                    # Nothing is down and this touch continues no held lift: the held ones
+                    # really ended.  Say so now, so the new touch starts a one-touch gesture
+                    # instead of looking like a second finger for the rest of the hold.
+                    self._expire(e.t, out, everything=True)
+                solo = not self.active
+                for other in self.active.values():
+                    other.solo = False
+                self.active[e.id] = _Track(e.t, e.x, e.y, solo)
+                out.append(e)
+            elif kind == UP:
+                ident = self.alias.pop(e.id, e.id)
+                track = self.active.pop(ident, None)
+                if track is None:
+                    continue
+                tap_like = self._is_tap_like(track, e.t)
+                hold = self.s.tap_gap_s if tap_like else self.s.retain_s
+                deadline = e.t + hold
+                self.held[ident] = (deadline, e.t, e.x, e.y, track, tap_like)
+                self.next_deadline = min(self.next_deadline, deadline)
+            else:
+                out.append(e)
+        if t >= self.next_deadline:
+            self._expire(t, out)
+        return out

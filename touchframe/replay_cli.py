@@ -1,0 +1,104 @@
+"""``touchframe replay``: JSON trace / final scene for tests, a readable account for people."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from typing import Any
+
+from devices.logreplay import LogReplay
+from touchframe.replay import replay
+
+
+def run_replay(args: argparse.Namespace) -> int:
+    from touchframe.cli import print_json
+
+    source = LogReplay.from_path(args.log)
+    for warning in source.log.warnings:
+        print(f"touchframe: warning: {warning}", file=sys.stderr)
+    source.start()
+    trace, final, stats = replay(source.poll(), source.surface, bounds=args.bounds,
+                                 max_contacts=source.max_contacts)
+    if args.trace:
+        for item in trace:
+            print_json(item)
+    if args.final:
+        print_json(final)
+    if not (args.trace or args.final):
+        print(describe(args.log, source, trace, final, stats))
+    return 0
+
+
+def _segments(trace: list[dict[str, Any]]) -> list[tuple[float, str, str, dict[str, float]]]:
+    """Group the trace into (start t, state, reason, summed command amounts)."""
+    segments: list[tuple[float, str, str, dict[str, float]]] = []
+    for item in trace:
+        if "to" in item:
+            segments.append((item["t"], item["to"], item["reason"], {}))
+            continue
+        if not segments:
+            segments.append((item["t"], "Idle", "", {}))
+        sums = segments[-1][3]
+        name = item["command"]
+        if name == "pan":
+            sums["pan_x"] = sums.get("pan_x", 0.0) + item["dx"]
+            sums["pan_y"] = sums.get("pan_y", 0.0) + item["dy"]
+        elif name == "zoom":
+            sums["zoom"] = sums.get("zoom", 1.0) * item["factor"]
+        elif name == "rotate":
+            w = max(-1.0, min(1.0, item["q"][0]))
+            sums["rotate_deg"] = sums.get("rotate_deg", 0.0) + math.degrees(2 * math.acos(abs(w)))
+        elif name == "rotate_z":
+            sums["rotate_z_deg"] = sums.get("rotate_z_deg", 0.0) + math.degrees(item["angle"])
+        elif name == "move_plane":
+            key = f"plane_{item['axis']}"
+            sums[key] = sums.get(key, 0.0) + item["delta"]
+        elif name == "move_box":
+            key = f"box{item['index']}_mm"
+            sums[key] = sums.get(key, 0.0) + math.hypot(*item["delta"])
+        else:
+            sums[name] = sums.get(name, 0.0) + 1
+    return segments
+
+
+def _amounts(sums: dict[str, float]) -> str:
+    parts = []
+    if "pan_x" in sums:
+        parts.append(f"pan {sums['pan_x']:+.1f}, {sums['pan_y']:+.1f} mm")
+    for key, fmt in (("zoom", "zoom x{:.3f}"), ("rotate_deg", "trackball {:.1f}°"),
+                     ("rotate_z_deg", "z-rotation {:+.1f}°"), ("plane_x", "x plane {:+.1f} mm"),
+                     ("plane_y", "y plane {:+.1f} mm"), ("plane_z", "z plane {:+.1f} mm"),
+                     ("box0_mm", "box 1 moved {:.1f} mm"), ("box1_mm", "box 2 moved {:.1f} mm"),
+                     ("place_boxes", "boxes placed {:.0f}x"),
+                     ("toggle_selection", "selection mode toggled {:.0f}x")):
+        if key in sums:
+            parts.append(fmt.format(sums[key]))
+    return "; ".join(parts)
+
+
+def describe(path: str, source: LogReplay, trace: list[dict[str, Any]], final: dict[str, Any],
+             stats) -> str:
+    surface = source.surface
+    w, h = surface.size_mm()
+    size = f"{w:.0f}x{h:.0f} mm" if surface.has_mm else f"{surface.width_px}x{surface.height_px} px"
+    lines = [f"Replayed {path}: {len(source.log.contacts)} touch samples over "
+             f"{source.duration:.2f} s on a {size} surface.",
+             f"Debounce: {stats.id_swaps} contact-id swaps repaired, {stats.ghosts} ghost contacts "
+             f"dropped, {stats.retained_lifts} accidental lifts bridged, {stats.jitter_moves} "
+             f"jitter moves suppressed, {stats.dropped_samples} bad samples dropped.",
+             "Gestures:"]
+    for t, state, reason, sums in _segments(trace):
+        amounts = _amounts(sums)
+        line = f"  {t:7.2f} s  {state:<11} {reason}"
+        lines.append(line + (f"  ->  {amounts}" if amounts else ""))
+    cam = final["camera"]
+    planes = final["planes"]
+    lines.append(
+        f"Final: {final['state']}, zoom x{cam['zoom']:.3f}, pan {cam['pan'][0]:+.1f}, "
+        f"{cam['pan'][1]:+.1f} mm, rotation (w,x,y,z) = "
+        + ", ".join(f"{c:.3f}" for c in cam["rotation"])
+        + f"; planes x={planes['x']:.1f} y={planes['y']:.1f} z={planes['z']:.1f} mm; "
+        f"selection mode {'on' if final['selection_mode'] else 'off'}.")
+    lines.append("(--trace prints every transition and command as JSON, --final the scene.)")
+    return "\n".join(lines)
