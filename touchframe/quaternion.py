@@ -16,11 +16,18 @@ IDENTITY: Quat = (1.0, 0.0, 0.0, 0.0)
 
 
 def normalize(q: Quat) -> Quat:
-    """Unit quaternion; a zero or non-finite input (never produced here) gives identity."""
+    """Unit quaternion.  Scaled inputs (even 1e-200 or 1e200, whose squared norm under- or
+    overflows) normalize like the unit one; a zero or non-finite input gives identity."""
     w, x, y, z = q
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    if not (n > 0.0 and math.isfinite(n)):
+    n2 = w * w + x * x + y * y + z * z
+    if 1e-150 < n2 < 1e150:
+        n = math.sqrt(n2)
+        return (w / n, x / n, y / n, z / n)
+    m = max(abs(w), abs(x), abs(y), abs(z))
+    if not (m > 0.0 and math.isfinite(m)):
         return IDENTITY
+    w, x, y, z = w / m, x / m, y / m, z / m
+    n = math.sqrt(w * w + x * x + y * y + z * z)
     return (w / n, x / n, y / n, z / n)
 
 

@@ -73,6 +73,7 @@ class Session:
 
 
 def trace_json(t: float, item: Transition | Command) -> TraceItem:
+    t = round(t, 9)  # hold deadlines are sums (0.3 + 0.12 = 0.42000000000000004)
     if isinstance(item, Transition):
         return {"t": t, "from": item.source.value, "to": item.target.value,
                 "touch": item.touch, "reason": item.reason}

@@ -150,8 +150,8 @@ def apply(scene: Scene, command: Command, settings: Settings) -> Scene:
         return _with_camera(scene, Camera(cam.rotation, cam.pan, zoom))
     if type(command) is Rotate:
         q = command.q
-        if not all(_isfinite(c) for c in q):
-            return scene
+        if not all(_isfinite(c) for c in q) or not any(q):
+            return scene  # a zero quaternion is no rotation at all: ignore, do not reset
         return _with_camera(scene, Camera(qt.compose(q, cam.rotation), cam.pan, cam.zoom))
     if type(command) is RotateZ:
         if not _isfinite(command.angle):

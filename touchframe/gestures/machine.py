@@ -115,6 +115,8 @@ class GestureMachine:
             if touch is None:
                 return out  # an event for a touch this machine never saw
             if kind == MOVE:
+                if touch.x == e.x and touch.y == e.y:
+                    return out  # a zero-length move changes nothing, in any state
                 touch.x, touch.y = e.x, e.y
                 touch.u, touch.v = touch_to_view(e.x, e.y, self.aspect)
             elif kind == UP:
@@ -161,7 +163,7 @@ class GestureMachine:
                 face = pick_box(origin, direction, self._scene.boxes)  # type: ignore[union-attr,arg-type]
             self.face = face
             if face is not None:
-                self._enter(State.BoxDrag, touch.id, f"{reason}: box {face.box} face "
+                self._enter(State.BoxDrag, touch.id, f"{reason}: box {face.box + 1} face "
                                                      f"{'-+'[face.sign > 0]}{AXES[face.axis]}")
             else:
                 self._enter(State.Trackball, touch.id, f"{reason}: inside")

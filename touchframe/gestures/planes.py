@@ -21,7 +21,8 @@ def plane_lines(proj: Projection, settings: Settings) -> tuple[PlaneLine, ...]:
     lines = [proj.axis_on_screen(AXIS_VECTORS[a]) for a in AXES]
     lengths = [math.hypot(du, dv) for du, dv in lines]
     min_len = math.sin(math.radians(settings.plane_axis_min_deg))
-    enabled = [length >= min_len for length in lengths]
+    # length > 0 even when plane_axis_min_deg is 0: a line of length 0 has no direction
+    enabled = [length >= min_len and length > 1e-12 for length in lengths]
     sep = math.cos(math.radians(settings.plane_separation_deg))
     for i in range(3):
         for j in range(i + 1, 3):

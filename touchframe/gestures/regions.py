@@ -24,8 +24,13 @@ class Region(NamedTuple):
     """top/bottom/left/right for an edge; top-left, top-right, bottom-left, bottom-right."""
 
 
+_ROUNDING_MM = 1e-9
+"""Normalized coordinates times a size in mm round (0.95 * 1000 mm = 50.00000000000004): a
+touch exactly on the border line must not fall inside because of the last bit."""
+
+
 def classify(x: float, y: float, th: Thresholds) -> Region:
-    b = th.settings.border_mm
+    b = th.settings.border_mm + _ROUNDING_MM
     left = x * th.width_mm <= b
     right = (1.0 - x) * th.width_mm <= b
     top = y * th.height_mm <= b

@@ -1,6 +1,7 @@
 """Gesture states: the public names (traces and tests use them) and the diagram that is the spec.
 
-``tests/test_states.py`` checks that every name in this diagram is a ``State`` and back.
+``tests/test_gestures.py`` checks that every name in this diagram is a ``State`` and back,
+and that the design notes list no state missing here.
 
     Idle ──down: corner──────────────► Zoom            (top corners in, bottom corners out)
      │  ──down: edge────────────────► Border ──travel ⟂ edge──► Translate

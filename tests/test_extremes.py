@@ -1,0 +1,706 @@
+"""Extremes: long accumulations, bounds, exact border lines, degenerate geometry.
+
+Each test pushes one thing to its limit and checks a number: a million trackball steps keep
+a unit quaternion, a million z-rotations stay about z and add up, the zoom sticks to its
+bounds, touches exactly on a border line are on the frame, zero-length moves are silent,
+identical timestamps change nothing, views and rays exactly parallel to a plane stay finite.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import replace
+
+import pytest
+
+from touchframe import quaternion as qt
+from touchframe.camera import touch_to_view
+from touchframe.commands import MovePlane, Pan, PlaceBoxes, Rotate, RotateZ, Zoom
+from touchframe.events import DOWN, MOVE, UP, Contact, TouchEvent
+from touchframe.gestures import GestureMachine, State, Transition
+from touchframe.gestures.planes import plane_lines
+from touchframe.gestures.regions import CORNER, EDGE, INSIDE, classify
+from touchframe.picking import pick_box, ray_box, ray_planes
+from touchframe.replay import Session
+from touchframe.scene import MNI_BRAIN, Bounds, Box, Scene, apply
+from touchframe.settings import Settings
+from touchframe.surface import Surface
+
+SETTINGS = Settings()
+W_MM, H_MM = 1600.0, 900.0
+SURFACE = Surface(1600, 900, W_MM, H_MM)
+ASPECT = SURFACE.aspect
+UNITS_PER_MM = 2.0 / H_MM
+B = SETTINGS.border_mm
+
+_S = math.sqrt(0.5)
+LOOK_ALONG_X = (_S, 0.0, -_S, 0.0)
+"""World +x points at the viewer: the view looks exactly along the x axis."""
+LOOK_ALONG_Y = (_S, _S, 0.0, 0.0)
+"""World +y points at the viewer."""
+
+
+class Rig:
+    """A machine and the scene it edits, wired like ``Session._run``."""
+
+    def __init__(self, scene: Scene | None = None, surface: Surface = SURFACE) -> None:
+        self.machine = GestureMachine(SETTINGS, surface)
+        self.scene = scene if scene is not None else Scene(aspect=surface.aspect)
+        self.t = 0.0
+        self.pos: dict[int, tuple[float, float]] = {}
+        self.dt = 0.01
+
+    def send(self, kind: str, ident: int, x: float, y: float) -> list:
+        self.t += self.dt
+        items = self.machine.handle(TouchEvent(self.t, ident, kind, x, y), self.scene)
+        for item in items:
+            if not isinstance(item, Transition):
+                self.scene = apply(self.scene, item, SETTINGS)
+        return items
+
+    def down(self, ident: int, x: float, y: float) -> list:
+        self.pos[ident] = (x, y)
+        return self.send(DOWN, ident, x, y)
+
+    def move(self, ident: int, x: float, y: float) -> list:
+        self.pos[ident] = (x, y)
+        return self.send(MOVE, ident, x, y)
+
+    def move_mm(self, ident: int, mm_x: float, mm_y: float) -> list:
+        x, y = self.pos[ident]
+        return self.move(ident, x + mm_x / W_MM, y + mm_y / H_MM)
+
+    def up(self, ident: int) -> list:
+        return self.send(UP, ident, *self.pos.pop(ident))
+
+    @property
+    def state(self) -> State:
+        return self.machine.state
+
+    @property
+    def mpu(self) -> float:
+        return self.scene.projection(SETTINGS).mm_per_unit
+
+
+def commands(items: list) -> list:
+    return [i for i in items if not isinstance(i, Transition)]
+
+
+def rotated_scene(q, **kw) -> Scene:
+    scene = Scene(aspect=ASPECT, **kw)
+    return replace(scene, camera=replace(scene.camera, rotation=q))
+
+
+def quat_angle(q) -> float:
+    w, x, y, z = q
+    return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
+
+
+def all_finite(values) -> bool:
+    out = []
+
+    def walk(v):
+        if isinstance(v, tuple | list):
+            for item in v:
+                walk(item)
+        elif isinstance(v, float | int) and not isinstance(v, bool):
+            out.append(math.isfinite(v))
+
+    walk(values)
+    return all(out)
+
+
+# ============================================================================ accumulations
+def test_a_million_trackball_steps_keep_a_unit_quaternion():
+    """10^6 tiny trackball moves (seven laps of an ellipse that leaves the sphere for the
+    hyperbolic sheet), each rotation composed onto the camera the way ``scene.apply`` does."""
+    machine = GestureMachine(SETTINGS, SURFACE)
+    scene = Scene(aspect=ASPECT)
+    handle = machine.handle
+    compose = qt.compose
+    n = 10**6
+    machine.handle(TouchEvent(0.0, 1, DOWN, 0.3, 0.5), scene)
+    q = qt.IDENTITY
+    rotations = 0
+    worst = 0.0
+    step = 14.0 * math.pi / n
+    for i in range(1, n + 1):
+        a = step * i
+        items = handle(TouchEvent(i * 1e-3, 1, MOVE, 0.5 + 0.2 * math.cos(a) - 0.2,
+                                  0.5 + 0.3 * math.sin(a)), scene)
+        for item in items:
+            q = compose(item.q, q)
+            rotations += 1
+        if i % 1000 == 0:
+            worst = max(worst, abs(qt.norm(q) - 1.0))
+    assert machine.state is State.Trackball
+    assert rotations == n  # every step moved: none lost, none doubled
+    assert worst <= 1e-9
+    assert abs(qt.norm(q) - 1.0) <= 1e-9
+    # renormalized at every step, it is in fact a few ulps off (without: ~3e-13)
+    assert worst <= 1e-14
+    assert all(math.isfinite(c) for c in q)
+    # the scene accepts the result and keeps it a unit quaternion
+    final = apply(scene, Rotate(q), SETTINGS).camera.rotation
+    assert abs(qt.norm(final) - 1.0) <= 1e-9
+
+
+def test_a_million_tiny_z_rotations_stay_about_z_and_add_up():
+    scene = Scene(aspect=ASPECT)
+    angles = (1e-5, 3e-6, -2e-6, 7.5e-6)
+    total = 0.0
+    for i in range(10**6):
+        a = angles[i & 3]
+        total += a
+        scene = apply(scene, RotateZ(a), SETTINGS)
+    w, x, y, z = scene.camera.rotation
+    assert abs(x) < 1e-9 and abs(y) < 1e-9
+    assert abs(qt.norm(scene.camera.rotation) - 1.0) <= 1e-9
+    assert abs(qt.norm(scene.camera.rotation) - 1.0) <= 1e-14  # renormalized (without: ~2e-11)
+    assert total == pytest.approx(4.625, rel=1e-9)
+    assert math.remainder(2.0 * math.atan2(z, w) - total, 2.0 * math.pi) == pytest.approx(
+        0.0, abs=1e-8)
+
+
+def test_many_rotatez_moves_sum_to_the_finger_angle():
+    """10^5 sub-millimetre moves down the right edge: the angles add up exactly to the
+    polar angle the finger swept about the screen centre."""
+    rig = Rig()
+    x0, y0 = 1.0 - 20.0 / W_MM, 0.2
+    rig.down(1, x0, y0)
+    rig.move(1, x0, y0 + 10.0 / H_MM)  # commit to RotateZ
+    assert rig.state is State.RotateZ
+    n = 10**5
+    total = 0.0
+    handle, scene = rig.machine.handle, rig.scene
+    y = y0 + 10.0 / H_MM
+    for i in range(1, n + 1):
+        y = y0 + 10.0 / H_MM + 0.6 * i / n
+        for item in handle(TouchEvent(1.0 + i * 1e-3, 1, MOVE, x0, y), scene):
+            total += item.angle
+    first = commands(rig.machine.handle(TouchEvent(2e3, 1, MOVE, x0, y), scene))
+    assert first == []  # zero-length: nothing
+    u0, v0 = touch_to_view(x0, y0 + 10.0 / H_MM, ASPECT)
+    u1, v1 = touch_to_view(x0, y, ASPECT)
+    assert total == pytest.approx(math.atan2(v1, u1) - math.atan2(v0, u0), rel=1e-10)
+
+
+# ============================================================================ zoom bounds
+def _zoom_gesture(rig: Rig, corner: str) -> None:
+    top, left = corner.startswith("top"), corner.endswith("left")
+    x = 20.0 / W_MM if left else 1.0 - 20.0 / W_MM
+    y = 20.0 / H_MM if top else 1.0 - 20.0 / H_MM
+    rig.down(1, x, y)
+    rig.move(1, x + (1 if left else -1) * 150.0 / W_MM, y + (1 if top else -1) * 150.0 / H_MM)
+    rig.up(1)
+
+
+@pytest.mark.parametrize(("corner", "bound"), [("top-left", "zoom_max"),
+                                               ("top-right", "zoom_max"),
+                                               ("bottom-left", "zoom_min"),
+                                               ("bottom-right", "zoom_min")])
+def test_ten_thousand_zoom_gestures_stay_at_the_bound(corner, bound):
+    rig = Rig()
+    for i in range(10**4):
+        _zoom_gesture(rig, corner)  # x4 or /4 each
+        if i < 20:
+            zoom = rig.scene.camera.zoom
+            assert SETTINGS.zoom_min <= zoom <= SETTINGS.zoom_max
+    assert rig.scene.camera.zoom == getattr(SETTINGS, bound)
+    assert rig.state is State.Idle
+    proj = rig.scene.projection(SETTINGS)
+    assert math.isfinite(proj.mm_per_unit) and proj.mm_per_unit > 0.0
+
+
+@pytest.mark.parametrize("factor", [1e300, 1e308, 2.0**1023, math.inf, math.nan, -math.inf,
+                                    0.0, -0.0, -2.0, 1e-300, 5e-324, 1.0])
+@pytest.mark.parametrize("start", [1.0, SETTINGS.zoom_min, SETTINGS.zoom_max])
+def test_zoom_factors_of_any_size_keep_the_zoom_in_bounds(factor, start):
+    scene = Scene(aspect=ASPECT)
+    scene = replace(scene, camera=replace(scene.camera, zoom=start))
+    zoom = apply(scene, Zoom(factor), SETTINGS).camera.zoom
+    assert math.isfinite(zoom)
+    assert SETTINGS.zoom_min <= zoom <= SETTINGS.zoom_max
+    if not (math.isfinite(factor) and factor > 0.0):
+        assert zoom == start  # ignored
+    elif factor >= 1e300:
+        assert zoom == SETTINGS.zoom_max
+    elif factor <= 1e-300:
+        assert zoom == SETTINGS.zoom_min
+
+
+def test_repeated_huge_and_tiny_zoom_factors():
+    scene = Scene(aspect=ASPECT)
+    for _ in range(10**4):
+        scene = apply(scene, Zoom(1e200), SETTINGS)
+    assert scene.camera.zoom == SETTINGS.zoom_max
+    for _ in range(10**4):
+        scene = apply(scene, Zoom(1e-200), SETTINGS)
+    assert scene.camera.zoom == SETTINGS.zoom_min
+
+
+@pytest.mark.parametrize("zoom", [SETTINGS.zoom_min, SETTINGS.zoom_max])
+def test_projection_at_the_zoom_bounds_is_finite(zoom):
+    scene = Scene(aspect=ASPECT)
+    scene = replace(scene, camera=replace(scene.camera, zoom=zoom))
+    proj = scene.projection(SETTINGS)
+    assert math.isfinite(proj.mm_per_unit) and proj.mm_per_unit > 0.0
+    for u, v in [(0.0, 0.0), (-ASPECT, -1.0), (ASPECT, 1.0), (0.3, -0.7)]:
+        origin, direction = proj.ray(u, v)
+        assert all_finite((origin, direction))
+        assert math.fsum(d * d for d in direction) == pytest.approx(1.0, abs=1e-12)
+        # a point on the ray projects back onto (u, v)
+        p = tuple(o + proj.distance * d for o, d in zip(origin, direction, strict=True))
+        pu, pv, depth = proj.world_to_view(p)
+        assert depth > 0.0
+        assert (pu, pv) == (pytest.approx(u, abs=1e-9), pytest.approx(v, abs=1e-9))
+    assert all_finite(proj.world_to_view(proj.center))
+    # a 1 mm finger pan at either bound is finite and not zero
+    rig = Rig(scene)
+    rig.down(1, 20.0 / W_MM, 0.5)
+    (pan,) = commands(rig.move_mm(1, 9.0, 0.0))
+    assert isinstance(pan, Pan)
+    assert math.isfinite(pan.dx) and pan.dx > 0.0
+
+
+# ============================================================================ border lines
+SURFACES = [
+    Surface(1600, 900, 1600.0, 900.0),
+    Surface(1920, 1080),  # unknown size: shorter side assumed 650 mm
+    Surface(1920, 1080, 1150.0, 650.0),
+    Surface(3840, 2160, 1650.0, 928.0),
+    Surface(1366, 768),
+    Surface(1024, 768, 203.2, 152.4),
+]
+
+
+@pytest.mark.parametrize("surface", SURFACES, ids=lambda s: f"{s.width_px}x{s.height_px}-{s.width_mm}")
+def test_a_touch_exactly_border_mm_from_an_edge_is_on_the_edge(surface):
+    """Inclusive rule: exactly ``border_mm`` from an edge is on that edge, on every side;
+    where two such lines cross is the corner."""
+    th = SETTINGS.resolve(surface)
+    bx, by = B / th.width_mm, B / th.height_mm
+    lines_x = {"left": bx, "right": 1.0 - bx}
+    lines_y = {"top": by, "bottom": 1.0 - by}
+    got = {}
+    for name, x in lines_x.items():
+        got[name] = classify(x, 0.5, th)
+    for name, y in lines_y.items():
+        got[name] = classify(0.5, y, th)
+    for vname, y in lines_y.items():
+        for hname, x in lines_x.items():
+            got[f"{vname}-{hname}"] = classify(x, y, th)
+    expected = {name: ((CORNER if "-" in name else EDGE), name) for name in got}
+    assert {k: tuple(v) for k, v in got.items()} == expected
+
+
+@pytest.mark.parametrize("surface", SURFACES, ids=lambda s: f"{s.width_px}x{s.height_px}-{s.width_mm}")
+def test_just_inside_the_border_lines_is_inside(surface):
+    th = SETTINGS.resolve(surface)
+    eps = 1e-6  # mm
+    bx, by = (B + eps) / th.width_mm, (B + eps) / th.height_mm
+    for x, y in [(bx, 0.5), (1.0 - bx, 0.5), (0.5, by), (0.5, 1.0 - by), (bx, by),
+                 (1.0 - bx, 1.0 - by)]:
+        assert classify(x, y, th) == (INSIDE, None), (x, y)
+
+
+@pytest.mark.parametrize(("x", "y", "region"), [
+    (0.0, 0.5, (EDGE, "left")), (1.0, 0.5, (EDGE, "right")),
+    (0.5, 0.0, (EDGE, "top")), (0.5, 1.0, (EDGE, "bottom")),
+    (0.0, 0.0, (CORNER, "top-left")), (1.0, 0.0, (CORNER, "top-right")),
+    (0.0, 1.0, (CORNER, "bottom-left")), (1.0, 1.0, (CORNER, "bottom-right")),
+    (0.0, B / H_MM, (CORNER, "top-left")), (B / W_MM, 1.0, (CORNER, "bottom-left")),
+    (0.5, 0.5, (INSIDE, None)),
+])
+def test_surface_limits_are_on_the_frame(x, y, region):
+    assert tuple(classify(x, y, SETTINGS.resolve(SURFACE))) == region
+
+
+@pytest.mark.parametrize(("x", "y", "state"), [
+    (B / W_MM, 0.5, State.Border), (1.0 - B / W_MM, 0.3, State.Border),
+    (0.4, B / H_MM, State.Border), (0.6, 1.0 - B / H_MM, State.Border),
+    (B / W_MM, B / H_MM, State.Zoom), (1.0 - B / W_MM, 1.0 - B / H_MM, State.Zoom),
+    (1.0 - B / W_MM, B / H_MM, State.Zoom), (B / W_MM, 1.0 - B / H_MM, State.Zoom),
+    (0.0, 0.0, State.Zoom), (1.0, 1.0, State.Zoom), (0.0, 0.5, State.Border),
+    (1.0, 0.5, State.Border), (0.5, 1.0, State.Border),
+])
+def test_the_machine_starts_the_frame_gesture_exactly_on_the_lines(x, y, state):
+    rig = Rig()
+    rig.down(1, x, y)
+    assert rig.state is state
+
+
+def _beyond(v: float) -> float:
+    return v + 0.25 if v == 1.0 else v - 0.25 if v == 0.0 else v
+
+
+@pytest.mark.parametrize(("x", "y", "where"), [
+    (0.0, 0.5, "left"), (1.0, 0.5, "right"), (0.5, 0.0, "top"), (0.5, 1.0, "bottom"),
+    (0.0, 0.0, "top-left"), (1.0, 1.0, "bottom-right"), (1.0, 0.0, "top-right"),
+])
+def test_surface_limits_through_the_pipeline(x, y, where):
+    """Exact 0 / 1 samples (and samples beyond them, clamped) reach the machine intact."""
+    for sx, sy in ((x, y), (_beyond(x), _beyond(y))):
+        session = Session(SETTINGS, SURFACE, Scene(aspect=ASPECT))
+        session.push(Contact(0.0, 5, DOWN, sx, sy))
+        ov = session.machine.overlay()
+        if "-" in where:
+            assert session.machine.state is State.Zoom
+            assert ov.zoom_corner == where
+        else:
+            assert session.machine.state is State.Border
+            assert ov.edge_icon == (where, "undecided", x, y)
+
+
+# ============================================================================ zero-length
+def _setups() -> dict:
+    sel = Scene(aspect=ASPECT, selection_mode=True)
+    box = sel.boxes[0]
+    top = sel.projection(SETTINGS).world_to_view((box.center[0], box.center[1],
+                                                   box.center[2] + 10.0))
+    box_xy = ((top[0] / ASPECT + 1.0) * 0.5, (1.0 - top[1]) * 0.5)
+    left, centre = (20.0 / W_MM, 0.5), (0.5, 0.5)
+    return {
+        "Border": (None, [(1, left)], []),
+        "Translate": (None, [(1, left)], [(1, 20.0, 0.0)]),
+        "RotateZ": (None, [(1, left)], [(1, 0.0, 20.0)]),
+        "Zoom": (None, [(1, (20.0 / W_MM, 20.0 / H_MM))], [(1, 30.0, 30.0)]),
+        "Trackball": (None, [(1, centre)], [(1, 10.0, 5.0)]),
+        "BoxDrag": (sel, [(1, box_xy)], [(1, 5.0, 5.0)]),
+        "PlaneChoose": (None, [(1, left), (2, centre)], [(2, 3.0, 0.0)]),
+        "PlaneDrag": (None, [(1, left), (2, centre)], [(2, 20.0, 0.0)]),
+        "RST": (None, [(1, (0.4, 0.5)), (2, (0.6, 0.5))], [(2, 10.0, 10.0)]),
+        "BoxPlace": (sel, [(1, (0.4, 0.5)), (2, (0.6, 0.5))], [(2, 10.0, 10.0)]),
+        "Invalid": (None, [(1, left), (2, (1.0, 0.5))], [(2, -10.0, 0.0)]),
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_setups()))
+def test_zero_length_moves_produce_no_commands(name):
+    scene, downs, moves = _setups()[name]
+    rig = Rig(scene)
+    for ident, (x, y) in downs:
+        rig.down(ident, x, y)
+    for ident, mx, my in moves:
+        rig.move_mm(ident, mx, my)
+    assert rig.state.value == name
+    before = rig.scene
+    for _ in range(3):
+        for ident in sorted(rig.pos):
+            assert rig.move(ident, *rig.pos[ident]) == [], (name, ident)
+    assert rig.scene == before
+
+
+def test_zero_length_moves_through_the_pipeline_add_nothing():
+    trace = []
+    session = Session(SETTINGS, SURFACE, Scene(aspect=ASPECT),
+                      on_item=lambda t, item: trace.append(item))
+    session.push(Contact(0.0, 1, DOWN, 0.5, 0.5))
+    session.push(Contact(0.016, 1, MOVE, 0.52, 0.5))
+    n = len(trace)
+    for i in range(100):
+        session.push(Contact(0.032 + 0.016 * i, 1, MOVE, 0.52, 0.5))
+    assert len(trace) == n
+
+
+# ============================================================================ timestamps
+def _drag_contacts(times: list[float]) -> list[Contact]:
+    x0 = 20.0 / W_MM
+    out = [Contact(times[0], 1, DOWN, x0, 0.5)]
+    for i, t in enumerate(times[1:-1], start=1):
+        out.append(Contact(t, 1, MOVE, x0 + 5.0 * i / W_MM, 0.5 - 0.2 * i / H_MM))
+    n = len(times) - 2
+    out.append(Contact(times[-1], 1, UP, x0 + 5.0 * n / W_MM, 0.5 - 0.2 * n / H_MM))
+    return out
+
+
+def test_identical_timestamps_give_the_same_scene_as_spaced_ones():
+    """A burst of samples all stamped t = 0 (a stalled clock) is the same drag."""
+    finals = []
+    for times in ([0.0] * 22, [0.016 * i for i in range(22)], [0.0] * 10 + [0.5] * 12):
+        session = Session(SETTINGS, SURFACE, Scene(aspect=ASPECT))
+        for c in _drag_contacts(times):
+            session.push(c)
+        session.tick(times[-1] + 1.0)
+        assert session.machine.state is State.Idle
+        finals.append(session.scene)
+    assert finals[0] == finals[1] == finals[2]
+    mpu = finals[0].projection(SETTINGS).mm_per_unit
+    k = UNITS_PER_MM * mpu
+    pan = finals[0].camera.pan
+    assert session.machine.state is State.Idle
+    assert pan == (pytest.approx(100.0 * k), pytest.approx(4.0 * k))  # 100 mm right, 4 mm up
+
+
+def test_two_contacts_in_the_same_frame_share_a_timestamp():
+    """A two-touch board reports both contacts of a frame at the same t."""
+    session = Session(SETTINGS, SURFACE, Scene(aspect=ASPECT))
+    edge, t = 20.0 / W_MM, 0.0
+    session.push(Contact(t, 1, DOWN, edge, 0.5))
+    session.push(Contact(t, 2, DOWN, 0.5, 0.5))
+    for i in range(1, 11):
+        t = 0.016 * i
+        session.push(Contact(t, 1, MOVE, edge, 0.5))
+        session.push(Contact(t, 2, MOVE, 0.5 + 5.0 * i / W_MM, 0.5))
+    assert session.machine.state is State.PlaneDrag
+    session.push(Contact(t, 2, UP, 0.5 + 50.0 / W_MM, 0.5))
+    session.push(Contact(t, 1, UP, edge, 0.5))
+    session.tick(t + 1.0)
+    assert session.machine.state is State.Idle
+    k = UNITS_PER_MM * session.scene.projection(SETTINGS).mm_per_unit
+    assert session.scene.planes[0] == pytest.approx(50.0 * k)
+
+
+def test_the_machine_has_no_clock():
+    """The same events with identical or spaced timestamps give the same output."""
+    events = [(DOWN, 1, 0.5, 0.5), (MOVE, 1, 0.52, 0.5), (DOWN, 2, 0.7, 0.6),
+              (MOVE, 2, 0.75, 0.62), (UP, 1, 0.52, 0.5), (MOVE, 2, 0.7, 0.6), (UP, 2, 0.7, 0.6),
+              (DOWN, 3, 0.01, 0.5), (MOVE, 3, 0.05, 0.5), (UP, 3, 0.05, 0.5)]
+    outputs = []
+    for stamp in (lambda i: 0.0, lambda i: 0.1 * i, lambda i: 1e9):
+        machine, scene, out = GestureMachine(SETTINGS, SURFACE), Scene(aspect=ASPECT), []
+        for i, (kind, ident, x, y) in enumerate(events):
+            items = machine.handle(TouchEvent(stamp(i), ident, kind, x, y), scene)
+            for item in items:
+                if not isinstance(item, Transition):
+                    scene = apply(scene, item, SETTINGS)
+            out.append(items)
+        outputs.append((out, scene))
+    assert outputs[0] == outputs[1] == outputs[2]
+
+
+# ============================================================================ parallel views
+def test_view_exactly_along_x_disables_the_x_plane():
+    proj = rotated_scene(LOOK_ALONG_X).projection(SETTINGS)
+    x_view = qt.rotate(LOOK_ALONG_X, (1.0, 0.0, 0.0))
+    assert x_view == (pytest.approx(0.0, abs=1e-15), 0.0, pytest.approx(1.0))
+    lines = {p.axis: p for p in plane_lines(proj, SETTINGS)}
+    assert {a: p.enabled for a, p in lines.items()} == {"x": False, "y": True, "z": True}
+    assert (lines["y"].du, lines["y"].dv) == (pytest.approx(0.0), pytest.approx(1.0))
+    assert (lines["z"].du, lines["z"].dv) == (pytest.approx(-1.0), pytest.approx(0.0, abs=1e-15))
+
+
+def test_view_exactly_along_y_disables_the_y_plane():
+    lines = plane_lines(rotated_scene(LOOK_ALONG_Y).projection(SETTINGS), SETTINGS)
+    assert [(p.axis, p.enabled) for p in lines] == [("x", True), ("y", False), ("z", True)]
+
+
+@pytest.mark.parametrize(("travel", "axis"), [((30.0, 0.0), "z"), ((-30.0, 0.0), "z"),
+                                              ((0.0, -30.0), "y"), ((0.0, 30.0), "y"),
+                                              ((21.0, 21.0), None)])
+def test_plane_drags_looking_along_x_are_finite(travel, axis):
+    rig = Rig(rotated_scene(LOOK_ALONG_X))
+    rig.down(1, 20.0 / W_MM, 0.5)
+    rig.down(2, 0.5, 0.5)
+    x_before = rig.scene.planes[0]
+    k = UNITS_PER_MM * rig.mpu
+    items = commands(rig.move_mm(2, *travel))
+    assert rig.state is State.PlaneDrag
+    (move,) = items
+    assert isinstance(move, MovePlane)
+    assert move.axis != "x"
+    if axis is not None:
+        assert move.axis == axis
+        assert abs(move.delta) == pytest.approx(30.0 * k)
+    for _ in range(50):
+        for c in commands(rig.move_mm(2, 7.0, -7.0)):
+            assert math.isfinite(c.delta)
+    assert rig.scene.planes[0] == x_before
+    assert rig.scene.bounds.contains(rig.scene.planes, tol=0.0)
+
+
+def test_box_place_looking_along_x_is_finite():
+    """Looking exactly along x (pan 0) the eye lies in the y and z planes and the central
+    ray is parallel to them: only the x plane can be hit, by every ray."""
+    boxes = (Box((-25.0, 60.0, 80.0), (20.0, 20.0, 20.0)),  # off the central ray
+             Box((25.0, -100.0, -50.0), (20.0, 20.0, 20.0)))
+    rig = Rig(rotated_scene(LOOK_ALONG_X, selection_mode=True, boxes=boxes))
+    assert rig.down(1, 0.5, 0.5)[0].target is State.Trackball
+    (place,) = commands(rig.down(2, 0.55, 0.45))
+    assert isinstance(place, PlaceBoxes)
+    for c in place.centers:
+        assert c is not None
+        assert all_finite(c)
+        assert rig.scene.bounds.contains(c, tol=0.0)
+        assert c[0] == rig.scene.planes[0]
+    assert place.centers[0] == (0.0, pytest.approx(-18.0), pytest.approx(18.0))
+
+
+def test_rays_exactly_parallel_to_the_planes():
+    bounds = Bounds()
+    planes = bounds.center
+    cx, cy, cz = planes
+    # straight down, inside the x and y planes themselves: only the z plane is hit
+    hit = ray_planes((cx, cy, 500.0), (0.0, 0.0, -1.0), planes, bounds)
+    assert hit == (cx, cy, cz)
+    # parallel to every plane it could meet in front of it, going away: nothing
+    assert ray_planes((cx, cy, 500.0), (0.0, 0.0, 1.0), planes, bounds) is None
+    # parallel to the z plane and lying in it: meets x and y planes, never divides by 0
+    for d in [(1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (-0.0, 1.0, 0.0), (_S, _S, 0.0)]:
+        p = ray_planes((-500.0 * d[0] + cx, -500.0 * d[1] + cy, cz), d, planes, bounds)
+        assert p is not None
+        assert all_finite(p)
+        assert p[2] == cz
+    # a direction component far below the tolerance, but not zero
+    p = ray_planes((cx, cy, 500.0), (1e-300, -1e-300, -1.0), planes, bounds)
+    assert p is not None and all_finite(p)
+    assert p == (pytest.approx(cx, abs=1e-290), pytest.approx(cy), cz)
+
+
+def test_box_rays_exactly_parallel_to_the_faces():
+    box = Box((0.0, 0.0, 0.0), (20.0, 20.0, 20.0))
+    # grazing along a face plane (x = 10 exactly), straight down: enters through the top
+    hit = ray_box((10.0, 0.0, 100.0), (0.0, 0.0, -1.0), box)
+    assert hit == (90.0, 2, 1)
+    # parallel to x faces and outside the slab: a miss, not a NaN
+    assert ray_box((10.0 + 1e-9, 0.0, 100.0), (0.0, 0.0, -1.0), box) is None
+    # parallel and behind
+    assert ray_box((0.0, 0.0, 100.0), (0.0, 0.0, 1.0), box) is None
+    hit = pick_box((0.0, -100.0, 0.0), (0.0, 1.0, 0.0), (box, Box((0.0, 50.0, 0.0), (4, 4, 4))))
+    assert hit is not None and (hit.box, hit.axis, hit.sign, hit.distance) == (0, 1, -1, 90.0)
+
+
+def test_projection_rays_looking_along_x_are_finite():
+    proj = rotated_scene(LOOK_ALONG_X).projection(SETTINGS)
+    for u, v in [(0.0, 0.0), (ASPECT, 1.0), (-ASPECT, -1.0)]:
+        origin, direction = proj.ray(u, v)
+        assert all_finite((origin, direction))
+        assert direction[0] < 0.0  # into the screen is world -x
+    _, direction = proj.ray(0.0, 0.0)
+    assert direction == (pytest.approx(-1.0), pytest.approx(0.0, abs=1e-15),
+                         pytest.approx(0.0, abs=1e-15))
+
+
+# ============================================================================ trackball
+def test_trackball_far_outside_the_sphere_is_finite_and_gentle():
+    """A 1 km wide wall (aspect 1000): a touch near the far corner is ~1000 trackball radii
+    from the centre, on the hyperbolic sheet.  1 mm finger steps give finite, tiny turns."""
+    surface = Surface(100000, 100, 1e6, 1000.0)
+    rig = Rig(Scene(aspect=surface.aspect), surface=surface)
+    rig.down(1, 1.0 - 1000.0 / 1e6, 0.9)  # 1 m from the right edge, 100 mm from the bottom
+    assert rig.state is State.Trackball
+    r = SETTINGS.trackball_radius
+    one_mm = 2.0 / 1000.0  # view units
+    for step in [(1.0, 0.0), (-1.0, 0.0), (0.0, -1.0), (0.0, 1.0), (0.7, -0.7)]:
+        rig.pos[1] = (rig.pos[1][0] + step[0] / 1e6, rig.pos[1][1] + step[1] / 1000.0)
+        (rot,) = commands(rig.move(1, *rig.pos[1]))
+        assert all_finite(rot.q)
+        assert abs(qt.norm(rot.q) - 1.0) <= 1e-12
+        assert 0.0 < quat_angle(rot.q) <= one_mm / r
+    assert abs(qt.norm(rig.scene.camera.rotation) - 1.0) <= 1e-12
+
+
+def test_trackball_is_smooth_across_the_edge_of_the_sphere():
+    """Equal finger steps from the centre out across the sphere's rim onto the sheet: the
+    turn per step changes gradually (the sheet joins the sphere with the same slope)."""
+    for y in (0.5, 0.3):
+        rig = Rig()
+        rig.down(1, 0.5, y)
+        per_step = []
+        for i in range(1, 470):
+            (rot,) = commands(rig.move(1, 0.5 + 0.001 * i, y))
+            per_step.append(quat_angle(rot.q))
+        jumps = [abs(a - b) for a, b in itertools.pairwise(per_step)]
+        assert max(jumps) < 0.02 * max(per_step)
+        assert min(per_step) > 0.0
+
+
+def test_trackball_touch_exactly_at_the_centre_and_on_the_rim():
+    rig = Rig()
+    rig.down(1, 0.5, 0.5)  # (u, v) = (0, 0) exactly: the top of the sphere
+    r = SETTINGS.trackball_radius
+    rim_x = 0.5 + r / math.sqrt(2.0) / (2.0 * ASPECT)  # d = r / sqrt(2): sphere meets sheet
+    for x in (rim_x, math.nextafter(rim_x, 1.0), math.nextafter(rim_x, 0.0), 0.5):
+        for c in commands(rig.move(1, x, 0.5)):
+            assert all_finite(c.q)
+    assert abs(qt.norm(rig.scene.camera.rotation) - 1.0) <= 1e-12
+
+
+# ============================================================================ RST degenerate
+def test_rst_with_both_fingers_on_the_same_point():
+    rig = Rig()
+    rig.down(1, 0.5, 0.5)
+    assert commands(rig.down(2, 0.5, 0.5)) == []
+    assert rig.state is State.RST
+    assert rig.move(2, 0.5, 0.5) == []
+    # one finger leaves the other: the old distance is 0, so no scale or angle yet
+    items = commands(rig.move_mm(2, 5.0, 0.0))
+    assert [type(c) for c in items] == [Pan]
+    assert all_finite(items)
+    # now apart: a normal pinch
+    z0 = rig.scene.camera.zoom
+    items = commands(rig.move_mm(2, 5.0, 0.0))
+    assert all_finite(items)
+    assert rig.scene.camera.zoom == pytest.approx(2.0 * z0)
+    # back onto the same point: the new distance is 0, no division by zero
+    items = commands(rig.move(2, 0.5, 0.5))
+    assert [type(c) for c in items] == [Pan]
+    assert all_finite(items)
+    # both fingers move together while on the same point: pans only
+    for _ in range(5):
+        for ident in (1, 2):
+            for c in commands(rig.move_mm(ident, 3.0, -2.0)):
+                assert isinstance(c, Pan) and all_finite(c)
+    cam = rig.scene.camera
+    assert all_finite((cam.rotation, cam.pan, cam.zoom))
+
+
+# ============================================================================ scene extremes
+def test_malformed_and_huge_scene_commands_keep_the_scene_valid():
+    scene = Scene(aspect=ASPECT)
+    bounds = scene.bounds
+    for command in [Pan(math.nan, 0.0), Pan(math.inf, 1.0), Pan(1e308, -1e308),
+                    MovePlane("x", math.nan), MovePlane("y", 1e308), MovePlane("z", -math.inf),
+                    Rotate((math.nan, 0.0, 0.0, 0.0)), RotateZ(math.inf), RotateZ(1e300)]:
+        scene = apply(scene, command, SETTINGS)
+        cam = scene.camera
+        assert all_finite((cam.rotation, cam.pan, cam.zoom)), command
+        assert abs(qt.norm(cam.rotation) - 1.0) <= 1e-9
+        assert bounds.contains(scene.planes, tol=0.0)
+    assert scene.planes[1] == bounds.ranges[1][1]
+    assert max(abs(p) for p in scene.camera.pan) <= 1e3 * bounds.radius
+
+
+_TURN = qt.from_axis_angle((0.0, 0.0, 1.0), 0.3)
+
+
+@pytest.mark.parametrize(("q", "turn"), [
+    ((0.0, 0.0, 0.0, 0.0), qt.IDENTITY),         # no rotation at all: ignored
+    ((1e200, 0.0, 0.0, 0.0), qt.IDENTITY),       # a scaled identity: squares overflow
+    ((1e-200, 0.0, 0.0, 0.0), qt.IDENTITY),      # a scaled identity: squares underflow
+    (tuple(1e200 * c for c in _TURN), _TURN),    # a scaled turn is that turn
+    (tuple(1e-170 * c for c in _TURN), _TURN),
+])
+def test_rotate_commands_with_scaled_or_zero_quaternions_keep_the_view(q, turn):
+    """A Rotate is a direction in quaternion space: its scale must not matter, and a zero
+    quaternion (no rotation) must not throw the user's view back to the identity."""
+    start = qt.from_axis_angle((1.0, 0.0, 0.0), 0.7)
+    scene = rotated_scene(start)
+    rotation = apply(scene, Rotate(q), SETTINGS).camera.rotation
+    expected = qt.compose(turn, start)
+    assert rotation == tuple(pytest.approx(c, abs=1e-12) for c in expected)
+
+
+# ============================================================================ Bounds.parse
+@pytest.mark.parametrize("text", [
+    "", "1,2,3,4,5", "1,2,3,4,5,6,7", "a,b,c,d,e,f", "1,2,3,4,5,x", "1,2,,4,5,6",
+    "0,0,0,1,0,1", "2,1,0,1,0,1", "0,1,0,1,5,-5", "nan,1,0,1,0,1", "0,inf,0,1,0,1",
+    "-inf,0,0,1,0,1", "1;2;3;4;5;6",
+])
+def test_bounds_parse_rejects_bad_text(text):
+    with pytest.raises(ValueError, match="bounds"):
+        Bounds.parse(text)
+
+
+def test_bounds_parse_accepts_six_numbers():
+    assert Bounds.parse("-90,90,-126,90,-72,108").ranges == MNI_BRAIN
+    assert Bounds.parse(" -1.5e1, 2 ,0,1e-3, -7 ,7").ranges == ((-15.0, 2.0), (0.0, 0.001),
+                                                                  (-7.0, 7.0))
+
+
+def test_bounds_constructor_checks_its_ranges():
+    with pytest.raises(ValueError, match="three"):
+        Bounds(((0.0, 1.0), (0.0, 1.0)))
+    with pytest.raises(ValueError, match="y"):
+        Bounds(((0.0, 1.0), (1.0, 1.0), (0.0, 1.0)))
