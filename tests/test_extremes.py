@@ -13,6 +13,7 @@ import math
 from dataclasses import replace
 
 import pytest
+from rig import ASPECT, H_MM, SETTINGS, SURFACE, UNITS_PER_MM, W_MM, Rig, commands
 
 from touchframe import quaternion as qt
 from touchframe.camera import touch_to_view
@@ -24,14 +25,8 @@ from touchframe.gestures.regions import CORNER, EDGE, INSIDE, classify
 from touchframe.picking import pick_box, ray_box, ray_planes
 from touchframe.replay import Session
 from touchframe.scene import MNI_BRAIN, Bounds, Box, Scene, apply
-from touchframe.settings import Settings
 from touchframe.surface import Surface
 
-SETTINGS = Settings()
-W_MM, H_MM = 1600.0, 900.0
-SURFACE = Surface(1600, 900, W_MM, H_MM)
-ASPECT = SURFACE.aspect
-UNITS_PER_MM = 2.0 / H_MM
 B = SETTINGS.border_mm
 
 _S = math.sqrt(0.5)
@@ -40,51 +35,6 @@ LOOK_ALONG_X = (_S, 0.0, -_S, 0.0)
 LOOK_ALONG_Y = (_S, _S, 0.0, 0.0)
 """World +y points at the viewer."""
 
-
-class Rig:
-    """A machine and the scene it edits, wired like ``Session._run``."""
-
-    def __init__(self, scene: Scene | None = None, surface: Surface = SURFACE) -> None:
-        self.machine = GestureMachine(SETTINGS, surface)
-        self.scene = scene if scene is not None else Scene(aspect=surface.aspect)
-        self.t = 0.0
-        self.pos: dict[int, tuple[float, float]] = {}
-        self.dt = 0.01
-
-    def send(self, kind: str, ident: int, x: float, y: float) -> list:
-        self.t += self.dt
-        items = self.machine.handle(TouchEvent(self.t, ident, kind, x, y), self.scene)
-        for item in items:
-            if not isinstance(item, Transition):
-                self.scene = apply(self.scene, item, SETTINGS)
-        return items
-
-    def down(self, ident: int, x: float, y: float) -> list:
-        self.pos[ident] = (x, y)
-        return self.send(DOWN, ident, x, y)
-
-    def move(self, ident: int, x: float, y: float) -> list:
-        self.pos[ident] = (x, y)
-        return self.send(MOVE, ident, x, y)
-
-    def move_mm(self, ident: int, mm_x: float, mm_y: float) -> list:
-        x, y = self.pos[ident]
-        return self.move(ident, x + mm_x / W_MM, y + mm_y / H_MM)
-
-    def up(self, ident: int) -> list:
-        return self.send(UP, ident, *self.pos.pop(ident))
-
-    @property
-    def state(self) -> State:
-        return self.machine.state
-
-    @property
-    def mpu(self) -> float:
-        return self.scene.projection(SETTINGS).mm_per_unit
-
-
-def commands(items: list) -> list:
-    return [i for i in items if not isinstance(i, Transition)]
 
 
 def rotated_scene(q, **kw) -> Scene:

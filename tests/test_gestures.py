@@ -17,6 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from rig import ASPECT, H_MM, SETTINGS, UNITS_PER_MM, W_MM, Rig, commands, transitions
 
 from touchframe import quaternion as qt
 from touchframe.camera import touch_to_view
@@ -30,20 +31,12 @@ from touchframe.commands import (
     ToggleSelection,
     Zoom,
 )
-from touchframe.events import CANCEL, DOUBLE_TAP, DOWN, MOVE, TAP, UP, TouchEvent
-from touchframe.gestures import GestureMachine, State, Transition
+from touchframe.events import CANCEL, DOUBLE_TAP, MOVE, TAP, UP, TouchEvent
+from touchframe.gestures import State, Transition
 from touchframe.gestures import states as states_module
 from touchframe.gestures.planes import plane_lines
-from touchframe.scene import Scene, apply
-from touchframe.settings import Settings
+from touchframe.scene import Scene
 from touchframe.surface import Surface
-
-SETTINGS = Settings()
-W_MM, H_MM = 1600.0, 900.0
-SURFACE = Surface(1600, 900, W_MM, H_MM)
-ASPECT = SURFACE.aspect
-UNITS_PER_MM = 2.0 / H_MM
-"""View units per millimetre of finger travel (the same on both axes)."""
 
 DESIGN_MD = Path(__file__).resolve().parents[1].parent / "shared" / "DESIGN.md"
 
@@ -74,62 +67,11 @@ def dy(mm: float) -> float:
     return mm / H_MM
 
 
-class Rig:
-    """A machine and the scene it edits, wired like ``Session._run``."""
-
-    def __init__(self, scene: Scene | None = None, surface: Surface = SURFACE,
-                 settings: Settings = SETTINGS) -> None:
-        self.settings = settings
-        self.machine = GestureMachine(settings, surface)
-        self.scene = scene if scene is not None else Scene(aspect=surface.aspect)
-        self.t = 0.0
-        self.pos: dict[int, tuple[float, float]] = {}
-
-    def send(self, kind: str, ident: int = 0, x: float = 0.0, y: float = 0.0) -> list:
-        self.t += 0.01
-        items = self.machine.handle(TouchEvent(self.t, ident, kind, x, y), self.scene)
-        for item in items:
-            if not isinstance(item, Transition):
-                self.scene = apply(self.scene, item, self.settings)
-        return items
-
-    def down(self, ident: int, x: float, y: float) -> list:
-        self.pos[ident] = (x, y)
-        return self.send(DOWN, ident, x, y)
-
-    def move(self, ident: int, x: float, y: float) -> list:
-        self.pos[ident] = (x, y)
-        return self.send(MOVE, ident, x, y)
-
-    def move_mm(self, ident: int, mm_x: float, mm_y: float) -> list:
-        """Move touch ``ident`` by (mm_x, mm_y) surface millimetres (y down)."""
-        x, y = self.pos[ident]
-        return self.move(ident, x + dx(mm_x), y + dy(mm_y))
-
-    def up(self, ident: int) -> list:
-        x, y = self.pos.pop(ident)
-        return self.send(UP, ident, x, y)
-
-    @property
-    def state(self) -> State:
-        return self.machine.state
-
-    @property
-    def mpu(self) -> float:
-        return self.scene.projection(self.settings).mm_per_unit
-
-
-def transitions(items: list) -> list[tuple[str, str]]:
-    return [(i.source.value, i.target.value) for i in items if isinstance(i, Transition)]
-
 
 def steps(items: list) -> list[tuple[State, State, int]]:
     """(from, to, touch) of each transition; the reason text is free-form, not checked."""
     return [(i.source, i.target, i.touch) for i in items if isinstance(i, Transition)]
 
-
-def commands(items: list) -> list:
-    return [i for i in items if not isinstance(i, Transition)]
 
 
 def view(x: float, y: float) -> tuple[float, float]:
