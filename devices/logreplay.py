@@ -41,7 +41,7 @@ class LogReplay:
         self._next = 0
         self._started = True
 
-    def poll(self, until: float = math.inf) -> list[Contact]:
+    def poll(self, until: float = math.inf) -> list[Contact]:  # never DeviceStatus: a file stays
         if not self._started:
             raise RuntimeError("LogReplay.poll before start()")
         contacts = self.log.contacts

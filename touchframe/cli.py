@@ -7,10 +7,12 @@ traceback; the traceback of a real bug is kept (that is a report we want).
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 from collections.abc import Sequence
 
+from devices.base import DeviceError
 from touchframe.touchlog import TouchLogError
 
 EXIT_USAGE = 2
@@ -50,22 +52,53 @@ def build_parser() -> argparse.ArgumentParser:
     bi.add_argument("--events", type=int, default=1_000_000, help="log length (default 10^6)")
     bi.add_argument("--runs", type=int, default=5, help="runs per measurement (median)")
     bi.add_argument("--json", action="store_true", help="print one JSON object")
+    bd = bsub.add_parser("devices", help="decoded HID reports/s and serial packets/s")
+    bd.add_argument("--reports", type=int, default=200_000, help="reports per measurement")
+    bd.add_argument("--runs", type=int, default=5, help="runs per measurement (median)")
+    bd.add_argument("--json", action="store_true", help="print one JSON object")
+
+    dp = sub.add_parser("devices", help="list digitizers, decode hid-recorder files")
+    dsub = dp.add_subparsers(dest="devices", required=True)
+    dsub.add_parser("list", help="attached HID digitizers (vendor, product, path, usage)")
+    dd = dsub.add_parser("decode", help="print the touch log v1 of a hid-recorder file")
+    dd.add_argument("file", help="hid-recorder recording (R:/N:/I:/E: lines)")
+    dd.add_argument("--surface", default="1920x1080", help="surface size in px, WxH")
+
+    rc = sub.add_parser("record", help="record a device's contacts (touch log v1) or raw reports")
+    rc.add_argument("--device", required=True,
+                    help="hid:VID:PID | hid:PATH | serial:///dev/ttyUSB0?protocol=…&baud=…")
+    out = rc.add_mutually_exclusive_group(required=True)
+    out.add_argument("--out", help="touch log to write (.jsonl, flushed per event)")
+    out.add_argument("--raw", help="hid-recorder file to write (HID devices only)")
+    rc.add_argument("--seconds", type=float, default=None, help="stop after this long")
     return parser
+
+
+# Sub-command -> "module:function" taking the parsed args; imported only when run, so the
+# core never imports a device or renderer module on its own.
+COMMANDS = {
+    ("replay",): "touchframe.replay_cli:run_replay",
+    ("bench", "input"): "touchframe.bench.input:run_bench_input",
+    ("bench", "devices"): "devices.bench:run_bench_devices",
+    ("devices", "list"): "devices.hid.transport:run_list",
+    ("devices", "decode"): "devices.hid.recorder:run_decode",
+    ("record",): "devices.record:run_record",
+}
+
+
+def _command_key(args: argparse.Namespace) -> tuple[str, ...]:
+    sub = getattr(args, args.command, None) if args.command in ("bench", "devices") else None
+    return (args.command, sub) if sub else (args.command,)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    module_name, _, function = COMMANDS[_command_key(args)].partition(":")
     try:
-        if args.command == "replay":
-            from touchframe.replay_cli import run_replay
-
-            return run_replay(args)
-        if args.command == "bench":
-            from touchframe.bench.input import run_bench_input
-
-            return run_bench_input(args)
-    except (TouchLogError, UserError) as exc:
+        handler = getattr(importlib.import_module(module_name), function)
+        return handler(args)
+    except (TouchLogError, UserError, DeviceError) as exc:
         print(f"touchframe: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except BrokenPipeError:
@@ -73,8 +106,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("touchframe: interrupted", file=sys.stderr)
         return 130
-    parser.error(f"unknown command {args.command!r}")
-    return EXIT_USAGE
 
 
 def print_json(obj: object) -> None:
