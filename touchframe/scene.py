@@ -9,7 +9,7 @@ inside the bounds, non-finite amounts are ignored.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 from touchframe import quaternion as qt
 from touchframe.camera import Camera, Projection
@@ -127,64 +127,94 @@ def _clamp_point(bounds: Bounds, p: Vec3) -> Vec3:
 _isfinite = math.isfinite
 
 
-def apply(scene: Scene, command: Command, settings: Settings) -> Scene:
-    """The scene after one command (the input scene is not changed).
-
-    Runs once per command in the hottest loop of a replay, so it builds the new records
-    directly instead of through ``dataclasses.replace`` (3x slower).
-    """
+def _pan(scene: Scene, command: Pan, settings: Settings) -> Scene:
+    dx, dy = command
+    if not (_isfinite(dx) and _isfinite(dy)):
+        return scene
     cam = scene.camera
-    if type(command) is Pan:
-        dx, dy = command
-        if not (_isfinite(dx) and _isfinite(dy)):
-            return scene
-        limit = 1e3 * scene.bounds.radius  # pans further than this show nothing at all
-        px = min(max(cam.pan[0] + dx, -limit), limit)
-        py = min(max(cam.pan[1] + dy, -limit), limit)
-        return _with_camera(scene, Camera(cam.rotation, (px, py), cam.zoom))
-    if type(command) is Zoom:
-        factor = command.factor
-        if not (_isfinite(factor) and factor > 0.0):
-            return scene
-        zoom = min(max(cam.zoom * factor, settings.zoom_min), settings.zoom_max)
-        return _with_camera(scene, Camera(cam.rotation, cam.pan, zoom))
-    if type(command) is Rotate:
-        q = command.q
-        if not all(_isfinite(c) for c in q) or not any(q):
-            return scene  # a zero quaternion is no rotation at all: ignore, do not reset
-        return _with_camera(scene, Camera(qt.compose(q, cam.rotation), cam.pan, cam.zoom))
-    if type(command) is RotateZ:
-        if not _isfinite(command.angle):
-            return scene
-        dq = qt.from_axis_angle((0.0, 0.0, 1.0), command.angle)
-        return _with_camera(scene, Camera(qt.compose(dq, cam.rotation), cam.pan, cam.zoom))
-    if type(command) is MovePlane:
-        i = AXES.index(command.axis)
-        if not _isfinite(command.delta):
-            return scene
-        planes = list(scene.planes)  # type: ignore[arg-type]
-        planes[i] = scene.bounds.clamp(i, planes[i] + command.delta)
-        return replace(scene, planes=tuple(planes))
-    if type(command) is MoveBox:
-        delta = command.delta
-        if not all(_isfinite(c) for c in delta):
-            return scene
-        boxes = list(scene.boxes)  # type: ignore[arg-type]
-        b = boxes[command.index]
-        c = (b.center[0] + delta[0], b.center[1] + delta[1], b.center[2] + delta[2])
-        boxes[command.index] = Box(_clamp_point(scene.bounds, c), b.size)
-        return replace(scene, boxes=tuple(boxes))
-    if type(command) is PlaceBoxes:
-        boxes = list(scene.boxes)  # type: ignore[arg-type]
-        for i, c in enumerate(command.centers):
-            if c is not None and all(_isfinite(v) for v in c):
-                boxes[i] = Box(_clamp_point(scene.bounds, c), boxes[i].size)
-        return replace(scene, boxes=tuple(boxes))
-    if type(command) is ToggleSelection:
-        return replace(scene, selection_mode=not scene.selection_mode)
-    raise TypeError(f"not a scene command: {command!r}")
+    limit = 1e3 * scene.bounds.radius  # pans further than this show nothing at all
+    px = min(max(cam.pan[0] + dx, -limit), limit)
+    py = min(max(cam.pan[1] + dy, -limit), limit)
+    return _with_camera(scene, Camera(cam.rotation, (px, py), cam.zoom))
+
+
+def _zoom(scene: Scene, command: Zoom, settings: Settings) -> Scene:
+    factor = command.factor
+    if not (_isfinite(factor) and factor > 0.0):
+        return scene
+    cam = scene.camera
+    zoom = min(max(cam.zoom * factor, settings.zoom_min), settings.zoom_max)
+    return _with_camera(scene, Camera(cam.rotation, cam.pan, zoom))
+
+
+def _rotate(scene: Scene, command: Rotate, settings: Settings) -> Scene:
+    q = command.q
+    if not all(_isfinite(c) for c in q) or not any(q):
+        return scene  # a zero quaternion is no rotation at all: ignore, do not reset
+    cam = scene.camera
+    return _with_camera(scene, Camera(qt.compose(q, cam.rotation), cam.pan, cam.zoom))
+
+
+def _rotate_z(scene: Scene, command: RotateZ, settings: Settings) -> Scene:
+    if not _isfinite(command.angle):
+        return scene
+    cam = scene.camera
+    dq = qt.from_axis_angle((0.0, 0.0, 1.0), command.angle)
+    return _with_camera(scene, Camera(qt.compose(dq, cam.rotation), cam.pan, cam.zoom))
+
+
+def _move_plane(scene: Scene, command: MovePlane, settings: Settings) -> Scene:
+    i = AXES.index(command.axis)
+    if not _isfinite(command.delta):
+        return scene
+    planes = list(scene.planes)  # type: ignore[arg-type]
+    planes[i] = scene.bounds.clamp(i, planes[i] + command.delta)
+    return Scene(scene.bounds, scene.camera, tuple(planes), scene.boxes,  # type: ignore[arg-type]
+                 scene.selection_mode, scene.aspect)
+
+
+def _move_box(scene: Scene, command: MoveBox, settings: Settings) -> Scene:
+    delta = command.delta
+    if not all(_isfinite(c) for c in delta):
+        return scene
+    boxes = list(scene.boxes)  # type: ignore[arg-type]
+    b = boxes[command.index]
+    c = (b.center[0] + delta[0], b.center[1] + delta[1], b.center[2] + delta[2])
+    boxes[command.index] = Box(_clamp_point(scene.bounds, c), b.size)
+    return Scene(scene.bounds, scene.camera, scene.planes, tuple(boxes), scene.selection_mode,
+                 scene.aspect)
+
+
+def _place_boxes(scene: Scene, command: PlaceBoxes, settings: Settings) -> Scene:
+    boxes = list(scene.boxes)  # type: ignore[arg-type]
+    for i, c in enumerate(command.centers):
+        if c is not None and all(_isfinite(v) for v in c):
+            boxes[i] = Box(_clamp_point(scene.bounds, c), boxes[i].size)
+    return Scene(scene.bounds, scene.camera, scene.planes, tuple(boxes), scene.selection_mode,
+                 scene.aspect)
+
+
+def _toggle_selection(scene: Scene, command: ToggleSelection, settings: Settings) -> Scene:
+    return Scene(scene.bounds, scene.camera, scene.planes, scene.boxes, not scene.selection_mode,
+                 scene.aspect)
 
 
 def _with_camera(scene: Scene, camera: Camera) -> Scene:
     return Scene(scene.bounds, camera, scene.planes, scene.boxes, scene.selection_mode,
                  scene.aspect)
+
+
+_APPLY = {Pan: _pan, Zoom: _zoom, Rotate: _rotate, RotateZ: _rotate_z, MovePlane: _move_plane,
+          MoveBox: _move_box, PlaceBoxes: _place_boxes, ToggleSelection: _toggle_selection}
+
+
+def apply(scene: Scene, command: Command, settings: Settings) -> Scene:
+    """The scene after one command (the input scene is not changed).
+
+    Runs once per command in the hottest loop of a replay, so it dispatches on the type and
+    builds the new records directly instead of through ``dataclasses.replace`` (3x slower).
+    """
+    handler = _APPLY.get(type(command))
+    if handler is None:
+        raise TypeError(f"not a scene command: {command!r}")
+    return handler(scene, command, settings)  # type: ignore[operator]

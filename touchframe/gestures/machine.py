@@ -86,6 +86,7 @@ class GestureMachine:
         self._out: list[Transition | Command] = []
         self._scene: Scene | None = None
         self._proj: Projection | None = None
+        self._handlers = {state: getattr(self, name) for state, name in _HANDLERS.items()}
 
     # ------------------------------------------------------------------ entry point
     def handle(self, e: TouchEvent, scene: Scene) -> list[Transition | Command]:
@@ -125,7 +126,7 @@ class GestureMachine:
                     self.first = self.second = None
                     self._enter(State.Idle, e.id, "released")
                     return out
-        getattr(self, _HANDLERS[self.state])(kind, touch)
+        self._handlers[self.state](kind, touch)
         return out
 
     # ------------------------------------------------------------------ helpers

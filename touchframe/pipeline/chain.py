@@ -42,7 +42,8 @@ class Pipeline:
             self.t = contact.t
         t = self.t
         for stage in self.stages:
-            events = stage.feed(events, t)
+            if events or t >= stage.next_deadline:  # an idle stage with no deadline due
+                events = stage.feed(events, t)
         return events
 
     def tick(self, t: float) -> list[TouchEvent]:

@@ -9,11 +9,15 @@ Consequence: motion is quantized to about ``jitter_mm``, far below what a finger
 
 from __future__ import annotations
 
+import math
+
 from touchframe.events import DOWN, MOVE, UP, TouchEvent
 from touchframe.settings import Thresholds
 
 
 class Dejitter:
+    next_deadline = math.inf  # no holds: this stage only ever answers to incoming events
+
     def __init__(self, th: Thresholds) -> None:
         self.w = th.width_mm
         self.h = th.height_mm
