@@ -1,0 +1,106 @@
+"""``--device`` specs -> transports: one place that knows every kind of device by its scheme.
+
+    hid:VID:PID       hex vendor and product id, e.g. hid:0b8c:0092 (a SMART Board)
+    hid:PATH          a hidapi path, e.g. hid:/dev/hidraw3 (``touchframe devices list`` shows them)
+    serial://…        a serial touch controller, e.g. serial:///dev/ttyUSB0?protocol=…&baud=…
+    replay:LOG.jsonl  a recorded touch log, played back in real time
+
+A scheme is looked up first in the entry point group ``touchframe.devices`` (a plugin
+package can add a scheme, or replace one) and then in ``BUILTIN``; either names a factory
+``factory(spec: str) -> Transport`` that gets the whole spec.  The concrete modules are
+imported only when their scheme is asked for, so opening a log never loads hidapi, and a
+missing optional library is one line (``DeviceError``), not a traceback.
+"""
+
+from __future__ import annotations
+
+import importlib
+import re
+from collections.abc import Callable
+from importlib.metadata import entry_points
+
+from devices.base import DeviceError, Transport
+
+GROUP = "touchframe.devices"
+ACCEPTED = ("hid:VID:PID (hex, e.g. hid:0b8c:0092), hid:PATH, "
+            "serial:///dev/ttyUSB0?protocol=…&baud=…, replay:LOG.jsonl")
+
+BUILTIN: dict[str, str] = {
+    "hid": "devices.open:open_hid",
+    "serial": "devices.open:open_serial",
+    "replay": "devices.open:open_replay",
+}
+"""The built-in schemes; the same lines are registered as entry points in pyproject.toml."""
+
+_SCHEME = re.compile(r"([A-Za-z][A-Za-z0-9+.-]*):")
+_VID_PID = re.compile(r"([0-9A-Fa-f]{1,4}):([0-9A-Fa-f]{1,4})")
+
+
+def _bad(spec: str, why: str = "unknown device") -> DeviceError:
+    return DeviceError(f"{why} {spec!r}; use one of: {ACCEPTED}")
+
+
+def _load(target: str, scheme: str) -> Callable[[str], Transport]:
+    module, _, name = target.partition(":")
+    try:
+        return getattr(importlib.import_module(module), name)
+    except ModuleNotFoundError as exc:
+        raise DeviceError(f"{scheme}: devices need the module {exc.name!r}, which is not installed") \
+            from None
+
+
+def factory_for(scheme: str) -> Callable[[str], Transport] | None:
+    """The factory for ``scheme``: a registered entry point first, then the built-in table."""
+    for ep in entry_points(group=GROUP):
+        if ep.name == scheme:
+            try:
+                return ep.load()
+            except ModuleNotFoundError as exc:
+                raise DeviceError(f"{scheme}: the device plugin {ep.value!r} cannot be loaded "
+                                  f"(missing module {exc.name!r})") from None
+    target = BUILTIN.get(scheme)
+    return _load(target, scheme) if target is not None else None
+
+
+def open_device(spec: str) -> Transport:
+    """A transport for ``spec``, not started yet.  Raises ``DeviceError`` (one line) when the
+    spec is not one of the accepted forms or its device cannot be set up."""
+    match = _SCHEME.match(spec.strip())
+    if match is None:
+        raise _bad(spec)
+    factory = factory_for(match.group(1).lower())
+    if factory is None:
+        raise _bad(spec)
+    return factory(spec.strip())
+
+
+# --------------------------------------------------------------------- built-in factories
+
+
+def open_hid(spec: str) -> Transport:
+    rest = spec.partition(":")[2]
+    if not rest:
+        raise _bad(spec, "a hid device needs VID:PID or a path, not")
+    from devices.hid.transport import HidTransport
+
+    ids = _VID_PID.fullmatch(rest)
+    if ids is not None:
+        return HidTransport(vid=int(ids.group(1), 16), pid=int(ids.group(2), 16))
+    return HidTransport(path=rest)
+
+
+def open_serial(spec: str) -> Transport:
+    if not spec.lower().startswith("serial://"):
+        raise _bad(spec, "a serial device is a URL serial://…, not")
+    from devices.serial import SerialTransport
+
+    return SerialTransport.from_url(spec)
+
+
+def open_replay(spec: str) -> Transport:
+    path = spec.partition(":")[2]
+    if not path:
+        raise _bad(spec, "replay needs a touch log path, not")
+    from devices.logreplay import LogReplay
+
+    return LogReplay.from_path(path)  # a bad log is a TouchLogError: file:line: what
