@@ -405,3 +405,16 @@ def test_make_stream_decodes_to_moving_fingers(name, fingers, per_frame):
 def test_bench_reports_runs():
     rdesc = fixture("smart")
     assert bench_reports(rdesc, make_stream(rdesc, 500, 2)) > 0
+
+
+def test_contact_count_maximum_feature_layout_and_answers():
+    """SMART: '05 0d 75 08 95 01 15 00 25 0a 09 54 81 02 09 55 b1 02' inside report 3's
+    Touch Screen: Contact Max is an 8-bit feature in feature report 3, range 0..10."""
+    d = DigitizerDecoder.from_descriptor(fixture("smart"))
+    report_id, length, field = d.plan.contact_max_feature
+    assert (report_id, length, field.byte_offset, field.bit_size) == (3, 2, 1, 8)
+    assert d.max_contacts == 10
+    assert d.apply_contact_max(b"\x03\x02") == 2 and d.max_contacts == 2
+    for bad in (b"\x03\x00", b"\x03\x0b", b"\x04\x02", b"\x03", b""):
+        assert d.apply_contact_max(bad) is None
+    assert d.max_contacts == 2  # a bad answer changes nothing

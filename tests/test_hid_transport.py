@@ -34,11 +34,16 @@ PLANE_DRAG_T = 1.95  # both fingers down, the second one dragging the x plane
 
 class FakeBoard:
     """The SMART board as hidapi shows it; ``unplug_at`` (a time) makes a read fail there,
-    after which ``replug_after`` open attempts fail before the board is back."""
+    after which ``replug_after`` open attempts fail before the board is back.
+    ``contact_max`` is what it answers to the Contact Count Maximum feature request (None:
+    the request fails).  The real SMART board's answer is not documented anywhere we could
+    find, so the default stand-in fails the request and the descriptor's range (10) stays."""
 
     def __init__(self, unplug_at: float | None = None, replug_after: int = 2,
-                 rdesc: bytes = RECORDING.rdesc) -> None:
+                 rdesc: bytes = RECORDING.rdesc, contact_max: int | None = None) -> None:
         self.rdesc = rdesc
+        self.contact_max = contact_max
+        self.asked: list[tuple[int, int]] = []
         self.script = [(e.t, e.data) for e in RECORDING.events]
         self.pos = 0
         self.now = 0.0
@@ -104,6 +109,12 @@ class FakeDevice:
         self.board.features.append(bytes(data))
         return len(data)
 
+    def get_feature_report(self, report_id: int, size: int) -> list[int]:
+        self.board.asked.append((report_id, size))
+        if self.board.contact_max is None:
+            raise OSError("get_feature_report failed")
+        return [report_id, self.board.contact_max][:size]
+
     def get_manufacturer_string(self) -> str:
         return "SMART Technologies Inc."
 
@@ -164,6 +175,17 @@ def test_plays_the_real_reports_into_the_contacts_devices_decode_gives():
     path, _ = session_path(items, transport.surface)
     assert path == ["Border", "Translate", "Idle", "Border", "PlaneChoose", "PlaneDrag", "Border", "Idle"]
     assert not reader_threads() and set(threading.enumerate()) <= before
+
+
+@pytest.mark.parametrize(("answer", "expected"), [(2, 2), (None, 10), (0, 10), (11, 10)])
+def test_contact_count_maximum_is_asked_of_the_device(answer, expected):
+    """The descriptor only says 0..10; a sensible answer from the device wins (two for a
+    two-camera board, which arms the pipeline's extra-contact ghost rule); a failed request
+    or an answer outside 1..10 keeps the descriptor's maximum."""
+    board = FakeBoard(contact_max=answer)
+    transport, _ = run_board(board)
+    assert board.asked == [(3, 2)]  # feature report 3: id byte + one 8-bit Contact Max
+    assert transport.max_contacts == expected
 
 
 def test_input_mode_is_the_decoders_feature_report_sent_on_every_open():

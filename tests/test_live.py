@@ -3,10 +3,9 @@ lost device cancels the gesture once, with one line, while the loop keeps going.
 
 from __future__ import annotations
 
-import math
-
 import pytest
 from conftest import RECORDINGS
+from fakes import ScriptedTransport
 
 from devices.base import BACK, LOST, DeviceStatus
 from devices.logreplay import LogReplay
@@ -56,7 +55,7 @@ def test_live_replay_of_the_tour_ends_in_the_same_scene_as_replay(idle_tick):
     assert not source._started  # the loop stopped its transport
 
 
-class FlakyDevice:
+class FlakyDevice(ScriptedTransport):
     """Two fingers down and moving, then unplugged mid-gesture (it says so three times),
     then back, then one finger taps; a surface of unknown size."""
 
@@ -73,18 +72,7 @@ class FlakyDevice:
             DeviceStatus(1.00, BACK, "reconnected"),
             Contact(1.10, 1, "down", 0.5, 0.5), Contact(1.50, 1, "up", 0.5, 0.5),
         ]
-        self.started = self.stopped = False
-
-    def start(self) -> None:
-        self.started = True
-
-    def poll(self, until: float = math.inf) -> list[Contact | DeviceStatus]:
-        batch = [item for item in self.script if item.t <= until]
-        self.script = self.script[len(batch):]
-        return batch
-
-    def stop(self) -> None:
-        self.stopped = True
+        super().__init__()
 
 
 def test_a_lost_device_cancels_the_gesture_once_and_the_loop_carries_on():

@@ -8,6 +8,7 @@ import math
 
 import pytest
 from conftest import RECORDINGS, ROOT
+from fakes import ScriptedTransport
 
 from devices.base import LOST, DeviceError, DeviceStatus
 from devices.open import open_device
@@ -92,7 +93,7 @@ def test_unknown_spec_lists_the_accepted_forms():
 # --------------------------------------------------------------- endings, in fake time
 
 
-class Device:
+class Device(ScriptedTransport):
     """Two touches, then either unplugged (``lost``) or still going when interrupted."""
 
     surface = None
@@ -106,18 +107,7 @@ class Device:
         if lose:
             self.script.append(DeviceStatus(0.30, LOST, "unplugged"))
             self.script.append(Contact(0.40, 9, "down", 0.5, 0.5))  # never recorded
-        self.stopped = False
-
-    def start(self) -> None:
-        pass
-
-    def poll(self, until: float = math.inf) -> list[Contact | DeviceStatus]:
-        batch = [item for item in self.script if item.t <= until]
-        self.script = self.script[len(batch):]
-        return batch
-
-    def stop(self) -> None:
-        self.stopped = True
+        super().__init__()
 
 
 class Clock:

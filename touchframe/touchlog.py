@@ -18,6 +18,7 @@ from typing import IO, Any
 
 from touchframe.events import CONTACT_TYPES, Contact
 from touchframe.surface import Surface
+from touchframe.textlines import utf8_lines
 
 FORMAT = "touchframe-touchlog"
 VERSION = 1
@@ -136,18 +137,7 @@ def parse_touchlog(stream: IO[str], source: str = "<stream>") -> TouchLog:
 
 def parse_touchlog_bytes(data: bytes, source: str = "<bytes>") -> TouchLog:
     """Decode line by line, so invalid UTF-8 is reported on the line where it is."""
-    raw = data.split(b"\n")
-    lines: list[str] = []
-    for index, chunk in enumerate(raw):
-        try:
-            lines.append(chunk.decode("utf-8"))
-        except UnicodeDecodeError as exc:
-            if index == len(raw) - 1 and index > 0:  # a last line cut inside a character
-                lines.append("\x00")  # undecodable and unterminated: handled as truncated
-                break
-            raise TouchLogError(source, index + 1,
-                                f"not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    return _parse_lines(lines, source)
+    return _parse_lines(utf8_lines(data, lambda line, msg: TouchLogError(source, line, msg)), source)
 
 
 def _parse_lines(lines: list[str], source: str) -> TouchLog:

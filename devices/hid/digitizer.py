@@ -74,6 +74,22 @@ class DigitizerDecoder:
         slots = max(len(r.slots) for r in plan.reports.values())
         self._cap = max(slots, min(plan.max_contacts or slots, MAX_CONTACTS))
 
+    def apply_contact_max(self, feature: bytes) -> int | None:
+        """Read the device's Contact Count Maximum from its feature report (as the transport
+        got it with get_feature_report) and use it when it is sensible; returns it or None."""
+        spec = self.plan.contact_max_feature
+        if spec is None:
+            return None
+        report_id, _, field = spec
+        data = bytes(feature)
+        if len(data) < field.byte_offset + field.byte_len or (self._numbered and data[0] != report_id):
+            return None
+        value = field.read(data)
+        if not 0 < value <= max(field.logical_max, 1) or value > MAX_CONTACTS:
+            return None
+        self.max_contacts = value
+        return value
+
     @classmethod
     def from_descriptor(cls, rdesc: bytes) -> DigitizerDecoder:
         """Raises DescriptorError for a bad descriptor or one without an X/Y finger."""

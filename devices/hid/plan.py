@@ -179,6 +179,9 @@ class DigitizerPlan:
     max_contacts: int | None
     input_mode: tuple[int, bytes] | None
     warnings: tuple[str, ...]
+    contact_max_feature: tuple[int, int, FieldPlan] | None = None
+    """(report id, feature report length incl. id, field) of Contact Count Maximum: the
+    descriptor only bounds it (SMART: 0..10), the device says the real value (SMART: 2)."""
 
 
 # ------------------------------------------------------------------------- finding the fingers
@@ -410,8 +413,9 @@ def _input_mode(desc: ReportDescriptor, touch_app: int) -> tuple[int, bytes] | N
     return f.report_id, bits.to_bytes(len(data), "little")
 
 
-def _max_contacts(desc: ReportDescriptor, touch_app_collections: set[int], slots: int) -> int | None:
-    best: int | None = None
+def _contact_max_field(desc: ReportDescriptor, touch_app_collections: set[int]) -> Field | None:
+    """The Contact Count Maximum feature field, preferring the fingers' own application."""
+    best: Field | None = None
     for f in desc.fields:
         if f.kind != "feature" or not f.is_variable:
             continue
@@ -419,10 +423,27 @@ def _max_contacts(desc: ReportDescriptor, touch_app_collections: set[int], slots
             app = f.application
             mine = app is not None and app.offset in touch_app_collections
             if mine or best is None:
-                best = f.logical_max
+                best = f
                 if mine:
                     break
+    return best
+
+
+def _max_contacts(field: Field | None, slots: int) -> int | None:
+    best = field.logical_max if field is not None else None
     return best if best is not None and best > 0 else (slots or None)
+
+
+def _contact_max_feature(desc: ReportDescriptor, field: Field | None) -> tuple[int, int, FieldPlan] | None:
+    if field is None:
+        return None
+    report = desc.report("feature", field.report_id)
+    if report is None:
+        return None
+    index = field.index_of(DG_CONTACT_MAX)
+    assert index is not None
+    length = report.length if desc.numbered else report.length + 1
+    return field.report_id, length, FieldPlan.of(field, index, desc.numbered)
 
 
 @functools.lru_cache(maxsize=32)
@@ -455,14 +476,15 @@ def compile_plan(rdesc: bytes) -> DigitizerPlan:
     assert x is not None and y is not None
     wx, hy = x.extent_mm, y.extent_mm
     declared = {rid: r.length for rid, r in desc.reports_of("input").items()}
+    contact_max = _contact_max_field(desc, {apps[r] for r in reports})
     return DigitizerPlan(
         reports=reports,
         declared=declared,
         numbered=desc.numbered,
         max_length=max(declared.values()),
         surface_mm=(wx, hy) if wx and hy else None,
-        max_contacts=_max_contacts(desc, {apps[r] for r in reports},
-                                   max(len(r.slots) for r in reports.values())),
+        max_contacts=_max_contacts(contact_max, max(len(r.slots) for r in reports.values())),
         input_mode=_input_mode(desc, first.application),
         warnings=tuple(warnings),
+        contact_max_feature=_contact_max_feature(desc, contact_max),
     )

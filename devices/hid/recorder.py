@@ -38,6 +38,7 @@ from typing import IO, Any, NamedTuple
 
 from touchframe.events import Contact
 from touchframe.surface import Surface
+from touchframe.textlines import utf8_lines
 from touchframe.touchlog import format_contact, make_header
 
 DEFAULT_SURFACE_PX = (1920, 1080)
@@ -246,17 +247,7 @@ def read_recordings(stream: IO[str], source: str = "<stream>") -> list[HidRecord
 
 def read_recordings_bytes(data: bytes, source: str = "<bytes>") -> list[HidRecording]:
     """Decode line by line, so invalid UTF-8 is reported on the line where it is."""
-    chunks = data.split(b"\n")
-    lines: list[str] = []
-    for index, chunk in enumerate(chunks):
-        try:
-            lines.append(chunk.decode("utf-8"))
-        except UnicodeDecodeError as exc:
-            if index == len(chunks) - 1 and index > 0:  # a last line cut inside a character
-                lines.append("\x00")  # unparsable and unterminated: dropped as truncated
-                break
-            raise HidRecordingError(index + 1, f"not UTF-8 text ({exc.reason} at byte {exc.start})",
-                                    source) from None
+    lines = utf8_lines(data, lambda line, msg: HidRecordingError(line, msg, source))
     return _parse_lines(lines, source)
 
 

@@ -273,6 +273,7 @@ class HidTransport:
             except DescriptorError as exc:
                 raise DeviceError(f"HID device {self.label}: its report descriptor: {exc}") from None
             self._send_input_mode(device, decoder)
+            self._read_contact_max(device, decoder)
             self.info = self._identify(device, rdesc)
         except BaseException:
             _close(device)
@@ -292,6 +293,24 @@ class HidTransport:
             raise DeviceError(f"HID device {self.label}: this hidapi cannot read report descriptors "
                               "(needs hidapi >= 0.14, or open a /dev/hidrawN path)")
         return rdesc
+
+    def _read_contact_max(self, device: Any, decoder: Any) -> None:
+        """Ask the device how many contacts it really tracks (the descriptor only gives the
+        field's range): the pipeline's ghost rule needs the real number, e.g. 2 on a SMART
+        Board whose descriptor allows 10.  Not fatal: the range's maximum stays."""
+        spec = decoder.plan.contact_max_feature
+        getter = getattr(device, "get_feature_report", None)
+        if spec is None or getter is None:
+            return
+        report_id, length, _ = spec
+        try:
+            feature = getter(report_id, length)
+        except (OSError, ValueError) as exc:
+            log.warning("HID device %s: cannot read Contact Count Maximum (%s)", self.label, exc)
+            return
+        if decoder.apply_contact_max(bytes(feature)) is None:
+            log.warning("HID device %s: ignored a Contact Count Maximum feature report %s",
+                        self.label, bytes(feature).hex(" "))
 
     def _send_input_mode(self, device: Any, decoder: Any) -> None:
         if decoder.input_mode is None:
