@@ -13,6 +13,7 @@ import sys
 from collections.abc import Sequence
 
 from devices.base import DeviceError
+from touchframe.data.errors import DataError
 from touchframe.touchlog import TouchLogError
 
 EXIT_USAGE = 2
@@ -57,6 +58,16 @@ def build_parser() -> argparse.ArgumentParser:
     bd.add_argument("--runs", type=int, default=5, help="runs per measurement (median)")
     bd.add_argument("--json", action="store_true", help="print one JSON object")
 
+    bs = bsub.add_parser("select", help="two-box fiber selection: index build, query vs brute force")
+    bs.add_argument("--streamlines", type=int, default=1_000_000, help="tractogram size")
+    bs.add_argument("--runs", type=int, default=5, help="runs per measurement (median)")
+    bs.add_argument("--json", action="store_true", help="print one JSON object")
+
+    sp = sub.add_parser("scene", help="scene files")
+    ssub = sp.add_subparsers(dest="scene", required=True)
+    sc = ssub.add_parser("check", help="validate a scene and print what would be loaded")
+    sc.add_argument("scene_file", help="scene (.toml), or 'sample' for the embedded sample")
+
     dp = sub.add_parser("devices", help="list digitizers, decode hid-recorder files")
     dsub = dp.add_subparsers(dest="devices", required=True)
     dsub.add_parser("list", help="attached HID digitizers (vendor, product, path, usage)")
@@ -80,6 +91,8 @@ COMMANDS = {
     ("replay",): "touchframe.replay_cli:run_replay",
     ("bench", "input"): "touchframe.bench.input:run_bench_input",
     ("bench", "devices"): "devices.bench:run_bench_devices",
+    ("bench", "select"): "touchframe.fibers.bench:run_bench_select",
+    ("scene", "check"): "touchframe.data.scene_cli:run_check",
     ("devices", "list"): "devices.hid.transport:run_list",
     ("devices", "decode"): "devices.hid.recorder:run_decode",
     ("record",): "devices.record:run_record",
@@ -87,7 +100,7 @@ COMMANDS = {
 
 
 def _command_key(args: argparse.Namespace) -> tuple[str, ...]:
-    sub = getattr(args, args.command, None) if args.command in ("bench", "devices") else None
+    sub = getattr(args, args.command, None) if args.command in ("bench", "devices", "scene") else None
     return (args.command, sub) if sub else (args.command,)
 
 
@@ -98,7 +111,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         handler = getattr(importlib.import_module(module_name), function)
         return handler(args)
-    except (TouchLogError, UserError, DeviceError) as exc:
+    except (TouchLogError, UserError, DeviceError, DataError) as exc:
         print(f"touchframe: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except BrokenPipeError:

@@ -1,0 +1,111 @@
+"""The index agrees exactly with brute force: random tractograms, random boxes, drags."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from touchframe.fibers.grid import SegmentGrid
+from touchframe.fibers.index import FiberIndex
+from touchframe.fibers.select import select_bruteforce
+from touchframe.fibers.synth import synthetic_tractogram
+from touchframe.fibers.tractogram import Tractogram
+from touchframe.scene import Box
+
+# coordinates on a coarse lattice make exact touches (vertex on a face, segment in a face
+# plane, through an edge or a corner) common; the floats in between cover the rest
+lattice = st.sampled_from([-4.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0])
+coord = st.one_of(lattice, st.floats(-5.0, 5.0, allow_nan=False, width=32))
+point = st.tuples(coord, coord, coord)
+streamline = st.lists(point, min_size=1, max_size=8)
+tractograms = st.lists(streamline, min_size=0, max_size=12).map(
+    lambda ss: Tractogram.from_arrays([np.array(s, dtype=np.float32) for s in ss]))
+size = st.one_of(st.just(0.0), st.sampled_from([0.5, 1.0, 2.0, 3.0]), st.floats(0.0, 12.0),
+                 st.just(1000.0))
+centre = st.one_of(st.tuples(lattice, lattice, lattice), point,
+                   st.just((50.0, 0.0, 0.0)))  # outside the data
+boxes = st.builds(lambda c, s: Box(c, s), centre, st.tuples(size, size, size))
+cells = st.sampled_from([None, 0.25, 0.7, 1.0, 3.0, 20.0])
+
+
+def reference(tr, include, exclude=(), vertex_only=False):
+    return np.flatnonzero(select_bruteforce(tr, include, exclude, vertex_only))
+
+
+@settings(max_examples=150, deadline=None)
+@given(tractograms, st.lists(boxes, min_size=0, max_size=3), st.lists(boxes, max_size=2), cells)
+def test_query_equals_bruteforce(tr, include, exclude, cell_mm):
+    index = FiberIndex(tr, cell_mm)
+    expected = reference(tr, include, exclude)
+    assert index.query(include, exclude).tolist() == expected.tolist()
+    # asking again (answers now cached) gives the same
+    assert index.query(include, exclude).tolist() == expected.tolist()
+    vertex = index.query(include, exclude, vertex_only=True)
+    assert vertex.tolist() == reference(tr, include, exclude, vertex_only=True).tolist()
+    if not exclude:  # a vertex inside is a segment inside: vertex-only can only miss
+        assert set(vertex.tolist()) <= set(expected.tolist())
+
+
+@settings(max_examples=60, deadline=None)
+@given(tractograms, boxes, boxes, st.lists(st.tuples(st.integers(0, 2), st.sampled_from(
+    [-1.0, -0.5, 0.5, 1.0, 0.25])), min_size=1, max_size=8), st.booleans(), cells)
+def test_dragging_a_box_stays_exact(tr, a, b, moves, with_exclude, cell_mm):
+    """Cached answers for the static box, restricted answers for the moving one."""
+    index = FiberIndex(tr, cell_mm)
+    ex = [Box((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))] if with_exclude else []
+    for step, (axis, delta) in enumerate(moves):
+        moving = a if step % 4 < 2 else b  # drag b, then a, then b again ...
+        c = list(moving.center)
+        c[axis] += delta
+        moved = Box(tuple(c), moving.size)
+        if moving is a:
+            a = moved
+        else:
+            b = moved
+        assert index.query([a, b], ex).tolist() == reference(tr, [a, b], ex).tolist()
+
+
+def test_synthetic_drag_matches_bruteforce():
+    tr = synthetic_tractogram(3000, seed=1)
+    index = FiberIndex(tr)
+    assert not index.built
+    a = Box((-20.0, -18.0, 18.0), (30.0, 30.0, 30.0))
+    for dy in range(-6, 7, 3):
+        b = Box((20.0, -18.0 + dy, 18.0), (30.0, 30.0, 30.0))
+        got = index.query([a, b])
+        assert got.tolist() == reference(tr, [a, b]).tolist()
+    assert index.built and len(got) > 0
+
+
+def test_grid_memory_and_lazy_build():
+    tr = synthetic_tractogram(2000, seed=2)
+    index = FiberIndex(tr)
+    assert index.nbytes == 0  # nothing until the first query
+    index.build()
+    grid = index.grid
+    # points + 8 bytes per entry, entries ~ 1.4 per segment: under the streamlines' own size
+    # once the fixed cell table is amortized (here it is not: 2000 streamlines)
+    assert grid.n_entries < 1.6 * tr.n_points
+    assert grid.point.nbytes + grid.streamline.nbytes < tr.points.nbytes
+    assert grid.cell_start[-1] == grid.n_entries
+
+
+def test_huge_box_is_processed_in_batches(monkeypatch):
+    import touchframe.fibers.grid as grid_module
+
+    monkeypatch.setattr(grid_module, "BATCH_ENTRIES", 500)
+    tr = synthetic_tractogram(200, seed=4)
+    huge = Box((0.0, 0.0, 0.0), (1e4, 1e4, 1e4))
+    index = FiberIndex(tr)
+    batches = list(index.grid.candidate_batches((-5e3, -5e3, -5e3), (5e3, 5e3, 5e3)))
+    assert len(batches) > 10
+    assert index.query([huge]).tolist() == list(range(200))
+
+
+def test_empty_and_bad_cell_size():
+    empty = Tractogram.from_arrays([])
+    assert FiberIndex(empty).query([Box((0, 0, 0), (1, 1, 1))]).tolist() == []
+    with pytest.raises(ValueError, match="cell size"):
+        SegmentGrid.build(synthetic_tractogram(5), cell_mm=0.0)

@@ -1,0 +1,79 @@
+"""``touchframe scene check SCENE.toml|sample``: validate a scene, print what would be loaded.
+
+Why it reads the data and not only the headers: the check exists to catch, before a session
+on the wall, what would go wrong during it: truncated voxels, NaN maps, fibers in voxel
+coordinates. So it reads every volume (value range, NaN count) and every tractogram (counts,
+bounds, the inside-the-volumes check). Output is plain text, one fact per line; any problem
+that stops the scene is one line on stderr and exit code 2 (``UserError``).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from touchframe.data.errors import DataError
+from touchframe.data.scene_file import SceneSpec, load_scene
+
+
+def _num(value: float) -> str:
+    """Compact numbers: 1 not 1.0, -98 not -98.000, 0.333 for a third."""
+    text = f"{value:.3f}".rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
+
+
+def _range(bounds) -> str:
+    """World bounds to 0.1 mm: finer than that is noise next to 1 mm voxels."""
+    return "  ".join(f"{axis} {_num(round(lo, 1))}..{_num(round(hi, 1))}"
+                     for axis, (lo, hi) in zip("xyz", bounds, strict=True))
+
+
+def _affine(affine: np.ndarray) -> str:
+    return "[" + ", ".join("[" + ", ".join(_num(round(float(v), 3)) for v in row) + "]"
+                           for row in affine[:3]) + "]"
+
+
+def report(scene: SceneSpec) -> tuple[list[str], list[str]]:
+    """(lines to print, warnings) for a scene; raises ``DataError`` on the first bad file."""
+    lines = [f"scene {scene.name}: {scene.source}"]
+    warnings: list[str] = []
+    for role, name, path in scene.volume_entries():
+        volume = scene.volume(path)
+        lo, hi = volume.value_range()
+        oblique = f"oblique {volume.obliquity_deg:.2f} deg" if volume.is_oblique else "not oblique"
+        sizes = "x".join(_num(s) for s in volume.voxel_sizes)
+        lines.append(f"{role} {name}: {path.name}  {volume.format}  dims "
+                     f"{'x'.join(map(str, volume.shape))}  voxels {sizes} mm  {volume.dtype}  "
+                     f"{volume.axcodes}  {oblique}  values {_num(lo)}..{_num(hi)}")
+        lines.append(f"  affine {_affine(volume.affine)}")
+        lines.append(f"  bounds {_range(volume.world_bounds())} mm")
+    tractogram_warnings = scene.tractogram_warnings()
+    for spec in scene.tractograms:
+        opened = scene.tractogram_file(spec.path)
+        tractogram = opened.tractogram
+        box = tractogram.bounds
+        where = f"bounds {_range(box)} mm" if box is not None else "no points"
+        lines.append(f"tractogram {spec.name}: {spec.path.name}  {opened.format}  "
+                     f"{tractogram.n_streamlines} streamlines  {tractogram.n_points} points  {where}")
+    for volume in scene.volumes():
+        warnings.extend(volume.warnings)
+    warnings.extend(tractogram_warnings)
+    total = sum(scene.tractogram_file(s.path).tractogram.n_streamlines for s in scene.tractograms)
+    lines.append(f"total: {len(scene.volume_entries())} volumes, {len(scene.tractograms)} tractograms, "
+                 f"{total} streamlines")
+    lines.append(f"scene bounds {_range(scene.bounds().ranges)} mm")
+    lines.append(f"warnings: {len(warnings)}")
+    return lines, warnings
+
+
+def run_check(args: argparse.Namespace) -> int:
+    from touchframe.cli import UserError
+
+    try:
+        lines, warnings = report(load_scene(args.scene_file))
+    except DataError as exc:
+        raise UserError(str(exc)) from None
+    for line in lines + warnings:
+        print(line)
+    return 0

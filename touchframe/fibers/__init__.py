@@ -1,0 +1,18 @@
+"""Fiber tractograms and their selection by boxes.
+
+    tractogram.py  Tractogram: packed float32 points + int64 offsets (nibabel ArraySequence style)
+    boxes.py       box corners and the one segment/box predicate (float64, exact, staged)
+    select.py      select_bruteforce: every segment in numpy, the reference and the baseline
+    grid.py        SegmentGrid: uniform grid of segment bounding boxes, CSR cell lists
+    index.py       FiberIndex: lazy grid + cached per-box answers, query() == brute force
+    clip.py        clip: the parts of selected streamlines inside or between the boxes
+    synth.py       synthetic whole-brain-like tractograms for benchmarks and tests
+    bench.py       ``touchframe bench select``
+"""
+
+from touchframe.fibers.clip import clip
+from touchframe.fibers.index import FiberIndex
+from touchframe.fibers.select import select_bruteforce
+from touchframe.fibers.tractogram import Tractogram
+
+__all__ = ["FiberIndex", "Tractogram", "clip", "select_bruteforce"]

@@ -1,0 +1,155 @@
+"""Box queries on a tractogram at interactive rates: ``FiberIndex(tractogram).query(boxes)``.
+
+Built once per tractogram, lazily on the first query (a scene that never selects never pays
+for it). A query gathers the candidate segments of each box from the grid
+(``touchframe.fibers.grid``), converts only those to float64 and runs the same
+``segments_hit`` as the brute-force reference, so the answer is exactly the reference's.
+
+Why it stays interactive while one box is dragged:
+  * the full answer of each box (which streamlines pass through it) is cached, keyed by the
+    box's exact corners; the box that is not moving costs nothing;
+  * the moving box is tested only on the candidates whose streamline already passes the
+    other boxes (one lookup in a boolean mask per candidate), so its float64 work is on a
+    few thousand segments rather than a few hundred thousand.
+A box that appeared unchanged in the previous query is the one computed in full (and
+cached) first, so starting to drag the other box pays the full cost once, not per step.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Iterable
+
+import numpy as np
+
+from touchframe.fibers.boxes import BoxBounds, all_bounds, points_in, segments_hit
+from touchframe.fibers.grid import SegmentGrid
+from touchframe.fibers.tractogram import Tractogram
+from touchframe.scene import Box
+
+CACHE_BOXES = 8
+"""Full per-box answers kept (one bool per streamline each: 1 MB at 10^6 streamlines)."""
+
+
+class FiberIndex:
+    """Streamline selection by include/exclude boxes, exact, with a lazily built grid."""
+
+    def __init__(self, tractogram: Tractogram, cell_mm: float | None = None) -> None:
+        self.tractogram = tractogram
+        self.cell_mm = cell_mm
+        self._grid: SegmentGrid | None = None
+        self._cache: OrderedDict[tuple[BoxBounds, bool], np.ndarray] = OrderedDict()
+        self._previous: set[tuple[BoxBounds, bool]] = set()
+
+    # building ------------------------------------------------------------------------------
+
+    @property
+    def built(self) -> bool:
+        return self._grid is not None
+
+    @property
+    def grid(self) -> SegmentGrid:
+        if self._grid is None:
+            self._grid = SegmentGrid.build(self.tractogram, self.cell_mm)
+        return self._grid
+
+    def build(self) -> FiberIndex:
+        """Build now (the benchmark times this; the app lets the first query do it)."""
+        _ = self.grid
+        return self
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the grid and the answer cache (0 before the first query)."""
+        cache = sum(m.nbytes for m in self._cache.values())
+        return (self._grid.nbytes if self._grid is not None else 0) + cache
+
+    def clear_cache(self) -> None:
+        self._cache.clear()
+        self._previous = set()
+
+    # one box -------------------------------------------------------------------------------
+
+    def box_mask(self, box: Box | BoxBounds, restrict: np.ndarray | None = None,
+                 vertex_only: bool = False) -> np.ndarray:
+        """(S,) bool: streamlines through ``box``; with ``restrict``, only among those True there."""
+        bounds = all_bounds([box])[0]
+        return self._box_mask(bounds, restrict, vertex_only)
+
+    def _box_mask(self, bounds: BoxBounds, restrict: np.ndarray | None, vertex_only: bool) -> np.ndarray:
+        grid = self.grid
+        tr = self.tractogram
+        lo, hi = np.array(bounds[0]), np.array(bounds[1])
+        out = np.zeros(tr.n_streamlines, dtype=bool)
+        for p, sid in grid.candidate_batches(bounds[0], bounds[1]):
+            if restrict is not None:
+                keep = np.flatnonzero(restrict[sid])
+                p, sid = p[keep], sid[keep]
+            else:  # skip candidates of streamlines already found in an earlier batch
+                keep = np.flatnonzero(~out[sid])
+                p, sid = p[keep], sid[keep]
+            if not len(p):
+                continue
+            # the segment's end: the next point, or the point itself for a single-point streamline
+            q = np.minimum(p.astype(np.int64) + 1, tr.offsets[sid.astype(np.int64) + 1] - 1)
+            a = tr.points[p].astype(np.float64)
+            b = tr.points[q].astype(np.float64)
+            hit = (points_in(a, lo, hi) | points_in(b, lo, hi)) if vertex_only else segments_hit(a, b, lo, hi)
+            out[sid[hit]] = True
+        return out
+
+    # queries -------------------------------------------------------------------------------
+
+    def select(self, include: Iterable[Box | BoxBounds], exclude: Iterable[Box | BoxBounds] = (),
+               vertex_only: bool = False) -> np.ndarray:
+        """(S,) bool mask: through every include box (none given: all) and through no exclude box."""
+        inc = [(b, vertex_only) for b in all_bounds(include)]
+        exc = [(b, vertex_only) for b in all_bounds(exclude)]
+        n = self.tractogram.n_streamlines
+        mask: np.ndarray | None = None
+        pending = []
+        for key in inc:
+            full = self._cached(key)
+            if full is None:
+                pending.append(key)
+            else:
+                mask = full.copy() if mask is None else mask & full
+        # the box that did not move since the last query is computed in full and cached;
+        # the moving one only among the survivors
+        pending.sort(key=lambda k: k not in self._previous)
+        for key in pending:
+            if mask is None:
+                mask = self._box_mask(key[0], None, vertex_only)
+                self._remember(key, mask)
+                mask = mask.copy()
+            elif mask.any():
+                mask = self._box_mask(key[0], mask, vertex_only)
+        if mask is None:
+            mask = np.ones(n, dtype=bool)
+        for key in exc:
+            if not mask.any():
+                break
+            full = self._cached(key)
+            if full is None and key in self._previous:
+                full = self._box_mask(key[0], None, vertex_only)
+                self._remember(key, full)
+            mask &= ~(full if full is not None else self._box_mask(key[0], mask, vertex_only))
+        self._previous = set(inc) | set(exc)
+        return mask
+
+    def query(self, include: Iterable[Box | BoxBounds], exclude: Iterable[Box | BoxBounds] = (),
+              vertex_only: bool = False) -> np.ndarray:
+        """Sorted int64 indices of the selected streamlines (exactly ``select_bruteforce``'s)."""
+        return np.flatnonzero(self.select(include, exclude, vertex_only))
+
+    def _cached(self, key: tuple[BoxBounds, bool]) -> np.ndarray | None:
+        mask = self._cache.get(key)
+        if mask is not None:
+            self._cache.move_to_end(key)
+        return mask
+
+    def _remember(self, key: tuple[BoxBounds, bool], mask: np.ndarray) -> None:
+        self._cache[key] = mask
+        self._cache.move_to_end(key)
+        while len(self._cache) > CACHE_BOXES:
+            self._cache.popitem(last=False)

@@ -1,0 +1,164 @@
+"""A tractogram as two flat arrays: every point, and where each streamline starts.
+
+Why packed arrays rather than a list of (n, 3) arrays: 10^6 streamlines as Python objects
+cost ~100 bytes of overhead each and defeat vectorized numpy; the packed form is what
+nibabel's ``ArraySequence`` (``_data``, ``_offsets``, ``_lengths``) already holds, so a
+loaded .trk/.tck becomes a ``Tractogram`` without copying the points.
+
+Why float32 points: the .trk/.tck files store float32, and 10^8 points in float64 would be
+2.4 GB. Every geometric test (``touchframe.fibers.select``) converts only the candidate
+segments it looks at to float64 and decides there, so precision is not lost where it
+matters and memory is not doubled where it does not.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class Tractogram:
+    """Streamlines in RAS+ millimetres.
+
+    ``points`` (P, 3) float32; ``offsets`` (S + 1,) int64 with ``offsets[0] == 0`` and
+    ``offsets[-1] == P``: streamline ``i`` is ``points[offsets[i]:offsets[i + 1]]``.
+    An empty tractogram (S = 0) is allowed, so is a single-point streamline (a point inside a
+    box counts as passing through it); an empty streamline is not (it cannot pass anywhere,
+    and it is always a loading bug).
+    """
+
+    points: np.ndarray
+    offsets: np.ndarray
+
+    def __post_init__(self) -> None:
+        points = np.asarray(self.points)
+        offsets = np.asarray(self.offsets)
+        if points.ndim != 2 or points.shape[1] != 3:
+            raise ValueError(f"tractogram points must have shape (P, 3), got {points.shape}")
+        if not np.issubdtype(points.dtype, np.floating) and not np.issubdtype(points.dtype, np.integer):
+            raise ValueError(f"tractogram points must be numbers, got dtype {points.dtype}")
+        if offsets.ndim != 1 or offsets.size < 1:
+            raise ValueError(f"tractogram offsets must have shape (S + 1,), got {offsets.shape}")
+        if not np.issubdtype(offsets.dtype, np.integer):
+            raise ValueError(f"tractogram offsets must be integers, got dtype {offsets.dtype}")
+        points = np.ascontiguousarray(points, dtype=np.float32)
+        offsets = np.ascontiguousarray(offsets, dtype=np.int64)
+        if offsets[0] != 0:
+            raise ValueError(f"tractogram offsets must start at 0, got {offsets[0]}")
+        if offsets[-1] != len(points):
+            raise ValueError(f"tractogram offsets must end at the number of points ({len(points)}), "
+                             f"got {offsets[-1]}")
+        lengths = np.diff(offsets)
+        if lengths.size and lengths.min() < 1:
+            bad = int(np.flatnonzero(lengths < 1)[0])
+            raise ValueError(f"streamline {bad} has {lengths[bad]} points (offsets must increase; "
+                             f"a streamline needs at least one point)")
+        if points.size and not np.isfinite(points).all():
+            row = int(np.flatnonzero(~np.isfinite(points).all(axis=1))[0])
+            raise ValueError(f"tractogram point {row} is not finite: {points[row].tolist()}")
+        object.__setattr__(self, "points", points)
+        object.__setattr__(self, "offsets", offsets)
+
+    # construction -------------------------------------------------------------------------
+
+    @classmethod
+    def from_arrays(cls, streamlines: Sequence[np.ndarray]) -> Tractogram:
+        """From a list of (n_i, 3) arrays (what tests and small scripts have)."""
+        arrays = []
+        for i, s in enumerate(streamlines):
+            a = np.asarray(s, dtype=np.float32)
+            if a.ndim != 2 or a.shape[1] != 3:
+                raise ValueError(f"streamline {i} must have shape (n, 3), got {a.shape}")
+            arrays.append(a)
+        lengths = np.fromiter((len(a) for a in arrays), dtype=np.int64, count=len(arrays))
+        points = np.concatenate(arrays) if arrays else np.zeros((0, 3), np.float32)
+        return cls(points, np.concatenate(([0], np.cumsum(lengths))))
+
+    @classmethod
+    def from_packed(cls, data: np.ndarray, offsets_or_lengths: np.ndarray | None = None,
+                    lengths: np.ndarray | None = None) -> Tractogram:
+        """From nibabel's packed form without copying float32 points.
+
+        ``from_packed(seq._data, seq._offsets, seq._lengths)`` (an ``ArraySequence``: its
+        offsets are the S starts, which need not be contiguous after slicing, so the lengths
+        decide), ``from_packed(data, offsets)`` with S + 1 offsets (our own form), or
+        ``from_packed(data, lengths=lengths)``. When starts and lengths are given and the
+        streamlines are not stored back to back, the points are gathered into a new array.
+        """
+        data = np.asarray(data)
+        if data.ndim != 2 or data.shape[1:] != (3,):
+            raise ValueError(f"tractogram points must have shape (P, 3), got {data.shape}")
+        if lengths is None:
+            if offsets_or_lengths is None:
+                raise ValueError("from_packed needs offsets (S + 1) or lengths (S)")
+            return cls(data, np.asarray(offsets_or_lengths, dtype=np.int64))
+        lengths = np.asarray(lengths, dtype=np.int64).reshape(-1)
+        if offsets_or_lengths is None:
+            starts = np.concatenate(([0], np.cumsum(lengths)[:-1])) if lengths.size else lengths
+        else:
+            starts = np.asarray(offsets_or_lengths, dtype=np.int64).reshape(-1)
+        if starts.shape != lengths.shape:
+            raise ValueError(f"{starts.size} streamline starts but {lengths.size} lengths")
+        if lengths.size and (lengths.min() < 1 or starts.min() < 0
+                             or (starts + lengths).max() > len(data)):
+            raise ValueError("streamline starts/lengths point outside the data "
+                             f"({len(data)} points) or a streamline is empty")
+        ends = np.concatenate(([0], np.cumsum(lengths)))
+        if np.array_equal(starts, ends[:-1]):
+            return cls(data[: ends[-1]], ends)
+        index = np.repeat(starts - ends[:-1], lengths) + np.arange(ends[-1])
+        return cls(data[index], ends)
+
+    # queries ------------------------------------------------------------------------------
+
+    @property
+    def n_streamlines(self) -> int:
+        return len(self.offsets) - 1
+
+    @property
+    def n_points(self) -> int:
+        return len(self.points)
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """Points per streamline (S,) int64."""
+        return np.diff(self.offsets)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the points and offsets: the budget the index must stay under."""
+        return int(self.points.nbytes + self.offsets.nbytes)
+
+    @property
+    def bounds(self) -> tuple[tuple[float, float], ...] | None:
+        """((xmin, xmax), (ymin, ymax), (zmin, zmax)) in mm; None for an empty tractogram."""
+        if not len(self.points):
+            return None
+        lo, hi = self.points.min(axis=0), self.points.max(axis=0)
+        return tuple((float(a), float(b)) for a, b in zip(lo, hi, strict=True))
+
+    def streamline(self, i: int) -> np.ndarray:
+        """The (n, 3) float32 points of streamline ``i`` (a view, not a copy)."""
+        n = self.n_streamlines
+        if not -n <= i < n:
+            raise IndexError(f"streamline {i} out of range (tractogram has {n})")
+        i %= n
+        return self.points[self.offsets[i]: self.offsets[i + 1]]
+
+    def subset(self, indices: np.ndarray) -> Tractogram:
+        """The streamlines ``indices`` (in that order), as a new tractogram."""
+        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
+        lengths = self.lengths[indices]
+        ends = np.concatenate(([0], np.cumsum(lengths)))
+        index = np.repeat(self.offsets[indices] - ends[:-1], lengths) + np.arange(ends[-1])
+        return Tractogram(self.points[index], ends)
+
+    def __len__(self) -> int:
+        return self.n_streamlines
+
+    def __repr__(self) -> str:
+        return (f"Tractogram({self.n_streamlines} streamlines, {self.n_points} points, "
+                f"{self.nbytes / 1e6:.1f} MB)")
