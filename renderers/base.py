@@ -1,0 +1,196 @@
+"""The renderer contract: what every renderer does, and the inputs it gets.
+
+A renderer's life, driven by ``renderers.frame.render_image`` (offscreen) or by the app:
+
+    renderer = registry.create("shaded")
+    renderer.prepare(gl, render_scene)      # upload only what the scene needs
+    renderer.resize(width, height)          # render-pixel size (supersampled); drops targets
+    renderer.render(view, framebuffer)      # draw one view into the given framebuffer
+    renderer.memory()                       # [(name, kind, bytes, why), ...] it owns
+    renderer.release()                      # free everything it owns
+
+Why ``RenderScene`` and not ``SceneSpec``: a renderer should not open files or know TOML; it
+gets arrays (a volume with its affine and iso-value, a mesh, a tractogram) and colours, so a
+test can hand it an icosphere and a two-point fiber. ``renderers.scene_inputs`` turns a
+``SceneSpec`` into one.
+
+Who owns what: the *frame* (``renderers.gl.RenderTargets``, one table for the whole frame)
+owns the render targets, including the framebuffer a renderer draws into; the renderer says
+which attachments that framebuffer needs (``output_targets``) and asks the same table for its
+intermediate targets. ``memory()`` lists what the renderer owns itself (buffers, volume
+textures); ``renderers.gl.memory_report`` adds the targets table, so nothing is counted twice.
+
+Meshes from the iso-surface extractor (``renderers.isosurface``): anything with the
+attributes of ``MeshBuffer`` below (``vbo``, ``vertex_count``, ``nbytes``, ``bounds``,
+``layout``) can be drawn; ``as_mesh_buffer`` adapts an object that spells ``nbytes`` as
+``bytes`` or lacks ``layout`` (then ``"3f 3f"``: interleaved world-mm position and normal,
+float32, one vertex per triangle corner, no index buffer — what transform feedback writes).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import moderngl
+
+    from renderers.gl import GLContext
+    from renderers.view import View
+    from touchframe.fibers.tractogram import Tractogram
+    from touchframe.scene import Bounds
+
+Color = tuple[float, float, float, float]
+"""Linear RGBA in 0..1 (alpha < 1: drawn translucent, after everything opaque)."""
+
+
+class RendererError(Exception):
+    """A renderer cannot do what was asked (missing feature, GL limit); one line for the user."""
+
+
+class MemoryEntry(NamedTuple):
+    """One GPU allocation: ``kind`` is ``buffer``, ``texture`` or ``renderbuffer``."""
+
+    name: str
+    kind: str
+    bytes: int
+    why: str
+
+
+# -- inputs ------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class VolumeSurface:
+    """An iso-surface to extract: ``data`` (float32, voxel grid), ``affine`` voxel -> world mm.
+
+    A label mask arrives as a 0/1 volume with ``iso = 0.5``, so one extraction path serves both.
+    """
+
+    name: str
+    data: np.ndarray
+    affine: np.ndarray
+    iso: float
+    color: Color = (0.85, 0.82, 0.78, 1.0)
+    stride: int = 1
+    role: str = "context"
+    """``context`` (hatched in the illustrative renderer) or ``object`` (own style)."""
+    hatching: str = "cross"
+
+
+@dataclass(frozen=True, eq=False)
+class TriangleMesh:
+    """Triangles given directly (tests, imported meshes): (N, 3) vertices, three per triangle."""
+
+    name: str
+    vertices: np.ndarray
+    normals: np.ndarray
+    color: Color = (0.85, 0.82, 0.78, 1.0)
+    role: str = "context"
+    hatching: str = "cross"
+
+
+@dataclass(frozen=True, eq=False)
+class FiberSet:
+    """One tractogram drawn in one colour."""
+
+    name: str
+    tractogram: Tractogram
+    color: Color = (0.8, 0.1, 0.1, 1.0)
+
+
+@dataclass(frozen=True, eq=False)
+class RenderScene:
+    """Everything a renderer may draw, as arrays; ``bounds`` frames the camera."""
+
+    bounds: Bounds
+    surfaces: tuple[VolumeSurface | TriangleMesh, ...] = ()
+    fibers: tuple[FiberSet, ...] = ()
+    background: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    warnings: list[str] = field(default_factory=list)
+
+
+# -- meshes on the GPU ---------------------------------------------------------------------------
+
+
+@runtime_checkable
+class MeshBuffer(Protocol):
+    """A triangle mesh in a GPU buffer, drawn with ``GL_TRIANGLES`` and no index buffer."""
+
+    vbo: moderngl.Buffer
+    vertex_count: int
+    nbytes: int
+    bounds: tuple[np.ndarray, np.ndarray]
+    layout: str
+
+
+@dataclass
+class SimpleMeshBuffer:
+    """The ``MeshBuffer`` this package builds itself (uploads, adapters)."""
+
+    vbo: Any
+    vertex_count: int
+    nbytes: int
+    bounds: tuple[np.ndarray, np.ndarray]
+    layout: str = "3f 3f"
+    owned: bool = True
+    """Release the vbo with the renderer (False: the extractor's cache owns it)."""
+
+
+def as_mesh_buffer(mesh: Any) -> SimpleMeshBuffer:
+    """Adapt an extractor's mesh object (e.g. ``renderers.isosurface.GpuMesh``); not owned."""
+    nbytes = getattr(mesh, "nbytes", None)
+    if nbytes is None:
+        nbytes = getattr(mesh, "bytes", None)
+    if nbytes is None:
+        nbytes = mesh.vbo.size
+    bounds = getattr(mesh, "bounds", None)
+    return SimpleMeshBuffer(mesh.vbo, int(mesh.vertex_count), int(nbytes), bounds,
+                            getattr(mesh, "layout", "3f 3f"), owned=False)
+
+
+def upload_mesh(ctx: moderngl.Context, vertices: np.ndarray, normals: np.ndarray) -> SimpleMeshBuffer:
+    """Interleave (N, 3) positions and normals into one float32 vbo (layout ``3f 3f``)."""
+    v = np.asarray(vertices, dtype=np.float64)
+    n = np.asarray(normals, dtype=np.float64)
+    if v.shape != n.shape or v.ndim != 2 or v.shape[1] != 3 or len(v) % 3:
+        raise ValueError(f"mesh needs (3k, 3) vertices and normals, got {v.shape} and {n.shape}")
+    data = np.ascontiguousarray(np.hstack([v, n]), dtype=np.float32)
+    vbo = ctx.buffer(data.tobytes())
+    bounds = (v.min(axis=0), v.max(axis=0)) if len(v) else (np.zeros(3), np.zeros(3))
+    return SimpleMeshBuffer(vbo, len(v), vbo.size, bounds)
+
+
+# -- the contract -----------------------------------------------------------------------------
+
+
+@runtime_checkable
+class Renderer(Protocol):
+    """What every renderer implements (registered under the entry point group
+    ``touchframe.renderers``; chosen with ``--renderer NAME``)."""
+
+    name: str
+    output_targets: tuple[str, ...]
+    """Attachments of the framebuffer ``render`` draws into, names in ``renderers.gl.TARGETS``
+    (e.g. ``("color", "depth")`` for geometry drawn straight into it, ``("color",)`` for a
+    renderer whose last pass is full-screen)."""
+    overlap_px: int
+    """Widest screen-space kernel in render pixels: tiles overlap by at least this much."""
+
+    def prepare(self, gl: GLContext, scene: RenderScene) -> None:
+        """Upload what the scene needs and nothing else; call again when the scene changes
+        (a renderer rebuilds only what changed)."""
+
+    def resize(self, width: int, height: int) -> None:
+        """Render size in pixels (supersampled); intermediate targets are dropped."""
+
+    def render(self, view: View, framebuffer: moderngl.Framebuffer) -> None:
+        """Draw ``view`` into ``framebuffer`` (its size is the last ``resize``)."""
+
+    def memory(self) -> list[MemoryEntry]:
+        """Every GPU allocation the renderer owns, with bytes and why it exists."""
+
+    def release(self) -> None:
+        """Free everything the renderer owns; ``prepare`` may be called again after."""

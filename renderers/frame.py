@@ -1,0 +1,130 @@
+"""Offscreen frames: supersampling, box down-sampling and tiling around any renderer.
+
+Supersampling: the renderer draws at ``ssaa`` times the image size; ``downsample.glsl``
+averages each ssaa x ssaa block exactly (a box filter on whole render pixels, so an image
+pixel never mixes with its neighbour's samples) into the ``resolve`` target.
+
+Tiling: a GL implementation caps a render target's width and height (16384 on llvmpipe;
+``renderers.gl.max_target_size``). Bigger images (print, with supersampling), or any image
+when ``max_tile`` caps the memory, are cut into tiles rendered into one tile-sized set of
+targets (allocated once per frame, not per tile) and pasted into the image. Each tile has its
+own projection (``View.crop``); edge pixels may differ from the untiled frame by float32
+rounding (see ``renderers.view``). Tiles overlap
+by the renderer's widest screen-space kernel (``overlap_px``, render pixels), so a kernel near
+a tile's edge sees the same neighbours it sees in an untiled frame; the overlap is cropped.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from renderers.base import Renderer, RendererError
+from renderers.gl import SAMPLER_UNITS, GLContext
+from renderers.shaders import DEFAULT as SHADERS
+from renderers.view import View
+from touchframe.camera import Projection
+
+MAX_SSAA = 4
+
+
+@dataclass(frozen=True)
+class TilePlan:
+    """Tiles of an image in image pixels: tile (x0, y0) covers [x0, x0+tile_w) x [y0, y0+tile_h)
+    (clipped at the image edge) and renders a buffer ``overlap`` larger on every side."""
+
+    width: int
+    height: int
+    tile_w: int
+    tile_h: int
+    overlap: int
+
+    @property
+    def buffer_size(self) -> tuple[int, int]:
+        return self.tile_w + 2 * self.overlap, self.tile_h + 2 * self.overlap
+
+    def origins(self) -> list[tuple[int, int]]:
+        return [(x0, y0) for y0 in range(0, self.height, self.tile_h)
+                for x0 in range(0, self.width, self.tile_w)]
+
+
+def plan_tiles(width: int, height: int, ssaa: int, limit: int, overlap_render_px: int) -> TilePlan:
+    """Tiles for a ``width`` x ``height`` image when render targets may be ``limit`` px wide."""
+    if width * ssaa <= limit and height * ssaa <= limit:
+        return TilePlan(width, height, width, height, 0)
+    overlap = math.ceil(overlap_render_px / ssaa)
+    core = limit // ssaa - 2 * overlap
+    if core < 1:
+        raise RendererError(f"tiles of at most {limit} px cannot hold an overlap of {overlap} px "
+                            f"at {ssaa}x supersampling")
+    return TilePlan(width, height, min(width, core), min(height, core), overlap)
+
+
+@dataclass
+class OffscreenFrame:
+    """Renders a renderer's view of a projection into a numpy image (H, W, 3) uint8."""
+
+    gl: GLContext
+    _downsample: Any = None
+    _vao: Any = None
+    last_plan: TilePlan | None = field(default=None)
+
+    def render(self, renderer: Renderer, projection: Projection, size: tuple[int, int], ssaa: int = 1,
+               max_tile: int | None = None) -> np.ndarray:
+        """The image of ``projection`` at ``size`` (W, H); ``max_tile`` (render px) forces
+        smaller tiles than the GL limit (tests, memory caps)."""
+        width, height = size
+        if not 1 <= ssaa <= MAX_SSAA:
+            raise RendererError(f"supersampling factor must be 1..{MAX_SSAA}, got {ssaa}")
+        limit = self.gl.max_size if max_tile is None else min(max_tile, self.gl.max_size)
+        tiles = plan_tiles(width, height, ssaa, limit, renderer.overlap_px)
+        self.last_plan = tiles
+        bw, bh = tiles.buffer_size
+        self.gl.targets.resize((bw * ssaa, bh * ssaa), (bw, bh))
+        renderer.resize(bw * ssaa, bh * ssaa)
+        full = View.from_projection(projection, width * ssaa, height * ssaa, pixel_scale=ssaa)
+        image = np.empty((height, width, 3), dtype=np.uint8)
+        ov = tiles.overlap
+        for x0, y0 in tiles.origins():
+            view = full if (bw, bh) == (width, height) else full.crop(
+                (x0 - ov) * ssaa, (y0 - ov) * ssaa, bw * ssaa, bh * ssaa)
+            framebuffer = self.gl.targets.framebuffer(renderer.output_targets)
+            renderer.render(view, framebuffer)
+            tile = self._resolve(ssaa, (bw, bh)) if ssaa > 1 else self._read(framebuffer, (bw, bh))
+            w, h = min(tiles.tile_w, width - x0), min(tiles.tile_h, height - y0)
+            image[y0:y0 + h, x0:x0 + w] = tile[ov:ov + h, ov:ov + w]
+        return image
+
+    def _read(self, framebuffer: Any, size: tuple[int, int]) -> np.ndarray:
+        """(H, W, 3) uint8, top row first (GL's rows start at the bottom)."""
+        w, h = size
+        data = framebuffer.read(viewport=(0, 0, w, h), components=3, alignment=1)
+        return np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)[::-1]
+
+    def _resolve(self, ssaa: int, size: tuple[int, int]) -> np.ndarray:
+        ctx = self.gl.ctx
+        if self._downsample is None:
+            self._downsample = SHADERS.program(ctx, "downsample.glsl")
+            self._vao = ctx.vertex_array(self._downsample, [])
+        import moderngl
+
+        targets = self.gl.targets
+        out = targets.framebuffer(("resolve",))
+        out.use()
+        out.viewport = (0, 0, *size)
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        unit = SAMPLER_UNITS["color"]
+        targets.get("color").use(location=unit)
+        self._downsample["u_color"].value = unit
+        self._downsample["u_factor"].value = ssaa
+        self._vao.render(moderngl.TRIANGLES, vertices=3)
+        return self._read(out, size)
+
+    def release(self) -> None:
+        if self._downsample is not None:
+            self._vao.release()
+            self._downsample.release()
+            self._downsample = self._vao = None

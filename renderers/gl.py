@@ -1,0 +1,194 @@
+"""The GL context and the one table of render targets.
+
+Why one table: every full-screen buffer costs width x height x bytes-per-pixel, at print sizes
+and 2x supersampling hundreds of MB (the thesis's table 5.1: 412 MB at 1755x1068). Listing them
+in one place (name -> dtype, components, why, bytes per pixel) makes that cost visible and
+reviewable, lets ``--memory`` print it, and lets the frame create a target only when a pass
+asks for it (``RenderTargets.get``), so a scene without a feature pays nothing for it.
+
+Why EGL: ``moderngl.create_standalone_context(backend="egl")`` needs no window system and runs
+on Mesa llvmpipe (OpenGL 4.5) in CI as well as on a GPU.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from renderers.base import MemoryEntry, RendererError
+
+if TYPE_CHECKING:
+    import moderngl
+
+    from renderers.base import Renderer
+
+GL_VERSION = 330
+"""Every program is ``#version 330 core``; the context must offer at least that."""
+
+
+@dataclass(frozen=True)
+class TargetSpec:
+    """One render target kind. ``dtype`` is moderngl's (``f1``, ``f2``, ``f4``) or ``depth24``;
+    ``at`` is ``render`` (the supersampled size) or ``output`` (the image size)."""
+
+    dtype: str
+    components: int
+    why: str
+    at: str = "render"
+    texture: bool = True
+    """False: a renderbuffer (cannot be sampled; cheaper for depth nobody reads)."""
+
+    @property
+    def bytes_per_pixel(self) -> int:
+        if self.dtype == "depth24":
+            return 4  # DEPTH_COMPONENT24 is stored padded to 32 bits by every driver we know
+        return {"f1": 1, "f2": 2, "f4": 4}[self.dtype] * self.components
+
+
+TARGETS: dict[str, TargetSpec] = {
+    "color": TargetSpec("f1", 4, "the image a renderer draws into (RGBA8), at the supersampled size"),
+    "depth": TargetSpec("depth24", 1, "depth test for geometry drawn straight into 'color' "
+                                      "(shaded renderer); never sampled", texture=False),
+    "resolve": TargetSpec("f1", 4, "'color' box-down-sampled to the image size (only when ssaa > 1)",
+                          at="output"),
+}
+"""Every render target any pass may ask for. Add a row here, not a texture in a pass."""
+
+SAMPLER_UNITS: dict[str, int] = {"color": 0}
+"""Texture unit per sampled target, assigned here once so two passes never fight over one."""
+
+
+def create_context(require: int = GL_VERSION) -> moderngl.Context:
+    """A standalone offscreen context (EGL); a one-line ``RendererError`` when there is none.
+
+    A 1x1 framebuffer is bound at once: a surfaceless EGL context has no default framebuffer,
+    and Mesa rejects every draw — transform feedback with rasterizer discard included — with
+    GL_INVALID_FRAMEBUFFER_OPERATION until one is bound (measured on llvmpipe).
+    """
+    import moderngl
+
+    try:
+        ctx = moderngl.create_standalone_context(require=require, backend="egl")
+    except Exception as exc:  # moderngl raises bare Exception for a missing EGL/driver
+        raise RendererError(f"no OpenGL {require // 100}.{require % 100 // 10} context through EGL: "
+                            f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+    ctx.framebuffer(color_attachments=[ctx.renderbuffer((1, 1))]).use()
+    return ctx
+
+
+def max_target_size(ctx: moderngl.Context) -> int:
+    """Largest width/height a render target may have on this context (square tiles)."""
+    info = ctx.info
+    limits = [int(info["GL_MAX_TEXTURE_SIZE"]), int(info["GL_MAX_RENDERBUFFER_SIZE"])]
+    limits += [int(v) for v in info["GL_MAX_VIEWPORT_DIMS"]]
+    for key in ("GL_MAX_FRAMEBUFFER_WIDTH", "GL_MAX_FRAMEBUFFER_HEIGHT"):
+        if key in info:
+            limits.append(int(info[key]))
+    return min(limits)
+
+
+@dataclass
+class RenderTargets:
+    """The targets of one frame, created on first ``get`` and dropped on ``resize``."""
+
+    ctx: moderngl.Context
+    render_size: tuple[int, int] = (0, 0)
+    output_size: tuple[int, int] = (0, 0)
+    _made: dict[str, object] = field(default_factory=dict)
+    _fbos: dict[tuple[str, ...], moderngl.Framebuffer] = field(default_factory=dict)
+
+    def resize(self, render_size: tuple[int, int], output_size: tuple[int, int]) -> None:
+        if (render_size, output_size) == (self.render_size, self.output_size):
+            return
+        self.release()
+        self.render_size, self.output_size = render_size, output_size
+
+    def size_of(self, name: str) -> tuple[int, int]:
+        return self.render_size if TARGETS[name].at == "render" else self.output_size
+
+    def get(self, name: str):
+        """The target ``name`` (a texture or renderbuffer), made now if it does not exist."""
+        if name not in self._made:
+            spec = TARGETS[name]
+            size = self.size_of(name)
+            if min(size) < 1:
+                raise RendererError(f"render target {name!r} asked for before resize()")
+            if spec.dtype == "depth24":
+                obj = (self.ctx.depth_texture(size) if spec.texture else self.ctx.depth_renderbuffer(size))
+            else:
+                obj = self.ctx.texture(size, spec.components, dtype=spec.dtype)
+                obj.filter = (self._nearest(), self._nearest())
+            self._made[name] = obj
+        return self._made[name]
+
+    @staticmethod
+    def _nearest() -> int:
+        import moderngl
+
+        return moderngl.NEAREST
+
+    def framebuffer(self, names: tuple[str, ...]) -> moderngl.Framebuffer:
+        """A framebuffer over the named targets (colour ones first, then at most one depth)."""
+        if names not in self._fbos:
+            colors = [self.get(n) for n in names if TARGETS[n].dtype != "depth24"]
+            depths = [self.get(n) for n in names if TARGETS[n].dtype == "depth24"]
+            self._fbos[names] = self.ctx.framebuffer(color_attachments=colors,
+                                                     depth_attachment=depths[0] if depths else None)
+        return self._fbos[names]
+
+    def memory(self) -> list[MemoryEntry]:
+        entries = []
+        for name, obj in self._made.items():
+            spec = TARGETS[name]
+            w, h = self.size_of(name)
+            kind = "texture" if spec.texture else "renderbuffer"
+            assert (obj.width, obj.height) == (w, h)  # type: ignore[attr-defined]
+            entries.append(MemoryEntry(f"target:{name}", kind, w * h * spec.bytes_per_pixel,
+                                       f"{w}x{h} {spec.dtype}x{spec.components}: {spec.why}"))
+        return entries
+
+    def release(self) -> None:
+        for fbo in self._fbos.values():
+            fbo.release()
+        for obj in self._made.values():
+            obj.release()  # type: ignore[attr-defined]
+        self._fbos.clear()
+        self._made.clear()
+
+
+@dataclass
+class GLContext:
+    """A moderngl context with the frame's targets table; what ``Renderer.prepare`` gets."""
+
+    ctx: moderngl.Context
+    targets: RenderTargets = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.targets = RenderTargets(self.ctx)
+
+    @classmethod
+    def create(cls) -> GLContext:
+        return cls(create_context())
+
+    @property
+    def max_size(self) -> int:
+        return max_target_size(self.ctx)
+
+    def release(self) -> None:
+        self.targets.release()
+        self.ctx.release()
+
+
+def memory_report(gl: GLContext, renderer: Renderer) -> list[MemoryEntry]:
+    """Targets of the frame plus what the renderer owns: every GPU allocation, once."""
+    return gl.targets.memory() + list(renderer.memory())
+
+
+def format_memory(entries: list[MemoryEntry]) -> str:
+    """The ``--memory`` table: one line per allocation, then the total (MB = 10^6 bytes)."""
+    width = max([len(e.name) for e in entries] + [5])
+    lines = [f"{'name':<{width}}  {'kind':<12}  {'bytes':>12}  why"]
+    lines += [f"{e.name:<{width}}  {e.kind:<12}  {e.bytes:>12}  {e.why}" for e in entries]
+    total = sum(e.bytes for e in entries)
+    lines.append(f"{'total':<{width}}  {'':<12}  {total:>12}  {total / 1e6:.1f} MB")
+    return "\n".join(lines)

@@ -1,0 +1,46 @@
+"""``SceneSpec`` (files, TOML) -> ``RenderScene`` (arrays, colours): what a renderer gets.
+
+Why here and not in a renderer: every renderer needs the same thing from a scene file (the
+voxels of each shown surface with its iso-value, the streamlines of each shown tractogram),
+so reading data stays in one place and a renderer never opens a file. A label mask becomes a
+0/1 float32 volume with iso 0.5, so one extraction path serves T1 iso-values and masks.
+Hidden entries (``show = false``) are not loaded at all.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from renderers.base import Color, FiberSet, RenderScene, VolumeSurface
+from touchframe.data.scene_file import SceneSpec
+from touchframe.scene import Bounds
+
+CONTEXT_COLOR: Color = (0.86, 0.84, 0.80, 0.35)
+"""Context surfaces (the brain) are translucent in the shaded renderer, so what lies inside
+(objects, fibers) stays visible."""
+OBJECT_COLORS: tuple[Color, ...] = ((0.35, 0.55, 0.85, 1.0), (0.85, 0.65, 0.3, 1.0), (0.5, 0.75, 0.45, 1.0))
+FIBER_COLORS: tuple[Color, ...] = ((0.85, 0.15, 0.1, 1.0), (0.1, 0.45, 0.85, 1.0), (0.1, 0.65, 0.25, 1.0),
+                                   (0.8, 0.5, 0.05, 1.0), (0.55, 0.2, 0.7, 1.0))
+
+
+def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1) -> RenderScene:
+    """Load the shown surfaces and tractograms of ``spec``; ``bounds`` default: the anatomy's."""
+    surfaces: list[VolumeSurface] = []
+    for c in spec.contexts:
+        if not c.show:
+            continue
+        volume = spec.volume(c.path)
+        if c.iso is not None:
+            data, iso = volume.data, float(c.iso)
+        else:
+            data, iso = (volume.data == c.label).astype(np.float32), 0.5
+        surfaces.append(VolumeSurface(c.name, data, volume.affine, iso, CONTEXT_COLOR, stride,
+                                      "context", c.hatching))
+    for i, o in enumerate(o for o in spec.objects if o.show):
+        volume = spec.volume(o.path)
+        mask = np.isin(volume.data, np.asarray(o.labels, dtype=np.float32)).astype(np.float32)
+        surfaces.append(VolumeSurface(o.name, mask, volume.affine, 0.5, OBJECT_COLORS[i % len(OBJECT_COLORS)],
+                                      stride, "object", o.hatching))
+    fibers = [FiberSet(t.name, spec.tractogram_file(t.path).tractogram, FIBER_COLORS[i % len(FIBER_COLORS)])
+              for i, t in enumerate(t for t in spec.tractograms if t.show)]
+    return RenderScene(bounds or spec.bounds(include_tractograms=False), tuple(surfaces), tuple(fibers))

@@ -1,0 +1,293 @@
+"""The plain shaded renderer: headlight-lit iso-surfaces and fibers as coloured lines.
+
+Why it exists: it is the second implementation of ``renderers.base.Renderer``, so swapping
+renderers is proven by a test, not promised; and it is a quick, readable picture of a scene
+(what is where) when the illustrative style is not wanted.
+
+What it allocates, and only when the scene has it:
+- per surface, one vbo (``3f 3f`` interleaved position + normal; from the iso-surface
+  extractor for volumes, uploaded here for ``TriangleMesh``);
+- per tractogram, a vbo of its points (12 B/point) and an indirect draw buffer of
+  (count, 1, first, 0, pad) uint32 per streamline (20 B/streamline): one
+  ``glMultiDrawArraysIndirect`` draws every streamline as its own line strip, cheaper than a
+  GL_LINES index buffer (8 B per segment, ~19 segments per sample streamline) and than one
+  draw call per streamline. The pad word: moderngl 5.13 passes a stride of 20 bytes (the
+  elements command's size) for array draws too; measured, see tests/test_render_shaded.py;
+- the frame's ``color`` + ``depth`` targets (it draws geometry straight into the output).
+
+Order: opaque surfaces and fibers with depth writes, then translucent surfaces back to front
+(by the distance of their bounds' centre) with blending and without depth writes, so fibers
+inside a translucent brain stay visible.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from renderers.base import (
+    FiberSet,
+    MemoryEntry,
+    RendererError,
+    RenderScene,
+    SimpleMeshBuffer,
+    TriangleMesh,
+    VolumeSurface,
+    as_mesh_buffer,
+    upload_mesh,
+)
+from renderers.gl import GLContext
+from renderers.passes import PassSpec, plan
+from renderers.shaders import DEFAULT as SHADERS
+from renderers.view import View
+
+
+def _opaque(scene: RenderScene) -> bool:
+    return any(s.color[3] >= 1.0 for s in scene.surfaces)
+
+
+def _translucent(scene: RenderScene) -> bool:
+    return any(s.color[3] < 1.0 for s in scene.surfaces)
+
+
+PASSES = (
+    PassSpec("surfaces", "shaded_mesh.glsl", _opaque, writes=("color", "depth"),
+             uniforms=("u_view", "u_proj", "u_color"), why="opaque lit surfaces"),
+    PassSpec("fibers", "shaded_lines.glsl", lambda scene: bool(scene.fibers), writes=("color", "depth"),
+             uniforms=("u_view", "u_proj", "u_color"), why="streamlines as line strips"),
+    PassSpec("translucent", "shaded_mesh.glsl", _translucent, reads=("depth",), writes=("color",),
+             uniforms=("u_view", "u_proj", "u_color"), why="translucent surfaces over the rest"),
+)
+
+
+INDIRECT_WORDS = 5
+"""uint32 words per indirect draw command: moderngl's stride for ``render_indirect`` (20 B)."""
+
+
+@dataclass(frozen=True)
+class Lighting:
+    ambient: float = 0.15
+    diffuse: float = 0.75
+    specular: float = 0.12
+    shininess: float = 24.0
+
+
+@dataclass
+class _Mesh:
+    source: VolumeSurface | TriangleMesh
+    buffer: SimpleMeshBuffer
+    vao: Any
+
+
+@dataclass
+class _Fibers:
+    source: FiberSet
+    vbo: Any
+    indirect: Any
+    streamlines: int
+    vao: Any
+
+
+def extract_surface(gl: GLContext, surface: VolumeSurface) -> SimpleMeshBuffer:
+    """The iso-surface of ``surface`` as a ``MeshBuffer``, from ``renderers.isosurface``."""
+    try:
+        from renderers.isosurface import extract
+    except ImportError as exc:
+        raise RendererError(f"surface {surface.name!r}: iso-surface extraction is not available "
+                            f"({exc})") from None
+    return as_mesh_buffer(extract(gl.ctx, surface.data, surface.affine, surface.iso, surface.stride))
+
+
+@dataclass
+class ShadedRenderer:
+    """``renderers.base.Renderer`` with plain lighting; see the module docstring."""
+
+    name: str = "shaded"
+    output_targets: tuple[str, ...] = ("color", "depth")
+    overlap_px: int = 0
+    """No screen-space kernel: tiles need no overlap."""
+    lighting: Lighting = field(default_factory=Lighting)
+    line_width_px: float = 1.0
+    warnings: list[str] = field(default_factory=list)
+    gl: GLContext | None = None
+    scene: RenderScene | None = None
+    _meshes: list[_Mesh] = field(default_factory=list)
+    _fibers: list[_Fibers] = field(default_factory=list)
+    _programs: dict[str, Any] = field(default_factory=dict)
+    size: tuple[int, int] = (0, 0)
+    passes: list[PassSpec] = field(default_factory=list)
+    """The passes this scene needs (``PASSES`` filtered by ``renderers.passes.plan``)."""
+
+    # -- contract ---------------------------------------------------------------------------
+
+    def prepare(self, gl: GLContext, scene: RenderScene) -> None:
+        """Upload the scene; objects already uploaded for the same input are kept."""
+        if self.gl is not None and self.gl is not gl:
+            self.release()
+        self.gl, self.scene = gl, scene
+        self.passes = plan(PASSES, scene, given=self.output_targets)
+        keep_meshes = {id(m.source): m for m in self._meshes}
+        keep_fibers = {id(f.source): f for f in self._fibers}
+        meshes, fibers = [], []
+        for surface in scene.surfaces:
+            mesh = keep_meshes.pop(id(surface), None) or self._make_mesh(surface)
+            if mesh is not None:
+                meshes.append(mesh)
+        for fiber_set in scene.fibers:
+            made = keep_fibers.pop(id(fiber_set), None) or self._make_fibers(fiber_set)
+            if made is not None:
+                fibers.append(made)
+        for stale in [*keep_meshes.values(), *keep_fibers.values()]:
+            self._release_item(stale)
+        self._meshes, self._fibers = meshes, fibers
+
+    def resize(self, width: int, height: int) -> None:
+        self.size = (width, height)  # no targets of its own: color/depth are the frame's
+
+    def render(self, view: View, framebuffer: Any) -> None:
+        import moderngl
+
+        if self.gl is None or self.scene is None:
+            raise RendererError("render() before prepare()")
+        ctx = self.gl.ctx
+        framebuffer.use()
+        framebuffer.viewport = view.gl_viewport
+        r, g, b = self.scene.background
+        framebuffer.clear(r, g, b, 1.0, depth=1.0)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+        ctx.depth_mask = True
+        opaque = [m for m in self._meshes if m.source.color[3] >= 1.0]
+        translucent = [m for m in self._meshes if m.source.color[3] < 1.0]
+        for mesh in opaque:
+            self._draw_mesh(mesh, view)
+        if self._fibers:
+            self._draw_fibers(view)
+        if translucent:
+            eye = np.linalg.inv(view.view_matrix)[:3, 3]
+            translucent.sort(key=lambda m: -float(np.linalg.norm(0.5 * (m.buffer.bounds[0]
+                                                                        + m.buffer.bounds[1]) - eye)))
+            ctx.enable(moderngl.BLEND)
+            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+            ctx.depth_mask = False
+            for mesh in translucent:
+                self._draw_mesh(mesh, view)
+            ctx.depth_mask = True
+            ctx.disable(moderngl.BLEND)
+
+    def memory(self) -> list[MemoryEntry]:
+        entries = []
+        for m in self._meshes:
+            owner = "own" if m.buffer.owned else "extractor's cache"
+            entries.append(MemoryEntry(f"mesh:{m.source.name}", "buffer", m.buffer.nbytes,
+                                       f"{m.buffer.vertex_count // 3} triangles, position+normal "
+                                       f"float32 ({owner})"))
+        for f in self._fibers:
+            entries.append(MemoryEntry(f"fibers:{f.source.name}", "buffer", f.vbo.size,
+                                       f"{f.source.tractogram.n_points} points float32"))
+            entries.append(MemoryEntry(f"fibers:{f.source.name}:draws", "buffer", f.indirect.size,
+                                       f"{f.streamlines} indirect draws (count, 1, first, 0, pad) uint32"))
+        if self.gl is not None and any(not m.buffer.owned for m in self._meshes):
+            from renderers.isosurface import cache_memory
+
+            # the extractor's own allocations (volume textures, case table); its meshes are
+            # listed above, once, as the buffers this renderer draws
+            entries += [e for e in cache_memory(self.gl.ctx) if ":mesh(" not in e.name]
+        return entries
+
+    def release(self) -> None:
+        for item in [*self._meshes, *self._fibers]:
+            self._release_item(item)
+        for program in self._programs.values():
+            program.release()
+        self._meshes, self._fibers, self._programs = [], [], {}
+        self.gl = self.scene = None
+
+    # -- building ---------------------------------------------------------------------------
+
+    def _program(self, name: str) -> Any:
+        if name not in self._programs:
+            assert self.gl is not None
+            self._programs[name] = SHADERS.program(self.gl.ctx, name)
+        return self._programs[name]
+
+    def _make_mesh(self, surface: VolumeSurface | TriangleMesh) -> _Mesh | None:
+        assert self.gl is not None
+        if isinstance(surface, TriangleMesh):
+            buffer = upload_mesh(self.gl.ctx, surface.vertices, surface.normals)
+        else:
+            try:
+                buffer = extract_surface(self.gl, surface)
+            except RendererError as exc:
+                self.warnings.append(str(exc))
+                return None
+        if buffer.vertex_count == 0:
+            self.warnings.append(f"surface {surface.name!r} is empty (nothing at the iso-value)")
+            if buffer.owned:
+                buffer.vbo.release()
+            return None
+        program = self._program("shaded_mesh.glsl")
+        vao = self.gl.ctx.vertex_array(program, [(buffer.vbo, buffer.layout, "in_position", "in_normal")])
+        return _Mesh(surface, buffer, vao)
+
+    def _make_fibers(self, fiber_set: FiberSet) -> _Fibers | None:
+        assert self.gl is not None
+        tractogram = fiber_set.tractogram
+        if tractogram.n_streamlines == 0:
+            return None
+        ctx = self.gl.ctx
+        vbo = ctx.buffer(np.ascontiguousarray(tractogram.points, dtype=np.float32).tobytes())
+        offsets = tractogram.offsets
+        draws = np.zeros((tractogram.n_streamlines, INDIRECT_WORDS), dtype=np.uint32)
+        draws[:, 0] = np.diff(offsets)
+        draws[:, 1] = 1
+        draws[:, 2] = offsets[:-1]
+        indirect = ctx.buffer(draws.tobytes())
+        vao = ctx.vertex_array(self._program("shaded_lines.glsl"), [(vbo, "3f", "in_position")])
+        return _Fibers(fiber_set, vbo, indirect, tractogram.n_streamlines, vao)
+
+    @staticmethod
+    def _release_item(item: _Mesh | _Fibers) -> None:
+        item.vao.release()
+        if isinstance(item, _Mesh):
+            if item.buffer.owned:
+                item.buffer.vbo.release()
+        else:
+            item.vbo.release()
+            item.indirect.release()
+
+    # -- drawing ----------------------------------------------------------------------------
+
+    def _set_camera(self, program: Any, view: View) -> None:
+        matrices = view.uniform_bytes()
+        for key in ("u_view", "u_proj"):
+            if key in program:
+                program[key].write(matrices[key])
+
+    def _draw_mesh(self, mesh: _Mesh, view: View) -> None:
+        import moderngl
+
+        program = self._program("shaded_mesh.glsl")
+        self._set_camera(program, view)
+        light = self.lighting
+        for key, value in (("u_ambient", light.ambient), ("u_diffuse", light.diffuse),
+                           ("u_specular", light.specular), ("u_shininess", light.shininess)):
+            program[key].value = value
+        program["u_color"].value = tuple(mesh.source.color)
+        mesh.vao.render(moderngl.TRIANGLES, vertices=mesh.buffer.vertex_count)
+
+    def _draw_fibers(self, view: View) -> None:
+        import moderngl
+
+        assert self.gl is not None
+        ctx = self.gl.ctx
+        low, high = (float(v) for v in ctx.info["GL_ALIASED_LINE_WIDTH_RANGE"])
+        ctx.line_width = min(max(self.line_width_px * view.pixel_scale, low), high)
+        program = self._program("shaded_lines.glsl")
+        self._set_camera(program, view)
+        for f in self._fibers:
+            program["u_color"].value = tuple(f.source.color)
+            f.vao.render_indirect(f.indirect, moderngl.LINE_STRIP, count=f.streamlines)
+        ctx.line_width = 1.0

@@ -1,0 +1,140 @@
+"""The GL view of ``touchframe.camera.Projection``: 4x4 matrices and a viewport.
+
+Why derive, not re-invent: the gestures, picking and the boxes all use ``Projection``; if the
+image were drawn with another camera model, a finger would not stay on the point it touched.
+So the matrices below are ``Projection``'s formulas written as matrices, in float64 (a test
+checks them against ``Projection.world_to_view`` to 1e-9 view units), and handed to GL as
+float32 only at the end.
+
+    view  = T(pan_x, pan_y, -D) . R(q) . T(-c)                  world mm -> view (eye at 0)
+    clip  = P . view,  P = perspective(f / aspect, f, near, far),  f = zoom / tan(fov/2)
+    ndc.x = u / aspect,  ndc.y = v                              (view units u, v)
+
+Near and far enclose the bounding sphere with margin (``DEPTH_MARGIN`` radii), which stays in
+front of the eye since D = R / sin(fov/2) > 3.8 R at fov 30 deg.
+
+Tiles (``crop``): a pixel rectangle of the image gets its own projection C . P, where C maps
+that rectangle's NDC to [-1, 1]^2; rasterising each tile and pasting gives the whole image.
+float32 rounding moves a vertex by ~1e-4 px between the tiled and the untiled frame, which
+flips the coverage of the odd edge pixel (measured: 0.1 % of the pixels of the 1755x1068 sample
+at 2x with 1024-px tiles). A whole-image viewport placed at minus the tile origin was tried
+and is no better: the viewport transform's float32 sum rounds differently at other offsets.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from touchframe import quaternion as qt
+from touchframe.camera import Projection
+
+DEPTH_MARGIN = 2.0
+"""Near/far planes at D -/+ this many bounding radii: room for fibers just outside the bounds."""
+
+
+def rotation_matrix(q: qt.Quat) -> np.ndarray:
+    """3x3 matrix of the unit quaternion ``q`` (the same rotation as ``quaternion.rotate``)."""
+    w, x, y, z = qt.normalize(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ], dtype=np.float64)
+
+
+def perspective(fx: float, fy: float, near: float, far: float) -> np.ndarray:
+    return np.array([
+        [fx, 0.0, 0.0, 0.0],
+        [0.0, fy, 0.0, 0.0],
+        [0.0, 0.0, (far + near) / (near - far), 2.0 * far * near / (near - far)],
+        [0.0, 0.0, -1.0, 0.0],
+    ], dtype=np.float64)
+
+
+def _gl(matrix: np.ndarray) -> bytes:
+    """float32 column-major bytes, what ``uniform.write`` expects for a ``mat4``."""
+    return np.ascontiguousarray(matrix.T, dtype=np.float32).tobytes()
+
+
+@dataclass(frozen=True, eq=False)
+class View:
+    """Matrices (float64, row-major maths convention) and the pixel size they render at."""
+
+    projection: Projection
+    width: int
+    height: int
+    view_matrix: np.ndarray
+    proj_matrix: np.ndarray
+    near: float
+    far: float
+    pixel_scale: float = 1.0
+    """Render pixels per image pixel (the supersampling factor): a 1-px line is this wide."""
+
+    @classmethod
+    def from_projection(cls, projection: Projection, width: int, height: int,
+                        pixel_scale: float = 1.0) -> View:
+        if width < 1 or height < 1:
+            raise ValueError(f"view size must be positive, got {width}x{height}")
+        aspect = width / height
+        if not math.isclose(projection.aspect, aspect, rel_tol=1e-9):
+            raise ValueError(f"projection aspect {projection.aspect:.6f} does not match the "
+                             f"{width}x{height} viewport ({aspect:.6f})")
+        cam = projection.camera
+        d = projection.distance
+        translate_center = np.eye(4)
+        translate_center[:3, 3] = -np.asarray(projection.center, dtype=np.float64)
+        rotate = np.eye(4)
+        rotate[:3, :3] = rotation_matrix(cam.rotation)
+        eye = np.eye(4)
+        eye[:3, 3] = (cam.pan[0], cam.pan[1], -d)
+        view = eye @ rotate @ translate_center
+        f = cam.zoom / projection.tan_half
+        near = d - DEPTH_MARGIN * projection.radius
+        far = d + DEPTH_MARGIN * projection.radius
+        return cls(projection, width, height, view, perspective(f / aspect, f, near, far), near, far,
+                   pixel_scale)
+
+    # -- tiles --------------------------------------------------------------------------------
+
+    def crop(self, x0: int, y0: int, width: int, height: int) -> View:
+        """The view of pixels [x0, x0+width) x [y0, y0+height) (y down) of this view's image."""
+        sx, sy = self.width / width, self.height / height
+        crop = np.eye(4)
+        crop[0, 0], crop[0, 3] = sx, (self.width - 2.0 * x0) / width - 1.0
+        crop[1, 1], crop[1, 3] = sy, 1.0 - sy + 2.0 * y0 / height
+        return View(self.projection, width, height, self.view_matrix, crop @ self.proj_matrix,
+                    self.near, self.far, self.pixel_scale)
+
+    @property
+    def gl_viewport(self) -> tuple[int, int, int, int]:
+        """What ``framebuffer.viewport`` must be set to before drawing this view."""
+        return (0, 0, self.width, self.height)
+
+    # -- to GL and back -----------------------------------------------------------------------
+
+    @property
+    def mvp(self) -> np.ndarray:
+        return self.proj_matrix @ self.view_matrix
+
+    def uniform_bytes(self) -> dict[str, bytes]:
+        """The matrices every program reads (``u_view``, ``u_proj``, ``u_mvp``), float32."""
+        return {"u_view": _gl(self.view_matrix), "u_proj": _gl(self.proj_matrix), "u_mvp": _gl(self.mvp)}
+
+    def world_to_ndc(self, points: np.ndarray) -> np.ndarray:
+        """(N, 3) world mm -> (N, 3) normalised device coordinates (float64)."""
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        clip = np.hstack([p, np.ones((len(p), 1))]) @ self.mvp.T
+        return clip[:, :3] / clip[:, 3:4]
+
+    def world_to_view_units(self, points: np.ndarray) -> np.ndarray:
+        """(N, 2) view units (u, v) as ``Projection.world_to_view`` defines them (whole views)."""
+        ndc = self.world_to_ndc(points)
+        return np.stack([ndc[:, 0] * self.width / self.height, ndc[:, 1]], axis=1)
+
+    def world_to_pixel(self, points: np.ndarray) -> np.ndarray:
+        """(N, 2) continuous pixel coordinates, x right, y down; pixel (i, j) has centre i+.5, j+.5."""
+        ndc = self.world_to_ndc(points)
+        return np.stack([(ndc[:, 0] + 1.0) * 0.5 * self.width, (1.0 - ndc[:, 1]) * 0.5 * self.height], axis=1)
