@@ -51,10 +51,21 @@ TARGETS: dict[str, TargetSpec] = {
                                       "(shaded renderer); never sampled", texture=False),
     "resolve": TargetSpec("f1", 4, "'color' box-down-sampled to the image size (only when ssaa > 1)",
                           at="output"),
+    # -- illustrative renderer (renderers/illustrative): G-buffer, SSAO, hatching --------------
+    "gb_position": TargetSpec("f4", 4, "G-buffer world position xyz (mm) + view depth (mm) in w; "
+                                       "32-bit because the hatching distance dot(p, n)/spacing "
+                                       "must resolve ~1/100 of a stroke: float16 steps 0.125 mm "
+                                       "at 100 mm, which makes the strokes jagged"),
+    "gb_normal": TargetSpec("f2", 4, "G-buffer view-space normal (turned to the eye) xyz + object "
+                                     "id in w (float16 holds integers exactly up to 2048)"),
+    "gb_depth": TargetSpec("depth24", 1, "G-buffer depth test; never sampled (the passes read the "
+                                         "linear depth in gb_position.w)", texture=False),
+    "ao": TargetSpec("f1", 1, "SSAO: 1 open .. 0 occluded; the illustrative renderer's only lighting"),
+    "hatch": TargetSpec("f1", 1, "hatching strokes, both layers (1 = ink), read by the composition"),
 }
 """Every render target any pass may ask for. Add a row here, not a texture in a pass."""
 
-SAMPLER_UNITS: dict[str, int] = {"color": 0}
+SAMPLER_UNITS: dict[str, int] = {"color": 0, "gb_position": 1, "gb_normal": 2, "ao": 3, "hatch": 4}
 """Texture unit per sampled target, assigned here once so two passes never fight over one."""
 
 

@@ -21,6 +21,7 @@ DEFAULT = "shaded"
 
 BUILTIN: dict[str, str] = {
     "shaded": "renderers.shaded:ShadedRenderer",
+    "illustrative": "renderers.illustrative:IllustrativeRenderer",
 }
 """The built-in renderers; the same lines are registered as entry points in pyproject.toml."""
 

@@ -84,6 +84,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="largest render-target side in px (default: the GL limit); "
                          "smaller values force tiled rendering")
 
+    br = bsub.add_parser("render", help="ms per frame and per pass, next to same-run floors")
+    br.add_argument("--size", default="880x720", help="image size in px, WxH (default 880x720)")
+    br.add_argument("--ssaa", type=int, default=1, help="supersampling factor 1-4 (default 1)")
+    br.add_argument("--renderer", default=None, help="renderer name (default: the registry's)")
+    br.add_argument("--runs", type=int, default=10, help="frames per measurement (median)")
+    br.add_argument("--json", action="store_true", help="print one JSON object")
+
     sp = sub.add_parser("scene", help="scene files")
     ssub = sp.add_subparsers(dest="scene", required=True)
     sc = ssub.add_parser("check", help="validate a scene and print what would be loaded")
@@ -113,6 +120,7 @@ COMMANDS = {
     ("bench", "input"): "touchframe.bench.input:run_bench_input",
     ("bench", "devices"): "devices.bench:run_bench_devices",
     ("bench", "select"): "touchframe.fibers.bench:run_bench_select",
+    ("bench", "render"): "renderers.bench:run_bench_render",
     ("scene", "check"): "touchframe.data.scene_cli:run_check",
     ("devices", "list"): "devices.hid.transport:run_list",
     ("devices", "decode"): "devices.hid.recorder:run_decode",

@@ -1,0 +1,422 @@
+"""``touchframe bench render``: ms per frame and per pass, next to floors measured in the same run.
+
+    touchframe bench render [--size WxH] [--ssaa N] [--renderer NAME] [--runs R] [--json]
+
+Why floors: "the SSAO pass takes 20 ms" says nothing until one knows what the same context
+needs for a pass that does nothing. So on one EGL context, in one run, with the embedded
+sample prepared once, this measures
+
+- the whole frame: ``renderer.render`` plus the box down-sampling when ``ssaa > 1`` (what the
+  app pays per frame; the read-back into numpy is ``image_ms``, separate);
+- each pass the renderer exposes (see "Pass timings" below);
+- the floors, at the render (supersampled) size: ``trivial`` (a full-screen pass writing one
+  colour), ``fetch16`` (a full-screen pass with 16 ``texelFetch`` of an RGBA32F texture per
+  fragment, an SSAO kernel's reads) and ``depth`` (a depth-only draw of the scene's meshes,
+  the very buffers the renderer draws: the extractor's cache returns them), plus ``depth:NAME``
+  per surface;
+- the iso-surface extraction per grid stride (``renderers.isosurface.bench.bench_isosurface``
+  on the scene's own volumes).
+
+Timing: every measurement is fenced by ``ctx.finish()`` before and after, wall clock, median of
+``runs``. GL timer queries (``ctx.query(time=True)``) are not used: on Mesa llvmpipe a query
+around a full-screen clear reports ~0.6 us while the fenced clear takes ~0.3 ms (llvmpipe
+rasterises at the flush, after the query has ended), and the first query reads 2^32-1 (not
+available). Measured on llvmpipe (LLVM 15), 2 cores.
+
+Pass timings: a renderer opts in with an attribute ``pass_timer`` (``None`` by default). While
+benchmarking it is set to a callable; the renderer wraps each pass in
+``with self.pass_timer(name):`` when it is not ``None`` (``renderers.bench.pass_scope`` does
+the ``None`` check). An optional ``pass_floors`` attribute (pass name -> floor name, e.g.
+``{"gbuffer": "depth", "ssao": "fetch16"}``) says which floor a pass stands on; without it a
+pass is compared to ``trivial``. The shaded renderer has no hook: its passes are timed here by
+wrapping its draw methods on the instance (``surfaces``/``translucent``: each mesh drawn,
+floor: the depth-only draw of the same meshes; ``fibers``: floor ``trivial``). The per-pass
+runs are separate from the whole-frame runs, since the fences inside a frame cost time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from collections import defaultdict
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager, nullcontext
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from renderers.render_cli import _error, parse_size
+
+FLOOR_TRIVIAL = "trivial"
+FLOOR_FETCH16 = "fetch16"
+FLOOR_DEPTH = "depth"
+
+
+def pass_scope(renderer: Any, name: str) -> AbstractContextManager[Any]:
+    """``with pass_scope(self, "ssao"):`` around a pass: timed while benchmarking, free otherwise."""
+    timer = getattr(renderer, "pass_timer", None)
+    return timer(name) if timer is not None else nullcontext()
+
+
+def fenced_ms(ctx: Any, fn: Callable[[], Any], runs: int, warmup: int = 1) -> float:
+    """Median wall ms of ``fn`` between two ``ctx.finish()``; ``warmup`` runs first (llvmpipe
+    compiles a shader variant at its first draw)."""
+    for _ in range(warmup):
+        fn()
+    ctx.finish()
+    times = []
+    for _ in range(runs):
+        ctx.finish()
+        start = time.perf_counter()
+        fn()
+        ctx.finish()
+        times.append(1e3 * (time.perf_counter() - start))
+    return statistics.median(times)
+
+
+@dataclass
+class PassClock:
+    """What ``renderer.pass_timer`` is set to: fenced wall ms per pass name, summed per frame."""
+
+    ctx: Any
+    frames: list[dict[str, float]] = field(default_factory=list)
+    drawn: dict[str, set[str]] = field(default_factory=lambda: defaultdict(set))
+    """Pass name -> names of the surfaces drawn in it (filled by the shaded wrapper)."""
+
+    def new_frame(self) -> None:
+        self.frames.append(defaultdict(float))
+
+    @contextmanager
+    def __call__(self, name: str) -> Iterator[None]:
+        self.ctx.finish()
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.ctx.finish()
+            self.frames[-1][name] += 1e3 * (time.perf_counter() - start)
+
+    def medians(self, skip: int = 1) -> dict[str, float]:
+        frames = self.frames[skip:] or self.frames
+        names = list(dict.fromkeys(n for f in frames for n in f))
+        return {n: statistics.median(f.get(n, 0.0) for f in frames) for n in names}
+
+
+def _wrap_shaded(renderer: Any, clock: PassClock) -> Callable[[], None]:
+    """Time the shaded renderer's passes by wrapping its draw methods on the instance; returns
+    the undo. Pass names are those of ``renderers.shaded.renderer.PASSES``."""
+    draw_mesh, draw_fibers = renderer._draw_mesh, renderer._draw_fibers
+
+    def timed_mesh(mesh: Any, view: Any) -> None:
+        name = "surfaces" if mesh.source.color[3] >= 1.0 else "translucent"
+        clock.drawn[name].add(mesh.source.name)
+        with clock(name):
+            draw_mesh(mesh, view)
+
+    def timed_fibers(view: Any) -> None:
+        with clock("fibers"):
+            draw_fibers(view)
+
+    renderer._draw_mesh, renderer._draw_fibers = timed_mesh, timed_fibers
+
+    def undo() -> None:
+        del renderer._draw_mesh, renderer._draw_fibers
+
+    return undo
+
+
+@dataclass
+class Floors:
+    """The floor programs, drawn into the frame's own targets (``color``, ``depth``)."""
+
+    gl: Any
+    meshes: list[tuple[str, Any]]
+    """(surface name, MeshBuffer) of the scene's surfaces."""
+    _made: list[Any] = field(default_factory=list)
+
+    def _keep(self, obj: Any) -> Any:
+        self._made.append(obj)
+        return obj
+
+    def fullscreen(self, fetches: int) -> Callable[[], None]:
+        import moderngl
+
+        from renderers.shaders import DEFAULT as SHADERS
+
+        ctx, targets = self.gl.ctx, self.gl.targets
+        program = self._keep(SHADERS.program(ctx, "bench_fullscreen.glsl", {"FETCHES": fetches}))
+        vao = self._keep(ctx.vertex_array(program, []))
+        fbo = targets.framebuffer(("color",))
+        if fetches:
+            # not in the targets table: a probe of the bench, released with it
+            source = self._keep(ctx.texture(targets.render_size, 4, dtype="f4"))
+            source.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            rng = np.random.default_rng(0)
+            w, h = targets.render_size
+            source.write(rng.random((h, w, 4), dtype=np.float32).tobytes())
+            program["u_source"].value = 0
+
+        def draw() -> None:
+            fbo.use()
+            fbo.viewport = (0, 0, *targets.render_size)
+            ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+            if fetches:
+                source.use(location=0)
+            vao.render(moderngl.TRIANGLES, vertices=3)
+
+        return draw
+
+    def depth(self, view: Any, names: set[str] | None = None) -> Callable[[], None]:
+        """Depth-only draw of the meshes (all, or those named)."""
+        import moderngl
+
+        from renderers.shaders import DEFAULT as SHADERS
+
+        ctx, targets = self.gl.ctx, self.gl.targets
+        program = self._keep(SHADERS.program(ctx, "bench_depth.glsl"))
+        for key, data in view.uniform_bytes().items():
+            if key in program:
+                program[key].write(data)
+        chosen = [m for n, m in self.meshes if names is None or n in names]
+        vaos = [(self._keep(ctx.vertex_array(program, [(m.vbo, "3f 12x", "in_position")])), m.vertex_count)
+                for m in chosen]
+        fbo = targets.framebuffer(("depth",))
+
+        def draw() -> None:
+            fbo.use()
+            fbo.viewport = view.gl_viewport
+            fbo.clear(depth=1.0)
+            ctx.enable(moderngl.DEPTH_TEST)
+            ctx.disable(moderngl.BLEND)
+            ctx.depth_mask = True
+            for vao, count in vaos:
+                vao.render(moderngl.TRIANGLES, vertices=count)
+
+        return draw
+
+    def release(self) -> None:
+        for obj in reversed(self._made):
+            obj.release()
+        self._made.clear()
+
+
+def _scene_meshes(gl: Any, scene: Any) -> list[tuple[str, Any]]:
+    """The scene's surfaces as mesh buffers: the extractor's cache gives back the very buffers
+    the renderer drew (same volume, iso and stride); triangle meshes are uploaded."""
+    from renderers.base import TriangleMesh, VolumeSurface, upload_mesh
+    from renderers.isosurface import extract
+
+    out = []
+    for s in scene.surfaces:
+        if isinstance(s, VolumeSurface):
+            out.append((s.name, extract(gl.ctx, s.data, s.affine, s.iso, s.stride)))
+        elif isinstance(s, TriangleMesh):
+            out.append((s.name, upload_mesh(gl.ctx, s.vertices, s.normals)))
+    return out
+
+
+class _Resolve:
+    """The frame's box down-sampling (``downsample.glsl``) into ``resolve``, without read-back."""
+
+    def __init__(self, gl: Any, ssaa: int) -> None:
+        from renderers.shaders import DEFAULT as SHADERS
+
+        self.gl, self.ssaa = gl, ssaa
+        self.program = SHADERS.program(gl.ctx, "downsample.glsl")
+        self.vao = gl.ctx.vertex_array(self.program, [])
+
+    def __call__(self) -> None:
+        import moderngl
+
+        from renderers.gl import SAMPLER_UNITS
+
+        targets = self.gl.targets
+        out = targets.framebuffer(("resolve",))
+        out.use()
+        out.viewport = (0, 0, *targets.output_size)
+        self.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        unit = SAMPLER_UNITS["color"]
+        targets.get("color").use(location=unit)
+        self.program["u_color"].value = unit
+        self.program["u_factor"].value = self.ssaa
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def release(self) -> None:
+        self.vao.release()
+        self.program.release()
+
+
+def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None = None, runs: int = 10,
+                 strides: tuple[int, ...] = (1, 2, 4)) -> dict[str, Any]:
+    """Everything ``touchframe bench render`` prints, as one dict (see the module docstring)."""
+    from renderers import registry
+    from renderers.base import VolumeSurface
+    from renderers.frame import OffscreenFrame
+    from renderers.gl import GLContext
+    from renderers.isosurface.bench import BenchCase, bench_isosurface
+    from renderers.scene_inputs import render_scene
+    from renderers.view import View
+    from touchframe.camera import Camera, Projection
+    from touchframe.data.scene_file import load_scene
+    from touchframe.settings import Settings
+
+    width, height = size
+    rw, rh = width * ssaa, height * ssaa
+    spec = load_scene("sample")
+    bounds = spec.bounds(include_tractograms=False)
+    scene = render_scene(spec, bounds)
+    projection = Projection(Camera(), bounds.center, bounds.radius, width / height, Settings().fov_deg)
+    name = renderer_name or registry.DEFAULT
+    renderer = registry.create(name)
+    gl = GLContext.create()
+    floors_gl: Floors | None = None
+    resolve: _Resolve | None = None
+    try:
+        if max(rw, rh) > gl.max_size:
+            raise _error(f"render size {rw}x{rh} exceeds this context's largest target ({gl.max_size} px); "
+                         f"the bench does not tile: use a smaller --size or --ssaa")
+        start = time.perf_counter()
+        renderer.prepare(gl, scene)
+        prepare_ms = 1e3 * (time.perf_counter() - start)
+        gl.targets.resize((rw, rh), (width, height))
+        renderer.resize(rw, rh)
+        view = View.from_projection(projection, rw, rh, pixel_scale=ssaa)
+        fbo = gl.targets.framebuffer(renderer.output_targets)
+        resolve = _Resolve(gl, ssaa) if ssaa > 1 else None
+        ctx = gl.ctx
+
+        def frame() -> None:
+            renderer.render(view, fbo)
+            if resolve is not None:
+                resolve()
+
+        ms_frame = fenced_ms(ctx, frame, runs)
+
+        # per pass, in runs of their own
+        clock = PassClock(ctx)
+        undo: Callable[[], None] | None = None
+        if hasattr(renderer, "pass_timer"):
+            renderer.pass_timer = clock
+        elif hasattr(renderer, "_draw_mesh") and hasattr(renderer, "_draw_fibers"):
+            undo = _wrap_shaded(renderer, clock)
+        hooked = hasattr(renderer, "pass_timer") or undo is not None
+        if hooked:
+            for _ in range(runs + 1):
+                clock.new_frame()
+                renderer.render(view, fbo)
+                if resolve is not None:
+                    with clock("downsample"):
+                        resolve()
+            if undo is not None:
+                undo()
+            else:
+                renderer.pass_timer = None
+        passes = clock.medians() if hooked else {}
+
+        # floors, same context, same targets
+        meshes = _scene_meshes(gl, scene)
+        floors_gl = Floors(gl, meshes)
+        floors = {
+            FLOOR_TRIVIAL: fenced_ms(ctx, floors_gl.fullscreen(0), runs),
+            FLOOR_FETCH16: fenced_ms(ctx, floors_gl.fullscreen(16), runs),
+            FLOOR_DEPTH: fenced_ms(ctx, floors_gl.depth(view), runs),
+        }
+        for surface_name, _ in meshes:
+            draw = floors_gl.depth(view, {surface_name})
+            floors[f"{FLOOR_DEPTH}:{surface_name}"] = fenced_ms(ctx, draw, runs)
+        pass_floor = dict(getattr(renderer, "pass_floors", None) or {})
+        for pass_name, drawn in clock.drawn.items():
+            key = f"depth:{pass_name}"
+            floors[key] = fenced_ms(ctx, floors_gl.depth(view, drawn), runs)
+            pass_floor.setdefault(pass_name, key)
+        if resolve is not None:
+            pass_floor.setdefault("downsample", FLOOR_TRIVIAL)
+        vs_floor = {p: {"floor": pass_floor.get(p, FLOOR_TRIVIAL),
+                        "floor_ms": floors[pass_floor.get(p, FLOOR_TRIVIAL)],
+                        "ratio": ms / floors[pass_floor.get(p, FLOOR_TRIVIAL)]} for p, ms in passes.items()}
+
+        offscreen = OffscreenFrame(gl)
+        image_ms = fenced_ms(ctx, lambda: offscreen.render(renderer, projection, (width, height), ssaa),
+                             max(1, min(runs, 3)))
+        offscreen.release()
+
+        triangles = sum(m.vertex_count // 3 for _, m in meshes)
+        cases = [BenchCase(s.name, s.data, s.affine, s.iso) for s in scene.surfaces
+                 if isinstance(s, VolumeSurface)]
+        iso_rows = bench_isosurface(ctx, cases, strides, repeats=max(1, min(runs, 5)))
+        memory = sum(e.bytes for e in gl.targets.memory())
+        warnings = [*scene.warnings, *getattr(renderer, "warnings", [])]
+        device = f"{ctx.info['GL_RENDERER']} (GL {ctx.version_code})"
+    finally:
+        if floors_gl is not None:
+            floors_gl.release()
+        if resolve is not None:
+            resolve.release()
+        renderer.release()
+        gl.release()
+    return {
+        "size": [width, height], "ssaa": ssaa, "render_size": [rw, rh], "renderer": name, "runs": runs,
+        "device": device, "timing": "wall ms between ctx.finish() fences, median",
+        "triangles": triangles, "surfaces": {n: m.vertex_count // 3 for n, m in meshes},
+        "fiber_points": sum(f.tractogram.n_points for f in scene.fibers),
+        "streamlines": sum(f.tractogram.n_streamlines for f in scene.fibers),
+        "prepare_ms": prepare_ms, "ms_median": ms_frame, "fps": 1e3 / ms_frame,
+        "image_ms_median": image_ms, "baseline_ms_median": floors[FLOOR_TRIVIAL],
+        "passes": passes, "passes_vs_floor": vs_floor, "floors": floors, "targets_bytes": memory,
+        "isosurface": [{k: r[k] for k in ("volume", "stride", "triangles", "bytes", "ms_median", "passes",
+                                          "error", "error_mean_mm", "error_max_mm", "area_vs_finest",
+                                          "skimage_ms")} for r in iso_rows],
+        "warnings": warnings,
+    }
+
+
+def format_report(r: dict[str, Any]) -> str:
+    from renderers.isosurface.bench import format_table
+
+    w, h = r["size"]
+    lines = [
+        f"bench render: {w}x{h} px, ssaa {r['ssaa']} (render {r['render_size'][0]}x{r['render_size'][1]}), "
+        f"renderer {r['renderer']}, {r['runs']} runs, {r['device']}",
+        f"scene: {r['triangles']} triangles ("
+        + ", ".join(f"{n} {t}" for n, t in r["surfaces"].items())
+        + f"), {r['fiber_points']} fiber points in {r['streamlines']} streamlines",
+        f"prepare {r['prepare_ms']:.1f} ms (extraction, uploads, first compile)",
+        f"frame   {r['ms_median']:8.2f} ms median ({r['fps']:.1f} fps); "
+        f"with read-back {r['image_ms_median']:.2f} ms",
+        "floors (same context, render size):",
+    ]
+    lines += [f"  {name:<22} {ms:8.2f} ms" for name, ms in r["floors"].items()]
+    if r["passes"]:
+        lines.append("passes (fenced each; separate runs):")
+        for name, ms in r["passes"].items():
+            f = r["passes_vs_floor"][name]
+            lines.append(f"  {name:<22} {ms:8.2f} ms   floor {f['floor']:<20} {f['floor_ms']:8.2f} ms   "
+                         f"x{f['ratio']:.2f}")
+    else:
+        lines.append("passes: the renderer exposes none (no pass_timer attribute)")
+    lines.append("iso-surface extraction per stride:")
+    lines.append(format_table(r["isosurface"]))
+    lines += [f"warning: {x}" for x in r["warnings"]]
+    return "\n".join(lines)
+
+
+def run_bench_render(args: argparse.Namespace) -> int:
+    from renderers.base import RendererError
+    from renderers.frame import MAX_SSAA
+
+    size = parse_size(getattr(args, "size", "880x720"))
+    ssaa = getattr(args, "ssaa", 1)
+    runs = getattr(args, "runs", 10)
+    if not 1 <= ssaa <= MAX_SSAA:
+        raise _error(f"--ssaa must be 1..{MAX_SSAA}, got {ssaa}")
+    if runs < 1:
+        raise _error(f"--runs must be at least 1, got {runs}")
+    try:
+        result = bench_render(size, ssaa, getattr(args, "renderer", None), runs)
+    except RendererError as exc:
+        raise _error(str(exc)) from None
+    print(json.dumps(result) if getattr(args, "json", False) else format_report(result))
+    return 0

@@ -1,0 +1,41 @@
+// G-buffer: world position + linear view depth, view-space normal + object id, depth test.
+// Interleaved world-mm position and normal (layout "3f 3f", no indices), as the shaded renderer.
+#include "camera.glsl"
+
+#if defined VERTEX_SHADER
+
+in vec3 in_position;
+in vec3 in_normal;
+out vec3 v_world;
+out vec3 v_view;      // view-space position (eye at the origin, looking down -z)
+out vec3 v_normal;    // view-space normal
+
+void main() {
+    vec4 p = u_view * vec4(in_position, 1.0);
+    v_world = in_position;
+    v_view = p.xyz;
+    v_normal = mat3(u_view) * in_normal;   // rotation + translation: no inverse-transpose
+    gl_Position = u_proj * p;
+}
+
+#elif defined FRAGMENT_SHADER
+
+uniform float u_object_id;   // 1, 2, ...; 0 is the background (the clear value)
+in vec3 v_world;
+in vec3 v_view;
+in vec3 v_normal;
+layout(location = 0) out vec4 f_position;
+layout(location = 1) out vec4 f_normal;
+
+void main() {
+    vec3 n = normalize(v_normal);
+    // Two-sided: marching-cubes normals may point in or out; SSAO and silhouettes compare
+    // normals, so every stored normal faces the eye.
+    if (dot(n, -v_view) < 0.0) {
+        n = -n;
+    }
+    f_position = vec4(v_world, -v_view.z);
+    f_normal = vec4(n, u_object_id);
+}
+
+#endif

@@ -1,0 +1,53 @@
+// Screen-space ambient occlusion, 16 samples on a disc, depth AND normal difference, no blur.
+// The formula is in renderers/illustrative/renderer.py (ssao docstring); keep the two in step.
+#if defined VERTEX_SHADER
+
+#include "fullscreen.glsl"
+
+void main() {
+    fullscreen_triangle();
+}
+
+#elif defined FRAGMENT_SHADER
+
+#define SAMPLES 16
+uniform sampler2D u_position;   // xyz world mm, w view depth (0: background)
+uniform sampler2D u_normal;     // xyz view normal, w object id
+uniform float u_radius_mm;      // disc radius R in the world
+uniform float u_px_per_mm;      // render pixels per mm at view depth 1 mm (proj[1][1] * h / 2)
+uniform float u_max_radius_px;  // the disc never exceeds this (the renderer's tile overlap)
+uniform float u_strength;
+out float f_ao;
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    ivec2 size = textureSize(u_position, 0);
+    vec4 here = texelFetch(u_position, p, 0);
+    if (here.w <= 0.0) {
+        f_ao = 1.0;
+        return;
+    }
+    vec3 n = texelFetch(u_normal, p, 0).xyz;
+    float radius_px = clamp(u_radius_mm * u_px_per_mm / here.w, 1.0, u_max_radius_px);
+    float occlusion = 0.0;
+    for (int i = 0; i < SAMPLES; ++i) {
+        // Vogel spiral: evenly spread over the disc, the same for every pixel (no noise to blur)
+        float r = sqrt((float(i) + 0.5) / float(SAMPLES));
+        float a = float(i) * 2.39996323;
+        ivec2 q = p + ivec2(round(radius_px * r * vec2(cos(a), sin(a))));
+        if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) {
+            continue;
+        }
+        float depth = texelFetch(u_position, q, 0).w;
+        if (depth <= 0.0) {
+            continue;   // background occludes nothing
+        }
+        float dz = here.w - depth;   // > 0: the sample is nearer the eye than this fragment
+        float range = dz > 1e-3 * here.w ? clamp(2.0 - dz / u_radius_mm, 0.0, 1.0) : 0.0;
+        vec3 ni = texelFetch(u_normal, q, 0).xyz;
+        occlusion += range * clamp(1.0 - dot(n, ni), 0.0, 1.0);
+    }
+    f_ao = clamp(1.0 - u_strength * occlusion / float(SAMPLES), 0.0, 1.0);
+}
+
+#endif

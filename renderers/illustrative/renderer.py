@@ -1,0 +1,370 @@
+"""The illustrative renderer, first passes: G-buffer, SSAO, screen-space hatching, B/W (thesis 3.2-3.3).
+
+Passes (``PASSES``; ``renderers.passes.plan`` keeps those the scene needs, so a scene without
+surfaces allocates no G-buffer, and one whose surfaces are all ``hatching = "none"`` no AO or
+hatch target):
+
+- ``gbuffer``: every surface into ``gb_position`` (world xyz + linear view depth, RGBA32F),
+  ``gb_normal`` (view normal turned to the eye + object id, RGBA16F) and ``gb_depth``.
+- ``ssao``: ``ao`` from 16 samples on a screen-space disc of world radius R (``ssao`` below).
+- ``hatching``: ``hatch`` from the plane-crossing test (``hatching.glsl``): a first layer on
+  every hatched surface, a second (cross) layer where AO < ``cross_below``.
+- ``compose``: the output ``color``: white paper, black strokes, black silhouettes where id,
+  depth or normal jump between 4-neighbours.
+
+SSAO (``ssao``), per fragment p with view depth z, normal n, over samples q_i, i = 1..16, on
+a disc of radius r = R * f_px / z pixels (a world radius R, so AO does not change with zoom):
+
+    AO(p) = clamp(1 - s / 16 * sum_i  g(dz_i) * clamp(1 - n . n_i, 0, 1),  0, 1)
+    dz_i  = z - z_i                      (> 0: the sample is nearer the eye)
+    g(dz) = clamp(2 - dz / R, 0, 1) if dz > 1e-3 z else 0
+
+The depth term says "something is in front of me nearby" (fading out beyond R so a far
+foreground object casts no halo); the normal term says "and it faces another way", so a tilted
+flat face, whose samples are nearer on one side, does not occlude itself (n . n_i = 1), while
+a 90 degree crease counts fully (n . n_i = 0). No blur: the samples are one fixed Vogel
+spiral for every pixel, so AO is smooth (banded at worst), never noisy. AO is the only
+lighting: it chooses where the cross-hatching layer goes.
+
+Line spacing tied to zoom: the plane spacing in mm is ``spacing_px`` times the size of a
+pixel in the plane through the scene centre, 2 D / (P[1][1] H) (D eye distance, P the
+projection, H the image height in render px; tiles share it), so strokes keep their pixel
+spacing at every zoom and on every tile. Widths are in image pixels, times the supersampling.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from renderers.base import (
+    MemoryEntry,
+    RendererError,
+    RenderScene,
+    SimpleMeshBuffer,
+    TriangleMesh,
+    VolumeSurface,
+    upload_mesh,
+)
+from renderers.gl import SAMPLER_UNITS, GLContext
+from renderers.passes import PassSpec, plan
+from renderers.shaders import GLSL_DIR, ShaderSource
+from renderers.view import View
+
+SHADERS = ShaderSource((Path(__file__).resolve().parent / "glsl", GLSL_DIR))
+MAX_OBJECTS = 16
+"""Object ids the hatching style table holds (``hatching.glsl``); more surfaces: an error."""
+MAX_WIDTH_PX = 4
+STYLE_CODES = {"none": 0, "parallel": 1, "cross": 2}
+"""Hatching styles this renderer draws; others (contour, stipple) fall back to ``cross``."""
+
+
+def _hatched(scene: RenderScene) -> bool:
+    return any(s.hatching != "none" for s in scene.surfaces)
+
+
+def _unhatched_only(scene: RenderScene) -> bool:
+    return bool(scene.surfaces) and not _hatched(scene)
+
+
+G = ("gb_position", "gb_normal")
+PASSES = (
+    PassSpec("paper", "", lambda scene: not scene.surfaces, writes=("color",),
+             why="nothing to draw: clear to paper"),
+    PassSpec("gbuffer", "gbuffer.glsl", lambda scene: bool(scene.surfaces),
+             writes=(*G, "gb_depth"), uniforms=("u_view", "u_proj", "u_object_id"),
+             why="deferred shading: position, normal, id of the nearest surface"),
+    PassSpec("ssao", "ssao.glsl", _hatched, reads=G, writes=("ao",),
+             uniforms=("u_radius_mm", "u_px_per_mm", "u_max_radius_px", "u_strength"),
+             why="ambient occlusion, the only lighting (guides cross-hatching)"),
+    PassSpec("hatching", "hatching.glsl", _hatched, reads=(*G, "ao"), writes=("hatch",),
+             uniforms=("u_plane1", "u_plane2", "u_spacing_mm", "u_width", "u_cross_below", "u_style"),
+             why="plane-crossing strokes in screen space"),
+    PassSpec("compose", "compose.glsl", _hatched, reads=(*G, "hatch"), writes=("color",),
+             uniforms=("u_paper", "u_edge_px", "u_depth_jump", "u_crease_cos"),
+             why="black strokes and silhouettes on white paper"),
+    PassSpec("compose_plain", "compose.glsl", _unhatched_only, reads=G, writes=("color",),
+             uniforms=("u_paper", "u_edge_px", "u_depth_jump", "u_crease_cos"),
+             why="silhouettes only: no surface is hatched"),
+)
+
+
+@dataclass(frozen=True)
+class HatchStyle:
+    spacing_px: float = 6.0
+    """Line spacing in image pixels (the scene file's ``line_spacing_px``)."""
+    width_px: int = 1
+    """Stroke width = neighbourhood radius in image pixels (1: the 8-neighbourhood)."""
+    plane1: tuple[float, float, float] = (1.0, 1.0, 0.35)
+    plane2: tuple[float, float, float] = (1.0, -1.0, 0.35)
+    cross_below: float = 0.8
+    """Second layer where AO is below this."""
+    depth_jump: float = 0.02
+    """Relative depth step that separates two surfaces (no strokes, a silhouette)."""
+    crease_deg: float = 50.0
+    """Normals turning more than this between neighbours draw a line."""
+
+
+@dataclass(frozen=True)
+class SsaoStyle:
+    radius: float = 0.04
+    """Disc radius R as a fraction of the scene's bounding radius (mm = radius * bounds.radius)."""
+    max_radius_px: int = 32
+    """Cap on the disc in render pixels: also the tile overlap."""
+    strength: float = 2.0
+
+
+@dataclass
+class _Mesh:
+    source: VolumeSurface | TriangleMesh
+    buffer: SimpleMeshBuffer
+    vao: Any
+    object_id: int
+
+
+@dataclass
+class IllustrativeRenderer:
+    """``renderers.base.Renderer`` in pen and ink; see the module docstring."""
+
+    name: str = "illustrative"
+    output_targets: tuple[str, ...] = ("color",)
+    overlap_px: int = SsaoStyle.max_radius_px + 2 * MAX_WIDTH_PX
+    hatch: HatchStyle = field(default_factory=HatchStyle)
+    ssao: SsaoStyle = field(default_factory=SsaoStyle)
+    time_passes: bool = False
+    """True: ``ctx.finish()`` after each pass and ``pass_ms`` gets its wall time (slower)."""
+    pass_ms: dict[str, float] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+    gl: GLContext | None = None
+    scene: RenderScene | None = None
+    passes: list[PassSpec] = field(default_factory=list)
+    size: tuple[int, int] = (0, 0)
+    _meshes: list[_Mesh] = field(default_factory=list)
+    _programs: dict[tuple[str, int], Any] = field(default_factory=dict)
+    _quad: dict[str, Any] = field(default_factory=dict)
+
+    # -- contract ---------------------------------------------------------------------------
+
+    def prepare(self, gl: GLContext, scene: RenderScene) -> None:
+        """Upload the scene's surfaces; those already uploaded for the same input are kept."""
+        if self.gl is not None and self.gl is not gl:
+            self.release()
+        if len(scene.surfaces) >= MAX_OBJECTS:
+            raise RendererError(f"illustrative renderer: at most {MAX_OBJECTS - 1} surfaces, "
+                                f"got {len(scene.surfaces)}")
+        self.gl, self.scene = gl, scene
+        self.passes = plan(PASSES, scene, given=())
+        if scene.fibers:
+            self.warnings.append("illustrative renderer: fibers are not drawn yet (next issue)")
+        for s in scene.surfaces:
+            if s.hatching not in STYLE_CODES:
+                self.warnings.append(f"surface {s.name!r}: hatching {s.hatching!r} is not "
+                                     f"implemented yet; drawn as 'cross'")
+        keep = {id(m.source): m for m in self._meshes}
+        meshes = []
+        for i, surface in enumerate(scene.surfaces):
+            mesh = keep.pop(id(surface), None) or self._make_mesh(surface)
+            if mesh is not None:
+                mesh.object_id = i + 1
+                meshes.append(mesh)
+        for stale in keep.values():
+            self._release_mesh(stale)
+        self._meshes = meshes
+
+    def resize(self, width: int, height: int) -> None:
+        self.size = (width, height)  # targets are the frame's table's, dropped by its resize
+
+    def render(self, view: View, framebuffer: Any) -> None:
+        if self.gl is None or self.scene is None:
+            raise RendererError("render() before prepare()")
+        self.pass_ms = {}
+        for spec in self.passes:
+            started = time.perf_counter()
+            getattr(self, f"_pass_{spec.name}")(view, framebuffer)
+            if self.time_passes:
+                self.gl.ctx.finish()
+                self.pass_ms[spec.name] = (time.perf_counter() - started) * 1e3
+
+    def memory(self) -> list[MemoryEntry]:
+        entries = []
+        for m in self._meshes:
+            owner = "own" if m.buffer.owned else "extractor's cache"
+            entries.append(MemoryEntry(f"mesh:{m.source.name}", "buffer", m.buffer.nbytes,
+                                       f"{m.buffer.vertex_count // 3} triangles, position+normal "
+                                       f"float32 ({owner})"))
+        if self.gl is not None and any(not m.buffer.owned for m in self._meshes):
+            from renderers.isosurface import cache_memory
+
+            entries += [e for e in cache_memory(self.gl.ctx) if ":mesh(" not in e.name]
+        return entries
+
+    def release(self) -> None:
+        for mesh in self._meshes:
+            self._release_mesh(mesh)
+        for vao in self._quad.values():
+            vao.release()
+        for program in self._programs.values():
+            program.release()
+        self._meshes, self._programs, self._quad = [], {}, {}
+        self.gl = self.scene = None
+
+    # -- building ---------------------------------------------------------------------------
+
+    def _program(self, name: str, hatched: int = 1) -> Any:
+        key = (name, hatched)
+        if key not in self._programs:
+            assert self.gl is not None
+            defines = {"HATCHED": hatched} if name == "compose.glsl" else None
+            self._programs[key] = SHADERS.program(self.gl.ctx, name, defines)
+        return self._programs[key]
+
+    def _fullscreen(self, name: str, hatched: int = 1) -> tuple[Any, Any]:
+        program = self._program(name, hatched)
+        key = f"{name}:{hatched}"
+        if key not in self._quad:
+            assert self.gl is not None
+            self._quad[key] = self.gl.ctx.vertex_array(program, [])
+        return program, self._quad[key]
+
+    def _make_mesh(self, surface: VolumeSurface | TriangleMesh) -> _Mesh | None:
+        assert self.gl is not None
+        if isinstance(surface, TriangleMesh):
+            buffer = upload_mesh(self.gl.ctx, surface.vertices, surface.normals)
+        else:
+            from renderers.shaded.renderer import extract_surface
+
+            try:
+                buffer = extract_surface(self.gl, surface)
+            except RendererError as exc:
+                self.warnings.append(str(exc))
+                return None
+        if buffer.vertex_count == 0:
+            self.warnings.append(f"surface {surface.name!r} is empty (nothing at the iso-value)")
+            if buffer.owned:
+                buffer.vbo.release()
+            return None
+        vao = self.gl.ctx.vertex_array(self._program("gbuffer.glsl"),
+                                       [(buffer.vbo, buffer.layout, "in_position", "in_normal")])
+        return _Mesh(surface, buffer, vao, 0)
+
+    @staticmethod
+    def _release_mesh(mesh: _Mesh) -> None:
+        mesh.vao.release()
+        if mesh.buffer.owned:
+            mesh.buffer.vbo.release()
+
+    # -- passes -----------------------------------------------------------------------------
+
+    def _bind(self, program: Any, uniform_target: dict[str, str]) -> None:
+        assert self.gl is not None
+        for uniform, target in uniform_target.items():
+            if uniform in program:
+                unit = SAMPLER_UNITS[target]
+                self.gl.targets.get(target).use(location=unit)
+                program[uniform].value = unit
+
+    @staticmethod
+    def _set(program: Any, **values: Any) -> None:
+        for key, value in values.items():
+            if key in program:
+                program[key].value = value
+
+    def _target_fbo(self, names: tuple[str, ...], view: View) -> Any:
+        import moderngl
+
+        assert self.gl is not None
+        fbo = self.gl.targets.framebuffer(names)
+        fbo.use()
+        fbo.viewport = view.gl_viewport
+        self.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+        return fbo
+
+    def _pass_paper(self, view: View, framebuffer: Any) -> None:
+        assert self.scene is not None
+        framebuffer.use()
+        framebuffer.viewport = view.gl_viewport
+        framebuffer.clear(*self.scene.background, 1.0)
+
+    def _pass_gbuffer(self, view: View, framebuffer: Any) -> None:
+        import moderngl
+
+        assert self.gl is not None
+        fbo = self._target_fbo((*G, "gb_depth"), view)
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        ctx = self.gl.ctx
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.depth_mask = True
+        program = self._program("gbuffer.glsl")
+        matrices = view.uniform_bytes()
+        for key in ("u_view", "u_proj"):
+            program[key].write(matrices[key])
+        for mesh in self._meshes:
+            program["u_object_id"].value = float(mesh.object_id)
+            mesh.vao.render(moderngl.TRIANGLES, vertices=mesh.buffer.vertex_count)
+        ctx.disable(moderngl.DEPTH_TEST)
+
+    def _px_per_mm_at_unit_depth(self, view: View) -> float:
+        """Render pixels per mm at view depth 1 mm (scale with 1 / depth)."""
+        return float(view.proj_matrix[1, 1]) * view.height / 2.0
+
+    def _pass_ssao(self, view: View, framebuffer: Any) -> None:
+        import moderngl
+
+        assert self.scene is not None
+        self._target_fbo(("ao",), view)
+        program, vao = self._fullscreen("ssao.glsl")
+        self._bind(program, {"u_position": "gb_position", "u_normal": "gb_normal"})
+        s = self.ssao
+        self._set(program, u_radius_mm=s.radius * self.scene.bounds.radius,
+                  u_px_per_mm=self._px_per_mm_at_unit_depth(view),
+                  u_max_radius_px=float(s.max_radius_px), u_strength=s.strength)
+        vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def line_spacing_mm(self, view: View) -> float:
+        """Plane spacing in mm: ``spacing_px`` image pixels in the plane through the centre."""
+        mm_per_render_px = view.projection.distance / self._px_per_mm_at_unit_depth(view)
+        return self.hatch.spacing_px * view.pixel_scale * mm_per_render_px
+
+    def _pass_hatching(self, view: View, framebuffer: Any) -> None:
+        import moderngl
+
+        assert self.scene is not None
+        self._target_fbo(("hatch",), view)
+        program, vao = self._fullscreen("hatching.glsl")
+        self._bind(program, {"u_position": "gb_position", "u_normal": "gb_normal", "u_ao": "ao"})
+        h = self.hatch
+        styles = [0] * MAX_OBJECTS
+        for m in self._meshes:
+            styles[m.object_id] = STYLE_CODES.get(m.source.hatching, STYLE_CODES["cross"])
+        width = round(h.width_px * view.pixel_scale)
+        if not 1 <= width <= MAX_WIDTH_PX:
+            raise RendererError(f"stroke width {h.width_px} px x{view.pixel_scale:g} supersampling "
+                                f"is outside 1..{MAX_WIDTH_PX} render px")
+        unit = [tuple(float(c) for c in np.asarray(p, float) / np.linalg.norm(p))
+                for p in (h.plane1, h.plane2)]
+        self._set(program, u_plane1=unit[0], u_plane2=unit[1], u_spacing_mm=self.line_spacing_mm(view),
+                  u_width=width, u_cross_below=h.cross_below, u_depth_jump=h.depth_jump)
+        program["u_style"].value = styles
+        vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def _pass_compose(self, view: View, framebuffer: Any, hatched: int = 1) -> None:
+        import moderngl
+
+        assert self.gl is not None and self.scene is not None
+        framebuffer.use()
+        framebuffer.viewport = view.gl_viewport
+        self.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        program, vao = self._fullscreen("compose.glsl", hatched)
+        self._bind(program, {"u_position": "gb_position", "u_normal": "gb_normal", "u_hatch": "hatch"})
+        h = self.hatch
+        self._set(program, u_paper=tuple(self.scene.background),
+                  u_edge_px=max(1, round(view.pixel_scale)), u_depth_jump=h.depth_jump,
+                  u_crease_cos=float(np.cos(np.radians(h.crease_deg))))
+        vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def _pass_compose_plain(self, view: View, framebuffer: Any) -> None:
+        self._pass_compose(view, framebuffer, hatched=0)

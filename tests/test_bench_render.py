@@ -1,0 +1,78 @@
+"""``touchframe bench render``: the JSON it prints, its floors, and its one-line errors."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from contextlib import nullcontext
+
+import pytest
+
+from renderers.bench import pass_scope, run_bench_render
+from touchframe.cli import UserError
+
+pytestmark = pytest.mark.gl
+
+
+def bench_args(**kw) -> argparse.Namespace:
+    base = {"size": "880x720", "ssaa": 1, "renderer": None, "runs": 10, "json": True}
+    return argparse.Namespace(**{**base, **kw})
+
+
+def test_json_keys_and_floors():
+    """Through the CLI, as a user runs it: one JSON object, positive times, floors <= the frame."""
+    done = subprocess.run([sys.executable, "-m", "touchframe", "bench", "render", "--size", "160x120",
+                           "--runs", "2", "--json"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    r = json.loads(done.stdout)
+    for key in ("size", "ssaa", "triangles", "ms_median", "baseline_ms_median", "passes", "floors",
+                "fiber_points", "isosurface"):
+        assert key in r
+    assert r["size"] == [160, 120] and r["ssaa"] == 1
+    assert r["triangles"] > 0 and r["fiber_points"] > 0
+    assert r["ms_median"] > 0 and r["baseline_ms_median"] > 0
+    assert set(r["passes"]) == {"surfaces", "fibers", "translucent"}  # the shaded renderer's PASSES
+    assert all(ms > 0 for ms in r["passes"].values())
+    for name in ("trivial", "fetch16"):
+        assert 0 < r["floors"][name] <= r["ms_median"], name
+    # the depth-only draw of the same meshes is most of a shaded frame (~80 %, 160x120,
+    # llvmpipe): 25 % slack so a busy 2-core runner does not flip a 2-run median
+    assert 0 < r["floors"]["depth"] <= 1.25 * r["ms_median"]
+    assert r["baseline_ms_median"] == r["floors"]["trivial"]
+    assert {row["stride"] for row in r["isosurface"]} == {1, 2, 4}
+    assert all(row["ms_median"] > 0 for row in r["isosurface"])
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"size": "0x120"}, "--size"), ({"size": "big"}, "--size"), ({"ssaa": 5}, "--ssaa"),
+    ({"runs": 0}, "--runs"), ({"size": "20000x100"}, "largest target"),
+])
+def test_bad_arguments_are_one_line_user_errors(kw, message):
+    with pytest.raises(UserError, match=message) as info:
+        run_bench_render(bench_args(**kw))
+    assert "\n" not in str(info.value)
+
+
+def test_bad_size_exits_2():
+    done = subprocess.run([sys.executable, "-m", "touchframe", "bench", "render", "--size", "12by3"],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.count("\n") == 1 and "--size" in done.stderr
+
+
+def test_pass_scope_is_free_without_a_timer():
+    """The opt-in hook: nothing happens for a renderer without ``pass_timer`` (or with None)."""
+    seen = []
+
+    class Hooked:
+        pass_timer = None
+
+    hooked = Hooked()
+    with pass_scope(object(), "x"), pass_scope(hooked, "y"):
+        pass
+    hooked.pass_timer = lambda name: seen.append(name) or nullcontext()
+    with pass_scope(hooked, "ssao"):
+        pass
+    assert seen == ["ssao"]
