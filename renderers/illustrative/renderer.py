@@ -34,7 +34,6 @@ spacing at every zoom and on every tile. Widths are in image pixels, times the s
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -50,6 +49,7 @@ from renderers.base import (
     VolumeSurface,
     upload_mesh,
 )
+from renderers.bench import pass_scope
 from renderers.gl import SAMPLER_UNITS, GLContext
 from renderers.passes import PassSpec, plan
 from renderers.shaders import GLSL_DIR, ShaderSource
@@ -135,9 +135,12 @@ class IllustrativeRenderer:
     overlap_px: int = SsaoStyle.max_radius_px + 2 * MAX_WIDTH_PX
     hatch: HatchStyle = field(default_factory=HatchStyle)
     ssao: SsaoStyle = field(default_factory=SsaoStyle)
-    time_passes: bool = False
-    """True: ``ctx.finish()`` after each pass and ``pass_ms`` gets its wall time (slower)."""
-    pass_ms: dict[str, float] = field(default_factory=dict)
+    pass_timer: Any = None
+    """Set by ``touchframe bench render``: each pass runs inside ``pass_timer(name)``."""
+    pass_floors: dict[str, str] = field(default_factory=lambda: {
+        "gbuffer": "depth", "ssao": "fetch16", "hatching": "fetch16", "compose": "trivial"})
+    """The bench's floor each pass stands on: geometry -> a depth-only draw of the same mesh;
+    screen-space passes with ~16 fetches per pixel -> the 16-fetch pass."""
     warnings: list[str] = field(default_factory=list)
     gl: GLContext | None = None
     scene: RenderScene | None = None
@@ -181,13 +184,9 @@ class IllustrativeRenderer:
     def render(self, view: View, framebuffer: Any) -> None:
         if self.gl is None or self.scene is None:
             raise RendererError("render() before prepare()")
-        self.pass_ms = {}
         for spec in self.passes:
-            started = time.perf_counter()
-            getattr(self, f"_pass_{spec.name}")(view, framebuffer)
-            if self.time_passes:
-                self.gl.ctx.finish()
-                self.pass_ms[spec.name] = (time.perf_counter() - started) * 1e3
+            with pass_scope(self, spec.name):
+                getattr(self, f"_pass_{spec.name}")(view, framebuffer)
 
     def memory(self) -> list[MemoryEntry]:
         entries = []
