@@ -63,26 +63,9 @@ def build_parser() -> argparse.ArgumentParser:
     bs.add_argument("--runs", type=int, default=5, help="runs per measurement (median)")
     bs.add_argument("--json", action="store_true", help="print one JSON object")
 
-    rn = sub.add_parser("render", help="render a scene offscreen (EGL) into a PNG")
-    rn.add_argument("scene", nargs="?", default="sample",
-                    help="scene (.toml), or 'sample' for the embedded sample (default)")
-    rn.add_argument("--out", required=True, help="PNG file to write (atomically)")
-    rn.add_argument("--size", default="880x720", help="image size in px, WxH (default 880x720)")
-    rn.add_argument("--ssaa", type=int, default=2, help="supersampling factor 1-4 (default 2)")
-    rn.add_argument("--dpi", type=float, default=300.0, help="DPI written to the PNG (default 300)")
-    rn.add_argument("--bw", action="store_true", help="write a 1-bit black-and-white PNG")
-    rn.add_argument("--renderer", default=None,
-                    help="renderer name (entry point group touchframe.renderers; default shaded)")
-    cam = rn.add_mutually_exclusive_group()
-    cam.add_argument("--camera", default=None,
-                     help="camera JSON: the output of 'touchframe replay --final' or its 'camera'")
-    cam.add_argument("--replay", default=None,
-                     help="touch log (.jsonl) to replay first; its final camera is rendered")
-    rn.add_argument("--memory", action="store_true",
-                    help="print every GPU buffer and texture with its bytes")
-    rn.add_argument("--tile", type=int, default=None,
-                    help="largest render-target side in px (default: the GL limit); "
-                         "smaller values force tiled rendering")
+    from renderers.render_cli import add_arguments as add_render_arguments  # stdlib-only module
+
+    add_render_arguments(sub.add_parser("render", help="render a scene offscreen (EGL) into a PNG"))
 
     br = bsub.add_parser("render", help="ms per frame and per pass, next to same-run floors")
     br.add_argument("--size", default="880x720", help="image size in px, WxH (default 880x720)")

@@ -47,12 +47,12 @@ from renderers.base import (
     SimpleMeshBuffer,
     TriangleMesh,
     VolumeSurface,
-    upload_mesh,
 )
 from renderers.bench import pass_scope
 from renderers.gl import SAMPLER_UNITS, GLContext
 from renderers.passes import PassSpec, plan
 from renderers.shaders import GLSL_DIR, ShaderSource
+from renderers.surfaces import surface_buffer
 from renderers.view import View
 
 SHADERS = ShaderSource((Path(__file__).resolve().parent / "glsl", GLSL_DIR))
@@ -231,20 +231,8 @@ class IllustrativeRenderer:
 
     def _make_mesh(self, surface: VolumeSurface | TriangleMesh) -> _Mesh | None:
         assert self.gl is not None
-        if isinstance(surface, TriangleMesh):
-            buffer = upload_mesh(self.gl.ctx, surface.vertices, surface.normals)
-        else:
-            from renderers.shaded.renderer import extract_surface
-
-            try:
-                buffer = extract_surface(self.gl, surface)
-            except RendererError as exc:
-                self.warnings.append(str(exc))
-                return None
-        if buffer.vertex_count == 0:
-            self.warnings.append(f"surface {surface.name!r} is empty (nothing at the iso-value)")
-            if buffer.owned:
-                buffer.vbo.release()
+        buffer = surface_buffer(self.gl, surface, self.warnings)
+        if buffer is None:
             return None
         vao = self.gl.ctx.vertex_array(self._program("gbuffer.glsl"),
                                        [(buffer.vbo, buffer.layout, "in_position", "in_normal")])

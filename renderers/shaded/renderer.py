@@ -35,12 +35,11 @@ from renderers.base import (
     SimpleMeshBuffer,
     TriangleMesh,
     VolumeSurface,
-    as_mesh_buffer,
-    upload_mesh,
 )
 from renderers.gl import GLContext
 from renderers.passes import PassSpec, plan
 from renderers.shaders import DEFAULT as SHADERS
+from renderers.surfaces import surface_buffer
 from renderers.view import View
 
 
@@ -88,16 +87,6 @@ class _Fibers:
     indirect: Any
     streamlines: int
     vao: Any
-
-
-def extract_surface(gl: GLContext, surface: VolumeSurface) -> SimpleMeshBuffer:
-    """The iso-surface of ``surface`` as a ``MeshBuffer``, from ``renderers.isosurface``."""
-    try:
-        from renderers.isosurface import extract
-    except ImportError as exc:
-        raise RendererError(f"surface {surface.name!r}: iso-surface extraction is not available "
-                            f"({exc})") from None
-    return as_mesh_buffer(extract(gl.ctx, surface.data, surface.affine, surface.iso, surface.stride))
 
 
 @dataclass
@@ -215,18 +204,8 @@ class ShadedRenderer:
 
     def _make_mesh(self, surface: VolumeSurface | TriangleMesh) -> _Mesh | None:
         assert self.gl is not None
-        if isinstance(surface, TriangleMesh):
-            buffer = upload_mesh(self.gl.ctx, surface.vertices, surface.normals)
-        else:
-            try:
-                buffer = extract_surface(self.gl, surface)
-            except RendererError as exc:
-                self.warnings.append(str(exc))
-                return None
-        if buffer.vertex_count == 0:
-            self.warnings.append(f"surface {surface.name!r} is empty (nothing at the iso-value)")
-            if buffer.owned:
-                buffer.vbo.release()
+        buffer = surface_buffer(self.gl, surface, self.warnings)
+        if buffer is None:
             return None
         program = self._program("shaded_mesh.glsl")
         vao = self.gl.ctx.vertex_array(program, [(buffer.vbo, buffer.layout, "in_position", "in_normal")])
