@@ -56,6 +56,9 @@ TARGETS: dict[str, TargetSpec] = {
                                        "32-bit because the hatching distance dot(p, n)/spacing "
                                        "must resolve ~1/100 of a stroke: float16 steps 0.125 mm "
                                        "at 100 mm, which makes the strokes jagged"),
+    "gb_position16": TargetSpec("f2", 4, "gb_position at half precision (IllustrativeRenderer("
+                                         "position_bits=16)): only for the precision trade-off "
+                                         "(renderers.trades), never the default"),
     "gb_normal": TargetSpec("f2", 4, "G-buffer view-space normal (turned to the eye) xyz + object "
                                      "id in w (float16 holds integers exactly up to 2048)"),
     "gb_depth": TargetSpec("depth24", 1, "G-buffer depth test; never sampled (the passes read the "
@@ -65,7 +68,8 @@ TARGETS: dict[str, TargetSpec] = {
 }
 """Every render target any pass may ask for. Add a row here, not a texture in a pass."""
 
-SAMPLER_UNITS: dict[str, int] = {"color": 0, "gb_position": 1, "gb_normal": 2, "ao": 3, "hatch": 4}
+SAMPLER_UNITS: dict[str, int] = {"color": 0, "gb_position": 1, "gb_position16": 1, "gb_normal": 2, "ao": 3,
+                                 "hatch": 4}
 """Texture unit per sampled target, assigned here once so two passes never fight over one."""
 
 

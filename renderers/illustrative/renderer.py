@@ -82,7 +82,7 @@ PASSES = (
              uniforms=("u_radius_mm", "u_px_per_mm", "u_max_radius_px", "u_strength"),
              why="ambient occlusion, the only lighting (guides cross-hatching)"),
     PassSpec("hatching", "hatching.glsl", _hatched, reads=(*G, "ao"), writes=("hatch",),
-             uniforms=("u_plane1", "u_plane2", "u_spacing_mm", "u_width", "u_cross_below", "u_style"),
+             uniforms=("u_plane1", "u_plane2", "u_spacing_mm", "u_cross_below", "u_style"),
              why="plane-crossing strokes in screen space"),
     PassSpec("compose", "compose.glsl", _hatched, reads=(*G, "hatch"), writes=("color",),
              uniforms=("u_paper", "u_edge_px", "u_depth_jump", "u_crease_cos"),
@@ -116,6 +116,8 @@ class SsaoStyle:
     max_radius_px: int = 32
     """Cap on the disc in render pixels: also the tile overlap."""
     strength: float = 2.0
+    samples: int = 16
+    """Vogel-spiral samples per pixel (the shader's ``SAMPLES``); 16 measured in renderers.trades."""
 
 
 @dataclass
@@ -135,6 +137,9 @@ class IllustrativeRenderer:
     overlap_px: int = SsaoStyle.max_radius_px + 2 * MAX_WIDTH_PX
     hatch: HatchStyle = field(default_factory=HatchStyle)
     ssao: SsaoStyle = field(default_factory=SsaoStyle)
+    position_bits: int = 32
+    """32: ``gb_position`` is RGBA32F; 16: ``gb_position16`` (RGBA16F), only to measure the
+    stroke jaggedness that 32 bits avoid (``renderers.trades``)."""
     pass_timer: Any = None
     """Set by ``touchframe bench render``: each pass runs inside ``pass_timer(name)``."""
     pass_floors: dict[str, str] = field(default_factory=lambda: {
@@ -147,7 +152,7 @@ class IllustrativeRenderer:
     passes: list[PassSpec] = field(default_factory=list)
     size: tuple[int, int] = (0, 0)
     _meshes: list[_Mesh] = field(default_factory=list)
-    _programs: dict[tuple[str, int], Any] = field(default_factory=dict)
+    _programs: dict[tuple[Any, ...], Any] = field(default_factory=dict)
     _quad: dict[str, Any] = field(default_factory=dict)
 
     # -- contract ---------------------------------------------------------------------------
@@ -213,17 +218,34 @@ class IllustrativeRenderer:
 
     # -- building ---------------------------------------------------------------------------
 
-    def _program(self, name: str, hatched: int = 1) -> Any:
-        key = (name, hatched)
+    def _position_target(self) -> str:
+        if self.position_bits not in (16, 32):
+            raise RendererError(f"position_bits must be 16 or 32, got {self.position_bits}")
+        return "gb_position" if self.position_bits == 32 else "gb_position16"
+
+    def _defines(self, name: str, hatched: int, width: int) -> dict[str, object]:
+        """The ``#define``s that pick a program's variant: compiled in, not uniforms, so loops
+        have constant bounds (the hatching neighbourhood unrolls to exactly its width)."""
+        if name == "compose.glsl":
+            return {"HATCHED": hatched}
+        if name == "ssao.glsl":
+            return {"SAMPLES": self.ssao.samples}
+        if name == "hatching.glsl":
+            return {"WIDTH": width}
+        return {}
+
+    def _program(self, name: str, hatched: int = 1, width: int = 1) -> Any:
+        """One program per (file, defines), compiled on first use and cached."""
+        defines = self._defines(name, hatched, width)
+        key = (name, *sorted(defines.items()))
         if key not in self._programs:
             assert self.gl is not None
-            defines = {"HATCHED": hatched} if name == "compose.glsl" else None
-            self._programs[key] = SHADERS.program(self.gl.ctx, name, defines)
+            self._programs[key] = SHADERS.program(self.gl.ctx, name, defines or None)
         return self._programs[key]
 
-    def _fullscreen(self, name: str, hatched: int = 1) -> tuple[Any, Any]:
-        program = self._program(name, hatched)
-        key = f"{name}:{hatched}"
+    def _fullscreen(self, name: str, hatched: int = 1, width: int = 1) -> tuple[Any, Any]:
+        program = self._program(name, hatched, width)
+        key = f"{name}:{sorted(self._defines(name, hatched, width).items())}"
         if key not in self._quad:
             assert self.gl is not None
             self._quad[key] = self.gl.ctx.vertex_array(program, [])
@@ -280,7 +302,7 @@ class IllustrativeRenderer:
         import moderngl
 
         assert self.gl is not None
-        fbo = self._target_fbo((*G, "gb_depth"), view)
+        fbo = self._target_fbo((self._position_target(), "gb_normal", "gb_depth"), view)
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         ctx = self.gl.ctx
         ctx.enable(moderngl.DEPTH_TEST)
@@ -304,7 +326,7 @@ class IllustrativeRenderer:
         assert self.scene is not None
         self._target_fbo(("ao",), view)
         program, vao = self._fullscreen("ssao.glsl")
-        self._bind(program, {"u_position": "gb_position", "u_normal": "gb_normal"})
+        self._bind(program, {"u_position": self._position_target(), "u_normal": "gb_normal"})
         s = self.ssao
         self._set(program, u_radius_mm=s.radius * self.scene.bounds.radius,
                   u_px_per_mm=self._px_per_mm_at_unit_depth(view),
@@ -321,20 +343,20 @@ class IllustrativeRenderer:
 
         assert self.scene is not None
         self._target_fbo(("hatch",), view)
-        program, vao = self._fullscreen("hatching.glsl")
-        self._bind(program, {"u_position": "gb_position", "u_normal": "gb_normal", "u_ao": "ao"})
         h = self.hatch
-        styles = [0] * MAX_OBJECTS
-        for m in self._meshes:
-            styles[m.object_id] = STYLE_CODES.get(m.source.hatching, STYLE_CODES["cross"])
         width = round(h.width_px * view.pixel_scale)
         if not 1 <= width <= MAX_WIDTH_PX:
             raise RendererError(f"stroke width {h.width_px} px x{view.pixel_scale:g} supersampling "
                                 f"is outside 1..{MAX_WIDTH_PX} render px")
+        program, vao = self._fullscreen("hatching.glsl", width=width)
+        self._bind(program, {"u_position": self._position_target(), "u_normal": "gb_normal", "u_ao": "ao"})
+        styles = [0] * MAX_OBJECTS
+        for m in self._meshes:
+            styles[m.object_id] = STYLE_CODES.get(m.source.hatching, STYLE_CODES["cross"])
         unit = [tuple(float(c) for c in np.asarray(p, float) / np.linalg.norm(p))
                 for p in (h.plane1, h.plane2)]
         self._set(program, u_plane1=unit[0], u_plane2=unit[1], u_spacing_mm=self.line_spacing_mm(view),
-                  u_width=width, u_cross_below=h.cross_below, u_depth_jump=h.depth_jump)
+                  u_cross_below=h.cross_below, u_depth_jump=h.depth_jump)
         program["u_style"].value = styles
         vao.render(moderngl.TRIANGLES, vertices=3)
 
@@ -346,7 +368,8 @@ class IllustrativeRenderer:
         framebuffer.viewport = view.gl_viewport
         self.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
         program, vao = self._fullscreen("compose.glsl", hatched)
-        self._bind(program, {"u_position": "gb_position", "u_normal": "gb_normal", "u_hatch": "hatch"})
+        self._bind(program, {"u_position": self._position_target(), "u_normal": "gb_normal",
+                             "u_hatch": "hatch"})
         h = self.hatch
         self._set(program, u_paper=tuple(self.scene.background),
                   u_edge_px=max(1, round(view.pixel_scale)), u_depth_jump=h.depth_jump,

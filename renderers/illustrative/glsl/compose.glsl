@@ -34,16 +34,19 @@ bool edge(ivec2 p, ivec2 q, vec4 here, vec4 nh, ivec2 size) {
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
-    ivec2 size = textureSize(u_position, 0);
     vec4 here = texelFetch(u_position, p, 0);
-    vec4 nh = texelFetch(u_normal, p, 0);
     bool ink = false;
     if (here.w > 0.0) {
-        ink = edge(p, p + ivec2(u_edge_px, 0), here, nh, size) || edge(p, p - ivec2(u_edge_px, 0), here, nh, size)
-           || edge(p, p + ivec2(0, u_edge_px), here, nh, size) || edge(p, p - ivec2(0, u_edge_px), here, nh, size);
+        // the stroke first (one fetch): an inked pixel needs none of the 8 silhouette fetches
 #if HATCHED
-        ink = ink || texelFetch(u_hatch, p, 0).r > 0.5;
+        ink = texelFetch(u_hatch, p, 0).r > 0.5;
 #endif
+        if (!ink) {
+            ivec2 size = textureSize(u_position, 0);
+            vec4 nh = texelFetch(u_normal, p, 0);
+            ink = edge(p, p + ivec2(u_edge_px, 0), here, nh, size) || edge(p, p - ivec2(u_edge_px, 0), here, nh, size)
+               || edge(p, p + ivec2(0, u_edge_px), here, nh, size) || edge(p, p - ivec2(0, u_edge_px), here, nh, size);
+        }
     }
     f_color = vec4(ink ? vec3(0.0) : u_paper, 1.0);
 }

@@ -13,7 +13,9 @@ void main() {
 
 #elif defined FRAGMENT_SHADER
 
-#define MAX_WIDTH 4
+#ifndef WIDTH
+#define WIDTH 1             // neighbourhood radius in render px: compiled in (one program per width),
+#endif                      // so the loop is exactly (2 WIDTH + 1)^2 and unrolls, no skipped iterations
 #define MAX_OBJECTS 16
 uniform sampler2D u_position;
 uniform sampler2D u_normal;
@@ -21,18 +23,20 @@ uniform sampler2D u_ao;
 uniform vec3 u_plane1;          // unit normals of the two families of hatching planes (world)
 uniform vec3 u_plane2;
 uniform float u_spacing_mm;     // plane spacing: line spacing in px times mm per px at the centre
-uniform int u_width;            // neighbourhood radius in render pixels (1: the 8-neighbourhood)
 uniform float u_cross_below;    // second layer where AO is darker than this
 uniform float u_depth_jump;     // relative depth step that separates surfaces
 uniform int u_style[MAX_OBJECTS];   // per object id: 0 none, 1 parallel, 2 cross
 out float f_hatch;
 
-bool crosses(ivec2 p, vec4 here, float id, vec3 plane, ivec2 size) {
-    float d0 = floor(dot(here.xyz, plane) / u_spacing_mm);
-    for (int j = -MAX_WIDTH; j <= MAX_WIDTH; ++j) {
-        for (int i = -MAX_WIDTH; i <= MAX_WIDTH; ++i) {
-            if (abs(i) > u_width || abs(j) > u_width) {
-                continue;
+// Both layers in one walk over the neighbourhood (each neighbour fetched once, not once per
+// layer): inked when plane 1 crosses, or, with `second`, plane 2 crosses.
+bool crosses(ivec2 p, vec4 here, float id, bool second, ivec2 size) {
+    float d1 = floor(dot(here.xyz, u_plane1) / u_spacing_mm);
+    float d2 = floor(dot(here.xyz, u_plane2) / u_spacing_mm);
+    for (int j = -WIDTH; j <= WIDTH; ++j) {
+        for (int i = -WIDTH; i <= WIDTH; ++i) {
+            if (i == 0 && j == 0) {
+                continue;           // a fragment never crosses its own plane index
             }
             ivec2 q = p + ivec2(i, j);
             if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) {
@@ -42,7 +46,8 @@ bool crosses(ivec2 p, vec4 here, float id, vec3 plane, ivec2 size) {
             if (texelFetch(u_normal, q, 0).w != id || abs(there.w - here.w) > u_depth_jump * here.w) {
                 continue;
             }
-            if (floor(dot(there.xyz, plane) / u_spacing_mm) > d0) {
+            if (floor(dot(there.xyz, u_plane1) / u_spacing_mm) > d1
+                || (second && floor(dot(there.xyz, u_plane2) / u_spacing_mm) > d2)) {
                 return true;
             }
         }
@@ -58,10 +63,8 @@ void main() {
     int style = id > 0.0 ? u_style[clamp(int(id + 0.5), 0, MAX_OBJECTS - 1)] : 0;
     bool ink = false;
     if (style > 0) {
-        ink = crosses(p, here, id, u_plane1, size);
-        if (!ink && style > 1 && texelFetch(u_ao, p, 0).r < u_cross_below) {
-            ink = crosses(p, here, id, u_plane2, size);
-        }
+        bool second = style > 1 && texelFetch(u_ao, p, 0).r < u_cross_below;
+        ink = crosses(p, here, id, second, size);
     }
     f_hatch = ink ? 1.0 : 0.0;
 }

@@ -10,7 +10,9 @@ void main() {
 
 #elif defined FRAGMENT_SHADER
 
-#define SAMPLES 16
+#ifndef SAMPLES
+#define SAMPLES 16  // SsaoStyle.samples passes another count as a define
+#endif
 uniform sampler2D u_position;   // xyz world mm, w view depth (0: background)
 uniform sampler2D u_normal;     // xyz view normal, w object id
 uniform float u_radius_mm;      // disc radius R in the world

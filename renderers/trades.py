@@ -1,0 +1,311 @@
+"""Trade-off tables of issue 5: each renderer knob against its error, its ms and its memory.
+
+    python -m renderers.trades [--quick] [--json]
+
+Each function returns a dict (``rows`` plus what the error is measured against) and
+``format_*`` prints it as a table. Every table says its error measure and its reference:
+
+- ``trade_supersampling``: factor 1/2/3/4 of the shaded renderer on the sample. Reference:
+  the same view drawn at 8x the size (``pixel_scale`` 8) and box-averaged in float64 to the
+  image size. Error: mean absolute difference in 8-bit levels (0..255, per channel) over all
+  pixels, and over the edge pixels (those whose 64 reference samples are not all equal),
+  where aliasing lives. ms: the frame (render + GPU box down-sampling), fenced median.
+  MB: the frame's render targets (``RenderTargets.memory``).
+- ``trade_position_bits``: the illustrative renderer's ``gb_position`` RGBA32F vs RGBA16F on a
+  smooth sphere placed at world coordinates ~100 mm (where brain coordinates are; float16
+  steps 0.0625 mm there) at high zoom. Reference: the 32-bit render. Errors: the fraction of
+  ink pixels (ink in either image) that differ, and the jaggedness = ink/paper 4-neighbour
+  std/mean of the ink run lengths along rows and columns (a straight stroke has runs of one
+  length; a wobbling one varies them).
+- ``trade_ssao_samples``: SSAO samples 4..64 vs the SAME estimator with 256 samples. This is a
+  self-convergence reference, NOT a ray-traced AO: it measures the sampling error of the
+  Vogel spiral, not the bias of screen-space AO. Error: mean |AO - AO_256| (AO in 0..1) over
+  surface pixels, and the fraction of surface pixels whose cross-hatching decision
+  (AO < ``cross_below``) differs from the reference's.
+
+Timing: ``renderers.bench.fenced_ms`` (wall ms between ``ctx.finish()`` fences, median).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from renderers.bench import PassClock, _Resolve, fenced_ms
+from renderers.gl import GLContext
+from renderers.view import View
+from touchframe.camera import Camera, Projection
+
+REFERENCE_SSAA = 8
+REFERENCE_SAMPLES = 256
+
+
+def _read_color(fbo: Any, size: tuple[int, int]) -> np.ndarray:
+    w, h = size
+    data = fbo.read(viewport=(0, 0, w, h), components=3, alignment=1)
+    return np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)[::-1]
+
+
+def _draw(gl: GLContext, renderer: Any, projection: Projection, size: tuple[int, int],
+          ssaa: int) -> tuple[View, Any, _Resolve | None]:
+    """Size the targets, make the view, draw once; returns what a timed frame needs."""
+    w, h = size
+    gl.targets.resize((w * ssaa, h * ssaa), (w, h))
+    renderer.resize(w * ssaa, h * ssaa)
+    view = View.from_projection(projection, w * ssaa, h * ssaa, pixel_scale=ssaa)
+    fbo = gl.targets.framebuffer(renderer.output_targets)
+    renderer.render(view, fbo)
+    return view, fbo, (_Resolve(gl, ssaa) if ssaa > 1 else None)
+
+
+def _targets_mb(gl: GLContext) -> float:
+    return sum(e.bytes for e in gl.targets.memory()) / 1e6
+
+
+def _sample_scene() -> tuple[Any, Projection]:
+    from renderers.scene_inputs import render_scene
+    from touchframe.data.scene_file import load_scene
+    from touchframe.settings import Settings
+
+    spec = load_scene("sample")
+    bounds = spec.bounds(include_tractograms=False)
+    return render_scene(spec, bounds), Projection(Camera(), bounds.center, bounds.radius, 1.0,
+                                                  Settings().fov_deg)
+
+
+# -- 1. supersampling ------------------------------------------------------------------------
+
+def trade_supersampling(gl: GLContext, size: tuple[int, int] = (220, 180),
+                        factors: tuple[int, ...] = (1, 2, 3, 4), runs: int = 5, scene: Any = None,
+                        projection: Projection | None = None,
+                        renderer_name: str = "shaded") -> dict[str, Any]:
+    from renderers import registry
+
+    if scene is None or projection is None:
+        scene, projection = _sample_scene()
+    w, h = size
+    projection = replace(projection, aspect=w / h)
+    renderer = registry.create(renderer_name)
+    try:
+        renderer.prepare(gl, scene)
+        k = REFERENCE_SSAA
+        _, fbo, _ = _draw(gl, renderer, projection, size, k)
+        big = _read_color(fbo, (w * k, h * k)).astype(np.float64).reshape(h, k, w, k, 3)
+        reference = big.mean(axis=(1, 3))
+        edges = np.any(big.std(axis=(1, 3)) > 0, axis=-1)
+        rows = []
+        for f in factors:
+            view, fbo, resolve = _draw(gl, renderer, projection, size, f)
+            if resolve is not None:
+                resolve()
+                image = _read_color(gl.targets.framebuffer(("resolve",)), size)
+            else:
+                image = _read_color(fbo, size)
+            diff = np.abs(image.astype(np.float64) - reference)
+
+            def frame(view=view, fbo=fbo, resolve=resolve) -> None:
+                renderer.render(view, fbo)
+                if resolve is not None:
+                    resolve()
+
+            ms = fenced_ms(gl.ctx, frame, runs)
+            mb = _targets_mb(gl)
+            if resolve is not None:
+                resolve.release()
+            rows.append({"ssaa": f, "error_all": float(diff.mean()), "error_edges": float(diff[edges].mean()),
+                         "ms": ms, "targets_mb": mb})
+    finally:
+        renderer.release()
+        gl.targets.release()
+    return {"table": "supersampling", "renderer": renderer_name, "size": [w, h],
+            "reference": f"same view at {k}x ({w * k}x{h * k}, pixel_scale {k}), box-averaged in float64",
+            "error": "mean |image - reference| in 8-bit levels per channel; 'edges': pixels whose "
+                     f"{k * k} reference samples differ ({int(edges.sum())} of {w * h})",
+            "rows": rows}
+
+
+def format_supersampling(r: dict[str, Any]) -> str:
+    lines = [f"supersampling, {r['renderer']} renderer, sample, {r['size'][0]}x{r['size'][1]}",
+             f"  reference: {r['reference']}", f"  error: {r['error']}",
+             f"  {'ssaa':>4}  {'err all':>8}  {'err edges':>9}  {'ms':>8}  {'targets MB':>10}"]
+    lines += [f"  {x['ssaa']:>4}  {x['error_all']:>8.3f}  {x['error_edges']:>9.2f}  {x['ms']:>8.1f}  "
+              f"{x['targets_mb']:>10.2f}" for x in r["rows"]]
+    return "\n".join(lines)
+
+
+# -- 2. G-buffer position precision ----------------------------------------------------------
+
+def far_sphere_scene(center: tuple[float, float, float] = (100.0, 90.0, 80.0), radius: float = 30.0) -> Any:
+    """A smooth sphere at brain-like world coordinates (float16 steps 0.0625 mm at 64..128)."""
+    from renderers.base import RenderScene, TriangleMesh
+    from renderers.meshes import icosphere
+    from touchframe.scene import Bounds
+
+    v, n = icosphere(radius, center, subdivisions=5)
+    b = Bounds(tuple((c - 1.5 * radius, c + 1.5 * radius) for c in center))  # type: ignore[arg-type]
+    return RenderScene(b, (TriangleMesh("sphere", v, n, (0.8, 0.8, 0.8, 1.0)),), ())
+
+
+def jaggedness(ink: np.ndarray) -> float:
+    """Coefficient of variation (std / mean) of the lengths of the ink runs along rows and along
+    columns (runs touching the border left out). A straight stroke of one slope has runs of
+    (nearly) one length; strokes wobbling by a pixel vary them. 0 for no runs."""
+    lengths: list[np.ndarray] = []
+    for grid in (ink, ink.T):
+        for row in grid:
+            edges = np.flatnonzero(np.diff(np.r_[0, row.astype(np.int8), 0]))
+            starts, ends = edges[::2], edges[1::2]
+            keep = (starts > 0) & (ends < len(row))
+            lengths.append((ends - starts)[keep])
+    runs = np.concatenate(lengths) if lengths else np.zeros(0)
+    return float(runs.std() / runs.mean()) if runs.size else 0.0
+
+
+def trade_position_bits(gl: GLContext, size: tuple[int, int] = (256, 256), zoom: float = 16.0,
+                        runs: int = 5, scene: Any = None) -> dict[str, Any]:
+    from renderers.illustrative import IllustrativeRenderer
+
+    scene = scene if scene is not None else far_sphere_scene()
+    b = scene.bounds
+    w, h = size
+    # Zoom onto the sphere's upper-right limb: smooth, curved, hatched.
+    projection = Projection(Camera(pan=(0.15 * b.radius, 0.15 * b.radius), zoom=zoom), b.center, b.radius,
+                            w / h, 30.0)
+    images, rows = {}, []
+    for bits, label in ((32, "32 (again)"), (32, "32"), (16, "16")):
+        renderer = IllustrativeRenderer(position_bits=bits)
+        try:
+            renderer.prepare(gl, scene)
+            view, fbo, _ = _draw(gl, renderer, projection, size, 1)
+            image = _read_color(fbo, size)
+            ms = fenced_ms(gl.ctx, lambda r=renderer, v=view, f=fbo: r.render(v, f), runs)
+            pos = [e for e in gl.targets.memory() if e.name.startswith("target:gb_position")]
+            images[label] = np.all(image == 0, axis=2)
+            rows.append({"bits": label, "ms": ms, "targets_mb": _targets_mb(gl),
+                         "position_mb": sum(e.bytes for e in pos) / 1e6})
+        finally:
+            renderer.release()
+            gl.targets.release()
+    ref = images["32"]
+    for row in rows:
+        ink = images[row["bits"]]
+        either = ink | ref
+        row["ink_px"] = int(ink.sum())
+        row["differ_fraction"] = float((ink ^ ref).sum() / max(1, int(either.sum())))
+        row["jaggedness"] = jaggedness(ink)
+    rows = [rows[1], rows[0], rows[2]]
+    return {"table": "position_bits", "size": [w, h], "zoom": zoom,
+            "scene": "icosphere r=30 mm (5 subdivisions) centred at (100, 90, 80) mm",
+            "reference": "the 32-bit (RGBA32F) render of the same view",
+            "error": "differ = |ink xor ink_32| / |ink or ink_32|; jagged = std/mean of ink run lengths "
+                     "along rows and columns",
+            "rows": rows}
+
+
+def format_position_bits(r: dict[str, Any]) -> str:
+    lines = [f"G-buffer position precision, illustrative renderer, {r['scene']}, zoom {r['zoom']:g}, "
+             f"{r['size'][0]}x{r['size'][1]}", f"  reference: {r['reference']}", f"  error: {r['error']}",
+             f"  {'bits':>10}  {'ink px':>7}  {'differ':>7}  {'jagged':>7}  {'ms':>7}  {'pos MB':>7}  "
+             f"{'all MB':>7}"]
+    lines += [f"  {x['bits']:>10}  {x['ink_px']:>7}  {x['differ_fraction']:>7.4f}  {x['jaggedness']:>7.3f}  "
+              f"{x['ms']:>7.1f}  {x['position_mb']:>7.2f}  {x['targets_mb']:>7.2f}" for x in r["rows"]]
+    return "\n".join(lines)
+
+
+# -- 3. SSAO samples --------------------------------------------------------------------------
+
+def trade_ssao_samples(gl: GLContext, size: tuple[int, int] = (220, 180),
+                       samples: tuple[int, ...] = (4, 8, 16, 32, 64), runs: int = 5, scene: Any = None,
+                       projection: Projection | None = None) -> dict[str, Any]:
+    from renderers.illustrative import IllustrativeRenderer
+
+    if scene is None or projection is None:
+        scene, projection = _sample_scene()
+    w, h = size
+    projection = replace(projection, aspect=w / h)
+    results: dict[int, tuple[np.ndarray, float, float]] = {}
+    surface = np.zeros((h, w), bool)
+    cross_below = IllustrativeRenderer().hatch.cross_below
+    for n in (REFERENCE_SAMPLES, *samples):
+        renderer = IllustrativeRenderer()
+        renderer.ssao = replace(renderer.ssao, samples=n)
+        try:
+            renderer.prepare(gl, scene)
+            view, fbo, _ = _draw(gl, renderer, projection, size, 1)
+            ao = np.frombuffer(gl.targets.get("ao").read(alignment=1), np.uint8).reshape(h, w) / 255.0
+            if n == REFERENCE_SAMPLES:
+                pos = np.frombuffer(gl.targets.get("gb_position").read(), np.float32).reshape(h, w, 4)
+                surface = pos[..., 3] > 0
+            ms = fenced_ms(gl.ctx, lambda r=renderer, v=view, f=fbo: r.render(v, f), runs)
+            clock = PassClock(gl.ctx)
+            renderer.pass_timer = clock
+            for _ in range(runs + 1):
+                clock.new_frame()
+                renderer.render(view, fbo)
+            renderer.pass_timer = None
+            results[n] = (ao, ms, clock.medians()["ssao"])
+        finally:
+            renderer.release()
+            gl.targets.release()
+    ref = results[REFERENCE_SAMPLES][0]
+    rows = []
+    for n in (*samples, REFERENCE_SAMPLES):
+        ao, ms, ssao_ms = results[n]
+        rows.append({"samples": n, "error_mean": float(np.abs(ao - ref)[surface].mean()),
+                     "cross_differ": float(((ao < cross_below) != (ref < cross_below))[surface].mean()),
+                     "ms": ms, "ssao_ms": ssao_ms})
+    return {"table": "ssao_samples", "size": [w, h], "surface_px": int(surface.sum()),
+            "reference": f"the same SSAO estimator with {REFERENCE_SAMPLES} samples (self-convergence, "
+                         "NOT ray-traced AO)",
+            "error": f"mean |AO - AO_{REFERENCE_SAMPLES}| (0..1) over surface pixels; cross = fraction of "
+                     f"surface pixels whose cross-hatching choice (AO < {cross_below}) differs",
+            "rows": rows}
+
+
+def format_ssao_samples(r: dict[str, Any]) -> str:
+    lines = [f"SSAO samples, illustrative renderer, sample, {r['size'][0]}x{r['size'][1]} "
+             f"({r['surface_px']} surface px)", f"  reference: {r['reference']}", f"  error: {r['error']}",
+             f"  {'samples':>7}  {'err mean':>8}  {'cross':>7}  {'frame ms':>8}  {'ssao ms':>7}"]
+    lines += [f"  {x['samples']:>7}  {x['error_mean']:>8.4f}  {x['cross_differ']:>7.4f}  {x['ms']:>8.1f}  "
+              f"{x['ssao_ms']:>7.1f}" for x in r["rows"]]
+    return "\n".join(lines)
+
+
+def run_trades(quick: bool = False) -> list[tuple[dict[str, Any], str]]:
+    gl = GLContext.create()
+    try:
+        runs = 2 if quick else 7
+        ss_size = (110, 90) if quick else (220, 180)
+        ss = trade_supersampling(gl, ss_size, runs=runs)
+        pb = trade_position_bits(gl, (128, 128) if quick else (256, 256), runs=runs)
+        ao = trade_ssao_samples(gl, ss_size, runs=runs)
+        device = f"{gl.ctx.info['GL_RENDERER']}"
+    finally:
+        gl.release()
+    out = [(ss, format_supersampling(ss)), (pb, format_position_bits(pb)), (ao, format_ssao_samples(ao))]
+    for r, _ in out:
+        r["device"] = device
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m renderers.trades", description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="small sizes, 2 runs (seconds, not minutes)")
+    parser.add_argument("--json", action="store_true", help="the dicts as JSON instead of tables")
+    args = parser.parse_args(argv)
+    results = run_trades(args.quick)
+    if args.json:
+        print(json.dumps([r for r, _ in results], indent=1))
+    else:
+        print(f"device: {results[0][0]['device']}; ms: wall between ctx.finish() fences, median\n")
+        print("\n\n".join(text for _, text in results))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

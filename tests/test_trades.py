@@ -1,0 +1,59 @@
+"""renderers.trades at tiny sizes: the tables have their rows and the errors go the right way."""
+
+from __future__ import annotations
+
+import itertools
+
+import pytest
+from render_rig import gl_context
+
+from renderers import trades
+
+pytestmark = pytest.mark.gl
+gl = pytest.fixture(scope="module", name="gl")(gl_context)
+
+
+def test_supersampling_error_does_not_grow_with_the_factor(gl):
+    r = trades.trade_supersampling(gl, (48, 40), runs=1)
+    assert [x["ssaa"] for x in r["rows"]] == [1, 2, 3, 4]
+    errors = [x["error_edges"] for x in r["rows"]]
+    assert all(b <= a + 1e-9 for a, b in itertools.pairwise(errors)), errors
+    assert errors[-1] < errors[0]
+    mb = [x["targets_mb"] for x in r["rows"]]
+    assert mb == sorted(mb) and mb[0] > 0
+    assert "ssaa" in trades.format_supersampling(r)
+
+
+def test_16_bit_positions_differ_from_the_32_bit_reference(gl):
+    r = trades.trade_position_bits(gl, (96, 96), runs=1)
+    rows = {x["bits"]: x for x in r["rows"]}
+    assert list(rows) == ["32", "32 (again)", "16"]
+    assert rows["32"]["differ_fraction"] == rows["32 (again)"]["differ_fraction"] == 0.0
+    assert rows["16"]["differ_fraction"] > 0.05
+    assert rows["16"]["jaggedness"] > rows["32"]["jaggedness"]
+    assert rows["16"]["position_mb"] * 2 == pytest.approx(rows["32"]["position_mb"])
+    assert "jagged" in trades.format_position_bits(r)
+
+
+def test_ssao_error_against_the_high_sample_estimator(gl):
+    r = trades.trade_ssao_samples(gl, (48, 40), samples=(4, 16, 64), runs=1)
+    assert [x["samples"] for x in r["rows"]] == [4, 16, 64, trades.REFERENCE_SAMPLES]
+    errors = [x["error_mean"] for x in r["rows"]]
+    assert errors[-1] == 0.0 and errors[0] > errors[2]
+    assert "NOT ray-traced" in r["reference"]
+    assert "samples" in trades.format_ssao_samples(r)
+
+
+def test_a_16_bit_renderer_uses_the_half_precision_target(gl):
+    from render_rig import projection, scene, sphere_mesh
+
+    from renderers.frame import OffscreenFrame
+    from renderers.illustrative import IllustrativeRenderer
+
+    r = IllustrativeRenderer(position_bits=16)
+    r.prepare(gl, scene([sphere_mesh()]))
+    OffscreenFrame(gl).render(r, projection(), (64, 64), 1)
+    names = {e.name for e in gl.targets.memory()}
+    assert "target:gb_position16" in names and "target:gb_position" not in names
+    r.release()
+    gl.targets.release()
