@@ -29,8 +29,9 @@ float32, one vertex per triangle corner, no index buffer — what transform feed
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
@@ -194,3 +195,22 @@ class Renderer(Protocol):
 
     def release(self) -> None:
         """Free everything the renderer owns; ``prepare`` may be called again after."""
+
+
+_Made = TypeVar("_Made")
+
+
+def reuse_uploads(uploaded: Sequence[_Made], sources: Sequence[Any], make: Callable[[Any], _Made | None],
+                  release: Callable[[_Made], None]) -> list[_Made]:
+    """GPU objects for ``sources`` on a new ``prepare``: keep those already uploaded for the same
+    input object (``item.source``), make the missing ones (``make`` may return None: nothing
+    to draw), and release the ones no source needs any more.  Order follows ``sources``."""
+    kept = {id(item.source): item for item in uploaded}  # type: ignore[attr-defined]
+    out = []
+    for source in sources:
+        item = kept.pop(id(source), None) or make(source)
+        if item is not None:
+            out.append(item)
+    for stale in kept.values():
+        release(stale)
+    return out

@@ -47,6 +47,7 @@ from renderers.base import (
     SimpleMeshBuffer,
     TriangleMesh,
     VolumeSurface,
+    reuse_uploads,
 )
 from renderers.bench import pass_scope
 from renderers.gl import SAMPLER_UNITS, GLContext
@@ -172,16 +173,10 @@ class IllustrativeRenderer:
             if s.hatching not in STYLE_CODES:
                 self.warnings.append(f"surface {s.name!r}: hatching {s.hatching!r} is not "
                                      f"implemented yet; drawn as 'cross'")
-        keep = {id(m.source): m for m in self._meshes}
-        meshes = []
-        for i, surface in enumerate(scene.surfaces):
-            mesh = keep.pop(id(surface), None) or self._make_mesh(surface)
-            if mesh is not None:
-                mesh.object_id = i + 1
-                meshes.append(mesh)
-        for stale in keep.values():
-            self._release_mesh(stale)
-        self._meshes = meshes
+        self._meshes = reuse_uploads(self._meshes, scene.surfaces, self._make_mesh, self._release_mesh)
+        index = {id(surface): i for i, surface in enumerate(scene.surfaces)}
+        for mesh in self._meshes:
+            mesh.object_id = index[id(mesh.source)] + 1  # ids follow the scene's surfaces
 
     def resize(self, width: int, height: int) -> None:
         self.size = (width, height)  # targets are the frame's table's, dropped by its resize

@@ -35,6 +35,7 @@ from renderers.base import (
     SimpleMeshBuffer,
     TriangleMesh,
     VolumeSurface,
+    reuse_uploads,
 )
 from renderers.gl import GLContext
 from renderers.passes import PassSpec, plan
@@ -117,20 +118,8 @@ class ShadedRenderer:
             self.release()
         self.gl, self.scene = gl, scene
         self.passes = plan(PASSES, scene, given=self.output_targets)
-        keep_meshes = {id(m.source): m for m in self._meshes}
-        keep_fibers = {id(f.source): f for f in self._fibers}
-        meshes, fibers = [], []
-        for surface in scene.surfaces:
-            mesh = keep_meshes.pop(id(surface), None) or self._make_mesh(surface)
-            if mesh is not None:
-                meshes.append(mesh)
-        for fiber_set in scene.fibers:
-            made = keep_fibers.pop(id(fiber_set), None) or self._make_fibers(fiber_set)
-            if made is not None:
-                fibers.append(made)
-        for stale in [*keep_meshes.values(), *keep_fibers.values()]:
-            self._release_item(stale)
-        self._meshes, self._fibers = meshes, fibers
+        self._meshes = reuse_uploads(self._meshes, scene.surfaces, self._make_mesh, self._release_item)
+        self._fibers = reuse_uploads(self._fibers, scene.fibers, self._make_fibers, self._release_item)
 
     def resize(self, width: int, height: int) -> None:
         self.size = (width, height)  # no targets of its own: color/depth are the frame's
