@@ -41,7 +41,8 @@ if TYPE_CHECKING:
     from renderers.gl import GLContext
     from renderers.view import View
     from touchframe.fibers.tractogram import Tractogram
-    from touchframe.scene import Bounds
+    from touchframe.gestures.overlay import Overlay
+    from touchframe.scene import Bounds, Box, Scene
 
 Color = tuple[float, float, float, float]
 """Linear RGBA in 0..1 (alpha < 1: drawn translucent, after everything opaque)."""
@@ -103,14 +104,71 @@ class FiberSet:
 
 
 @dataclass(frozen=True, eq=False)
+class TissueMap:
+    """A tissue probability map (gray matter) sampled on the cutting planes: ``data`` float32
+    0..1 on a voxel grid, ``affine`` voxel -> world mm; inside where ``data >= threshold``."""
+
+    name: str
+    data: np.ndarray
+    affine: np.ndarray
+    threshold: float = 0.5
+
+
+@dataclass(frozen=True)
+class RenderStyle:
+    """The scene file's ``[style]`` table, as numbers a renderer reads (defaults: the
+    renderer's own). Image pixels, not render pixels: supersampling scales them."""
+
+    line_spacing_px: float = 6.0
+    stroke_width_px: float = 1.0
+    fiber_halo_px: float = 3.0
+    stipple_density: float = 1.0
+    anaglyph: bool = False
+
+
+@dataclass(frozen=True, eq=False)
 class RenderScene:
-    """Everything a renderer may draw, as arrays; ``bounds`` frames the camera."""
+    """Everything a renderer may draw, as arrays; ``bounds`` frames the camera.
+
+    ``slice_surface``: the context volume the cutting planes cut (inside white, boundary
+    black), the first context surface by default; ``gray_matter``: stippled on the slices."""
 
     bounds: Bounds
     surfaces: tuple[VolumeSurface | TriangleMesh, ...] = ()
     fibers: tuple[FiberSet, ...] = ()
     background: tuple[float, float, float] = (1.0, 1.0, 1.0)
     warnings: list[str] = field(default_factory=list)
+    gray_matter: TissueMap | None = None
+    style: RenderStyle = field(default_factory=RenderStyle)
+
+
+@dataclass(frozen=True, eq=False)
+class FrameState:
+    """What changes from frame to frame besides the camera: it rides on ``View.state``.
+
+    Why not in ``RenderScene``: a plane drag changes ``planes`` 60 times a second; ``prepare``
+    (uploads, extraction) must not run for that. A renderer reads what it draws and ignores
+    the rest; the default (no planes, no boxes, no overlay) draws the plain scene.
+    """
+
+    planes: tuple[float, float, float] | None = None
+    """Positions (mm) of the x, y, z cutting planes; None: the context is not cut."""
+    boxes: tuple[Box, ...] = ()
+    selection_mode: bool = False
+    """Only the fibers through both boxes are drawn (``selected``)."""
+    selected: dict[str, np.ndarray] | None = None
+    """Fiber set name -> bool mask per streamline, in selection mode (None: all drawn)."""
+    overlay: Overlay | None = None
+    """The gesture machine's hints (frame border, icons, plane lines, lit box face)."""
+    moving: bool = False
+    """The view is changing: a renderer may draw a cheaper level and refine when it stops."""
+
+    @classmethod
+    def from_scene(cls, scene: Scene, *, cut: bool = True, overlay: Overlay | None = None,
+                   selected: dict[str, np.ndarray] | None = None, moving: bool = False) -> FrameState:
+        """The state of ``touchframe.scene.Scene`` (planes, boxes, selection mode)."""
+        return cls(tuple(scene.planes) if cut else None, tuple(scene.boxes or ()),  # type: ignore[arg-type]
+                   scene.selection_mode, selected, overlay, moving)
 
 
 # -- meshes on the GPU ---------------------------------------------------------------------------

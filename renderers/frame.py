@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from renderers.base import Renderer, RendererError
+from renderers.base import FrameState, Renderer, RendererError
 from renderers.gl import SAMPLER_UNITS, GLContext
 from renderers.shaders import DEFAULT as SHADERS
 from renderers.view import View
@@ -73,7 +73,7 @@ class OffscreenFrame:
     last_plan: TilePlan | None = field(default=None)
 
     def render(self, renderer: Renderer, projection: Projection, size: tuple[int, int], ssaa: int = 1,
-               max_tile: int | None = None) -> np.ndarray:
+               max_tile: int | None = None, state: FrameState | None = None) -> np.ndarray:
         """The image of ``projection`` at ``size`` (W, H); ``max_tile`` (render px) forces
         smaller tiles than the GL limit (tests, memory caps)."""
         width, height = size
@@ -85,7 +85,7 @@ class OffscreenFrame:
         bw, bh = tiles.buffer_size
         self.gl.targets.resize((bw * ssaa, bh * ssaa), (bw, bh))
         renderer.resize(bw * ssaa, bh * ssaa)
-        full = View.from_projection(projection, width * ssaa, height * ssaa, pixel_scale=ssaa)
+        full = View.from_projection(projection, width * ssaa, height * ssaa, pixel_scale=ssaa, state=state)
         image = np.empty((height, width, 3), dtype=np.uint8)
         ov = tiles.overlap
         for x0, y0 in tiles.origins():

@@ -90,6 +90,7 @@ def camera_from_json(obj: Any, source: str):
 
 
 def _camera(args: argparse.Namespace, bounds):
+    """(camera, final scene JSON or None): the JSON carries planes and boxes when given."""
     from touchframe.camera import Camera
 
     if args.camera:
@@ -102,7 +103,7 @@ def _camera(args: argparse.Namespace, bounds):
             obj = json.loads(text) if len(lines) <= 1 else json.loads(lines[-1])
         except json.JSONDecodeError as exc:
             raise _error(f"{args.camera}: not JSON: {exc}") from None
-        return camera_from_json(obj, args.camera)
+        return camera_from_json(obj, args.camera), obj if isinstance(obj, dict) else None
     if args.replay:
         from devices.logreplay import LogReplay
         from touchframe.replay import replay
@@ -112,8 +113,30 @@ def _camera(args: argparse.Namespace, bounds):
             print(f"touchframe: warning: {warning}", file=sys.stderr)
         source.start()
         _, final, _ = replay(source.poll(), source.surface, bounds=bounds, max_contacts=source.max_contacts)
-        return camera_from_json(final, args.replay)
-    return Camera()
+        return camera_from_json(final, args.replay), final
+    return Camera(), None
+
+
+def frame_state(final: dict | None, bounds, source: str = "camera"):
+    """The ``FrameState`` (planes, boxes, selection mode) of ``replay --final`` JSON; without
+    one (or where it lacks them), the start scene's: planes at the bounds' centre, two boxes."""
+    from renderers.base import FrameState
+    from touchframe.scene import AXES, Box, Scene
+
+    scene = Scene(bounds=bounds)
+    planes, boxes, selection = scene.planes, scene.boxes, False
+    if final:
+        p = final.get("planes")
+        if isinstance(p, dict) and all(_number(p.get(a)) for a in AXES):
+            planes = tuple(bounds.clamp(i, float(p[a])) for i, a in enumerate(AXES))
+        b = final.get("boxes")
+        if isinstance(b, list) and b:
+            try:
+                boxes = tuple(Box(tuple(map(float, x["center"])), tuple(map(float, x["size"]))) for x in b)
+            except (KeyError, TypeError, ValueError):
+                raise _error(f"{source}: boxes must be a list of {{center: [x,y,z], size: [...]}}") from None
+        selection = bool(final.get("selection_mode", False))
+    return FrameState(planes, boxes, selection)
 
 
 def run_render(args: argparse.Namespace) -> int:
@@ -142,7 +165,8 @@ def run_render(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     spec = load_scene(args.scene)
     bounds = spec.bounds(include_tractograms=False)
-    camera = _camera(args, bounds)
+    camera, final = _camera(args, bounds)
+    state = frame_state(final, bounds, args.camera or args.replay or "camera")
     projection = Projection(camera, bounds.center, bounds.radius, width / height, Settings().fov_deg)
     scene = render_scene(spec, bounds)
     try:
@@ -151,7 +175,8 @@ def run_render(args: argparse.Namespace) -> int:
         try:
             renderer.prepare(gl, scene)
             frame = OffscreenFrame(gl)
-            image = frame.render(renderer, projection, (width, height), args.ssaa, max_tile=tile)
+            image = frame.render(renderer, projection, (width, height), args.ssaa, max_tile=tile,
+                                 state=state)
             entries = memory_report(gl, renderer)
             for warning in [*scene.warnings, *getattr(renderer, "warnings", [])]:
                 print(f"touchframe: warning: {warning}", file=sys.stderr)

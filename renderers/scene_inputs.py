@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderers.base import Color, FiberSet, RenderScene, VolumeSurface
+from renderers.base import Color, FiberSet, RenderScene, RenderStyle, TissueMap, VolumeSurface
 from touchframe.data.scene_file import SceneSpec
 from touchframe.scene import Bounds
 
@@ -43,4 +43,12 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
                                       stride, "object", o.hatching))
     fibers = [FiberSet(t.name, spec.tractogram_file(t.path).tractogram, FIBER_COLORS[i % len(FIBER_COLORS)])
               for i, t in enumerate(t for t in spec.tractograms if t.show)]
-    return RenderScene(bounds or spec.bounds(include_tractograms=False), tuple(surfaces), tuple(fibers))
+    gray = None
+    if spec.gray_matter is not None:
+        volume = spec.volume(spec.gray_matter.path)
+        gray = TissueMap("gray_matter", volume.data, volume.affine, float(spec.gray_matter.threshold))
+    st = spec.style
+    style = RenderStyle(float(st.line_spacing_px), float(st.stroke_width_px), float(st.fiber_halo_px),
+                        float(st.stipple_density), bool(st.anaglyph))
+    return RenderScene(bounds or spec.bounds(include_tractograms=False), tuple(surfaces), tuple(fibers),
+                       gray_matter=gray, style=style)

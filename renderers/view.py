@@ -24,10 +24,11 @@ and is no better: the viewport transform's float32 sum rounds differently at oth
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from renderers.base import FrameState
 from touchframe import quaternion as qt
 from touchframe.camera import Projection
 
@@ -72,10 +73,14 @@ class View:
     far: float
     pixel_scale: float = 1.0
     """Render pixels per image pixel (the supersampling factor): a 1-px line is this wide."""
+    state: FrameState = field(default_factory=FrameState)
+    """Planes, boxes, selection and overlay of this frame (``renderers.base.FrameState``)."""
+    eye_offset_mm: float = 0.0
+    """Stereo: the eye sits this far right (+) or left (-) of the mono eye (anaglyph)."""
 
     @classmethod
     def from_projection(cls, projection: Projection, width: int, height: int,
-                        pixel_scale: float = 1.0) -> View:
+                        pixel_scale: float = 1.0, state: FrameState | None = None) -> View:
         if width < 1 or height < 1:
             raise ValueError(f"view size must be positive, got {width}x{height}")
         aspect = width / height
@@ -95,7 +100,7 @@ class View:
         near = d - DEPTH_MARGIN * projection.radius
         far = d + DEPTH_MARGIN * projection.radius
         return cls(projection, width, height, view, perspective(f / aspect, f, near, far), near, far,
-                   pixel_scale)
+                   pixel_scale, state if state is not None else FrameState())
 
     # -- tiles --------------------------------------------------------------------------------
 
@@ -106,7 +111,7 @@ class View:
         crop[0, 0], crop[0, 3] = sx, (self.width - 2.0 * x0) / width - 1.0
         crop[1, 1], crop[1, 3] = sy, 1.0 - sy + 2.0 * y0 / height
         return View(self.projection, width, height, self.view_matrix, crop @ self.proj_matrix,
-                    self.near, self.far, self.pixel_scale)
+                    self.near, self.far, self.pixel_scale, self.state, self.eye_offset_mm)
 
     @property
     def gl_viewport(self) -> tuple[int, int, int, int]:
