@@ -19,10 +19,9 @@ from typing import Any
 
 from devices.base import DeviceError
 from devices.open import open_device
-from touchframe.events import DOWN, MOVE, UP, Contact
 from touchframe.live import LiveResult, is_status, pump, status_line
 from touchframe.surface import Surface
-from touchframe.touchlog import TouchLogWriter, make_header
+from touchframe.touchlog import LogRecorder, TouchLogWriter, make_header
 
 DEFAULT_SURFACE = Surface(1920, 1080)
 EXIT_LOST = 1
@@ -59,38 +58,7 @@ def device_header(spec: str, transport: Any) -> dict[str, Any]:
                        recorded_by="touchframe record")
 
 
-class _Recorder:
-    """Writes samples in order and remembers which touches are down, to close them at the end."""
-
-    def __init__(self, writer: TouchLogWriter) -> None:
-        self.writer = writer
-        self.down: dict[int, tuple[float, float]] = {}
-        self.samples = 0
-        self.last_t = -math.inf
-        self.closed_touches = 0
-        self.elapsed = 0.0
-        """Seconds from the device's start to the end of the recording."""
-
-    def write(self, c: Contact) -> None:
-        if not all(math.isfinite(v) for v in (c.t, c.x, c.y)):
-            return  # the pipeline drops these too; a log line cannot hold them
-        t = max(c.t, self.last_t)  # a device clock that steps back must not break the log
-        x, y = min(max(c.x, 0.0), 1.0), min(max(c.y, 0.0), 1.0)
-        self.writer.write(Contact(t, c.id, c.type, x, y))
-        self.samples += 1
-        self.last_t = t
-        if c.type in (DOWN, MOVE):
-            self.down[c.id] = (x, y)
-        elif c.type == UP:
-            self.down.pop(c.id, None)
-
-    def close_touches(self, t: float) -> None:
-        for ident, (x, y) in list(self.down.items()):
-            self.write(Contact(max(t, self.last_t), ident, UP, x, y))
-            self.closed_touches += 1
-
-
-def _open_log(out: Path, header: dict[str, Any]) -> _Recorder:
+def _open_log(out: Path, header: dict[str, Any]) -> LogRecorder:
     writer = TouchLogWriter(out, header)
     try:
         writer.open()
@@ -98,21 +66,21 @@ def _open_log(out: Path, header: dict[str, Any]) -> _Recorder:
         from touchframe.cli import UserError
 
         raise UserError(f"cannot write {out}: {exc.strerror or exc}") from None
-    return _Recorder(writer)
+    return LogRecorder(writer)
 
 
-def record_log(spec: str, out: Path, until: float | None, **loop: Any) -> tuple[_Recorder, str]:
+def record_log(spec: str, out: Path, until: float | None, **loop: Any) -> tuple[LogRecorder, str]:
     """Open ``spec`` and record it; see ``record_transport``."""
     return record_transport(open_device(spec), spec, out, until, **loop)
 
 
 def record_transport(transport: Any, spec: str, out: Path, until: float | None,
-                     **loop: Any) -> tuple[_Recorder, str]:
+                     **loop: Any) -> tuple[LogRecorder, str]:
     """Record until ``until`` s, the end of the source, Ctrl-C or a lost device; returns the
     recorder and why it ended (``done`` / ``interrupted`` / ``lost``).  ``loop`` goes to ``pump``
     (clock, sleep, idle_tick) so tests need not wait."""
     result = LiveResult()
-    recorder: _Recorder | None = None
+    recorder: LogRecorder | None = None
     ended, end_t = "done", 0.0
     try:
         with closing(pump(transport, until, result=result, **loop)) as batches:

@@ -250,8 +250,14 @@ class _Resolve:
 
 
 def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None = None, runs: int = 10,
-                 strides: tuple[int, ...] = (1, 2, 4)) -> dict[str, Any]:
-    """Everything ``touchframe bench render`` prints, as one dict (see the module docstring)."""
+                 strides: tuple[int, ...] = (1, 2, 4), fibers: int = 0, full: bool = False) -> dict[str, Any]:
+    """Everything ``touchframe bench render`` prints, as one dict (see the module docstring).
+
+    ``fibers``: add a synthetic whole-brain tractogram of that many streamlines to the sample;
+    ``full``: every feature on (the illustrative renderer unless one is named, the cutting
+    planes through the centre, the sample's fibers, stipples, halos, thinning); with fibers, the
+    frame while the view moves (the simplified level) is timed too (``moving_ms_median``).
+    """
     from renderers import registry
     from renderers.base import VolumeSurface
     from renderers.frame import OffscreenFrame
@@ -268,6 +274,14 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
     spec = load_scene("sample")
     bounds = spec.bounds(include_tractograms=False)
     scene = render_scene(spec, bounds)
+    # -- fibers and the full feature set (renderers/illustrative/fiber_trade.py) --
+    from renderers.base import FrameState
+    from renderers.illustrative.fiber_trade import with_synthetic_fibers
+
+    scene = with_synthetic_fibers(scene, fibers) if fibers else scene
+    state = FrameState(planes=tuple(float(c) for c in bounds.center)) if full else FrameState()  # type: ignore[arg-type]
+    renderer_name = renderer_name or ("illustrative" if full else None)
+    # -- end fibers --
     projection = Projection(Camera(), bounds.center, bounds.radius, width / height, Settings().fov_deg)
     name = renderer_name or registry.DEFAULT
     renderer = registry.create(name)
@@ -283,7 +297,7 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
         prepare_ms = 1e3 * (time.perf_counter() - start)
         gl.targets.resize((rw, rh), (width, height))
         renderer.resize(rw, rh)
-        view = View.from_projection(projection, rw, rh, pixel_scale=ssaa)
+        view = View.from_projection(projection, rw, rh, pixel_scale=ssaa, state=state)
         fbo = gl.targets.framebuffer(renderer.output_targets)
         resolve = _Resolve(gl, ssaa) if ssaa > 1 else None
         ctx = gl.ctx
@@ -294,6 +308,19 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
                 resolve()
 
         ms_frame = fenced_ms(ctx, frame, runs)
+        moving_ms = None  # fibers: the frame while the view moves (simplified streamlines)
+        if scene.fibers:
+            from dataclasses import replace as _replace
+
+            moving_view = View.from_projection(projection, rw, rh, pixel_scale=ssaa,
+                                               state=_replace(state, moving=True))
+
+            def moving_frame() -> None:
+                renderer.render(moving_view, fbo)
+                if resolve is not None:
+                    resolve()
+
+            moving_ms = fenced_ms(ctx, moving_frame, runs)
 
         # per pass, in runs of their own
         clock = PassClock(ctx)
@@ -327,6 +354,12 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
         for surface_name, _ in meshes:
             draw = floors_gl.depth(view, {surface_name})
             floors[f"{FLOOR_DEPTH}:{surface_name}"] = fenced_ms(ctx, draw, runs)
+        if scene.fibers:  # fibers: the same streamlines as plain line strips (fiber_trade.lines_floor)
+            from renderers.illustrative.fiber_trade import lines_floor
+
+            draw_lines, release_lines = lines_floor(gl, view, scene.fibers)
+            floors["lines"] = fenced_ms(ctx, draw_lines, runs)
+            release_lines()
         pass_floor = dict(getattr(renderer, "pass_floors", None) or {})
         for pass_name, drawn in clock.drawn.items():
             key = f"depth:{pass_name}"
@@ -339,7 +372,8 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
                         "ratio": ms / floors[pass_floor.get(p, FLOOR_TRIVIAL)]} for p, ms in passes.items()}
 
         offscreen = OffscreenFrame(gl)
-        image_ms = fenced_ms(ctx, lambda: offscreen.render(renderer, projection, (width, height), ssaa),
+        image_ms = fenced_ms(ctx, lambda: offscreen.render(renderer, projection, (width, height), ssaa,
+                                                           state=state),
                              max(1, min(runs, 3)))
         offscreen.release()
 
@@ -370,6 +404,9 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
                                           "error", "error_mean_mm", "error_max_mm", "area_vs_finest",
                                           "skimage_ms")} for r in iso_rows],
         "warnings": warnings,
+        "features": {"full": full, "planes": state.planes is not None, "synthetic_streamlines": fibers,
+                     "fiber_sets": [f.name for f in scene.fibers]},
+        "moving_ms_median": moving_ms,
     }
 
 
@@ -399,6 +436,8 @@ def format_report(r: dict[str, Any]) -> str:
         lines.append("passes: the renderer exposes none (no pass_timer attribute)")
     lines.append("iso-surface extraction per stride:")
     lines.append(format_table(r["isosurface"]))
+    if r.get("moving_ms_median") is not None:
+        lines.insert(4, f"moving  {r['moving_ms_median']:8.2f} ms median (simplified fibers while moving)")
     lines += [f"warning: {x}" for x in r["warnings"]]
     return "\n".join(lines)
 
@@ -414,8 +453,11 @@ def run_bench_render(args: argparse.Namespace) -> int:
         raise _error(f"--ssaa must be 1..{MAX_SSAA}, got {ssaa}")
     if runs < 1:
         raise _error(f"--runs must be at least 1, got {runs}")
+    if (getattr(args, "fibers", 0) or 0) < 0:
+        raise _error(f"--fibers must be >= 0, got {args.fibers}")
     try:
-        result = bench_render(size, ssaa, getattr(args, "renderer", None), runs)
+        result = bench_render(size, ssaa, getattr(args, "renderer", None), runs,
+                              fibers=getattr(args, "fibers", 0) or 0, full=getattr(args, "full", False))
     except RendererError as exc:
         raise _error(str(exc)) from None
     print(json.dumps(result) if getattr(args, "json", False) else format_report(result))

@@ -12,6 +12,15 @@ own projection (``View.crop``); edge pixels may differ from the untiled frame by
 rounding (see ``renderers.view``). Tiles overlap
 by the renderer's widest screen-space kernel (``overlap_px``, render pixels), so a kernel near
 a tile's edge sees the same neighbours it sees in an untiled frame; the overlap is cropped.
+
+Anaglyph (``anaglyph=``, ``renderers.anaglyph``): per tile the renderer draws the left eye,
+whose finished (resolved) image goes into the red channel of the ``anaglyph`` target, then the
+right eye, into its green and blue: twice the renderer's work, plus two cheap full-screen passes.
+
+Overlays (``renderers.overlay``): when ``state`` carries the gesture machine's hints, or boxes
+are to be shown, they are drawn last, at image resolution (after the resolve and the anaglyph,
+so a 1-px line is 1 image px and stays crisp, and lies on the stereo screen plane), per tile
+with the tile's crop of the whole-image view. Without them no painter, program or buffer exists.
 """
 
 from __future__ import annotations
@@ -22,8 +31,10 @@ from typing import Any
 
 import numpy as np
 
-from renderers.base import FrameState, Renderer, RendererError
+from renderers.anaglyph import AnaglyphComposer, Stereo
+from renderers.base import FrameState, MemoryEntry, Renderer, RendererError
 from renderers.gl import SAMPLER_UNITS, GLContext
+from renderers.overlay import OverlayPainter, overlay_wanted
 from renderers.shaders import DEFAULT as SHADERS
 from renderers.view import View
 from touchframe.camera import Projection
@@ -71,29 +82,51 @@ class OffscreenFrame:
     _downsample: Any = None
     _vao: Any = None
     last_plan: TilePlan | None = field(default=None)
+    _painter: OverlayPainter | None = None
+    _composer: AnaglyphComposer | None = None
 
     def render(self, renderer: Renderer, projection: Projection, size: tuple[int, int], ssaa: int = 1,
-               max_tile: int | None = None, state: FrameState | None = None) -> np.ndarray:
+               max_tile: int | None = None, state: FrameState | None = None,
+               anaglyph: bool | Stereo = False, overlays: bool = True) -> np.ndarray:
         """The image of ``projection`` at ``size`` (W, H); ``max_tile`` (render px) forces
-        smaller tiles than the GL limit (tests, memory caps)."""
+        smaller tiles than the GL limit (tests, memory caps); ``anaglyph``: True (default eye
+        separation) or a ``Stereo`` renders red/cyan stereo; ``overlays=False`` draws neither
+        hints nor boxes (a clean print of a scene in selection mode)."""
         width, height = size
         if not 1 <= ssaa <= MAX_SSAA:
             raise RendererError(f"supersampling factor must be 1..{MAX_SSAA}, got {ssaa}")
+        stereo = Stereo() if anaglyph is True else anaglyph or None
         limit = self.gl.max_size if max_tile is None else min(max_tile, self.gl.max_size)
         tiles = plan_tiles(width, height, ssaa, limit, renderer.overlap_px)
         self.last_plan = tiles
         bw, bh = tiles.buffer_size
         self.gl.targets.resize((bw * ssaa, bh * ssaa), (bw, bh))
         renderer.resize(bw * ssaa, bh * ssaa)
-        full = View.from_projection(projection, width * ssaa, height * ssaa, pixel_scale=ssaa, state=state)
+        eyes = stereo.eye_offsets(projection) if stereo is not None else (0.0,)
+        fulls = [View.from_projection(projection, width * ssaa, height * ssaa, pixel_scale=ssaa, state=state,
+                                      eye_offset_mm=eye) for eye in eyes]
+        marks = View.from_projection(projection, width, height, state=state)  # overlays: image px, mono
+        if not (overlays and overlay_wanted(marks)):
+            marks = None
+        elif self._painter is None:
+            self._painter = OverlayPainter(self.gl)
+        if stereo is not None and self._composer is None:
+            self._composer = AnaglyphComposer(self.gl)
         image = np.empty((height, width, 3), dtype=np.uint8)
         ov = tiles.overlap
+        whole = (bw, bh) == (width, height)
         for x0, y0 in tiles.origins():
-            view = full if (bw, bh) == (width, height) else full.crop(
-                (x0 - ov) * ssaa, (y0 - ov) * ssaa, bw * ssaa, bh * ssaa)
-            framebuffer = self.gl.targets.framebuffer(renderer.output_targets)
-            renderer.render(view, framebuffer)
-            tile = self._resolve(ssaa, (bw, bh)) if ssaa > 1 else self._read(framebuffer, (bw, bh))
+            for eye, full in enumerate(fulls):
+                view = full if whole else full.crop((x0 - ov) * ssaa, (y0 - ov) * ssaa, bw * ssaa, bh * ssaa)
+                framebuffer = self.gl.targets.framebuffer(renderer.output_targets)
+                renderer.render(view, framebuffer)
+                out = self._resolve(ssaa, (bw, bh)) if ssaa > 1 else framebuffer
+                if self._composer is not None and stereo is not None:
+                    source = self.gl.targets.get("resolve" if ssaa > 1 else "color")
+                    out = self._composer.add_eye(eye, source, (bw, bh))
+            if marks is not None and self._painter is not None:
+                self._painter.draw(marks if whole else marks.crop(x0 - ov, y0 - ov, bw, bh), out)
+            tile = self._read(out, (bw, bh))
             w, h = min(tiles.tile_w, width - x0), min(tiles.tile_h, height - y0)
             image[y0:y0 + h, x0:x0 + w] = tile[ov:ov + h, ov:ov + w]
         return image
@@ -104,7 +137,8 @@ class OffscreenFrame:
         data = framebuffer.read(viewport=(0, 0, w, h), components=3, alignment=1)
         return np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)[::-1]
 
-    def _resolve(self, ssaa: int, size: tuple[int, int]) -> np.ndarray:
+    def _resolve(self, ssaa: int, size: tuple[int, int]) -> Any:
+        """The ``resolve`` framebuffer, holding ``color`` box-down-sampled."""
         ctx = self.gl.ctx
         if self._downsample is None:
             self._downsample = SHADERS.program(ctx, "downsample.glsl")
@@ -121,10 +155,18 @@ class OffscreenFrame:
         self._downsample["u_color"].value = unit
         self._downsample["u_factor"].value = ssaa
         self._vao.render(moderngl.TRIANGLES, vertices=3)
-        return self._read(out, size)
+        return out
+
+    def memory(self) -> list[MemoryEntry]:
+        """What the frame owns besides the targets table: the overlay's vertex buffer, if any."""
+        return self._painter.memory() if self._painter is not None else []
 
     def release(self) -> None:
         if self._downsample is not None:
             self._vao.release()
             self._downsample.release()
             self._downsample = self._vao = None
+        for part in (self._painter, self._composer):
+            if part is not None:
+                part.release()
+        self._painter = self._composer = None

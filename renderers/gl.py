@@ -64,12 +64,35 @@ TARGETS: dict[str, TargetSpec] = {
     "gb_depth": TargetSpec("depth24", 1, "G-buffer depth test; never sampled (the passes read the "
                                          "linear depth in gb_position.w)", texture=False),
     "ao": TargetSpec("f1", 1, "SSAO: 1 open .. 0 occluded; the illustrative renderer's only lighting"),
-    "hatch": TargetSpec("f1", 1, "hatching strokes, both layers (1 = ink), read by the composition"),
+    "hatch": TargetSpec("f1", 1, "hatching strokes (all layers), stipples and silhouettes (1 = ink), "
+                                 "read by the composition"),
+    # -- anaglyph (renderers/anaglyph.py) ------------------------------------------------------
+    "anaglyph": TargetSpec("f1", 4, "red/cyan stereo: keeps the left eye's luminance in red while the "
+                                    "right eye renders, then gets the right's in green and blue "
+                                    "(image size; only with anaglyph on)", at="output"),
+    # -- fibers (renderers/illustrative/fibers.py) ---------------------------------------------
+    "fiber_color": TargetSpec("f1", 4, "fiber strips: line colour rgb, a = 1 core / 0.5 halo / 0 none "
+                                       "(depth-tested in gb_depth); read by the composition and the "
+                                       "hatching's thinning (only when the scene has fibers)"),
+    "fiber_depth": TargetSpec("depth24", 1, "fibers among themselves (the halos' depth offsets); the "
+                                            "surfaces hide fibers by a test on gb_position.w, so a "
+                                            "halo covers the surface behind it; never sampled",
+                              texture=False),
+    # -- cutting planes (renderers/illustrative/slices.py) -------------------------------------
+    "slice": TargetSpec("f1", 2, "slice faces: r = iso-line ink, g = slice id 1..3 (+4 on gray "
+                                 "matter) per pixel, the three slices' shared gray-matter mask; "
+                                 "only in frames with cutting planes"),
+    "stipple": TargetSpec("f1", 1, "gray-matter stipples (1 = ink), read by the composition; only "
+                                   "with a gray-matter map and cutting planes"),
 }
 """Every render target any pass may ask for. Add a row here, not a texture in a pass."""
 
 SAMPLER_UNITS: dict[str, int] = {"color": 0, "gb_position": 1, "gb_position16": 1, "gb_normal": 2, "ao": 3,
-                                 "hatch": 4}
+                                 "hatch": 4,
+                                 "fiber_color": 8,  # fibers (renderers/illustrative/fibers.py)
+                                 # cutting planes (renderers/illustrative/slices.py); the two
+                                 # volumes are 3-D textures the slices own, not targets
+                                 "slice": 10, "stipple": 11, "slice_volume": 12, "gray_volume": 13}
 """Texture unit per sampled target, assigned here once so two passes never fight over one."""
 
 

@@ -12,11 +12,12 @@ from __future__ import annotations
 
 import os
 import struct
-import tempfile
 import zlib
 from pathlib import Path
 
 import numpy as np
+
+from touchframe.atomic import atomic_write
 
 _SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _COLOR_TYPE = {1: 0, 3: 2}  # channels -> PNG colour type (gray, RGB)
@@ -64,16 +65,7 @@ def write_png(path: str | os.PathLike[str], image: np.ndarray, dpi: float | None
     """Write ``image`` to ``path`` atomically (temp file in the same folder, then rename)."""
     path = Path(path)
     data = encode_png(image, dpi)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "wb") as stream:
-            stream.write(data)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(path, data)
     return path
 
 

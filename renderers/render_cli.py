@@ -2,7 +2,7 @@
 
     touchframe render [SCENE] --out FILE.png [--size WxH] [--ssaa N] [--dpi N] [--bw]
                       [--renderer NAME] [--camera FILE.json | --replay LOG.jsonl] [--memory]
-                      [--tile PX]
+                      [--tile PX] [--anaglyph]
 
 The camera: ``--camera`` takes the JSON ``touchframe replay --final`` prints (the whole object
 or just its ``camera``); ``--replay`` replays a touch log first (with the scene's bounds, so the
@@ -49,6 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tile", type=int, default=None,
                         help="largest render-target side in px (default: the GL limit); "
                              "smaller values force tiled rendering")
+    parser.add_argument("--anaglyph", action="store_true",  # renderers/anaglyph.py
+                        help="red/cyan stereo (also the scene's [style] anaglyph = true)")
 
 
 def _error(message: str) -> Exception:
@@ -175,9 +177,10 @@ def run_render(args: argparse.Namespace) -> int:
         try:
             renderer.prepare(gl, scene)
             frame = OffscreenFrame(gl)
+            anaglyph = bool(getattr(args, "anaglyph", False) or scene.style.anaglyph)
             image = frame.render(renderer, projection, (width, height), args.ssaa, max_tile=tile,
-                                 state=state)
-            entries = memory_report(gl, renderer)
+                                 state=state, anaglyph=anaglyph)
+            entries = memory_report(gl, renderer) + frame.memory()
             for warning in [*scene.warnings, *getattr(renderer, "warnings", [])]:
                 print(f"touchframe: warning: {warning}", file=sys.stderr)
             frame.release()
@@ -191,6 +194,7 @@ def run_render(args: argparse.Namespace) -> int:
     tiles = len(plan.origins()) if plan else 1
     print(f"wrote {out}: {width}x{height} px{' 1-bit' if args.bw else ''}, {args.dpi:g} dpi, "
           f"ssaa {args.ssaa}, renderer {renderer.name}, {tiles} tile{'s' * (tiles != 1)}, "
+          f"{'anaglyph, ' * anaglyph}"
           f"{time.perf_counter() - started:.2f} s")
     if args.memory:
         print(format_memory(entries))

@@ -17,11 +17,13 @@ Each function returns a dict (``rows`` plus what the error is measured against) 
   ink pixels (ink in either image) that differ, and the jaggedness = ink/paper 4-neighbour
   std/mean of the ink run lengths along rows and columns (a straight stroke has runs of one
   length; a wobbling one varies them).
-- ``trade_ssao_samples``: SSAO samples 4..64 vs the SAME estimator with 256 samples. This is a
-  self-convergence reference, NOT a ray-traced AO: it measures the sampling error of the
-  Vogel spiral, not the bias of screen-space AO. Error: mean |AO - AO_256| (AO in 0..1) over
-  surface pixels, and the fraction of surface pixels whose cross-hatching decision
-  (AO < ``cross_below``) differs from the reference's.
+- ``trade_ssao_samples``: SSAO samples 4..64 against two references. (1) The SAME estimator
+  with 256 samples (self-convergence: the sampling error of the Vogel spiral). Error: mean
+  |AO - AO_256| (AO in 0..1) over surface pixels, and the fraction of surface pixels whose
+  cross-hatching decision (AO < ``cross_below``) differs from the reference's. (2) Ray-traced
+  range-limited AO of the same mesh and view (``renderers.ao_reference``, same radius R):
+  mean |AO - AO_ray| and the correlation, i.e. bias + sampling; screen-space AO does not
+  converge to it, so this error levels off where the sampling error stops mattering.
 
 Timing: ``renderers.bench.fenced_ms`` (wall ms between ``ctx.finish()`` fences, median).
 """
@@ -61,6 +63,19 @@ def _draw(gl: GLContext, renderer: Any, projection: Projection, size: tuple[int,
     fbo = gl.targets.framebuffer(renderer.output_targets)
     renderer.render(view, fbo)
     return view, fbo, (_Resolve(gl, ssaa) if ssaa > 1 else None)
+
+
+def pass_medians(gl: GLContext, renderer: Any, view: Any, fbo: Any, runs: int) -> dict[str, float]:
+    """Median ms of each pass over ``runs`` frames (one warm-up), through the bench's pass hook."""
+    clock = PassClock(gl.ctx)
+    renderer.pass_timer = clock
+    try:
+        for _ in range(runs + 1):
+            clock.new_frame()
+            renderer.render(view, fbo)
+    finally:
+        renderer.pass_timer = None
+    return clock.medians()
 
 
 def _targets_mb(gl: GLContext) -> float:
@@ -221,8 +236,9 @@ def format_position_bits(r: dict[str, Any]) -> str:
 
 def trade_ssao_samples(gl: GLContext, size: tuple[int, int] = (220, 180),
                        samples: tuple[int, ...] = (4, 8, 16, 32, 64), runs: int = 5, scene: Any = None,
-                       projection: Projection | None = None) -> dict[str, Any]:
-    from renderers.illustrative import IllustrativeRenderer
+                       projection: Projection | None = None, ray_directions: int = 64) -> dict[str, Any]:
+    """``ray_directions`` 0: no ray-traced reference (seconds instead of a minute on the sample)."""
+    from renderers.illustrative import HatchStyle, IllustrativeRenderer
 
     if scene is None or projection is None:
         scene, projection = _sample_scene()
@@ -230,7 +246,7 @@ def trade_ssao_samples(gl: GLContext, size: tuple[int, int] = (220, 180),
     projection = replace(projection, aspect=w / h)
     results: dict[int, tuple[np.ndarray, float, float]] = {}
     surface = np.zeros((h, w), bool)
-    cross_below = IllustrativeRenderer().hatch.cross_below
+    cross_below = HatchStyle().cross_below
     for n in (REFERENCE_SAMPLES, *samples):
         renderer = IllustrativeRenderer()
         renderer.ssao = replace(renderer.ssao, samples=n)
@@ -242,24 +258,31 @@ def trade_ssao_samples(gl: GLContext, size: tuple[int, int] = (220, 180),
                 pos = np.frombuffer(gl.targets.get("gb_position").read(), np.float32).reshape(h, w, 4)
                 surface = pos[..., 3] > 0
             ms = fenced_ms(gl.ctx, lambda r=renderer, v=view, f=fbo: r.render(v, f), runs)
-            clock = PassClock(gl.ctx)
-            renderer.pass_timer = clock
-            for _ in range(runs + 1):
-                clock.new_frame()
-                renderer.render(view, fbo)
-            renderer.pass_timer = None
-            results[n] = (ao, ms, clock.medians()["ssao"])
+            results[n] = (ao, ms, pass_medians(gl, renderer, view, fbo, runs)["ssao"])
         finally:
             renderer.release()
             gl.targets.release()
     ref = results[REFERENCE_SAMPLES][0]
+    ray: dict[str, Any] = {}
+    if ray_directions > 0:
+        from renderers import ao_reference
+
+        ray = ao_reference.ssao_against_reference(gl, scene, projection, size, (*samples, REFERENCE_SAMPLES),
+                                                  ray_directions)
     rows = []
     for n in (*samples, REFERENCE_SAMPLES):
         ao, ms, ssao_ms = results[n]
-        rows.append({"samples": n, "error_mean": float(np.abs(ao - ref)[surface].mean()),
-                     "cross_differ": float(((ao < cross_below) != (ref < cross_below))[surface].mean()),
-                     "ms": ms, "ssao_ms": ssao_ms})
+        row = {"samples": n, "error_mean": float(np.abs(ao - ref)[surface].mean()),
+               "cross_differ": float(((ao < cross_below) != (ref < cross_below))[surface].mean()),
+               "ms": ms, "ssao_ms": ssao_ms}
+        if ray:
+            row["ray_mae"] = ray["rows"][n]["mae"]
+            row["ray_correlation"] = ray["rows"][n]["correlation"]
+        rows.append(row)
     return {"table": "ssao_samples", "size": [w, h], "surface_px": int(surface.sum()),
+            "ray_reference": (f"ray-traced range-limited AO, {ray_directions} cosine-weighted directions, "
+                              f"R = {ray['radius_mm']:.2f} mm, mean {ray['mean_reference']:.3f} "
+                              f"({ray['seconds']:.1f} s)") if ray else "not computed",
             "reference": f"the same SSAO estimator with {REFERENCE_SAMPLES} samples (self-convergence, "
                          "NOT ray-traced AO)",
             "error": f"mean |AO - AO_{REFERENCE_SAMPLES}| (0..1) over surface pixels; cross = fraction of "
@@ -270,9 +293,51 @@ def trade_ssao_samples(gl: GLContext, size: tuple[int, int] = (220, 180),
 def format_ssao_samples(r: dict[str, Any]) -> str:
     lines = [f"SSAO samples, illustrative renderer, sample, {r['size'][0]}x{r['size'][1]} "
              f"({r['surface_px']} surface px)", f"  reference: {r['reference']}", f"  error: {r['error']}",
-             f"  {'samples':>7}  {'err mean':>8}  {'cross':>7}  {'frame ms':>8}  {'ssao ms':>7}"]
-    lines += [f"  {x['samples']:>7}  {x['error_mean']:>8.4f}  {x['cross_differ']:>7.4f}  {x['ms']:>8.1f}  "
-              f"{x['ssao_ms']:>7.1f}" for x in r["rows"]]
+             f"  ray reference: {r['ray_reference']}",
+             f"  {'samples':>7}  {'err mean':>8}  {'cross':>7}  {'ray err':>7}  {'ray corr':>8}  "
+             f"{'frame ms':>8}  {'ssao ms':>7}"]
+    lines += [f"  {x['samples']:>7}  {x['error_mean']:>8.4f}  {x['cross_differ']:>7.4f}  "
+              f"{x.get('ray_mae', float('nan')):>7.4f}  {x.get('ray_correlation', float('nan')):>8.3f}  "
+              f"{x['ms']:>8.1f}  {x['ssao_ms']:>7.1f}" for x in r["rows"]]
+    return "\n".join(lines)
+
+
+# -- 4. hatching: distance functions and AO-widened strokes ------------------------------------
+
+def trade_hatching(gl: GLContext, size: tuple[int, int] = (220, 180), runs: int = 5, scene: Any = None,
+                   projection: Projection | None = None) -> dict[str, Any]:
+    """Each distance function (``styles.DISTANCES``) with and without AO-widened strokes: the
+    hatching pass's ms and the ink it lays on the sample. No error column: the look is the choice;
+    the tests check spacing and continuity (tests/test_hatching_styles.py)."""
+    from renderers.illustrative import HatchStyle, IllustrativeRenderer
+    from renderers.illustrative.styles import DISTANCES
+
+    if scene is None or projection is None:
+        scene, projection = _sample_scene()
+    w, h = size
+    projection = replace(projection, aspect=w / h)
+    rows = []
+    for distance in DISTANCES:
+        for wide in (0.0, 1.0):
+            renderer = IllustrativeRenderer(hatch=HatchStyle(distance=distance, wide_px=wide))
+            try:
+                renderer.prepare(gl, scene)
+                view, fbo, _ = _draw(gl, renderer, projection, size, 1)
+                ink = float(np.all(_read_color(fbo, size) == 0, axis=2).mean())
+                rows.append({"distance": distance, "wide_px": wide, "ink": ink,
+                             "hatching_ms": pass_medians(gl, renderer, view, fbo, runs)["hatching"]})
+            finally:
+                renderer.release()
+                gl.targets.release()
+    return {"table": "hatching", "size": [w, h], "rows": rows,
+            "error": "none (a style choice); ink = fraction of black pixels"}
+
+
+def format_hatching(r: dict[str, Any]) -> str:
+    lines = [f"hatching distance functions, illustrative renderer, sample, {r['size'][0]}x{r['size'][1]}",
+             f"  {'distance':>9}  {'wide px':>7}  {'ink':>6}  {'hatch ms':>8}"]
+    lines += [f"  {x['distance']:>9}  {x['wide_px']:>7.1f}  {x['ink']:>6.3f}  {x['hatching_ms']:>8.1f}"
+              for x in r["rows"]]
     return "\n".join(lines)
 
 
@@ -283,11 +348,13 @@ def run_trades(quick: bool = False) -> list[tuple[dict[str, Any], str]]:
         ss_size = (110, 90) if quick else (220, 180)
         ss = trade_supersampling(gl, ss_size, runs=runs)
         pb = trade_position_bits(gl, (128, 128) if quick else (256, 256), runs=runs)
-        ao = trade_ssao_samples(gl, ss_size, runs=runs)
+        ao = trade_ssao_samples(gl, ss_size, runs=runs, ray_directions=16 if quick else 64)
+        hatching = trade_hatching(gl, ss_size, runs=runs)
         device = f"{gl.ctx.info['GL_RENDERER']}"
     finally:
         gl.release()
-    out = [(ss, format_supersampling(ss)), (pb, format_position_bits(pb)), (ao, format_ssao_samples(ao))]
+    out = [(ss, format_supersampling(ss)), (pb, format_position_bits(pb)), (ao, format_ssao_samples(ao)),
+           (hatching, format_hatching(hatching))]
     for r, _ in out:
         r["device"] = device
     return out

@@ -13,6 +13,16 @@ float32 only at the end.
 Near and far enclose the bounding sphere with margin (``DEPTH_MARGIN`` radii), which stays in
 front of the eye since D = R / sin(fov/2) > 3.8 R at fov 30 deg.
 
+Stereo (``eye_offset_mm`` = e, anaglyph): the eye moves e mm along the view's x axis and the
+frustum shifts the other way (off-axis, asymmetric frustum, no toe-in), so the plane at the
+eye distance D through the scene centre has zero parallax and vertical parallax is zero:
+
+    view_e = T(-e, 0, 0) . view,   P_e = P with P[0][2] = -(f / aspect) e / D
+    ndc.x(eye) - ndc.x(mono) = (f / aspect) e (1 / D - 1 / depth)
+
+so a point behind the centre (depth > D) lies further right for the right eye (e > 0): it is
+seen behind the screen; one in front, in front of it (``stereo_parallax_px``).
+
 Tiles (``crop``): a pixel rectangle of the image gets its own projection C . P, where C maps
 that rectangle's NDC to [-1, 1]^2; rasterising each tile and pasting gives the whole image.
 float32 rounding moves a vertex by ~1e-4 px between the tiled and the untiled frame, which
@@ -76,11 +86,18 @@ class View:
     state: FrameState = field(default_factory=FrameState)
     """Planes, boxes, selection and overlay of this frame (``renderers.base.FrameState``)."""
     eye_offset_mm: float = 0.0
-    """Stereo: the eye sits this far right (+) or left (-) of the mono eye (anaglyph)."""
+    """Stereo: the eye sits this far right (+) or left (-) of the mono eye (anaglyph); the
+    matrices already include it (``from_projection``)."""
+    origin_px: tuple[int, int] = (0, 0)
+    """Where this view's pixel (0, 0) lies in the whole image (``crop``; overlays drawn in
+    whole-image pixels are shifted by it)."""
+    image_px: tuple[int, int] | None = None
+    """Size of the whole image this view is a crop of; None: this view is the whole image."""
 
     @classmethod
     def from_projection(cls, projection: Projection, width: int, height: int,
-                        pixel_scale: float = 1.0, state: FrameState | None = None) -> View:
+                        pixel_scale: float = 1.0, state: FrameState | None = None,
+                        eye_offset_mm: float = 0.0) -> View:
         if width < 1 or height < 1:
             raise ValueError(f"view size must be positive, got {width}x{height}")
         aspect = width / height
@@ -95,12 +112,15 @@ class View:
         rotate[:3, :3] = rotation_matrix(cam.rotation)
         eye = np.eye(4)
         eye[:3, 3] = (cam.pan[0], cam.pan[1], -d)
+        eye[0, 3] -= eye_offset_mm
         view = eye @ rotate @ translate_center
         f = cam.zoom / projection.tan_half
         near = d - DEPTH_MARGIN * projection.radius
         far = d + DEPTH_MARGIN * projection.radius
-        return cls(projection, width, height, view, perspective(f / aspect, f, near, far), near, far,
-                   pixel_scale, state if state is not None else FrameState())
+        proj = perspective(f / aspect, f, near, far)
+        proj[0, 2] = -(f / aspect) * eye_offset_mm / d  # off-axis: zero parallax at depth d
+        return cls(projection, width, height, view, proj, near, far,
+                   pixel_scale, state if state is not None else FrameState(), float(eye_offset_mm))
 
     # -- tiles --------------------------------------------------------------------------------
 
@@ -111,7 +131,21 @@ class View:
         crop[0, 0], crop[0, 3] = sx, (self.width - 2.0 * x0) / width - 1.0
         crop[1, 1], crop[1, 3] = sy, 1.0 - sy + 2.0 * y0 / height
         return View(self.projection, width, height, self.view_matrix, crop @ self.proj_matrix,
-                    self.near, self.far, self.pixel_scale, self.state, self.eye_offset_mm)
+                    self.near, self.far, self.pixel_scale, self.state, self.eye_offset_mm,
+                    (self.origin_px[0] + x0, self.origin_px[1] + y0), self.image_size)
+
+    @property
+    def image_size(self) -> tuple[int, int]:
+        """(W, H) of the whole image in this view's pixels (this view's size unless cropped)."""
+        return self.image_px if self.image_px is not None else (self.width, self.height)
+
+    def stereo_parallax_px(self, depth_mm: np.ndarray | float) -> np.ndarray:
+        """Horizontal shift (px, + right) of a point at ``depth_mm`` in front of the eye, this
+        eye's image minus the mono image: (f / aspect) e (1 / D - 1 / depth) W / 2."""
+        f_over_aspect = self.proj_matrix[0, 0] * self.width / self.image_size[0]  # undo a crop's scale
+        d = self.projection.distance
+        return (f_over_aspect * self.eye_offset_mm * (1.0 / d - 1.0 / np.asarray(depth_mm, dtype=np.float64))
+                * 0.5 * self.image_size[0])
 
     @property
     def gl_viewport(self) -> tuple[int, int, int, int]:

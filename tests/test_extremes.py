@@ -3,7 +3,18 @@
 Each test pushes one thing to its limit and checks a number: a million trackball steps keep
 a unit quaternion, a million z-rotations stay about z and add up, the zoom sticks to its
 bounds, touches exactly on a border line are on the frame, zero-length moves are silent,
-identical timestamps change nothing, views and rays exactly parallel to a plane stay finite.
+identical timestamps change nothing, views and rays exactly parallel to a plane stay finite;
+boxes touching a streamline exactly at a vertex select it; a wrapping 16-bit device scan time
+and identical report times change nothing; constant, all-zero and one-voxel-thick volumes give
+empty meshes (no crash) through the data layer and the GPU marching cubes; hatching 1e5 mm
+from the origin and at zoom_max looks like hatching at the origin; a view exactly parallel to
+the cutting planes draws what one of its neighbours draws.
+
+Extremes that live next to their code (not repeated here): zero-size boxes as points and
+box faces/edges/corners touching segments (test_fibers_select.py), HID values beyond the
+logical range and time going backwards (test_hid_digitizer.py), touch-log values outside
+[0, 1] and non-finite numbers (test_touchlog.py), RST zoom clamped at zoom_max
+(test_gestures.py), empty iso-surfaces and one-voxel grids (test_isosurface.py).
 """
 
 from __future__ import annotations
@@ -12,6 +23,7 @@ import itertools
 import math
 from dataclasses import replace
 
+import numpy as np
 import pytest
 from rig import ASPECT, H_MM, SETTINGS, SURFACE, UNITS_PER_MM, W_MM, Rig, commands
 
@@ -654,3 +666,226 @@ def test_bounds_constructor_checks_its_ranges():
         Bounds(((0.0, 1.0), (0.0, 1.0)))
     with pytest.raises(ValueError, match="y"):
         Bounds(((0.0, 1.0), (1.0, 1.0), (0.0, 1.0)))
+
+
+# ============================================================================ fiber boxes at vertices
+# (more in test_fibers_select.py: zero-size boxes as points, touching faces/edges/corners)
+def test_boxes_touching_a_streamline_exactly_at_a_vertex():
+    """A box face, edge or corner through a vertex selects the streamline, by the segment test
+    and by the vertex-only test, in the index at three cell sizes as in brute force (``both``)."""
+    from test_fibers_select import both, lines
+
+    tr = lines([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (2.0, 0.0, 0.0)], [(0.0, 3.0, 0.0), (2.0, 3.0, 0.0)])
+    face = Box((2.5, 0.0, 0.0), (1.0, 1.0, 1.0))       # x in [2, 3]: its face holds the last vertex
+    corner = Box((1.5, 0.5, 0.5), (1.0, 1.0, 1.0))     # min corner = the middle vertex
+    edge = Box((1.0, -0.5, -0.5), (1.0, 1.0, 1.0))     # the segment runs along its edge y = z = 0
+    for box in (face, corner, edge):
+        assert both(tr, [box]) == [0], box
+        assert both(tr, [box], vertex_only=True) == [0], box
+    just_past = Box((2.5 + 1e-9, 0.0, 0.0), (1.0, 1.0, 1.0))
+    assert both(tr, [just_past]) == [] and both(tr, [just_past], vertex_only=True) == []
+
+
+def test_zero_size_boxes_at_float32_vertices_and_between_them():
+    """Streamlines are float32: a point box at a vertex's own (float32) coordinates is a hit;
+    a point box on the segment between two vertices is a hit for the segment test only."""
+    from test_fibers_select import both, lines
+
+    tr = lines([(0.1, 0.2, 0.3), (0.7, 0.2, 0.3)])
+    x0, y, z = (float(np.float32(v)) for v in (0.1, 0.2, 0.3))
+    at_vertex = Box((x0, y, z), (0.0, 0.0, 0.0))
+    between = Box((0.4, y, z), (0.0, 0.0, 0.0))
+    assert both(tr, [at_vertex]) == [0] and both(tr, [at_vertex], vertex_only=True) == [0]
+    assert both(tr, [between]) == [0] and both(tr, [between], vertex_only=True) == []
+    assert both(tr, [at_vertex, between]) == [0]
+    assert both(tr, [Box((0.4, y + 1e-6, z), (0.0, 0.0, 0.0))]) == []
+
+
+# ============================================================================ device extremes
+def _threem(fingers, count, scan_time):
+    """test_hid_digitizer's 3M report with its 16-bit Scan Time (bytes 62..63) filled in."""
+    from test_hid_digitizer import threem_report
+
+    buf = bytearray(threem_report(fingers, count))
+    buf[62:64] = (scan_time & 0xFFFF).to_bytes(2, "little")
+    return bytes(buf)
+
+
+def test_a_wrapping_16_bit_scan_time_does_not_move_time_backwards():
+    """The decoder stamps contacts with the host's clock (the transport's ``t``), not with the
+    device's Scan Time counter, so the counter wrapping 0xFFFF -> 0 changes nothing."""
+    from devices.hid import fixture
+    from devices.hid.digitizer import DigitizerDecoder
+
+    wrapping = DigitizerDecoder.from_descriptor(fixture("hybrid"))
+    steady = DigitizerDecoder.from_descriptor(fixture("hybrid"))
+    outs = ([], [])
+    for k in range(40):
+        t = 0.005 * k
+        fingers = [(1, 1, 100 + 50 * k, 200)]
+        outs[0].extend(wrapping.decode(_threem(fingers, 1, 0xFF00 + 50 * k), t))  # wraps at k = 6
+        outs[1].extend(steady.decode(_threem(fingers, 1, 50 * k), t))
+    assert outs[0] == outs[1]
+    assert [c.t for c in outs[0]] == [0.005 * k for k in range(40)]
+    assert not wrapping.warnings
+
+
+def test_identical_report_times_and_exact_ends_of_the_logical_range():
+    from devices.hid import fixture
+    from devices.hid.digitizer import DigitizerDecoder
+
+    d = DigitizerDecoder.from_descriptor(fixture("hybrid"))
+    a = d.decode(_threem([(1, 1, 0, 32767)], 1, 7), 1.0)
+    b = d.decode(_threem([(1, 1, 32767, 0)], 1, 7), 1.0)  # same scan, same host time
+    assert [(c.t, c.type, c.x, c.y) for c in a + b] == [(1.0, DOWN, 0.0, 1.0), (1.0, MOVE, 1.0, 0.0)]
+    assert not d.warnings
+    # a miscalibrated device beyond its logical maximum: clamped to exactly 1, and counted
+    (c,) = d.decode(_threem([(1, 1, 40000, 65535)], 1, 8), 1.0)
+    assert (c.x, c.y) == (1.0, 1.0)
+    assert d.warnings["X above logical maximum"] == d.warnings["Y above logical maximum"] == 1
+
+
+# ============================================================================ degenerate volumes
+@pytest.fixture(scope="module")
+def gl():
+    from render_rig import gl_context
+
+    yield from gl_context()
+
+
+def _nifti(tmp_path, name, data):
+    import nibabel as nib
+
+    path = tmp_path / f"{name}.nii.gz"
+    nib.save(nib.Nifti1Image(np.asarray(data, np.float32), np.eye(4)), path)
+    return path
+
+
+_SLAB = np.zeros((12, 12, 12))
+_SLAB[:, :, 6] = 1.0
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize(("name", "data", "iso", "triangles"), [
+    ("constant", np.full((12, 12, 12), 7.0), 7.0, 0),        # iso exactly at the constant
+    ("constant_below", np.full((12, 12, 12), 7.0), 6.5, 0),  # all inside: no boundary in the grid
+    ("zero", np.zeros((12, 12, 12)), 0.5, 0),
+    ("one_voxel_thick", np.ones((1, 12, 12)), 0.5, 0),       # no cell at all
+    ("slab", _SLAB, 0.5, None),                              # one voxel thick inside the grid
+])
+def test_degenerate_volumes_through_the_data_layer_and_gpu_marching_cubes(gl, tmp_path, name, data, iso,
+                                                                          triangles):
+    from renderers.isosurface import IsoVolume
+    from touchframe.data.volumes import Volume
+
+    vol = Volume.from_path(_nifti(tmp_path, name, data))
+    assert vol.data.shape == data.shape and not vol.warnings
+    mesh = IsoVolume(gl.ctx, vol.data, vol.affine).mesh(iso)
+    vertices, _ = mesh.read_back()
+    if triangles is not None:
+        assert mesh.triangle_count == triangles and vertices.shape == (0, 3)
+    else:  # the two faces of the slab, half a voxel either side of z = 6
+        assert mesh.triangle_count >= 2 * 2 * 11 * 11
+        assert set(np.round(vertices[:, 2], 6)) == {5.5, 6.5}
+        assert vertices[:, :2].min() >= 0.0 and vertices[:, :2].max() <= 11.0
+
+
+@pytest.mark.gl
+def test_an_all_zero_context_renders_white_with_one_warning(gl, tmp_path):
+    from renderers.frame import OffscreenFrame
+    from renderers.illustrative import IllustrativeRenderer
+    from renderers.scene_inputs import render_scene
+    from touchframe.camera import Camera, Projection
+    from touchframe.data.scene_file import load_scene
+
+    _nifti(tmp_path, "zero", np.zeros((12, 12, 12)))
+    (tmp_path / "zero.toml").write_text('[scene]\nname = "zero"\n\n[[context]]\nname = "v"\n'
+                                        'file = "zero.nii.gz"\nlabel = 1\n')
+    spec = load_scene(tmp_path / "zero.toml")
+    scene = render_scene(spec, spec.bounds())
+    r = IllustrativeRenderer()
+    try:
+        r.prepare(gl, scene)
+        projection = Projection(Camera(), scene.bounds.center, scene.bounds.radius, 1.0, 30.0)
+        image = OffscreenFrame(gl).render(r, projection, (32, 32), 1)
+        warnings = [w for w in r.warnings if "empty" in w]
+    finally:
+        r.release()
+        gl.targets.release()
+        gl.ctx.detect_framebuffer(0).use()
+    assert (image == 255).all()
+    assert warnings == ["surface 'v' is empty (nothing at the iso-value)"]
+
+
+# ============================================================================ rendering far away and up close
+def _ball_scene(offset):
+    """A 36 mm ball (a distance field on a 48^3 grid) whose affine puts it at ``offset`` mm."""
+    from renderers.base import RenderScene, VolumeSurface
+
+    n, c = 48, 23.8
+    g = np.indices((n, n, n), dtype=np.float64)
+    field = (18.0 - np.sqrt(((g - c) ** 2).sum(axis=0))).astype(np.float32)
+    affine = np.eye(4)
+    affine[:3, 3] = offset
+    centre = np.asarray(offset, dtype=np.float64) + c
+    bounds = Bounds(tuple((float(x) - 24.0, float(x) + 24.0) for x in centre))  # type: ignore[arg-type]
+    return RenderScene(bounds, (VolumeSurface("ball", field, affine, 0.0),))
+
+
+def _ink(gl, scene, camera, size=96, planes=None):
+    from renderers.base import FrameState
+    from renderers.frame import OffscreenFrame
+    from renderers.illustrative import IllustrativeRenderer
+    from touchframe.camera import Projection
+
+    r = IllustrativeRenderer()
+    try:
+        r.prepare(gl, scene)
+        projection = Projection(camera, scene.bounds.center, scene.bounds.radius, 1.0, 30.0)
+        image = OffscreenFrame(gl).render(r, projection, (size, size), 1, state=FrameState(planes=planes))
+    finally:
+        r.release()
+        gl.targets.release()
+        # the iso-surface extractor re-binds the framebuffer that was bound: not a released one
+        gl.ctx.detect_framebuffer(0).use()
+    return np.all(image == 0, axis=2)
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("zoom", [1.0, 8.0, SETTINGS.zoom_max])
+def test_hatching_10_5_mm_from_the_origin_matches_the_origin(gl, zoom):
+    """float32 world positions ~1e5 mm step by 0.008 mm; at zoom_max the line spacing is a few
+    hundredths of a mm, so a plane test on raw world coordinates would lose the lines. The
+    strokes far away must look like the strokes at the origin: same ink, same count of strokes
+    across the image, no more jagged."""
+    from renderers.trades import jaggedness
+    from touchframe.camera import Camera
+
+    near = _ink(gl, _ball_scene((0.0, 0.0, 0.0)), Camera(zoom=zoom))
+    far = _ink(gl, _ball_scene((1e5, -1e5, 3e4)), Camera(zoom=zoom))
+    assert near.mean() > 0.03
+    assert far.mean() == pytest.approx(near.mean(), abs=0.01)
+    row = far.shape[0] // 2 + 5
+    strokes = [int(np.count_nonzero(np.diff(ink[row].astype(np.int8)) == 1)) for ink in (near, far)]
+    assert abs(strokes[0] - strokes[1]) <= 1 and strokes[0] >= 3, strokes
+    assert jaggedness(far) <= jaggedness(near) + 0.06
+
+
+@pytest.mark.gl
+def test_a_view_exactly_parallel_to_the_cutting_planes(gl):
+    """Looking exactly along x, the y and z planes are seen edge-on: which side of them is cut
+    away is a tie. The picture must be one of its neighbours' (the view turned 1e-4 rad either
+    way), pixel for pixel, not a third, broken one."""
+    from touchframe.camera import Camera
+
+    scene = _ball_scene((0.0, 0.0, 0.0))
+    planes = tuple(float(c) for c in scene.bounds.center)
+    exact = _ink(gl, scene, Camera(rotation=LOOK_ALONG_X), planes=planes)
+    plain = _ink(gl, scene, Camera(rotation=LOOK_ALONG_X))
+    assert (exact != plain).mean() > 0.005  # the cut shows
+    differ = []
+    for axis in ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)):
+        for turn in (1e-4, -1e-4):
+            q = qt.compose(qt.from_axis_angle(axis, turn), LOOK_ALONG_X)
+            differ.append(float((exact != _ink(gl, scene, Camera(rotation=q), planes=planes)).mean()))
+    assert min(differ) <= 0.002, differ

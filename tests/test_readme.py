@@ -2,9 +2,16 @@
 
 from __future__ import annotations
 
+import os
 import re
+import subprocess
+import sys
+import time
 
-from conftest import ROOT, run_cli
+import pytest
+from conftest import ROOT
+
+from renderers.png import read_png
 
 
 def _setup_commands() -> list[str]:
@@ -31,17 +38,35 @@ def test_ci_runs_the_readme_test_command_verbatim():
     assert _setup_commands()[1] in ci
 
 
-def test_main_command_replays_the_bundled_tour_and_says_what_happened():
+@pytest.mark.gl
+def test_main_command_without_a_display_replays_the_tour_into_pngs(tmp_path):
+    """The main command as a fresh machine without a display runs it: from any folder, it
+    says why there is no window, replays the bundled tour offscreen through the whole
+    explorer and writes the frames and the final illustration to ./touchframe-out/."""
     main = _setup_commands()[0]
-    match = re.search(r"touchframe (replay \S+)", main)
+    match = re.search(r"\.venv/bin/touchframe (explore)$", main)
     assert match, main
-    result = run_cli(*match.group(1).split())
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")}
+    started = time.perf_counter()
+    result = subprocess.run([sys.executable, "-m", "touchframe", "explore"], cwd=tmp_path, env=env,
+                            capture_output=True, text=True, timeout=120)
+    seconds = time.perf_counter() - started
     assert result.returncode == 0, result.stderr
-    out = result.stdout
-    assert out.startswith("Replayed recordings/tour.jsonl:")
-    # the tour exercises the main gestures, and the account names them with their effect
-    for state in ("Border", "Translate", "Zoom", "Trackball", "PlaneDrag"):
-        assert f" {state} " in out, state
-    assert "Final: Idle" in out
-    assert "selection mode" in out
     assert result.stderr == ""
+    out = result.stdout
+    assert out.startswith("touchframe explore: no display")
+    assert "offscreen through the whole explorer" in out
+    folder = tmp_path / "touchframe-out"
+    frames = sorted(folder.glob("frame*.png"))
+    assert [f.name.split("-")[-1] for f in frames] == [
+        "Translate.png", "Zoom.png", "BoxPlace.png", "BoxDrag.png", "PlaneDrag.png"]
+    for f in [*frames, folder / "final.png"]:
+        assert f"{folder.name}/{f.name}" in out  # it says where each file is
+    final, dpi = read_png((folder / "final.png").read_bytes())
+    assert final.shape == (720, round(720 * 1150 / 650), 3) and dpi == pytest.approx(300, abs=0.1)
+    ink = (final.min(axis=2) < 100).mean()
+    assert 0.02 < ink < 0.5, ink  # pen and ink on paper
+    first, _ = read_png(frames[0].read_bytes())
+    assert first.shape == (360, round(360 * 1150 / 650), 3)
+    assert not list(folder.glob(".*"))  # no temp files left
+    assert seconds < 60, seconds

@@ -75,3 +75,18 @@ def test_write_is_atomic(tmp_path, monkeypatch):
 def test_to_bw_thresholds_luminance():
     rgb = np.array([[[255, 255, 255], [0, 0, 0], [128, 128, 128], [255, 0, 0], [0, 255, 0]]], np.uint8)
     assert png.to_bw(rgb).tolist() == [[True, False, True, False, True]]
+
+
+def test_written_png_gets_the_mode_open_would_give(tmp_path):
+    """mkstemp makes 0600 files; a figure must be readable like any file the user writes."""
+    import os
+
+    from renderers.png import write_png
+
+    mask = os.umask(0o022)
+    try:
+        path = write_png(tmp_path / "m.png", np.zeros((2, 3, 3), np.uint8))
+    finally:
+        os.umask(mask)
+    assert (path.stat().st_mode & 0o777) == 0o644
+    assert [p.name for p in tmp_path.iterdir()] == ["m.png"]

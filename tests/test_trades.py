@@ -42,6 +42,26 @@ def test_ssao_error_against_the_high_sample_estimator(gl):
     assert errors[-1] == 0.0 and errors[0] > errors[2]
     assert "NOT ray-traced" in r["reference"]
     assert "samples" in trades.format_ssao_samples(r)
+    # against the ray-traced AO: an error that does not vanish (bias), and SSAO follows it
+    ray = [x["ray_mae"] for x in r["rows"]]
+    assert all(0.0 < e < 0.5 for e in ray), ray
+    assert r["rows"][-1]["ray_correlation"] > 0.3, r["rows"][-1]
+    assert "ray-traced" in r["ray_reference"]
+
+
+def test_hatching_trade_has_every_distance_function(gl):
+    from render_rig import projection, scene, sphere_mesh
+
+    from renderers.illustrative.styles import DISTANCES
+
+    r = trades.trade_hatching(gl, (64, 64), runs=1, scene=scene([sphere_mesh()]), projection=projection())
+    expected = [(d, w) for d in DISTANCES for w in (0.0, 1.0)]
+    assert [(x["distance"], x["wide_px"]) for x in r["rows"]] == expected
+    assert all(0.0 < x["ink"] < 0.5 and x["hatching_ms"] > 0 for x in r["rows"])
+    widened = {x["distance"]: x["ink"] for x in r["rows"] if x["wide_px"] == 1.0}
+    thin = {x["distance"]: x["ink"] for x in r["rows"] if x["wide_px"] == 0.0}
+    assert all(widened[d] >= thin[d] for d in DISTANCES), (widened, thin)
+    assert "distance" in trades.format_hatching(r)
 
 
 def test_a_16_bit_renderer_uses_the_half_precision_target(gl):

@@ -67,12 +67,35 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_render_arguments(sub.add_parser("render", help="render a scene offscreen (EGL) into a PNG"))
 
+    # -- explorer app (touchframe/app) --
+    from touchframe.app.cli import add_arguments as add_explore_arguments  # stdlib-only module
+
+    add_explore_arguments(sub.add_parser("explore", help="the explorer: a window, or offscreen PNGs "
+                                                         "where there is no display"))
+    ba = bsub.add_parser("app", help="touch-to-frame latency and fps of the explorer replaying a log")
+    ba.add_argument("--replay", default=None, help="touch log to replay (default: the bundled tour)")
+    ba.add_argument("--size", default="880x720", help="window size in px, WxH (default 880x720)")
+    ba.add_argument("--seconds", type=float, default=14.0, help="source seconds to replay (default 14)")
+    ba.add_argument("--moving-scale", type=float, default=0.5,
+                    help="render size during a gesture, fraction of the window (default 0.5)")
+    ba.add_argument("--json", action="store_true", help="print one JSON object")
+    # -- end explorer app --
+
+    # -- bench tradeoffs (touchframe/bench/tradeoffs.py) --
+    bt = bsub.add_parser("tradeoffs", help="every speed/accuracy knob: report.md, tradeoffs.json, plots")
+    bt.add_argument("--quick", action="store_true", help="small sizes (under 2 minutes on 2 cores)")
+    bt.add_argument("--out", default="tradeoffs", help="folder for the report (default ./tradeoffs)")
+    # -- end bench tradeoffs --
+
     br = bsub.add_parser("render", help="ms per frame and per pass, next to same-run floors")
     br.add_argument("--size", default="880x720", help="image size in px, WxH (default 880x720)")
     br.add_argument("--ssaa", type=int, default=1, help="supersampling factor 1-4 (default 1)")
     br.add_argument("--renderer", default=None, help="renderer name (default: the registry's)")
     br.add_argument("--runs", type=int, default=10, help="frames per measurement (median)")
     br.add_argument("--json", action="store_true", help="print one JSON object")
+    br.add_argument("--fibers", type=int, default=0,  # fibers (renderers/illustrative/fiber_trade.py)
+                    help="add a synthetic tractogram of N streamlines to the sample (e.g. 100000)")
+    br.add_argument("--full", action="store_true", help="every feature on: cut, fibers, stipples, halos")
 
     sp = sub.add_parser("scene", help="scene files")
     ssub = sp.add_subparsers(dest="scene", required=True)
@@ -109,6 +132,9 @@ COMMANDS = {
     ("devices", "decode"): "devices.hid.recorder:run_decode",
     ("record",): "devices.record:run_record",
     ("render",): "renderers.render_cli:run_render",
+    ("explore",): "touchframe.app.cli:run_explore",
+    ("bench", "app"): "touchframe.app.bench:run_bench_app",
+    ("bench", "tradeoffs"): "touchframe.bench.tradeoffs:run_bench_tradeoffs",
 }
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from touchframe.events import CONTACT_TYPES, Contact
+from touchframe.events import CONTACT_TYPES, DOWN, MOVE, UP, Contact
 from touchframe.surface import Surface
 from touchframe.textlines import utf8_lines
 
@@ -266,3 +266,50 @@ def write_touchlog(path: str | os.PathLike[str], header: dict[str, Any],
         raise
 
 
+
+
+class LogRecorder:
+    """Writes live samples in order and remembers which touches are down, to close them at the end.
+
+    Used by ``touchframe record`` and the explorer's record key. Samples that a log line cannot
+    hold (non-finite) are dropped (the pipeline drops them too), a clock that steps back is
+    held (the log's times never go backwards), positions are clamped into [0, 1]. ``t0`` shifts
+    times so the log starts at 0; ``new_touches_only`` skips touches already down at the start
+    (the app starts recording mid-gesture: half a touch would replay as a phantom ``move``).
+    """
+
+    def __init__(self, writer: TouchLogWriter, t0: float = 0.0, new_touches_only: bool = False) -> None:
+        self.writer = writer
+        self.t0 = t0
+        self.new_touches_only = new_touches_only
+        self.down: dict[int, tuple[float, float]] = {}
+        self.samples = 0
+        self.last_t = -math.inf
+        self.closed_touches = 0
+        self.elapsed = 0.0
+        """Seconds the recording ran (set by whoever ends it)."""
+
+    def write(self, c: Contact) -> None:
+        if not all(math.isfinite(v) for v in (c.t, c.x, c.y)):
+            return
+        if self.new_touches_only and c.type != DOWN and c.id not in self.down:
+            return
+        t = max(c.t - self.t0, self.last_t)
+        x, y = min(max(c.x, 0.0), 1.0), min(max(c.y, 0.0), 1.0)
+        self.writer.write(Contact(t, c.id, c.type, x, y))
+        self.samples += 1
+        self.last_t = t
+        if c.type in (DOWN, MOVE):
+            self.down[c.id] = (x, y)
+        elif c.type == UP:
+            self.down.pop(c.id, None)
+
+    def close_touches(self, t: float) -> float:
+        """``up`` for every touch still down, at ``t`` (device time); returns the log time used."""
+        end = max(t - self.t0, self.last_t)
+        for ident, (x, y) in list(self.down.items()):
+            self.writer.write(Contact(end, ident, UP, x, y))
+            self.samples += 1
+            self.closed_touches += 1
+        self.down.clear()
+        return end

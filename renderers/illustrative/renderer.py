@@ -1,16 +1,27 @@
 """The illustrative renderer, first passes: G-buffer, SSAO, screen-space hatching, B/W (thesis 3.2-3.3).
 
 Passes (``PASSES``; ``renderers.passes.plan`` keeps those the scene needs, so a scene without
-surfaces allocates no G-buffer, and one whose surfaces are all ``hatching = "none"`` no AO or
+surfaces allocates no G-buffer, and one whose surfaces are all ``none``/``contour`` no AO or
 hatch target):
 
-- ``gbuffer``: every surface into ``gb_position`` (world xyz + linear view depth, RGBA32F),
+- ``gbuffer``: every surface into ``gb_position`` (world xyz minus ``styles.gbuffer_origin``, 0
+  for scenes near the world origin, + linear view depth, RGBA32F),
   ``gb_normal`` (view normal turned to the eye + object id, RGBA16F) and ``gb_depth``.
+- ``slices``, ``stipple`` (only in frames with cutting planes; ``renderers.illustrative.slices``):
+  the cut-away octant, the slice faces into the G-buffer (ids -1..-3) and ``slice``, the
+  gray-matter dots into ``stipple``; the composition inks both.
 - ``ssao``: ``ao`` from 16 samples on a screen-space disc of world radius R (``ssao`` below).
 - ``hatching``: ``hatch`` from the plane-crossing test (``hatching.glsl``): a first layer on
-  every hatched surface, a second (cross) layer where AO < ``cross_below``.
-- ``compose``: the output ``color``: white paper, black strokes, black silhouettes where id,
-  depth or normal jump between 4-neighbours.
+  every hatched surface, a second (cross) layer where AO < ``cross_below``, a third where
+  AO < ``dark_below``, strokes widened where AO is dark; stipples for ``stipple`` surfaces; and
+  the silhouettes (id, depth or normal jumps between 4-neighbours), from the same fetches.
+- ``compose``: the output ``color``: white paper, black where ``hatch`` is inked (one fetch);
+  ``compose_plain`` (nothing hatched) finds the silhouettes itself. Why fused: the old
+  composition fetched 8 G-buffer texels per pixel that the hatching had just fetched
+  (measured single-threaded on llvmpipe, 880x720, sample: hatching 24 + compose 34 ms before,
+  hatching ~52 + compose ~4 ms after; the sum is the same, the composition is now ~1 fetch).
+
+Styles per surface and object, distance functions, far-away scenes: ``renderers.illustrative.styles``.
 
 SSAO (``ssao``), per fragment p with view depth z, normal n, over samples q_i, i = 1..16, on
 a disc of radius r = R * f_px / z pixels (a world radius R, so AO does not change with zoom):
@@ -51,21 +62,36 @@ from renderers.base import (
 )
 from renderers.bench import pass_scope
 from renderers.gl import SAMPLER_UNITS, GLContext
+from renderers.illustrative import fibers as fiber_passes  # fibers (helper D)
+from renderers.illustrative import slices as slice_passes  # cutting planes (helper C)
+from renderers.illustrative.fibers import FiberStyle
+from renderers.illustrative.slices import StippleStyle
+from renderers.illustrative.styles import (
+    DISTANCES,
+    INKED,
+    MAX_OBJECTS,
+    MAX_WIDTH_PX,
+    STYLE_CODES,
+    HatchStyle,
+    gbuffer_origin,
+    hatch_uniforms,
+    stroke_radii,
+    surface_styles,
+)
 from renderers.passes import PassSpec, plan
 from renderers.shaders import GLSL_DIR, ShaderSource
 from renderers.surfaces import surface_buffer
 from renderers.view import View
 
 SHADERS = ShaderSource((Path(__file__).resolve().parent / "glsl", GLSL_DIR))
-MAX_OBJECTS = 16
-"""Object ids the hatching style table holds (``hatching.glsl``); more surfaces: an error."""
-MAX_WIDTH_PX = 4
-STYLE_CODES = {"none": 0, "parallel": 1, "cross": 2}
-"""Hatching styles this renderer draws; others (contour, stipple) fall back to ``cross``."""
+__all__ = ["MAX_OBJECTS", "MAX_WIDTH_PX", "PASSES", "STYLE_CODES", "HatchStyle", "IllustrativeRenderer",
+           "SsaoStyle"]
 
 
 def _hatched(scene: RenderScene) -> bool:
-    return any(s.hatching != "none" for s in scene.surfaces)
+    """Some surface gets ink inside (strokes or dots): needs AO and the hatching pass; an
+    unknown style is drawn as ``cross``."""
+    return any(s.hatching in INKED or s.hatching not in STYLE_CODES for s in scene.surfaces)
 
 
 def _unhatched_only(scene: RenderScene) -> bool:
@@ -74,40 +100,42 @@ def _unhatched_only(scene: RenderScene) -> bool:
 
 G = ("gb_position", "gb_normal")
 PASSES = (
-    PassSpec("paper", "", lambda scene: not scene.surfaces, writes=("color",),
+    PassSpec("paper", "", lambda scene: not scene.surfaces and not fiber_passes.needed(scene),
+             writes=("color",),
              why="nothing to draw: clear to paper"),
     PassSpec("gbuffer", "gbuffer.glsl", lambda scene: bool(scene.surfaces),
              writes=(*G, "gb_depth"), uniforms=("u_view", "u_proj", "u_object_id"),
              why="deferred shading: position, normal, id of the nearest surface"),
+    # -- cutting planes (renderers/illustrative/slices.py): run only in frames with planes ------
+    PassSpec("slices", "slices.glsl", slice_passes.needed, reads=G, writes=(*G, "slice", "gb_depth"),
+             uniforms=("u_view", "u_proj", "u_volume", "u_volume_tex", "u_side", "u_line_px"),
+             why="slice faces of the cut from the context volume: inside white, iso-line black"),
+    PassSpec("stipple", "stipple.glsl", slice_passes.stipples_needed, reads=("slice",), writes=("stipple",),
+             uniforms=("u_view", "u_proj", "u_slice", "u_viewport", "u_radius_px"),
+             why="gray-matter stipples from recursive Wang tiles (CPU walk, instanced dots)"),
+    # -- end cutting planes ----------------------------------------------------------------------
+    # -- fibers (renderers/illustrative/fibers.py): strips with depth-dependent halos --------
+    PassSpec("fibers", "fibers.glsl", fiber_passes.needed, writes=("fiber_color", "fiber_depth"),
+             uniforms=("u_view", "u_proj", "u_viewport", "u_core_px", "u_total_px", "u_depth", "u_push",
+                       "u_color"),
+             why="streamlines as view-facing strips: core + halo pushed back with distance from the line"),
+    # -- end fibers ------------------------------------------------------------------------------
     PassSpec("ssao", "ssao.glsl", _hatched, reads=G, writes=("ao",),
              uniforms=("u_radius_mm", "u_px_per_mm", "u_max_radius_px", "u_strength"),
              why="ambient occlusion, the only lighting (guides cross-hatching)"),
     PassSpec("hatching", "hatching.glsl", _hatched, reads=(*G, "ao"), writes=("hatch",),
-             uniforms=("u_plane1", "u_plane2", "u_spacing_mm", "u_cross_below", "u_style"),
-             why="plane-crossing strokes in screen space"),
+             uniforms=("u_plane", "u_inv_spacing", "u_offset", "u_cross_below", "u_style", "u_width"),
+             why="plane-crossing strokes, stipples and silhouettes in screen space"),
     PassSpec("compose", "compose.glsl", _hatched, reads=(*G, "hatch"), writes=("color",),
-             uniforms=("u_paper", "u_edge_px", "u_depth_jump", "u_crease_cos"),
+             uniforms=("u_paper",),
              why="black strokes and silhouettes on white paper"),
     PassSpec("compose_plain", "compose.glsl", _unhatched_only, reads=G, writes=("color",),
              uniforms=("u_paper", "u_edge_px", "u_depth_jump", "u_crease_cos"),
              why="silhouettes only: no surface is hatched"),
+    PassSpec("fibers_paper", "fibers_paper.glsl", fiber_passes.fibers_only, reads=("fiber_color",),
+             writes=("color",), uniforms=("u_paper",),
+             why="fibers without surfaces: cores and halos on paper (fibers, helper D)"),
 )
-
-
-@dataclass(frozen=True)
-class HatchStyle:
-    spacing_px: float = 6.0
-    """Line spacing in image pixels (the scene file's ``line_spacing_px``)."""
-    width_px: int = 1
-    """Stroke width = neighbourhood radius in image pixels (1: the 8-neighbourhood)."""
-    plane1: tuple[float, float, float] = (1.0, 1.0, 0.35)
-    plane2: tuple[float, float, float] = (1.0, -1.0, 0.35)
-    cross_below: float = 0.8
-    """Second layer where AO is below this."""
-    depth_jump: float = 0.02
-    """Relative depth step that separates two surfaces (no strokes, a silhouette)."""
-    crease_deg: float = 50.0
-    """Normals turning more than this between neighbours draw a line."""
 
 
 @dataclass(frozen=True)
@@ -136,8 +164,17 @@ class IllustrativeRenderer:
     name: str = "illustrative"
     output_targets: tuple[str, ...] = ("color",)
     overlap_px: int = SsaoStyle.max_radius_px + 2 * MAX_WIDTH_PX
-    hatch: HatchStyle = field(default_factory=HatchStyle)
+    hatch: HatchStyle | None = None
+    """The base style; None: from the scene file's ``[style]`` (``HatchStyle.from_scene``)."""
+    styles: dict[str, HatchStyle] = field(default_factory=dict)
+    """Surface name -> its own style (objects otherwise get ``styles.object_style``)."""
+    base_style: HatchStyle = field(default_factory=HatchStyle)
+    """``hatch`` or the scene's, set by ``prepare``."""
     ssao: SsaoStyle = field(default_factory=SsaoStyle)
+    fibers: FiberStyle = field(default_factory=FiberStyle)
+    stipple: StippleStyle = field(default_factory=StippleStyle)
+    """Gray-matter stipple size and density (read every frame; ``slices.py``)."""
+    """Fiber lines, halos, end points and their effect on the context (read every frame)."""
     position_bits: int = 32
     """32: ``gb_position`` is RGBA32F; 16: ``gb_position16`` (RGBA16F), only to measure the
     stroke jaggedness that 32 bits avoid (``renderers.trades``)."""
@@ -155,6 +192,10 @@ class IllustrativeRenderer:
     _meshes: list[_Mesh] = field(default_factory=list)
     _programs: dict[tuple[Any, ...], Any] = field(default_factory=dict)
     _quad: dict[str, Any] = field(default_factory=dict)
+    _fiber_sets: list[Any] = field(default_factory=list)
+    _slices: Any = None
+    """``renderers.illustrative.slices.SliceState``: volumes, cut variants, stipple buffers."""
+    """``renderers.illustrative.fibers.FiberBuffers`` per drawn fiber set."""
 
     # -- contract ---------------------------------------------------------------------------
 
@@ -166,13 +207,16 @@ class IllustrativeRenderer:
             raise RendererError(f"illustrative renderer: at most {MAX_OBJECTS - 1} surfaces, "
                                 f"got {len(scene.surfaces)}")
         self.gl, self.scene = gl, scene
-        self.passes = plan(PASSES, scene, given=())
-        if scene.fibers:
-            self.warnings.append("illustrative renderer: fibers are not drawn yet (next issue)")
+        self.base_style = self.hatch if self.hatch is not None else HatchStyle.from_scene(scene.style)
+        if self.base_style.distance not in DISTANCES:
+            raise RendererError(f"hatching distance {self.base_style.distance!r} is not one of "
+                                f"{', '.join(DISTANCES)}")
+        self.passes = self._planned(scene)
+        fiber_passes.prepare(self)  # fiber buffers, kept for the same sets (fibers.py)
         for s in scene.surfaces:
             if s.hatching not in STYLE_CODES:
-                self.warnings.append(f"surface {s.name!r}: hatching {s.hatching!r} is not "
-                                     f"implemented yet; drawn as 'cross'")
+                self.warnings.append(f"surface {s.name!r}: hatching {s.hatching!r} is not one of "
+                                     f"{', '.join(STYLE_CODES)}; drawn as 'cross'")
         self._meshes = reuse_uploads(self._meshes, scene.surfaces, self._make_mesh, self._release_mesh)
         index = {id(surface): i for i, surface in enumerate(scene.surfaces)}
         for mesh in self._meshes:
@@ -199,9 +243,13 @@ class IllustrativeRenderer:
             from renderers.isosurface import cache_memory
 
             entries += [e for e in cache_memory(self.gl.ctx) if ":mesh(" not in e.name]
+        entries += fiber_passes.memory(self)
+        entries += slice_passes.memory(self)
         return entries
 
     def release(self) -> None:
+        fiber_passes.release(self)
+        slice_passes.release(self)
         for mesh in self._meshes:
             self._release_mesh(mesh)
         for vao in self._quad.values():
@@ -213,6 +261,19 @@ class IllustrativeRenderer:
 
     # -- building ---------------------------------------------------------------------------
 
+    def _planned(self, scene: RenderScene) -> list[PassSpec]:
+        """``plan`` of ``PASSES``, with ``gb_position16`` for ``gb_position`` at 16 bits, so the
+        plan and ``--memory`` name the target really made."""
+        from dataclasses import replace
+
+        kept = plan(PASSES, scene, given=())
+        target = self._position_target()
+        if target == "gb_position":
+            return kept
+        swap = {"gb_position": target}
+        return [replace(p, reads=tuple(swap.get(t, t) for t in p.reads),
+                        writes=tuple(swap.get(t, t) for t in p.writes)) for p in kept]
+
     def _position_target(self) -> str:
         if self.position_bits not in (16, 32):
             raise RendererError(f"position_bits must be 16 or 32, got {self.position_bits}")
@@ -220,13 +281,18 @@ class IllustrativeRenderer:
 
     def _defines(self, name: str, hatched: int, width: int) -> dict[str, object]:
         """The ``#define``s that pick a program's variant: compiled in, not uniforms, so loops
-        have constant bounds (the hatching neighbourhood unrolls to exactly its width)."""
+        have constant bounds (SSAO samples) and the distance function is no run-time switch.
+        The stroke width is a uniform: the hatching tests 8 ring pixels at any width."""
         if name == "compose.glsl":
-            return {"HATCHED": hatched}
+            return {"HATCHED": hatched, "FIBERS": fiber_passes.context_define(self),
+                    "SLICES": slice_passes.compose_define(self)}  # cutting planes (slices.py)
         if name == "ssao.glsl":
             return {"SAMPLES": self.ssao.samples}
+        if name.startswith("fibers"):
+            return fiber_passes.program_defines(self)  # fibers.py
         if name == "hatching.glsl":
-            return {"WIDTH": width}
+            return {"DISTANCE": DISTANCES[self.base_style.distance],
+                    "FIBERS": fiber_passes.context_define(self)}
         return {}
 
     def _program(self, name: str, hatched: int = 1, width: int = 1) -> Any:
@@ -302,13 +368,15 @@ class IllustrativeRenderer:
         ctx = self.gl.ctx
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_mask = True
-        program = self._program("gbuffer.glsl")
+        program, vao_of = slice_passes.gbuffer_program(self, view)  # the CUT variant with planes
         matrices = view.uniform_bytes()
         for key in ("u_view", "u_proj"):
             program[key].write(matrices[key])
+        assert self.scene is not None
+        self._set(program, u_origin=tuple(float(c) for c in gbuffer_origin(self.scene.bounds.center)))
         for mesh in self._meshes:
             program["u_object_id"].value = float(mesh.object_id)
-            mesh.vao.render(moderngl.TRIANGLES, vertices=mesh.buffer.vertex_count)
+            vao_of(mesh).render(moderngl.TRIANGLES, vertices=mesh.buffer.vertex_count)
         ctx.disable(moderngl.DEPTH_TEST)
 
     def _px_per_mm_at_unit_depth(self, view: View) -> float:
@@ -330,29 +398,41 @@ class IllustrativeRenderer:
 
     def line_spacing_mm(self, view: View) -> float:
         """Plane spacing in mm: ``spacing_px`` image pixels in the plane through the centre."""
-        mm_per_render_px = view.projection.distance / self._px_per_mm_at_unit_depth(view)
-        return self.hatch.spacing_px * view.pixel_scale * mm_per_render_px
+        return self.base_style.spacing_px * self._mm_per_image_px(view)
+
+    def _mm_per_image_px(self, view: View) -> float:
+        return view.pixel_scale * view.projection.distance / self._px_per_mm_at_unit_depth(view)
 
     def _pass_hatching(self, view: View, framebuffer: Any) -> None:
         import moderngl
 
         assert self.scene is not None
         self._target_fbo(("hatch",), view)
-        h = self.hatch
-        width = round(h.width_px * view.pixel_scale)
-        if not 1 <= width <= MAX_WIDTH_PX:
-            raise RendererError(f"stroke width {h.width_px} px x{view.pixel_scale:g} supersampling "
-                                f"is outside 1..{MAX_WIDTH_PX} render px")
-        program, vao = self._fullscreen("hatching.glsl", width=width)
+        base = self.base_style
+        stroke_radii(base, view.pixel_scale)  # a one-line error before any GL work
+        edge = max(1, round(view.pixel_scale))
+        program, vao = self._fullscreen("hatching.glsl")
         self._bind(program, {"u_position": self._position_target(), "u_normal": "gb_normal", "u_ao": "ao"})
-        styles = [0] * MAX_OBJECTS
-        for m in self._meshes:
-            styles[m.object_id] = STYLE_CODES.get(m.source.hatching, STYLE_CODES["cross"])
-        unit = [tuple(float(c) for c in np.asarray(p, float) / np.linalg.norm(p))
-                for p in (h.plane1, h.plane2)]
-        self._set(program, u_plane1=unit[0], u_plane2=unit[1], u_spacing_mm=self.line_spacing_mm(view),
-                  u_cross_below=h.cross_below, u_depth_jump=h.depth_jump)
-        program["u_style"].value = styles
+        self._bind(program, {"u_fiber": "fiber_color"})  # fibers thin the strokes (fibers.py)
+        fiber_passes.context_uniforms(self, program, view)
+        chosen = surface_styles(base, [m.source for m in self._meshes], self.styles)
+        styles = {m.object_id: (m.source.hatching, st) for m, st in zip(self._meshes, chosen, strict=True)}
+        b = self.scene.bounds
+        values = hatch_uniforms(base, styles, b.center, b.radius, self._mm_per_image_px(view),
+                                view.pixel_scale)
+        values["u_edge_px"] = edge
+        rotation = np.ascontiguousarray(view.view_matrix[:3, :3], np.float32)  # view -> world: R^T
+        if "u_view_to_world" in program:
+            program["u_view_to_world"].write(rotation.tobytes())  # row-major R = column-major R^T
+        for key, value in values.items():
+            if key not in program:
+                continue
+            if isinstance(value, np.ndarray):
+                uniform = program[key]
+                dtype = np.int32 if value.dtype.kind == "i" else np.float32
+                uniform.write(np.ascontiguousarray(value[:uniform.array_length], dtype).tobytes())
+            else:
+                program[key].value = value
         vao.render(moderngl.TRIANGLES, vertices=3)
 
     def _pass_compose(self, view: View, framebuffer: Any, hatched: int = 1) -> None:
@@ -364,8 +444,10 @@ class IllustrativeRenderer:
         self.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
         program, vao = self._fullscreen("compose.glsl", hatched)
         self._bind(program, {"u_position": self._position_target(), "u_normal": "gb_normal",
-                             "u_hatch": "hatch"})
-        h = self.hatch
+                             "u_hatch": "hatch", "u_fiber": "fiber_color"})
+        fiber_passes.context_uniforms(self, program, view)  # fibers (fibers.py)
+        self._bind(program, slice_passes.compose_targets(self))  # cutting planes (slices.py)
+        h = self.base_style
         self._set(program, u_paper=tuple(self.scene.background),
                   u_edge_px=max(1, round(view.pixel_scale)), u_depth_jump=h.depth_jump,
                   u_crease_cos=float(np.cos(np.radians(h.crease_deg))))
@@ -373,3 +455,19 @@ class IllustrativeRenderer:
 
     def _pass_compose_plain(self, view: View, framebuffer: Any) -> None:
         self._pass_compose(view, framebuffer, hatched=0)
+
+    # -- cutting planes (renderers/illustrative/slices.py) ---------------------------------------
+
+    def _pass_slices(self, view: View, framebuffer: Any) -> None:
+        slice_passes.pass_slices(self, view)
+
+    def _pass_stipple(self, view: View, framebuffer: Any) -> None:
+        slice_passes.pass_stipple(self, view)
+
+    # -- fibers (renderers/illustrative/fibers.py) ---------------------------------------------
+
+    def _pass_fibers(self, view: View, framebuffer: Any) -> None:
+        fiber_passes.pass_fibers(self, view)
+
+    def _pass_fibers_paper(self, view: View, framebuffer: Any) -> None:
+        fiber_passes.pass_fibers_paper(self, view, framebuffer)

@@ -262,7 +262,9 @@ class Extractor:
             extract_vao.release()
             cell_ids.release()
             lap("extract")
-        if previous is not None:  # a standalone context may have no default framebuffer
+        # Re-bind what was bound, unless it was released meanwhile (a frame's targets dropped by
+        # a resize): moderngl then holds an InvalidObject with no ``use``.
+        if previous is not None and hasattr(previous, "use"):  # standalone: maybe no default fbo
             previous.use()
         if written != counted:  # a driver bug or a shader/table mismatch: never draw a torn buffer
             vbo.release()

@@ -13,6 +13,8 @@ What it allocates, and only when the scene has it:
   GL_LINES index buffer (8 B per segment, ~19 segments per sample streamline) and than one
   draw call per streamline. The pad word: moderngl 5.13 passes a stride of 20 bytes (the
   elements command's size) for array draws too; measured, see tests/test_render_shaded.py;
+  in selection mode (``FrameState.selected``) a second indirect buffer lists only the selected
+  streamlines, rewritten when the mask changes (the points stay uploaded once);
 - the frame's ``color`` + ``depth`` targets (it draws geometry straight into the output).
 
 Order: opaque surfaces and fibers with depth writes, then translucent surfaces back to front
@@ -88,6 +90,8 @@ class _Fibers:
     indirect: Any
     streamlines: int
     vao: Any
+    selection: Any = None
+    """Selection mode: (indirect buffer, count, mask) of the selected streamlines only."""
 
 
 @dataclass
@@ -167,6 +171,9 @@ class ShadedRenderer:
                                        f"{f.source.tractogram.n_points} points float32"))
             entries.append(MemoryEntry(f"fibers:{f.source.name}:draws", "buffer", f.indirect.size,
                                        f"{f.streamlines} indirect draws (count, 1, first, 0, pad) uint32"))
+            if f.selection is not None:
+                entries.append(MemoryEntry(f"fibers:{f.source.name}:selected", "buffer", f.selection[0].size,
+                                           f"{f.selection[1]} indirect draws of the selected streamlines"))
         if self.gl is not None and any(not m.buffer.owned for m in self._meshes):
             from renderers.isosurface import cache_memory
 
@@ -225,6 +232,8 @@ class ShadedRenderer:
         else:
             item.vbo.release()
             item.indirect.release()
+            if item.selection is not None:
+                item.selection[0].release()
 
     # -- drawing ----------------------------------------------------------------------------
 
@@ -256,6 +265,26 @@ class ShadedRenderer:
         program = self._program("shaded_lines.glsl")
         self._set_camera(program, view)
         for f in self._fibers:
+            indirect, count = self._fiber_draws(f, view)
+            if not count:
+                continue
             program["u_color"].value = tuple(f.source.color)
-            f.vao.render_indirect(f.indirect, moderngl.LINE_STRIP, count=f.streamlines)
+            f.vao.render_indirect(indirect, moderngl.LINE_STRIP, count=count)
         ctx.line_width = 1.0
+
+    def _fiber_draws(self, f: _Fibers, view: View) -> tuple[Any, int]:
+        """All streamlines, or in selection mode the selected ones: a second indirect buffer,
+        rewritten only when the mask changes (the points stay uploaded once)."""
+        from renderers.illustrative.fibers import draw_commands, selection_mask
+
+        mask = selection_mask(view, f.source)
+        if mask is None:
+            return f.indirect, f.streamlines
+        if f.selection is None or not np.array_equal(f.selection[2], mask):
+            assert self.gl is not None
+            if f.selection is not None:
+                f.selection[0].release()
+            data = draw_commands(f.source.tractogram.offsets, mask)
+            buffer = self.gl.ctx.buffer(data.tobytes() if len(data) else bytes(4 * INDIRECT_WORDS))
+            f.selection = (buffer, len(data), mask.copy())
+        return f.selection[0], f.selection[1]

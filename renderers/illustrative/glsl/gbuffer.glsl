@@ -1,4 +1,7 @@
 // G-buffer: world position + linear view depth, view-space normal + object id, depth test.
+// Positions are stored minus u_origin (the scene centre snapped to a multiple of 1024 mm, exact
+// in float32): 0 for scenes near the world origin; a volume 1e5 mm away keeps float32's
+// resolution for the hatching distance (renderers/illustrative/renderer.py, "far away").
 // Interleaved world-mm position and normal (layout "3f 3f", no indices), as the shaded renderer.
 #include "camera.glsl"
 
@@ -6,13 +9,14 @@
 
 in vec3 in_position;
 in vec3 in_normal;
+uniform vec3 u_origin;
 out vec3 v_world;
 out vec3 v_view;      // view-space position (eye at the origin, looking down -z)
 out vec3 v_normal;    // view-space normal
 
 void main() {
     vec4 p = u_view * vec4(in_position, 1.0);
-    v_world = in_position;
+    v_world = in_position - u_origin;
     v_view = p.xyz;
     v_normal = mat3(u_view) * in_normal;   // rotation + translation: no inverse-transpose
     gl_Position = u_proj * p;
@@ -26,8 +30,21 @@ in vec3 v_view;
 in vec3 v_normal;
 layout(location = 0) out vec4 f_position;
 layout(location = 1) out vec4 f_normal;
+#ifndef CUT
+#define CUT 0   // GLSL does not read an undefined name as 0 (Mesa does; others fail)
+#endif
+#if CUT  // cutting planes (renderers/illustrative/slices.py): the octant facing the eye is cut away
+uniform vec3 u_cut_point;    // the three plane positions, minus u_origin like v_world
+uniform vec3 u_cut_side;     // +-1 per axis: the eye's side of each plane
+uniform float u_cut;         // 1 for context surfaces, 0 for objects (never cut)
+#endif
 
 void main() {
+#if CUT
+    if (u_cut > 0.5 && all(greaterThan((v_world - u_cut_point) * u_cut_side, vec3(0.0)))) {
+        discard;
+    }
+#endif
     vec3 n = normalize(v_normal);
     // Two-sided: marching-cubes normals may point in or out; SSAO and silhouettes compare
     // normals, so every stored normal faces the eye.

@@ -1,0 +1,356 @@
+"""Fibers in the illustrative renderer: strips with depth-dependent halos (Everts et al. 2009).
+
+The passes are functions of the renderer (``IllustrativeRenderer._pass_fibers`` and
+``_pass_fibers_paper`` delegate here), so the renderer's module stays the pass table plus the
+context passes, and everything about fibers — GPU buffers, selection, simplification while
+moving, end points, the thinning of the context's strokes — lives in this one module.
+
+What a frame does (``fibers.glsl``; the halo's depth rule is explained there):
+
+- ``fibers``: every drawn streamline as a line strip through a geometry shader that makes each
+  segment a view-facing quad ``line + 2 halo`` px wide, into ``fiber_color`` (rgb colour,
+  a = 1 core, 0.5 halo), depth-tested among fibers in ``fiber_depth``; a surface hides a fiber
+  fragment when the G-buffer's depth (``gb_position.w``) lies in front of the fiber's centre
+  line, so the brain hides the fibers inside it unless a cut opens it, while a halo still
+  covers the surface behind its fiber (a depth buffer shared with the surfaces would bury the
+  halo's pushed-back edge in the surface a fiber lies on). Optionally the streamline ends as
+  dots on the surface (``fibers_ends.glsl``).
+- the composition (``compose.glsl``, its ``#if FIBERS`` block) exits early: a core pixel is ink
+  (or the set's colour), a halo pixel paper, else the slices and the surface as before; in a
+  scene without surfaces ``fibers_paper.glsl`` composes instead.
+- the hatching (``hatching.glsl``, its ``#if FIBERS`` block, ``fibers_near.glsl``): the stroke
+  radius shrinks with the count of fiber pixels in a 5x5 window and reaches 0 at
+  ``FiberStyle.vanish_count`` (thesis 5.2): strokes thin out and vanish around fibers. In
+  ``context="gray"`` mode the strokes stay and the composition turns them gray there instead.
+
+GPU memory per fiber set: the points (12 B each, float32), an indirect draw buffer of
+(count, 1, first, 0, pad) uint32 per drawn streamline (as the shaded renderer), and the same
+for the simplified level drawn while the view moves (``FrameState.moving``) and for the end
+points when shown. Selection mode draws the selected streamlines only: the indirect buffer
+lists just those and is rewritten only when the mask changes (a compare of S bools per frame).
+Line and halo widths, halo depth, colours and the thinning are uniforms read every frame:
+changing ``renderer.fibers`` costs no upload.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from renderers.base import FiberSet, MemoryEntry, RendererError, RenderScene, reuse_uploads
+from renderers.gl import SAMPLER_UNITS
+from touchframe.fibers.simplify import simplify_tractogram
+from touchframe.fibers.tractogram import Tractogram
+
+if TYPE_CHECKING:
+    from renderers.illustrative.renderer import IllustrativeRenderer
+    from renderers.view import View
+
+INDIRECT_WORDS = 5
+"""uint32 words per indirect draw command: moderngl's stride for ``render_indirect`` (20 B)."""
+CONTEXT_MODES = {"none": 3, "thin": 1, "gray": 2}
+"""``FiberStyle.context`` -> the shaders' ``FIBERS`` define (0: the scene has no fibers)."""
+
+
+@dataclass(frozen=True)
+class FiberStyle:
+    """How fibers look; read every frame (replace it on the renderer to change it live)."""
+
+    line_px: float = 1.5
+    """Width of the line core in image px."""
+    halo_px: float | None = None
+    """Halo width on each side in image px; None: the scene's ``style.fiber_halo_px``."""
+    halo_depth: float = 0.03
+    """Depth offset at the halo's outer edge as a fraction of the scene's bounding radius (mm =
+    halo_depth * bounds.radius; 3.5 mm for the sample brain): fibers closer than this in depth
+    are not separated by a halo, farther ones are cut by it."""
+    bw: bool = True
+    """Black ink; False: each fiber set in its own colour."""
+    context: str = "thin"
+    """Around fibers the context's strokes ``thin`` (out and vanish), turn ``gray``, or ``none``."""
+    vanish_count: float = 8.0
+    """Fiber pixels (of the 5x5 window) at which no stroke is left; fewer thin it in proportion."""
+    gray: float = 0.7
+    """Gray level of the context's ink next to fibers in ``gray`` mode."""
+    moving_tolerance_mm: float | None = 0.5
+    """Douglas-Peucker tolerance of the level drawn while the view moves; None: no such level."""
+    endpoints: bool = False
+    """Streamline end points as dots on the brain surface."""
+    endpoint_px: float = 2.5
+    """Dot radius in image px."""
+    endpoint_lift_mm: float = 6.0
+    """Dots are pulled this far towards the eye: end points just under the cortex show on it."""
+
+
+def needed(scene: RenderScene) -> bool:
+    return any(f.tractogram.n_streamlines for f in scene.fibers)
+
+
+def fibers_only(scene: RenderScene) -> bool:
+    return needed(scene) and not scene.surfaces
+
+
+# -- GPU objects ---------------------------------------------------------------------------------
+
+
+def draw_commands(offsets: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
+    """(k, 5) uint32 commands (count, 1, first, 0, 0): one line strip per drawn streamline."""
+    index = np.arange(len(offsets) - 1) if mask is None else np.flatnonzero(mask)
+    commands = np.zeros((len(index), INDIRECT_WORDS), dtype=np.uint32)
+    commands[:, 0] = offsets[index + 1] - offsets[index]
+    commands[:, 1] = 1
+    commands[:, 2] = offsets[index]
+    return commands
+
+
+@dataclass
+class _Level:
+    """One tractogram on the GPU with the draw commands of the current selection."""
+
+    tractogram: Tractogram
+    vbo: Any
+    vao: Any
+    indirect: Any = None
+    count: int = 0
+    mask: np.ndarray | None = None
+    built: bool = False
+    tolerance_mm: float = 0.0
+
+    def commands_for(self, ctx: Any, mask: np.ndarray | None, offsets: np.ndarray) -> None:
+        """Rewrite the indirect buffer when the selection differs from the one it holds."""
+        same = (mask is None and self.mask is None) or (
+            mask is not None and self.mask is not None and np.array_equal(mask, self.mask))
+        if self.built and same:
+            return
+        data = draw_commands(offsets, mask).tobytes()
+        self.count = len(data) // (4 * INDIRECT_WORDS)
+        if self.indirect is None or self.indirect.size != max(len(data), 4 * INDIRECT_WORDS):
+            if self.indirect is not None:
+                self.indirect.release()
+            self.indirect = ctx.buffer(reserve=max(len(data), 4 * INDIRECT_WORDS))
+        if data:
+            self.indirect.write(data)
+        self.mask = None if mask is None else mask.copy()
+        self.built = True
+
+    def vao_for(self, ctx: Any, program: Any) -> Any:
+        """The vertex array of this level for ``program`` (a variant compiled for another scene
+        -- with or without surfaces -- gets its own)."""
+        if self.vao.program is not program:
+            self.vao.release()
+            self.vao = ctx.vertex_array(program, [(self.vbo, "3f", "in_position")])
+        return self.vao
+
+    def release(self) -> None:
+        for obj in (self.vao, self.vbo, self.indirect):
+            if obj is not None:
+                obj.release()
+
+
+@dataclass
+class FiberBuffers:
+    """A fiber set's levels: ``full`` (refined), ``moving`` (simplified), ``ends`` (2 per streamline)."""
+
+    source: FiberSet
+    full: _Level
+    moving: _Level | None = None
+    ends: _Level | None = None
+    levels: dict[str, float] = field(default_factory=dict)
+
+    def release(self) -> None:
+        for level in (self.full, self.moving, self.ends):
+            if level is not None:
+                level.release()
+
+
+def _upload(r: IllustrativeRenderer, tractogram: Tractogram, program: str, tolerance: float = 0.0) -> _Level:
+    assert r.gl is not None
+    ctx = r.gl.ctx
+    vbo = ctx.buffer(np.ascontiguousarray(tractogram.points, dtype=np.float32).tobytes())
+    vao = ctx.vertex_array(r._program(program), [(vbo, "3f", "in_position")])
+    return _Level(tractogram, vbo, vao, tolerance_mm=tolerance)
+
+
+def _ends(tractogram: Tractogram) -> Tractogram:
+    """Each streamline's first and last point, as a two-point streamline."""
+    o = tractogram.offsets
+    pts = np.stack([tractogram.points[o[:-1]], tractogram.points[o[1:] - 1]], axis=1).reshape(-1, 3)
+    return Tractogram(pts, np.arange(0, 2 * tractogram.n_streamlines + 1, 2))
+
+
+def _make(r: IllustrativeRenderer, fiber_set: FiberSet) -> FiberBuffers | None:
+    tractogram = fiber_set.tractogram
+    if tractogram.n_streamlines == 0:
+        return None
+    buffers = FiberBuffers(fiber_set, _upload(r, tractogram, "fibers.glsl"))
+    _sync_levels(r, buffers)
+    return buffers
+
+
+def _sync_levels(r: IllustrativeRenderer, b: FiberBuffers) -> None:
+    """Upload (or drop) the simplified and end-point levels the style asks for."""
+    style = r.fibers
+    tol = style.moving_tolerance_mm
+    if b.moving is not None and (not tol or b.moving.tolerance_mm != tol):
+        b.moving.release()
+        b.moving = None
+    if tol and b.moving is None:
+        b.moving = _upload(r, simplify_tractogram(b.source.tractogram, tol), "fibers.glsl", tol)
+    if style.endpoints and b.ends is None:
+        b.ends = _upload(r, _ends(b.source.tractogram), "fibers_ends.glsl")
+    elif not style.endpoints and b.ends is not None:
+        b.ends.release()
+        b.ends = None
+
+
+def prepare(r: IllustrativeRenderer) -> None:
+    """Upload the scene's fiber sets; sets uploaded for the same input are kept."""
+    assert r.scene is not None
+    r._fiber_sets = reuse_uploads(r._fiber_sets, r.scene.fibers if needed(r.scene) else (),
+                                  lambda s: _make(r, s), lambda b: b.release())
+    if r._fiber_sets:  # `touchframe bench render` compares the pass with plain lines of the same fibers
+        r.pass_floors.setdefault("fibers", "lines")
+    if r.fibers.context not in CONTEXT_MODES:
+        raise RendererError(f"fiber context mode must be one of {', '.join(CONTEXT_MODES)}, "
+                            f"got {r.fibers.context!r}")
+
+
+def release(r: IllustrativeRenderer) -> None:
+    for b in r._fiber_sets:
+        b.release()
+    r._fiber_sets = []
+
+
+def memory(r: IllustrativeRenderer) -> list[MemoryEntry]:
+    entries = []
+    for b in r._fiber_sets:
+        name = b.source.name
+        for key, level, what in (("", b.full, "points"), (":moving", b.moving, "simplified points"),
+                                 (":ends", b.ends, "end points")):
+            if level is None:
+                continue
+            extra = f" ({level.tolerance_mm:g} mm)" if level.tolerance_mm else ""
+            entries.append(MemoryEntry(f"fibers:{name}{key}", "buffer", level.vbo.size,
+                                       f"{level.tractogram.n_points} {what}{extra} float32"))
+            if level.indirect is not None:
+                entries.append(MemoryEntry(f"fibers:{name}{key}:draws", "buffer", level.indirect.size,
+                                           f"{level.count} indirect draws (count, 1, first, 0, pad) uint32"))
+    return entries
+
+
+# -- per frame -----------------------------------------------------------------------------------
+
+
+def selection_mask(view: View, fiber_set: FiberSet) -> np.ndarray | None:
+    """The streamlines to draw: None (all), or a bool mask in selection mode. A set the
+    selection does not name is drawn whole (the filter said nothing about it)."""
+    state = view.state
+    if not state.selection_mode or state.selected is None or fiber_set.name not in state.selected:
+        return None
+    mask = np.asarray(state.selected[fiber_set.name], dtype=bool).reshape(-1)
+    n = fiber_set.tractogram.n_streamlines
+    if mask.size != n:
+        raise RendererError(f"selection mask for fiber set {fiber_set.name!r} has {mask.size} "
+                            f"entries, the set has {n} streamlines")
+    return mask
+
+
+def program_defines(r: IllustrativeRenderer) -> dict[str, object]:
+    """The ``#define``s of ``fibers*.glsl``: SURFACES 1 when a G-buffer hides the fibers."""
+    return {"SURFACES": int(any(p.name == "gbuffer" for p in r.passes))}
+
+
+def context_define(r: IllustrativeRenderer) -> int:
+    """The ``FIBERS`` define of the hatching and composition programs."""
+    if r.scene is None or not r._fiber_sets:
+        return 0
+    return CONTEXT_MODES[r.fibers.context]
+
+
+def widths_px(r: IllustrativeRenderer, view: View) -> tuple[float, float]:
+    """(core half width, core half width + halo) in render px."""
+    assert r.scene is not None
+    halo = r.fibers.halo_px if r.fibers.halo_px is not None else r.scene.style.fiber_halo_px
+    core = 0.5 * r.fibers.line_px * view.pixel_scale
+    return core, core + max(0.0, halo) * view.pixel_scale
+
+
+def context_uniforms(r: IllustrativeRenderer, program: Any, view: View) -> None:
+    """The uniforms of ``fibers_near.glsl`` in the hatching and composition programs."""
+    r._set(program, u_fiber_step=max(1, round(view.pixel_scale)), u_fiber_vanish=float(r.fibers.vanish_count),
+           u_fiber_gray=float(r.fibers.gray))
+
+
+def pass_fibers(r: IllustrativeRenderer, view: View) -> None:
+    import moderngl
+
+    assert r.gl is not None and r.scene is not None
+    ctx = r.gl.ctx
+    fbo = r._target_fbo(("fiber_color", "fiber_depth"), view)
+    fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+    ctx.enable(moderngl.DEPTH_TEST)
+    ctx.depth_mask = True
+    style = r.fibers
+    core, total = widths_px(r, view)
+    matrices = view.uniform_bytes()
+    p22, p32 = float(view.proj_matrix[2, 2]), float(view.proj_matrix[2, 3])
+    surfaces = program_defines(r)["SURFACES"]
+    program = r._program("fibers.glsl")
+    for key in ("u_view", "u_proj"):
+        program[key].write(matrices[key])
+    if surfaces:
+        r._bind(program, {"u_position": r._position_target()})
+    r._set(program, u_viewport=(float(view.width), float(view.height)), u_core_px=core, u_total_px=total,
+           u_depth=(p22, p32), u_push=-style.halo_depth * r.scene.bounds.radius / (2.0 * p32 * total))
+    for b in r._fiber_sets:
+        if (style.moving_tolerance_mm or None) != (b.moving.tolerance_mm if b.moving else None) \
+                or style.endpoints != (b.ends is not None):
+            _sync_levels(r, b)
+        mask = selection_mask(view, b.source)
+        level = b.moving if view.state.moving and b.moving is not None else b.full
+        level.commands_for(ctx, mask, level.tractogram.offsets)
+        if not level.count:
+            continue
+        r._set(program, u_color=_color(style, b.source))
+        level.vao_for(ctx, program).render_indirect(level.indirect, moderngl.LINE_STRIP, count=level.count)
+    if style.endpoints:
+        ends = r._program("fibers_ends.glsl")
+        for key in ("u_view", "u_proj"):
+            ends[key].write(matrices[key])
+        if surfaces:
+            r._bind(ends, {"u_position": r._position_target()})
+        r._set(ends, u_viewport=(float(view.width), float(view.height)),
+               u_dot_px=style.endpoint_px * view.pixel_scale, u_lift_mm=style.endpoint_lift_mm)
+        for b in r._fiber_sets:
+            if b.ends is None:
+                continue
+            b.ends.commands_for(ctx, selection_mask(view, b.source), b.ends.tractogram.offsets)
+            if b.ends.count:
+                r._set(ends, u_color=_color(style, b.source))
+                vao = b.ends.vao_for(ctx, ends)
+                vao.render_indirect(b.ends.indirect, moderngl.POINTS, count=b.ends.count)
+    ctx.disable(moderngl.DEPTH_TEST)
+
+
+def _color(style: FiberStyle, fiber_set: FiberSet) -> tuple[float, float, float]:
+    if style.bw:
+        return (0.0, 0.0, 0.0)
+    return tuple(float(c) for c in fiber_set.color[:3])  # type: ignore[return-value]
+
+
+def pass_fibers_paper(r: IllustrativeRenderer, view: View, framebuffer: Any) -> None:
+    """Scenes with fibers and no surface: paper, cores and halos."""
+    import moderngl
+
+    assert r.gl is not None and r.scene is not None
+    framebuffer.use()
+    framebuffer.viewport = view.gl_viewport
+    r.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+    program, vao = r._fullscreen("fibers_paper.glsl")
+    unit = SAMPLER_UNITS["fiber_color"]
+    r.gl.targets.get("fiber_color").use(location=unit)
+    program["u_fiber"].value = unit
+    r._set(program, u_paper=tuple(r.scene.background))
+    vao.render(moderngl.TRIANGLES, vertices=3)

@@ -1,0 +1,75 @@
+// Fiber end points as dots on the brain surface (the thesis's future work, after Mesulam and
+// Mufson 1982): a screen-facing disc of u_dot_px radius at each streamline end, pulled
+// u_lift_mm towards the eye, so the end points just under the cortex show through it.
+// Writes like fibers.glsl (a = 1: ink), into the same targets, hidden by the surfaces alike.
+#include "camera.glsl"
+
+#if defined VERTEX_SHADER
+
+in vec3 in_position;
+out float g_depth;
+
+void main() {
+    vec4 p = u_view * vec4(in_position, 1.0);
+    g_depth = -p.z;
+    gl_Position = u_proj * p;
+}
+
+#elif defined GEOMETRY_SHADER
+
+layout(points) in;
+layout(triangle_strip, max_vertices = 4) out;
+uniform vec2 u_viewport;
+uniform float u_dot_px;
+in float g_depth[];
+noperspective out vec2 v_local;
+out float v_depth;
+
+void main() {
+    vec4 c = gl_in[0].gl_Position;
+    if (c.w <= 0.0) {
+        return;
+    }
+    vec2 s0 = (c.xy / c.w * 0.5 + 0.5) * u_viewport;
+    for (int k = 0; k < 4; ++k) {
+        vec2 o = vec2((k & 1) == 1 ? 1.0 : -1.0, k >= 2 ? 1.0 : -1.0) * u_dot_px;
+        gl_Position = vec4(((s0 + o) / u_viewport * 2.0 - 1.0) * c.w, c.z, c.w);
+        v_local = o;
+        v_depth = g_depth[0];
+        EmitVertex();
+    }
+    EndPrimitive();
+}
+
+#elif defined FRAGMENT_SHADER
+
+uniform float u_dot_px;
+uniform float u_lift_mm;
+uniform vec3 u_color;
+#ifndef SURFACES
+#define SURFACES 1
+#endif
+#if SURFACES
+uniform sampler2D u_position;
+#endif
+noperspective in vec2 v_local;
+in float v_depth;
+out vec4 f_fiber;
+
+void main() {
+    if (length(v_local) > u_dot_px) {
+        discard;
+    }
+    float depth = max(v_depth - u_lift_mm, 1e-3);
+#if SURFACES
+    float surface = texelFetch(u_position, ivec2(gl_FragCoord.xy), 0).w;
+    if (surface > 0.0 && surface < depth) {
+        discard;
+    }
+#endif
+    float ndc = -u_proj[2][2] + u_proj[3][2] / depth;
+    gl_FragDepth = clamp(0.5 * ndc + 0.5, 0.0, 1.0);
+    f_fiber = vec4(u_color, 1.0);
+}
+
+#endif

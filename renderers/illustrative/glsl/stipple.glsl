@@ -1,0 +1,56 @@
+// Gray-matter stipples (renderers/illustrative/slices.py): one instanced view-facing quad per dot
+// of the CPU tile walk, a round dot of u_radius_px render px into the 'stipple' target.
+// Kept when the pixel under the dot's centre shows its slice with gray matter (slice code
+// id + 4): whole dots, never cut by the gray-matter boundary; each pixel only where the slice
+// target shows its own slice (something in front hides the dot, another slice is not its paper).
+#include "camera.glsl"
+
+#if defined VERTEX_SHADER
+
+in vec4 in_point;       // world xyz (mm), slice id 1..3
+uniform sampler2D u_slice;
+uniform vec2 u_viewport;        // render px
+uniform float u_radius_px;
+out vec2 v_offset_px;
+flat out int v_id;
+
+int code_at(ivec2 p) {
+    return int(texelFetch(u_slice, p, 0).g * 255.0 + 0.5);
+}
+
+void main() {
+    v_id = int(in_point.w + 0.5);
+    vec4 clip = u_proj * (u_view * vec4(in_point.xyz, 1.0));
+    vec2 corner = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1)) * 2.0 - 1.0;   // strip order
+    v_offset_px = corner * (u_radius_px + 1.0);
+    ivec2 centre = ivec2(floor((clip.xy / clip.w * 0.5 + 0.5) * u_viewport));
+    bool inside = clip.w > 0.0 && all(greaterThanEqual(centre, ivec2(0)))
+               && all(lessThan(centre, ivec2(u_viewport)));
+    if (!inside || code_at(centre) != v_id + 4) {
+        gl_Position = vec4(2.0, 2.0, 2.0, 1.0);    // outside the clip volume: nothing drawn
+        return;
+    }
+    clip.xy += v_offset_px * 2.0 / u_viewport * clip.w;
+    gl_Position = clip;
+}
+
+#elif defined FRAGMENT_SHADER
+
+uniform sampler2D u_slice;
+uniform float u_radius_px;
+in vec2 v_offset_px;
+flat in int v_id;
+out float f_stipple;
+
+void main() {
+    if (dot(v_offset_px, v_offset_px) > u_radius_px * u_radius_px) {
+        discard;
+    }
+    int code = int(texelFetch(u_slice, ivec2(gl_FragCoord.xy), 0).g * 255.0 + 0.5);
+    if ((code & 3) != v_id) {
+        discard;
+    }
+    f_stipple = 1.0;
+}
+
+#endif

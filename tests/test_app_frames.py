@@ -1,0 +1,128 @@
+"""The explorer's offscreen frames and its render thread (EGL, llvmpipe): progressive detail,
+hints drawn over the picture, newest snapshot only, errors in one line, a clean stop."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+from conftest import RECORDINGS
+
+from devices.logreplay import LogReplay
+from touchframe.app.frames import FrameMaker
+from touchframe.app.loop import Driver
+from touchframe.app.worker import RenderWorker
+from touchframe.data.scene_file import load_scene
+from touchframe.replay import Session
+from touchframe.scene import Scene
+from touchframe.settings import Settings
+
+pytestmark = pytest.mark.gl
+SIZE = (320, 240)
+
+
+def _driver():
+    spec = load_scene("sample")
+    bounds = spec.bounds(include_tractograms=False)
+    source = LogReplay.from_path(RECORDINGS / "tour.jsonl")
+    session = Session(Settings(), source.surface, Scene(bounds=bounds, aspect=source.surface.aspect), 2)
+    driver = Driver(session, source)
+    driver.start()
+    return spec, bounds, driver
+
+
+def _mesh_bytes(maker) -> int:
+    """Of the full level's renderer (the preview's, while it is the only one)."""
+    return sum(e.bytes for e in maker.renderer.memory() if e.name.startswith("mesh:"))
+
+
+@pytest.fixture(scope="module")
+def maker():
+    spec, bounds, _ = _driver()
+    maker = FrameMaker(spec, bounds, keep_preview=True)
+    maker.open()
+    yield maker
+    maker.release()
+
+
+def test_preview_first_then_full_detail(maker):
+    _, _, driver = _driver()
+    snap = driver.snapshot(0.0)
+    assert maker.detail == "loading" and not maker.done
+    maker.prepare_next()
+    assert maker.detail == "preview (voxel stride 2)"
+    preview = maker.frame(snap, SIZE)
+    coarse = _mesh_bytes(maker)
+    maker.prepare_next()
+    assert maker.detail == "full detail" and maker.done
+    full = maker.frame(snap, SIZE)
+    assert preview.shape == full.shape == (240, 320, 3)
+    for image in (preview, full):
+        centre = image[60:180, 110:210].min(axis=2)
+        assert 0.05 < (centre < 100).mean() < 0.8  # hatched brain in the middle
+    assert (np.abs(preview.astype(int) - full.astype(int)).max(axis=2) > 100).mean() > 0.002
+    assert _mesh_bytes(maker) > 2.5 * coarse  # ~4x the triangles at full detail
+    # during a gesture the preview level draws again: the very same picture as before
+    assert maker.preview is not None
+    assert np.array_equal(maker.frame(snap, SIZE, coarse=True), preview)
+    assert maker.timings["prepare:stride2"] < maker.timings["prepare:stride1"]
+
+
+def test_gesture_hints_are_drawn_over_the_picture(maker):
+    if not maker.done:
+        while not maker.done:
+            maker.prepare_next()
+    _, _, driver = _driver()
+    driver.advance(0.3)
+    idle = maker.frame(driver.snapshot(0.3), SIZE)
+    driver.advance(1.0)  # the left edge is touched: Translate, with its icon
+    touched = driver.snapshot(1.0)
+    assert touched.state == "Translate"
+    image = maker.frame(touched, SIZE).astype(int)
+    blue = (image[..., 2] - image[..., 0] > 60)
+    assert blue[:, :60].sum() > 10 and (idle[..., 2].astype(int) - idle[..., 0] > 60).sum() == 0
+    top_first, gl_order = maker.frame(touched, SIZE), maker.frame(touched, SIZE, top_first=False)
+    assert np.array_equal(top_first, gl_order[::-1])
+    assert maker.print_image(touched, SIZE, 2).shape == (240, 320, 3)
+
+
+def test_worker_draws_the_newest_snapshot_and_stops_cleanly():
+    spec, bounds, driver = _driver()
+    worker = RenderWorker(FrameMaker(spec, bounds, stages=(2,)), SIZE)
+    worker.start()
+    try:
+        snaps = []
+        for t in (0.3, 1.0, 2.0):
+            driver.advance(t)
+            snaps.append(driver.snapshot(t))
+            worker.submit(snaps[-1])
+        assert worker.wait_idle(snaps[-1].seq, timeout=60)
+        got = worker.take()
+        assert got is not None and got.snapshot is snaps[-1] and got.image.shape == (240, 320, 3)
+        assert worker.take() is None  # taken once
+        assert worker.frames <= 2  # the first may have been drawn; 1.0 s was replaced before its turn
+        printed = threading.Event()
+        result = {}
+
+        def done(image, error):
+            result.update(image=image, error=error)
+            printed.set()
+
+        worker.request_print(snaps[-1], done)
+        assert printed.wait(60) and result["error"] is None and result["image"].shape == (240, 320, 3)
+    finally:
+        worker.close()
+    assert not worker.alive
+    assert "touchframe-render" not in [t.name for t in threading.enumerate()]
+
+
+def test_worker_reports_an_unknown_renderer_in_one_line():
+    spec, bounds, driver = _driver()
+    worker = RenderWorker(FrameMaker(spec, bounds, renderer_name="nope"), SIZE)
+    worker.start()
+    worker.submit(driver.snapshot(0.0))
+    assert not worker.wait_idle(1, timeout=30)
+    worker.close()
+    assert worker.error is not None and "\n" not in worker.error and "unknown renderer 'nope'" in worker.error
+    assert not worker.alive

@@ -1,0 +1,143 @@
+"""touchframe bench tradeoffs: the tiny configuration of the runner writes a whole, consistent report."""
+
+from __future__ import annotations
+
+import json
+import sys
+import types
+
+import pytest
+
+from touchframe.bench import tradeoffs
+from touchframe.bench.report import check_out_dir, write
+
+pytestmark = pytest.mark.gl
+
+KEYS = ["iso_stride", "ssao_samples", "supersampling", "position_bits", "selection", "simplification",
+        "retain", "stipples"]
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tradeoffs")
+    lines: list[str] = []
+    result = tradeoffs.run("tiny", lines.append)
+    paths = write(result, out)
+    return result, out, paths, lines
+
+
+def _trade(result, key):
+    return next(t for t in result["trades"] if t["key"] == key)
+
+
+def test_every_trade_is_there_in_order_with_progress(report):
+    result, _, _, lines = report
+    assert [t["key"] for t in result["trades"]] == KEYS
+    assert sum(line.startswith("[") for line in lines) == 2 * len(KEYS)
+    for t in result["trades"]:
+        assert t["status"] == "ok" or t["status"].startswith("not available: ")
+        if t["status"] == "ok":
+            assert t["rows"] and t["reference"] and t["error"] and t["why_default"]
+            assert any(str(r[t["setting"]]) == str(t["default"]) for r in t["rows"]), t["key"]
+
+
+def test_files_json_markdown_and_one_png_per_available_trade(report):
+    result, out, paths, _ = report
+    ok = [t for t in result["trades"] if t["status"] == "ok"]
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert pngs == sorted(f"{t['key']}.png" for t in ok)
+    for name in pngs:
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+    assert not list(out.glob(".*.tmp"))
+    loaded = json.loads((out / "tradeoffs.json").read_text())
+    assert loaded["format"] == "touchframe-tradeoffs" and loaded["mode"] == "tiny"
+    assert [t["key"] for t in loaded["trades"]] == KEYS
+    md = (out / "report.md").read_text()
+    for i, t in enumerate(result["trades"], 1):
+        assert f"## {i}. {t['title']}" in md
+        if t["status"] == "ok":
+            assert f"]({t['key']}.png)" in md
+            assert t["why_default"] in md
+        else:
+            assert t["status"] in md
+    assert len(paths) == len(pngs) + 2
+
+
+def test_iso_stride_errors_grow_with_the_stride(report):
+    t = _trade(report[0], "iso_stride")
+    strides = sorted({r["stride"] for r in t["rows"]})
+    assert strides[:2] == [1, 2]
+    for volume in ("sphere32", "torus32"):
+        rows = sorted((r for r in t["rows"] if r["volume"] == volume), key=lambda r: r["stride"])
+        errors = [r["error_mean_mm"] for r in rows]
+        assert errors == sorted(errors) and 0 < errors[0] < 0.05, (volume, errors)
+        assert [r["triangles"] for r in rows] == sorted((r["triangles"] for r in rows), reverse=True)
+    if 3 not in strides:
+        assert "Stride 3 is not measured" in t["why_default"]
+
+
+def test_ssao_against_the_ray_traced_reference(report):
+    t = _trade(report[0], "ssao_samples")
+    rows = {r["samples"]: r for r in t["rows"]}
+    assert list(rows) == [4, 8, 16, 32, 64, 256]
+    assert rows[256]["self_error"] == 0.0
+    for n in (4, 8, 16, 32, 64, 256):
+        assert 0.0 <= rows[n]["mae"] < 0.5 and -1.0 <= rows[n]["correlation"] <= 1.0
+    assert rows[4]["self_error"] > rows[64]["self_error"]
+    assert "ray-traced" in t["reference"]
+
+
+def test_supersampling_retain_and_selection_go_the_right_way(report):
+    result = report[0]
+    ss = _trade(result, "supersampling")["rows"]
+    assert ss[-1]["error_edges"] < ss[0]["error_edges"]
+    assert [r["targets_mb"] for r in ss] == sorted(r["targets_mb"] for r in ss)
+    retain = _trade(result, "retain")["rows"]
+    assert retain[0]["broken_pct"] == 100.0 and retain[-1]["broken_pct"] < 10.0
+    sel = _trade(result, "selection")["rows"]
+    assert [r["test"] for r in sel] == ["exact 1 mm", "vertex 1 mm", "exact 5 mm", "vertex 5 mm"]
+    assert sel[0]["missed"] == sel[2]["missed"] == 0
+    assert sel[1]["missed"] <= sel[3]["missed"]
+    bits = {r["bits"]: r for r in _trade(result, "position_bits")["rows"]}
+    assert bits["16"]["jaggedness"] > bits["32"]["jaggedness"]
+
+
+def test_a_helper_trade_that_raises_is_reported_not_fatal(monkeypatch):
+    broken = types.ModuleType("renderers.stipple.trade")
+
+    def trade_rows(quick=True):
+        raise RuntimeError("half built")
+
+    broken.trade_rows = trade_rows  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "renderers.stipple.trade", broken)
+    t = tradeoffs.stipples(None, tradeoffs.SIZES["tiny"], True)
+    assert t["status"] == "not available: renderers.stipple.trade.trade_rows raised RuntimeError: half built"
+
+
+def test_a_helper_trade_with_rows_is_plotted(monkeypatch, tmp_path):
+    fake = types.ModuleType("renderers.illustrative.fiber_trade")
+    fake.DEFAULT_TOLERANCE_MM = 0.1  # type: ignore[attr-defined]
+    fake.trade_rows = lambda gl, tolerances, quick, n_streamlines=None: [  # type: ignore[attr-defined]
+        {"tolerance_mm": tol, "vertices": int(1000 / (1 + 10 * tol)), "max_error_mm": tol,
+         "mean_error_mm": tol / 3, "ms_per_frame": 10.0 / (1 + tol)} for tol in tolerances]
+    monkeypatch.setitem(sys.modules, "renderers.illustrative.fiber_trade", fake)
+    t = tradeoffs.simplification(None, tradeoffs.SIZES["tiny"], True)
+    assert t["status"] == "ok" and t["default"] == 0.1 and t["default_ok"] is True
+    assert "Default 0.1 mm: 500 of 1,000 vertices" in t["why_default"]
+    result = {"mode": "tiny", "device": "test", "seconds": 0.0, "trades": [{**t, "seconds": 0.0}]}
+    write(result, tmp_path)
+    assert (tmp_path / "simplification.png").stat().st_size > 5000
+    assert "| **0.100** |" in (tmp_path / "report.md").read_text()
+
+
+def test_out_that_is_a_file_is_one_line_error(tmp_path, cli):
+    target = tmp_path / "report"
+    target.write_text("not a folder")
+    assert check_out_dir(target) == f"--out {target}: exists and is not a folder"
+    assert check_out_dir(tmp_path / "new" / "deeper") is None
+    assert check_out_dir(target / "inside") == f"--out {target / 'inside'}: {target} is not a folder"
+    r = cli("bench", "tradeoffs", "--quick", "--out", str(target))
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"touchframe: error: --out {target}: exists and is not a folder"
+    assert target.read_text() == "not a folder"

@@ -1,0 +1,122 @@
+"""``touchframe bench app``: touch-to-frame latency and frames per second of the explorer.
+
+The explorer replays a recording (the bundled tour) in a real kivy window (SDL's offscreen
+driver where there is no display) at real speed, 880x720. For every frame put on screen that
+shows a new scene state, the latency is the source time at which it was put on screen minus the
+time stamp of the newest sample behind it (``Snapshot.input_t``): the wait for the next tick
+(<= 16.7 ms), for the render thread to finish the frame it is busy with, the frame itself, and
+the blit. fps counts frames on screen while the scene changes from frame to frame (a finger is
+moving); where the time goes: ``pipeline_ms`` (``Driver.advance``: poll, debounce, gestures,
+scene, per tick), ``select_ms``, ``render_ms``, ``hints_read_ms`` (overlay + read-back, render
+thread), ``blit_ms`` (texture upload, window thread). The same-run baseline is the render
+thread's own frame time: latency can be no better than one frame plus half a tick.
+
+Measured here (2 cores shared with other jobs; Mesa llvmpipe, no GPU; illustrative renderer
+with slices, stipples and fibers; sample scene; tour, 14 s; 880x720):
+
+    load ~3.5  --moving-scale 0.5 (default)  latency median  268 ms, p90  666 ms, 4.6 fps
+               --moving-scale 1              latency median  852 ms, p90 1401 ms, 1.65 fps
+    load ~7    --moving-scale 0.5            latency median  956 ms, p90 2314 ms, 0.97 fps
+               --moving-scale 1              latency median 2193 ms, p90 2926 ms, 0.67 fps
+
+Where it goes (load ~3.5, default): frame 214 ms = render 203 + overlay and read-back 5 (render
+thread); blit 0.5 ms and pipeline + gestures 0.1 ms per tick (window thread): input costs
+nothing, the picture is all of it. Latency is about one frame and a bit: the frame in
+progress when the touch arrives, then the one that shows it. The window thread's tick rate
+falls to ~16-25 Hz while the render thread runs (moderngl holds the GIL in GL calls).
+Goal on a GPU: <= 1 frame + 8 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+from typing import Any
+
+
+def _median_ms(values: list[float]) -> float | None:
+    return round(1000 * statistics.median(values), 2) if values else None
+
+
+def measure(replay: str | None = None, size: tuple[int, int] = (880, 720), seconds: float = 14.0,
+            renderer: str | None = None, moving_scale: float = 0.5) -> dict[str, Any]:
+    from touchframe.app.headless import bundled_tour
+    from touchframe.app.options import ExploreOptions
+    from touchframe.app.window import run_window
+
+    if not any(os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")):
+        os.environ["SDL_VIDEODRIVER"] = "offscreen"
+    frames: list[tuple[Any, float, float]] = []
+    ticks: list[float] = []
+    apps: list[Any] = []
+    options = ExploreOptions(replay=str(replay or bundled_tour()), size=size, renderer=renderer,
+                             seconds=seconds, quit_after_replay=True, wait_full_detail=True,
+                             moving_scale=moving_scale,
+                             on_frame=lambda r, t, blit: frames.append((r, t, blit)),
+                             on_tick=ticks.append, on_start=apps.append)
+    rc = run_window(options)
+    app = apps[0] if apps else None
+    latencies, intervals, last_seq, last_t, changing = [], [], None, None, False
+    for rendered, shown_t, _ in frames:
+        snap = rendered.snapshot
+        new = snap.seq != last_seq
+        if new and snap.input_t is not None and last_seq is not None:
+            latencies.append(shown_t - snap.input_t)
+        if new and changing and last_t is not None:
+            intervals.append(shown_t - last_t)
+        changing, last_seq, last_t = new, snap.seq, shown_t
+    parts = {key: [r.parts[key] for r, _, _ in frames if key in r.parts]
+             for key in ("select", "render", "hints+read")}
+    median_interval = statistics.median(intervals) if intervals else None
+    return {
+        "rc": rc,
+        "size": list(size),
+        "moving_scale": moving_scale,
+        "seconds": seconds,
+        "frames": len(frames),
+        "latency_ms_median": _median_ms(latencies),
+        "latency_ms_p90": round(1000 * sorted(latencies)[int(0.9 * (len(latencies) - 1))], 2)
+        if latencies else None,
+        "fps_median": round(1.0 / median_interval, 2) if median_interval else None,
+        "frame_ms_median": _median_ms([r.render_s for r, _, _ in frames]),
+        "pipeline_ms_median": _median_ms(ticks),
+        "select_ms_median": _median_ms(parts["select"]),
+        "render_ms_median": _median_ms(parts["render"]),
+        "hints_read_ms_median": _median_ms(parts["hints+read"]),
+        "blit_ms_median": _median_ms([b for _, _, b in frames]),
+        "first_frame_s": round(app.first_frame_s, 2) if app and app.first_frame_s else None,
+        "full_detail_s": round(app.full_detail_s, 2) if app and app.full_detail_s else None,
+        "samples": {"latency": len(latencies), "fps_intervals": len(intervals), "ticks": len(ticks)},
+    }
+
+
+def run_bench_app(args: argparse.Namespace) -> int:
+    from renderers.render_cli import parse_size
+    from touchframe.cli import UserError, print_json
+
+    if not (args.seconds > 0 and 0.1 <= args.moving_scale <= 1):
+        raise UserError(f"--seconds must be > 0 and --moving-scale in 0.1..1, got {args.seconds}, "
+                        f"{args.moving_scale}")
+    if args.replay and not os.path.isfile(args.replay):
+        raise UserError(f"--replay {args.replay}: no such file")
+    result = measure(args.replay, parse_size(args.size), args.seconds, moving_scale=args.moving_scale)
+    if args.json:
+        print_json(result)
+        return 0 if result["rc"] == 0 else 1
+    w, h = result["size"]
+    print(f"explorer replay, {w}x{h} (x{result['moving_scale']:g} during gestures), "
+          f"{result['seconds']:g} s of the log, "
+          f"{result['frames']} frames on screen")
+    print(f"  touch-to-frame latency  median {result['latency_ms_median']} ms, p90 "
+          f"{result['latency_ms_p90']} ms ({result['samples']['latency']} frames)")
+    print(f"  frames per second       median {result['fps_median']} (while the scene changes)")
+    print(f"  where the time goes (median ms): frame {result['frame_ms_median']} = select "
+          f"{result['select_ms_median']} + render {result['render_ms_median']} + hints/read-back "
+          f"{result['hints_read_ms_median']} (render thread); blit {result['blit_ms_median']}, pipeline "
+          f"{result['pipeline_ms_median']} per tick (window thread)")
+    print(f"  start: first frame (preview) after {result['first_frame_s']} s, full detail after "
+          f"{result['full_detail_s']} s")
+    print("  baseline: latency >= one frame + half a 60 Hz tick "
+          f"= {(result['frame_ms_median'] or 0) + 8.3:.1f} ms")
+    return 0 if result["rc"] == 0 else 1

@@ -1,0 +1,87 @@
+"""``touchframe explore``: the window where there is a display, the offscreen replay where not.
+
+    touchframe explore [SCENE.toml|sample] [--device auto|mouse|hid:VID:PID|serial://…]
+                       [--renderer NAME] [--fullscreen] [--record LOG.jsonl] [--replay LOG.jsonl]
+                       [--headless] [--speed X] [--out DIR] [--size WxH]
+
+A display is there when the X server of ``DISPLAY`` or the compositor of ``WAYLAND_DISPLAY``
+answers, when ``SDL_VIDEODRIVER`` names a driver (``offscreen`` included: the tests' windows),
+or on macOS and Windows (``display``). Without one, the command says so in its first line and
+runs ``headless.run_headless`` instead, so the README's main command does its job on a server.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from touchframe.app.options import DEFAULT_OUT
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scene", nargs="?", default="sample",
+                        help="scene (.toml), or 'sample' for the embedded sample (default)")
+    parser.add_argument("--device", default="auto",
+                        help="auto (an attached HID digitizer, else the mouse) | mouse | hid:VID:PID | "
+                             "hid:PATH | serial:///dev/ttyUSB0?protocol=…")
+    parser.add_argument("--renderer", default=None, help="renderer name (default illustrative)")
+    parser.add_argument("--fullscreen", action="store_true", help="open the window fullscreen")
+    parser.add_argument("--size", default="880x720", help="window size in px, WxH (default 880x720)")
+    parser.add_argument("--record", default=None, help="record the touches to this log (.jsonl)")
+    parser.add_argument("--replay", default=None, help="replay this touch log instead of a device")
+    parser.add_argument("--headless", action="store_true",
+                        help="no window: replay offscreen and write PNGs (what happens without a display)")
+    parser.add_argument("--speed", type=float, default=1.0, help="replay speed (default 1 = real time)")
+    parser.add_argument("--moving-scale", type=float, default=0.5,
+                        help="render size during a gesture as a fraction of the window (default 0.5; "
+                             "1 = always full size)")
+    parser.add_argument("--out", default=DEFAULT_OUT,
+                        help=f"folder for the headless PNGs and saved print images (default ./{DEFAULT_OUT})")
+
+
+def _error(message: str) -> Exception:
+    from touchframe.cli import UserError
+
+    return UserError(message)
+
+
+def run_explore(args: argparse.Namespace) -> int:
+    from renderers.render_cli import parse_size
+
+    if not (math.isfinite(args.speed) and args.speed > 0):
+        raise _error(f"--speed must be a positive number, got {args.speed}")
+    size = parse_size(args.size)
+    if not (math.isfinite(args.moving_scale) and 0.1 <= args.moving_scale <= 1):
+        raise _error(f"--moving-scale must be in 0.1..1, got {args.moving_scale}")
+    if args.replay and not Path(args.replay).is_file():
+        raise _error(f"--replay {args.replay}: no such file")
+    if args.renderer is not None:
+        from renderers import registry
+        from renderers.base import RendererError
+
+        try:
+            registry.factory(args.renderer)
+        except RendererError as exc:
+            raise _error(str(exc)) from None
+    from touchframe.app.display import no_display_reason
+
+    why = "--headless" if args.headless else no_display_reason()
+    if why is not None:
+        print(f"touchframe explore: {why}: replaying "
+              f"{args.replay or 'the bundled demo tour'} offscreen into {args.out}/", flush=True)
+        if args.record:
+            print("touchframe explore: --record needs a window; ignored", file=sys.stderr)
+        from touchframe.app.headless import run_headless
+
+        run_headless(args.scene, args.replay, args.out, args.renderer)
+        return 0
+    from touchframe.app.options import ExploreOptions
+    from touchframe.app.window import run_window
+
+    options = ExploreOptions(scene=args.scene, device=args.device, renderer=args.renderer,
+                             fullscreen=args.fullscreen, size=size, record=args.record,
+                             replay=args.replay, speed=args.speed, out_dir=args.out,
+                             moving_scale=args.moving_scale)
+    return run_window(options)

@@ -1,0 +1,200 @@
+"""Frames of the explorer, offscreen on EGL: progressive preparation, one image per snapshot.
+
+Why progressive: extracting the sample's iso-surfaces at full resolution takes ~1.1 s on
+llvmpipe (2 cores), reading its volumes ~0.7-1.4 s. The first frame should not wait for all
+of it, so ``FrameMaker.stages`` first prepares the scene at voxel stride 2 (an 8x smaller
+grid: ~0.6 s), then at full detail; ``prepare_next`` runs one stage at a time and whoever drives
+it (the render thread, the headless replay) draws frames in between.
+
+One frame (``frame``) is the renderer's picture at 1x plus the gesture hints drawn over it by
+``renderers.overlay`` (helper module; without it no hints are drawn and ``hints`` says so);
+the print image (``print_image``) is ``touchframe render``'s: 2x supersampling, no hints.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from renderers import registry
+from renderers.base import FrameState, RendererError, RenderScene
+from renderers.frame import OffscreenFrame
+from renderers.gl import GLContext
+from renderers.scene_inputs import render_scene
+from renderers.view import View
+from touchframe.app.loop import Snapshot
+from touchframe.camera import Projection
+from touchframe.data.scene_file import SceneSpec
+from touchframe.scene import Bounds, Scene
+from touchframe.settings import Settings
+
+DEFAULT_RENDERER = "illustrative"
+PREVIEW_STRIDE = 2
+"""Voxel stride of the first, quick preparation (full detail follows)."""
+
+
+def load_overlay_painter(gl: GLContext) -> Any | None:
+    """``renderers.overlay.OverlayPainter(gl)``, or None where that module is not there."""
+    try:
+        from renderers.overlay import OverlayPainter
+    except ImportError:
+        return None
+    return OverlayPainter(gl)
+
+
+def select_fibers(scene: Scene, render: RenderScene, indexes: dict[str, Any]) -> dict[str, np.ndarray] | None:
+    """Streamline masks through both boxes, per fiber set, in selection mode (else None).
+
+    ``indexes`` caches one ``FiberIndex`` per set (built lazily by the first query, in the
+    thread that calls this: never the window's)."""
+    if not scene.selection_mode or not render.fibers:
+        return None
+    from touchframe.fibers.index import FiberIndex
+
+    out = {}
+    for fs in render.fibers:
+        index = indexes.get(fs.name)
+        if index is None:
+            index = indexes[fs.name] = FiberIndex(fs.tractogram)
+        out[fs.name] = index.select(scene.boxes or ())
+    return out
+
+
+@dataclass
+class FrameMaker:
+    """A renderer on its own EGL context, drawing snapshots of one scene spec."""
+
+    spec: SceneSpec
+    bounds: Bounds
+    renderer_name: str = DEFAULT_RENDERER
+    settings: Settings = field(default_factory=Settings)
+    stages: tuple[int, ...] = (PREVIEW_STRIDE, 1)
+    gl: GLContext | None = None
+    renderer: Any = None
+    keep_preview: bool = False
+    """Keep the preview level's renderer for frames during a gesture (``frame(coarse=True)``)."""
+    preview: Any = None
+    painter: Any = None
+    render_scene: RenderScene | None = None
+    stage: int = 0
+    """How many of ``stages`` are prepared (0: nothing to draw yet)."""
+    timings: dict[str, float] = field(default_factory=dict)
+    """Seconds per preparation stage (``prepare:stride2``, …) and of the last frame's parts."""
+    _indexes: dict[str, Any] = field(default_factory=dict)
+    _print_frame: OffscreenFrame | None = None
+
+    def open(self) -> None:
+        """The context and the renderer (an unknown name is a one-line ``RendererError``)."""
+        self.renderer = registry.create(self.renderer_name)
+        self.gl = GLContext.create()
+        self.painter = load_overlay_painter(self.gl)
+
+    @property
+    def hints(self) -> bool:
+        return self.painter is not None
+
+    @property
+    def detail(self) -> str:
+        if self.stage == 0:
+            return "loading"
+        stride = self.stages[self.stage - 1]
+        return "full detail" if stride == 1 else f"preview (voxel stride {stride})"
+
+    @property
+    def done(self) -> bool:
+        return self.stage >= len(self.stages)
+
+    def prepare_next(self) -> str:
+        """Prepare the next stage; returns what it did (for the progress line)."""
+        assert self.gl is not None, "open() first"
+        stride = self.stages[self.stage]
+        started = time.perf_counter()
+        scene = render_scene(self.spec, self.bounds, stride=stride)
+        loaded = time.perf_counter()
+        if self.keep_preview and self.stage > 0 and self.preview is None:
+            # the coarse level stays for frames during a gesture; the full one is a second renderer
+            self.preview, self.renderer = self.renderer, registry.create(self.renderer_name)
+        self.renderer.prepare(self.gl, scene)
+        self.gl.ctx.finish()
+        self.render_scene = scene
+        self.stage += 1
+        self.timings[f"load:stride{stride}"] = loaded - started
+        self.timings[f"prepare:stride{stride}"] = time.perf_counter() - loaded
+        return f"iso-surfaces ready ({self.detail}) in {time.perf_counter() - started:.1f} s"
+
+    def projection(self, scene: Scene, size: tuple[int, int]) -> Projection:
+        return Projection(scene.camera, self.bounds.center, self.bounds.radius, size[0] / size[1],
+                          self.settings.fov_deg)
+
+    def state(self, snap: Snapshot, hints: bool = True) -> FrameState:
+        assert self.render_scene is not None
+        t0 = time.perf_counter()
+        selected = select_fibers(snap.scene, self.render_scene, self._indexes)
+        self.timings["select"] = time.perf_counter() - t0
+        return FrameState.from_scene(snap.scene, overlay=snap.overlay if hints else None, selected=selected,
+                                     moving=hints and snap.state != "Idle")  # a gesture runs
+
+    def frame(self, snap: Snapshot, size: tuple[int, int], top_first: bool = True, coarse: bool = False
+              ) -> np.ndarray:
+        """(H, W, 3) uint8: the snapshot at 1x with the gesture hints; rows top first, or in GL's
+        order (bottom first, what a kivy texture takes without a copy) with ``top_first=False``.
+        ``coarse``: draw the preview level when there is one (during a gesture)."""
+        assert self.gl is not None and self.render_scene is not None, "prepare_next() first"
+        w, h = size
+        state = self.state(snap)
+        t0 = time.perf_counter()
+        renderer = self.preview if coarse and self.preview is not None else self.renderer
+        targets = self.gl.targets
+        targets.resize((w, h), (w, h))
+        renderer.resize(w, h)
+        view = View.from_projection(self.projection(snap.scene, size), w, h, 1.0, state)
+        framebuffer = targets.framebuffer(renderer.output_targets)
+        try:
+            renderer.render(view, framebuffer)
+        except RendererError:
+            if renderer is self.renderer:
+                raise
+            self.preview = None  # its meshes were evicted from the extractor's cache: full level only
+            renderer.release()
+            return self.frame(snap, size, top_first)
+        t1 = time.perf_counter()
+        if self.painter is not None:
+            self.painter.draw(view, framebuffer)
+        data = bytearray(w * h * 3)  # writable: kivy's blit_buffer takes a writable buffer only
+        framebuffer.read_into(data, viewport=(0, 0, w, h), components=3, alignment=1)
+        t2 = time.perf_counter()
+        self.timings["render"] = t1 - t0
+        self.timings["hints+read"] = t2 - t1
+        image = np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)
+        return image[::-1] if top_first else image
+
+    def print_image(self, snap: Snapshot, size: tuple[int, int] = (880, 720), ssaa: int = 2) -> np.ndarray:
+        """``touchframe render``'s picture of the snapshot: supersampled, without hints."""
+        assert self.gl is not None and self.render_scene is not None, "prepare_next() first"
+        if self._print_frame is None:
+            self._print_frame = OffscreenFrame(self.gl)
+        return self._print_frame.render(self.renderer, self.projection(snap.scene, size), size, ssaa,
+                                        state=self.state(snap, hints=False))
+
+    def warnings(self) -> list[str]:
+        scene_warnings = self.render_scene.warnings if self.render_scene is not None else []
+        return list(dict.fromkeys([*scene_warnings, *getattr(self.renderer, "warnings", [])]))
+
+    def release(self) -> None:
+        if self._print_frame is not None:
+            self._print_frame.release()
+            self._print_frame = None
+        if self.painter is not None:
+            self.painter.release()
+            self.painter = None
+        if self.renderer is not None:
+            self.renderer.release()
+        if self.preview is not None:
+            self.preview.release()
+            self.preview = None
+        if self.gl is not None:
+            self.gl.release()
+            self.gl = None
