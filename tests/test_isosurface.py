@@ -210,7 +210,7 @@ def test_torus_vertices_lie_on_the_torus(gl):
 
 
 @pytest.mark.gl
-@pytest.mark.parametrize("stride", [2, 4])
+@pytest.mark.parametrize("stride", [2, 3, 4])
 def test_strides_match_reference_and_trade_accuracy(gl, stride):
     v = sphere_field()
     volume = IsoVolume(gl.ctx, v, np.eye(4), keep=3)
@@ -376,7 +376,7 @@ def test_empty_surface_and_bad_arguments(gl):
     assert empty.triangle_count == 0 and empty.read_back()[0].shape == (0, 3)
     assert [b.tolist() for b in empty.bounds] == [[0, 0, 0], [0, 0, 0]]
     with pytest.raises(RendererError, match="stride"):
-        volume.mesh(0.0, 3)
+        volume.mesh(0.0, 5)
     with pytest.raises(RendererError, match="finite"):
         volume.mesh(float("nan"))
     with pytest.raises(RendererError, match="3-D"):

@@ -1,4 +1,4 @@
-"""The stride trade: ms per extraction and distance to the true surface at grid stride 1, 2, 4.
+"""The stride trade: ms per extraction and distance to the true surface at grid stride 1, 2, 3, 4.
 
 ``bench_isosurface()`` runs the four GPU passes (``extract.Extractor.run``, bypassing the
 cache) on the sample's brain mask and on a 128^3 sphere, ``repeats`` times after one warm-up
@@ -59,7 +59,7 @@ def brain_case() -> BenchCase:
 
 
 def bench_isosurface(ctx: Any = None, cases: list[BenchCase] | None = None,
-                     strides: tuple[int, ...] = (1, 2, 4), repeats: int = 5) -> list[dict[str, Any]]:
+                     strides: tuple[int, ...] = (1, 2, 3, 4), repeats: int = 5) -> list[dict[str, Any]]:
     """One dict per (case, stride); see the module docstring. ``ctx``: a moderngl context
     (a standalone EGL one is made and released when None)."""
     own = ctx is None

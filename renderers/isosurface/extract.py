@@ -52,7 +52,7 @@ if TYPE_CHECKING:
     import moderngl
 
 SHADERS = ShaderSource((Path(__file__).resolve().parent / "glsl", GLSL_DIR))
-STRIDES = (1, 2, 4)
+STRIDES = (1, 2, 3, 4)
 VERTEX_BYTES = 24
 """``3f 3f``: position and normal, float32."""
 

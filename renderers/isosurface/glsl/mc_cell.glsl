@@ -18,7 +18,7 @@ uniform sampler3D u_volume;
 #endif
 uniform usampler2D u_table;  // tables.py: row = case; col 0 = triangles, then edges a + 8 b
 uniform float u_iso;         // iso-value, data units (float32)
-uniform int u_stride;        // grid stride in voxels: 1, 2, 4
+uniform int u_stride;        // grid stride in voxels: 1, 2, 3, 4
 uniform ivec3 u_cells;       // cells per axis at this stride
 
 ivec3 corner_offset(int c) {
