@@ -1,31 +1,80 @@
-"""Recursive Wang tiles and the tile walk (CPU): determinism, Wang edges, density under zoom,
-blue-noise statistics against random points, frustum culling, the trade table."""
+"""Recursive Wang tiles and the tile walk (CPU): determinism, Wang edges, nesting (a tile's points
+are its children's first points), zooming only adds dots, density under zoom, blue-noise
+statistics against random points, frustum culling, the trade table."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from renderers.stipple import default_tiles, generate
-from renderers.stipple.measure import count_deviation, frontal, nn_stats, random_nn, screen_points, walk_ms
+from renderers.stipple.measure import (
+    count_deviation,
+    frontal,
+    nn_stats,
+    random_nn,
+    screen_points,
+    walk_ms,
+    zoom_sweep,
+)
 from renderers.stipple.tiles import DEFAULT_POINTS, SEED, package_path, tile_colors
 from renderers.stipple.trade import trade_rows
-from renderers.stipple.walk import Face, root_tiles, walk_face
+from renderers.stipple.walk import Face, WalkStats, root_tiles, walk_face
 
 DENSITY = 0.012
 
 
 def test_generator_is_deterministic_and_made_the_committed_set():
-    small = generate(n_points=12)
-    again = generate(n_points=12)
+    small = generate(n_points=18)
+    again = generate(n_points=18)
     assert np.array_equal(small.points, again.points) and np.array_equal(small.children, again.children)
-    assert not np.array_equal(generate(n_points=12, seed=SEED + 1).points, small.points)
+    assert not np.array_equal(generate(n_points=18, seed=SEED + 1).points, small.points)
     committed = default_tiles()
     assert committed.points.shape == (16, DEFAULT_POINTS, 2) and committed.seed == SEED
-    # points are made rank by rank from one random stream: the first 12 ranks are the small set's
-    np.testing.assert_allclose(committed.points[:, :12], small.points, atol=1e-7)
-    np.testing.assert_array_equal(committed.children, small.children)
+    fresh = generate()  # ~2 s: the committed file is exactly what the generator makes
+    assert np.array_equal(fresh.points, committed.points)
+    assert np.array_equal(fresh.children, committed.children)
     assert package_path().stat().st_size < 100_000
-    assert np.all((committed.points >= 0) & (committed.points < 1))
+    assert np.all((committed.points > 0) & (committed.points < 1))
+    with pytest.raises(ValueError, match="multiple of 9"):
+        generate(n_points=20)
+
+
+def test_a_tiles_points_are_exactly_its_childrens_first_points():
+    """Kopf et al.'s nesting: the points of a tile are the union of its 3x3 children's first
+    ``m = N / 9`` points (scaled into their cells), and a tile's own first ``m`` are the ones its
+    parent holds in its cell, so replacing a tile by its children keeps every dot."""
+    tiles = default_tiles()
+    n, m = tiles.subdiv, tiles.inherited
+    assert m * n * n == tiles.n_points == 162
+    for t in range(16):
+        pool = np.concatenate([(np.array([a, b], float) + tiles.points[tiles.children[t, a, b], :m]) / n
+                               for a in range(n) for b in range(n)])
+        ours = tiles.points[t]
+        assert np.array_equal(np.unique(ours, axis=0), np.unique(pool, axis=0))  # exact, same set
+        assert len(np.unique(ours, axis=0)) == tiles.n_points                   # no dot twice
+        # points keep their distance inside a tile at full count (blue noise, not clumps)
+        d = np.sqrt(((ours[:, None] - ours[None]) ** 2).sum(axis=2)) + np.eye(len(ours))
+        assert d.min() > 0.2 / np.sqrt(tiles.n_points), (t, d.min())
+
+
+@pytest.mark.parametrize("tilt", [0.0, 0.9])
+def test_zooming_in_only_adds_dots_across_subdivisions(tilt):
+    """Zoom 1 -> 10 in 40 steps crosses two subdivision switches (each 3x of zoom); in a window
+    well inside the view every dot of a step is still there, at the same place, at the next."""
+    tiles = default_tiles()
+    density, size = 2 * DENSITY, (240, 180)
+    zooms = np.geomspace(1.0, 10.0, 41)
+    counts, lost = zoom_sweep(tiles, density, zooms, half_mm=12.0, size=size, tilt=tilt)
+    assert lost == [0] * 40, lost
+    assert counts[-1] > 40 * max(counts[0], 1) and all(np.diff(counts) >= 0), counts
+    levels = []
+    for z in (1.0, 10.0):
+        view, face = frontal(z, size, tilt)
+        stats = WalkStats()
+        walk_face(tiles, face, view.mvp, size, density, stats=stats)
+        levels.append(stats.deepest)
+    assert levels[1] - levels[0] >= 2, levels
 
 
 def test_subdivisions_keep_wang_edges():
@@ -93,7 +142,7 @@ def test_trade_rows_have_the_fields_bench_reads():
     rows = trade_rows(quick=True, gpu=False)  # the GPU column: tests/test_slices.py
     assert {(r["density"], r["depth"]) for r in rows} >= {(DENSITY, 6)}
     for r in rows:
-        assert set(r) >= {"density", "depth", "count_dev_pct", "nn_cv", "cpu_ms", "gpu_ms"}
-        assert r["cpu_ms"] > 0 and 0 < r["nn_cv"] < 0.3
+        assert set(r) >= {"density", "depth", "count_dev_pct", "nn_cv", "cpu_ms", "gpu_ms", "lost_dots"}
+        assert r["cpu_ms"] > 0 and 0 < r["nn_cv"] < 0.3 and r["lost_dots"] == 0
     deep = [r for r in rows if r["depth"] == 6]
     assert all(r["count_dev_pct"] <= 10.0 for r in deep), deep

@@ -3,9 +3,10 @@
 
     python tools/make_wang_tiles.py [--out FILE] [--points N] [--seed S]
 
-Deterministic: the same seed and point count give the same file, byte for byte in its arrays
-(``tests/test_stipple.py`` regenerates a small set twice and compares). Run it only when the
-generator (``renderers.stipple.tiles.generate``) changes on purpose; it takes ~4 s.
+Deterministic: the same seed and point count give the same arrays (``tests/test_stipple.py``
+regenerates the default set and compares it with the committed file). ``--points`` is a
+multiple of 9 (a tile's points are its 3x3 children's first points). Run it only when the
+generator (``renderers.stipple.tiles.generate``) changes on purpose; it takes ~2 s.
 """
 
 from __future__ import annotations
@@ -26,8 +27,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--points", type=int, default=DEFAULT_POINTS, help="ranked points per tile")
     parser.add_argument("--seed", type=int, default=SEED)
     args = parser.parse_args(argv)
-    if args.points < 9:
-        print("make_wang_tiles: --points must be at least 9", file=sys.stderr)
+    if args.points < 9 or args.points % 9:
+        print("make_wang_tiles: --points must be a positive multiple of 9", file=sys.stderr)
         return 2
     tiles = generate(args.points, args.seed)
     tiles.save(args.out)

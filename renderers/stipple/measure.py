@@ -54,12 +54,16 @@ def nn_stats(points: np.ndarray, window: tuple[float, float], margin: float) -> 
     return NNStats(len(inner), mean * 2.0 * float(np.sqrt(rho)), float(nearest.std()) / mean)
 
 
-def frontal(zoom: float, size: tuple[int, int]) -> tuple[View, Face]:
-    """A view from +z at ``zoom`` and the z = 0 slice face (2 x ``HALF_MM`` a side) it sees."""
+def frontal(zoom: float, size: tuple[int, int], tilt: float = 0.0) -> tuple[View, Face]:
+    """A view from +z at ``zoom`` and the z = 0 slice face (2 x ``HALF_MM`` a side) it sees;
+    ``tilt``: the camera turned that many radians about x (the slice seen at a slant)."""
+    from touchframe import quaternion as qt
     from touchframe.scene import Bounds
 
     b = Bounds(((-HALF_MM, HALF_MM),) * 3)
-    proj = Projection(Camera(zoom=zoom), b.center, b.radius, size[0] / size[1], 30.0)
+    cam = Camera(zoom=zoom) if tilt == 0.0 else Camera(rotation=qt.from_axis_angle((1.0, 0.0, 0.0), tilt),
+                                                       zoom=zoom)
+    proj = Projection(cam, b.center, b.radius, size[0] / size[1], 30.0)
     view = View.from_projection(proj, size[0], size[1])
     half = 4.0 * HALF_MM  # wider than the window at zoom 1
     face = Face((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (-half, half), (-half, half), 3, 2)
@@ -83,6 +87,30 @@ def count_deviation(tiles: TileSet, density: float, depth: int = DEFAULT_DEPTH,
     area = size[0] * size[1]
     ratios = [len(screen_points(tiles, z, size, density, depth)) / (area * density) for z in zooms]
     return 100.0 * max(abs(r - 1.0) for r in ratios), ratios
+
+
+def zoom_sweep(tiles: TileSet, density: float, zooms: np.ndarray | tuple[float, ...], half_mm: float,
+               size: tuple[int, int] = (240, 180), depth: int = DEFAULT_DEPTH,
+               tilt: float = 0.0) -> tuple[list[int], list[int]]:
+    """Zooming in must only add dots. Per zoom (ascending): the dots of the z = 0 slice inside
+    the world square ``|x|, |y| < half_mm`` (keep it well inside the view at the largest zoom:
+    then the frustum decides nothing), and how many dots of the zoom before are not among them
+    (none further than 1e-6 mm). Returns (counts, lost)."""
+    counts, lost = [], []
+    before = np.zeros((0, 2))
+    for z in zooms:
+        view, face = frontal(float(z), size, tilt)
+        p = walk_face(tiles, face, view.mvp, size, density, depth)[:, :2]
+        p = p[np.all(np.abs(p) < half_mm, axis=1)]
+        if len(before):
+            if len(p) == 0:
+                lost.append(len(before))
+            else:
+                d2 = ((before[:, None, :] - p[None, :, :]) ** 2).sum(axis=2).min(axis=1)
+                lost.append(int(np.count_nonzero(d2 > 1e-12)))
+        counts.append(len(p))
+        before = p
+    return counts, lost
 
 
 def random_nn(density: float, size: tuple[int, int], seed: int = 1) -> NNStats:

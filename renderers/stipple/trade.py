@@ -5,7 +5,9 @@ Per (density, depth): ``count_dev_pct`` — the largest deviation of dots per sc
 the asked density over an 8x zoom (1..8) of a slice seen face-on; ``nn_ratio`` and ``nn_cv`` —
 nearest-neighbour statistics at zoom 2 (``renderers.stipple.measure``; random points: 1.0 and
 0.52); ``cpu_ms`` — median CPU time of one frame's walk over three 100 mm slice faces at
-880x720, zoom 4; ``gpu_ms`` — the stipple pass (walk, upload, draw; finish-fenced) on a sphere phantom.
+880x720, zoom 4; ``gpu_ms`` — the stipple pass (walk, upload, draw; finish-fenced) on a sphere phantom;
+``lost_dots`` — dots that vanish from one zoom step to the next over a sweep 1..8 (25 steps, two
+subdivision switches) in a 20 mm square well inside the view: 0 when zooming only adds dots.
 A depth too small for the zoom saturates: the tiles run out of points and the count falls.
 """
 
@@ -16,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from renderers.stipple.measure import count_deviation, nn_stats, random_nn, screen_points, walk_ms
+from renderers.stipple.measure import count_deviation, nn_stats, random_nn, screen_points, walk_ms, zoom_sweep
 from renderers.stipple.tiles import default_tiles
 
 DENSITIES = (0.006, 0.012, 0.024)
@@ -99,11 +101,12 @@ def trade_rows(quick: bool = True, gpu: bool = True) -> list[dict]:
             pts = screen_points(tiles, 2.0, size, density, depth)
             nn = nn_stats(pts, size, 3.0 / density ** 0.5)
             ms, stats = walk_ms(tiles, density, depth, repeat=5 if quick else 15)
+            _, lost = zoom_sweep(tiles, density, np.geomspace(1.0, 8.0, 25), 10.0, size, depth)
             rows.append({"density": density, "depth": depth, "count_dev_pct": round(dev, 2),
                          "nn_ratio": round(nn.nn_ratio, 3), "nn_cv": round(nn.nn_cv, 3),
                          "cpu_ms": round(ms, 3),
                          "gpu_ms": None if timed is None else round(timed[density], 3),
-                         "tiles": stats.visited, "dots": stats.emitted})
+                         "tiles": stats.visited, "dots": stats.emitted, "lost_dots": sum(lost)})
     return rows
 
 
@@ -115,11 +118,11 @@ def random_row(density: float = DENSITIES[1], size: tuple[int, int] = (320, 240)
 
 def format_rows(rows: list[dict], baseline: dict) -> str:
     lines = [f"{'density/px2':>11} {'depth':>5} {'count dev %':>11} {'nn ratio':>8} {'nn cv':>6} "
-             f"{'walk ms':>8} {'tiles':>6} {'pass ms':>8}"]
+             f"{'walk ms':>8} {'tiles':>6} {'pass ms':>8} {'lost':>5}"]
     for r in rows:
         lines.append(f"{r['density']:>11.3f} {r['depth']:>5} {r['count_dev_pct']:>11.2f} "
                      f"{r['nn_ratio']:>8.3f} {r['nn_cv']:>6.3f} {r['cpu_ms']:>8.3f} {r['tiles']:>6} "
-                     f"{'-' if r['gpu_ms'] is None else format(r['gpu_ms'], '.3f'):>8}")
+                     f"{'-' if r['gpu_ms'] is None else format(r['gpu_ms'], '.3f'):>8} {r['lost_dots']:>5}")
     lines.append(f"random points at {baseline['density']:.3f}/px2: nn ratio {baseline['nn_ratio']:.3f}, "
                  f"nn cv {baseline['nn_cv']:.3f}")
     return "\n".join(lines)

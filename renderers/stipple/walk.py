@@ -9,7 +9,10 @@ Density on paper: a tile of the set whose projected area is ``a`` render px keep
 rank < ``round(density * a)``. When that exceeds the tile's points (and ``depth`` allows), the
 tile is replaced by its ``n x n`` children, each with a ninth of the area. The projected area
 is the tile's exact screen quadrilateral, so perspective and the slice's tilt are included:
-count per unit of screen area is ``density`` wherever the slice is, at every zoom.
+count per unit of screen area is ``density`` wherever the slice is, at every zoom. Below the
+root a tile keeps at least its first ``m = N / 9`` points, the very dots its parent showed in
+its cell (the tile set is nested, see ``tiles``), so a subdivision switch keeps every dot and
+zooming in only adds dots.
 
 The plane is covered by root tiles of ``ROOT_MM`` a side on a lattice fixed in world
 coordinates (u, v are the slice's two in-plane world axes), so dots stay where they are on the
@@ -95,7 +98,7 @@ def walk_face(tiles: TileSet, face: Face, mvp: np.ndarray, size: tuple[int, int]
     ii, jj = ii.ravel(), jj.ravel()
     kind = root_tiles(ii.astype(np.int64), jj.astype(np.int64), face.axis)
     tu, tv = ii * ROOT_MM, jj * ROOT_MM  # tile corner, mm in the plane
-    n_points, n = tiles.n_points, tiles.subdiv
+    n_points, n, inherited = tiles.n_points, tiles.subdiv, tiles.inherited
     w, h = size
     corner = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     out = []
@@ -123,7 +126,8 @@ def walk_face(tiles: TileSet, face: Face, mvp: np.ndarray, size: tuple[int, int]
         if level == depth:
             stats.saturated += int(np.count_nonzero(deeper))
             deeper[:] = False
-        keep = np.minimum(np.floor(need[~deeper] + 0.5), n_points).astype(np.int64)
+        # below the root a tile keeps at least what its parent showed in it: its first points
+        keep = np.clip(np.floor(need[~deeper] + 0.5), inherited if level else 0, n_points).astype(np.int64)
         if len(keep):
             pts = tiles.points[kind[~deeper]]                                     # (E, N, 2)
             ranks = np.arange(n_points)[None, :] < keep[:, None]
