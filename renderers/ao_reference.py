@@ -175,18 +175,19 @@ def gbuffer_points(gl: Any, view: Any, origin: Any = (0.0, 0.0, 0.0)
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """After an illustrative render: (surface mask (h, w), world points (M, 3), world normals
     (M, 3)) of the surface pixels, rows in GL order (bottom first), like the ``ao`` target.
-    ``origin``: what the G-buffer subtracted from the positions (``styles.gbuffer_origin``)."""
+    ``origin``: unused since the G-buffer stores only view depths, from which
+    ``renderers.illustrative.gbuffer.world_positions`` gives world mm directly (kept for callers)."""
+    from renderers.illustrative.gbuffer import read_depth, read_normals, world_positions
+
     h, w = view.height, view.width
-    names = {e.name for e in gl.targets.memory()}
-    key = "gb_position16" if "target:gb_position16" in names else "gb_position"
-    dtype = np.float16 if key == "gb_position16" else np.float32
-    pos = np.frombuffer(gl.targets.get(key).read(), dtype).reshape(h, w, 4).astype(np.float64)
-    nrm = np.frombuffer(gl.targets.get("gb_normal").read(), np.float16).reshape(h, w, 4).astype(np.float64)
-    mask = pos[..., 3] > 0.0
-    n_view = nrm[mask][:, :3]
+    depth = read_depth(gl, w, h)
+    nrm, _ = read_normals(gl, w, h)
+    mask = depth > 0.0
+    n_view = nrm[mask]
     n_world = n_view @ np.asarray(view.view_matrix, dtype=np.float64)[:3, :3]  # R^T n, row vectors
     n_world /= np.maximum(np.linalg.norm(n_world, axis=1, keepdims=True), 1e-30)
-    return mask, pos[mask][:, :3] + np.asarray(origin, dtype=np.float64), n_world
+    del origin
+    return mask, world_positions(depth, view)[mask], n_world
 
 
 def read_ao(gl: Any, view: Any) -> np.ndarray:

@@ -52,17 +52,21 @@ TARGETS: dict[str, TargetSpec] = {
     "resolve": TargetSpec("f1", 4, "'color' box-down-sampled to the image size (only when ssaa > 1)",
                           at="output"),
     # -- illustrative renderer (renderers/illustrative): G-buffer, SSAO, hatching --------------
-    "gb_position": TargetSpec("f4", 4, "G-buffer world position xyz (mm) + view depth (mm) in w; "
-                                       "32-bit because the hatching distance dot(p, n)/spacing "
-                                       "must resolve ~1/100 of a stroke: float16 steps 0.125 mm "
-                                       "at 100 mm, which makes the strokes jagged"),
-    "gb_position16": TargetSpec("f2", 4, "gb_position at half precision (IllustrativeRenderer("
+    "gb_position": TargetSpec("f4", 1, "G-buffer position as its linear view depth (mm; 0 = none), "
+                                       "R32F: the hatching rebuilds world xyz from the pixel and the "
+                                       "depth (gbuffer_world.glsl), no xyz stored; 32-bit because the "
+                                       "hatching distance dot(p, n)/spacing must resolve ~1/100 of a "
+                                       "stroke: float16 steps 0.125-0.25 mm at 200-500 mm from the "
+                                       "eye, which makes the strokes jagged"),
+    "gb_position16": TargetSpec("f2", 1, "gb_position at half precision, R16F (IllustrativeRenderer("
                                          "position_bits=16)): only for the precision trade-off "
                                          "(renderers.trades), never the default"),
-    "gb_normal": TargetSpec("f2", 4, "G-buffer view-space normal (turned to the eye) xyz + object "
-                                     "id in w (float16 holds integers exactly up to 2048)"),
-    "gb_depth": TargetSpec("depth24", 1, "G-buffer depth test; never sampled (the passes read the "
-                                         "linear depth in gb_position.w)", texture=False),
+    "gb_normal": TargetSpec("f1", 4, "G-buffer view-space normal (turned to the eye), octahedral "
+                                     "12+12 bits in r, g and a's nibbles, + object id as a signed byte "
+                                     "in b (gbuffer_pack.glsl; renderers.illustrative.gbuffer decodes it)"),
+    "gb_depth": TargetSpec("depth24", 1, "G-buffer depth test, then cleared and reused by the fibers "
+                                         "among themselves; never sampled (the passes read the "
+                                         "linear depth in gb_position)", texture=False),
     "ao": TargetSpec("f1", 1, "SSAO: 1 open .. 0 occluded; the illustrative renderer's only lighting"),
     "hatch": TargetSpec("f1", 1, "hatching strokes (all layers), stipples and silhouettes (1 = ink), "
                                  "read by the composition"),
@@ -72,12 +76,10 @@ TARGETS: dict[str, TargetSpec] = {
                                     "(image size; only with anaglyph on)", at="output"),
     # -- fibers (renderers/illustrative/fibers.py) ---------------------------------------------
     "fiber_color": TargetSpec("f1", 4, "fiber strips: line colour rgb, a = 1 core / 0.5 halo / 0 none "
-                                       "(depth-tested in gb_depth); read by the composition and the "
-                                       "hatching's thinning (only when the scene has fibers)"),
-    "fiber_depth": TargetSpec("depth24", 1, "fibers among themselves (the halos' depth offsets); the "
-                                            "surfaces hide fibers by a test on gb_position.w, so a "
-                                            "halo covers the surface behind it; never sampled",
-                              texture=False),
+                                       "(depth-tested among fibers in gb_depth, which the fiber pass "
+                                       "clears and reuses; the surfaces hide fibers by a test on "
+                                       "gb_position, so a halo covers the surface behind it); read by "
+                                       "the composition and the hatching's thinning (only with fibers)"),
     # -- cutting planes (renderers/illustrative/slices.py) -------------------------------------
     "slice": TargetSpec("f1", 2, "slice faces: r = iso-line ink, g = slice id 1..3 (+4 on gray "
                                  "matter) per pixel, the three slices' shared gray-matter mask; "

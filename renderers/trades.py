@@ -11,10 +11,12 @@ Each function returns a dict (``rows`` plus what the error is measured against) 
   pixels, and over the edge pixels (those whose 64 reference samples are not all equal),
   where aliasing lives. ms: the frame (render + GPU box down-sampling), fenced median.
   MB: the frame's render targets (``RenderTargets.memory``).
-- ``trade_position_bits``: the illustrative renderer's ``gb_position`` RGBA32F vs RGBA16F on a
-  smooth sphere placed at world coordinates ~100 mm (where brain coordinates are; float16
-  steps 0.0625 mm there) at high zoom. Reference: the 32-bit render. Errors: the fraction of
-  ink pixels (ink in either image) that differ, and the jaggedness = ink/paper 4-neighbour
+- ``trade_position_bits``: the illustrative renderer's ``gb_position`` (view depth) R32F vs R16F on a
+  smooth sphere placed at world coordinates ~100 mm (where brain coordinates are) at high zoom;
+  the G-buffer keeps only the view depth and the hatching rebuilds positions from it, so the
+  precision that matters is float16's at the eye distance (~0.1-0.25 mm steps at 100-500 mm):
+  strokes shift and break at the depth's terraces. Reference: the 32-bit render. Errors: the
+  fraction of ink pixels (ink in either image) that differ, and the jaggedness = ink/paper 4-neighbour
   std/mean of the ink run lengths along rows and columns (a straight stroke has runs of one
   length; a wobbling one varies them).
 - ``trade_ssao_samples``: SSAO samples 4..64 against two references. (1) The SAME estimator
@@ -156,7 +158,8 @@ def format_supersampling(r: dict[str, Any]) -> str:
 # -- 2. G-buffer position precision ----------------------------------------------------------
 
 def far_sphere_scene(center: tuple[float, float, float] = (100.0, 90.0, 80.0), radius: float = 30.0) -> Any:
-    """A smooth sphere at brain-like world coordinates (float16 steps 0.0625 mm at 64..128)."""
+    """A smooth sphere at brain-like world coordinates (float16 steps 0.0625 mm at 64..128; its
+    view depths, a few hundred mm, step by 0.125-0.25 mm in float16)."""
     from renderers.base import RenderScene, TriangleMesh
     from renderers.meshes import icosphere
     from touchframe.scene import Bounds
@@ -216,7 +219,7 @@ def trade_position_bits(gl: GLContext, size: tuple[int, int] = (256, 256), zoom:
     rows = [rows[1], rows[0], rows[2]]
     return {"table": "position_bits", "size": [w, h], "zoom": zoom,
             "scene": "icosphere r=30 mm (5 subdivisions) centred at (100, 90, 80) mm",
-            "reference": "the 32-bit (RGBA32F) render of the same view",
+            "reference": "the 32-bit (R32F depth) render of the same view",
             "error": "differ = |ink xor ink_32| / |ink or ink_32|; jagged = std/mean of ink run lengths "
                      "along rows and columns",
             "rows": rows}
@@ -255,8 +258,9 @@ def trade_ssao_samples(gl: GLContext, size: tuple[int, int] = (220, 180),
             view, fbo, _ = _draw(gl, renderer, projection, size, 1)
             ao = np.frombuffer(gl.targets.get("ao").read(alignment=1), np.uint8).reshape(h, w) / 255.0
             if n == REFERENCE_SAMPLES:
-                pos = np.frombuffer(gl.targets.get("gb_position").read(), np.float32).reshape(h, w, 4)
-                surface = pos[..., 3] > 0
+                from renderers.illustrative.gbuffer import read_depth
+
+                surface = read_depth(gl, w, h) > 0
             ms = fenced_ms(gl.ctx, lambda r=renderer, v=view, f=fbo: r.render(v, f), runs)
             results[n] = (ao, ms, pass_medians(gl, renderer, view, fbo, runs)["ssao"])
         finally:

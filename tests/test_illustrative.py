@@ -67,7 +67,8 @@ def test_targets_are_exactly_those_the_passes_use(gl):
                                                       "ao", "hatch"}
     for name, nbytes in made.items():
         assert nbytes == 96 * 80 * TARGETS[name].bytes_per_pixel, name
-    assert made["gb_position"] == 96 * 80 * 16  # RGBA32F on purpose
+    assert made["gb_position"] == 96 * 80 * 4  # R32F view depth on purpose (xyz rebuilt from it)
+    assert made["gb_normal"] == 96 * 80 * 4  # RGBA8: octahedral normal + id
     assert [e.name for e in r.memory()] == ["mesh:sphere"]
     # Nothing to draw: paper only, no G-buffer.
     gl.targets.release()

@@ -12,6 +12,7 @@ from renderers.base import FrameState, RenderScene, TissueMap, TriangleMesh, Vol
 from renderers.frame import OffscreenFrame
 from renderers.gl import memory_report
 from renderers.illustrative import IllustrativeRenderer
+from renderers.illustrative.gbuffer import unpack_normals, world_positions
 from renderers.illustrative.slices import StippleStyle
 from renderers.view import View
 from touchframe import quaternion as qt
@@ -80,7 +81,7 @@ def test_cut_shows_a_white_slice_with_a_black_boundary_at_the_right_radius(gl):
         assert black[ring & (angle >= lo) & (angle < lo + 5)].any(), lo
     other = (dx < -3) & (dist < radius_px - 4)      # the rest of the sphere is still hatched
     assert black[other].mean() > 0.05
-    ids = read(gl, "gb_normal", size, 4, np.float16)[..., 3]
+    ids = unpack_normals(read(gl, "gb_normal", size, 4))[1]
     assert np.all(ids[quadrant & (dist < radius_px - 3)] == -3)    # the z slice, id -3
     r.release()
 
@@ -91,14 +92,15 @@ def test_stipples_lie_only_on_gray_matter_of_their_slice(gl):
     image, r = render(gl, sphere_scene(shell), size, TURNED, renderer=IllustrativeRenderer(
         stipple=StippleStyle(size_px=2.0, density=2.0)))
     dots = read(gl, "stipple", size, 1)[..., 0] > 127
-    position = read(gl, "gb_position", size, 4, np.float32)
-    ids = read(gl, "gb_normal", size, 4, np.float16)[..., 3]
+    ids = unpack_normals(read(gl, "gb_normal", size, 4))[1]
     view = View.from_projection(projection(TURNED), size, size)
+    depth = read(gl, "gb_position", size, 1, np.float32)[..., 0][::-1].astype(np.float64)   # GL rows
+    position = world_positions(depth, view)[::-1]                                          # image rows
     mm_per_px = 1.0 / (view.world_to_pixel(np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))[1, 0]
                        - view.world_to_pixel(np.array([[0.0, 0.0, 0.0]]))[0, 0])
     radius = np.linalg.norm(position[..., :3], axis=2)
     tol = STEP / 2 + 2.0 * abs(mm_per_px)           # half a voxel + a dot radius and a pixel
-    assert dots.sum() > 100
+    assert dots.sum() > 60  # 1285 shell px x 0.024 dots/px^2 = 31 dots of ~3 px: expect ~95
     assert np.all(radius[dots] > shell[0] - tol) and np.all(radius[dots] < shell[1] + tol), (
         radius[dots].min(), radius[dots].max())
     assert set(np.unique(ids[dots]).tolist()) == {-1.0, -2.0, -3.0}     # on all three slices

@@ -9,8 +9,9 @@ What a frame does (``fibers.glsl``; the halo's depth rule is explained there):
 
 - ``fibers``: every drawn streamline as a line strip through a geometry shader that makes each
   segment a view-facing quad ``line + 2 halo`` px wide, into ``fiber_color`` (rgb colour,
-  a = 1 core, 0.5 halo), depth-tested among fibers in ``fiber_depth``; a surface hides a fiber
-  fragment when the G-buffer's depth (``gb_position.w``) lies in front of the fiber's centre
+  a = 1 core, 0.5 halo), depth-tested among fibers in ``gb_depth`` (cleared for them: nothing
+  after the G-buffer and slice passes reads it); a surface hides a fiber
+  fragment when the G-buffer's depth (``gb_position``) lies in front of the fiber's centre
   line, so the brain hides the fibers inside it unless a cut opens it, while a halo still
   covers the surface behind its fiber (a depth buffer shared with the surfaces would bury the
   halo's pushed-back edge in the surface a fiber lies on). Optionally the streamline ends as
@@ -288,7 +289,9 @@ def pass_fibers(r: IllustrativeRenderer, view: View) -> None:
 
     assert r.gl is not None and r.scene is not None
     ctx = r.gl.ctx
-    fbo = r._target_fbo(("fiber_color", "fiber_depth"), view)
+    # gb_depth is free once the G-buffer and slice passes are done (the later passes read the
+    # linear depth in gb_position), so the fibers clear and reuse it: no depth target of their own
+    fbo = r._target_fbo(("fiber_color", "gb_depth"), view)
     fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
     ctx.enable(moderngl.DEPTH_TEST)
     ctx.depth_mask = True

@@ -4,9 +4,12 @@ Passes (``PASSES``; ``renderers.passes.plan`` keeps those the scene needs, so a 
 surfaces allocates no G-buffer, and one whose surfaces are all ``none``/``contour`` no AO or
 hatch target):
 
-- ``gbuffer``: every surface into ``gb_position`` (world xyz minus ``styles.gbuffer_origin``, 0
-  for scenes near the world origin, + linear view depth, RGBA32F),
-  ``gb_normal`` (view normal turned to the eye + object id, RGBA16F) and ``gb_depth``.
+- ``gbuffer``: every surface into ``gb_position`` (the linear view depth only, R32F: the
+  hatching rebuilds world xyz minus ``styles.gbuffer_origin`` from the pixel and the depth,
+  ``gbuffer_world.glsl``), ``gb_normal`` (view normal turned to the eye, octahedral 12+12 bits,
+  + object id, RGBA8: ``gbuffer_pack.glsl``) and ``gb_depth`` (which the fibers then clear and
+  reuse among themselves). 4 + 4 + 4 B per render pixel (it was 16 + 8 + 4, and 4 more for a
+  fiber depth buffer); ``renderers.illustrative.gbuffer`` decodes both on the CPU.
 - ``slices``, ``stipple`` (only in frames with cutting planes; ``renderers.illustrative.slices``):
   the cut-away octant, the slice faces into the G-buffer (ids -1..-3) and ``slice``, the
   gray-matter dots into ``stipple``; the composition inks both.
@@ -63,6 +66,7 @@ from renderers.base import (
 from renderers.bench import pass_scope
 from renderers.gl import SAMPLER_UNITS, GLContext
 from renderers.illustrative import fibers as fiber_passes  # fibers (helper D)
+from renderers.illustrative import gbuffer as gbuffer_layout
 from renderers.illustrative import slices as slice_passes  # cutting planes (helper C)
 from renderers.illustrative.fibers import FiberStyle
 from renderers.illustrative.slices import StippleStyle
@@ -115,7 +119,7 @@ PASSES = (
              why="gray-matter stipples from recursive Wang tiles (CPU walk, instanced dots)"),
     # -- end cutting planes ----------------------------------------------------------------------
     # -- fibers (renderers/illustrative/fibers.py): strips with depth-dependent halos --------
-    PassSpec("fibers", "fibers.glsl", fiber_passes.needed, writes=("fiber_color", "fiber_depth"),
+    PassSpec("fibers", "fibers.glsl", fiber_passes.needed, writes=("fiber_color", "gb_depth"),
              uniforms=("u_view", "u_proj", "u_viewport", "u_core_px", "u_total_px", "u_depth", "u_push",
                        "u_color"),
              why="streamlines as view-facing strips: core + halo pushed back with distance from the line"),
@@ -124,7 +128,8 @@ PASSES = (
              uniforms=("u_radius_mm", "u_px_per_mm", "u_max_radius_px", "u_strength"),
              why="ambient occlusion, the only lighting (guides cross-hatching)"),
     PassSpec("hatching", "hatching.glsl", _hatched, reads=(*G, "ao"), writes=("hatch",),
-             uniforms=("u_plane", "u_inv_spacing", "u_offset", "u_cross_below", "u_style", "u_width"),
+             uniforms=("u_plane", "u_inv_spacing", "u_offset", "u_cross_below", "u_style", "u_width",
+                       "u_gb_ray", "u_gb_eye", "u_view_to_world"),
              why="plane-crossing strokes, stipples and silhouettes in screen space"),
     PassSpec("compose", "compose.glsl", _hatched, reads=(*G, "hatch"), writes=("color",),
              uniforms=("u_paper",),
@@ -176,8 +181,8 @@ class IllustrativeRenderer:
     """Gray-matter stipple size and density (read every frame; ``slices.py``)."""
     """Fiber lines, halos, end points and their effect on the context (read every frame)."""
     position_bits: int = 32
-    """32: ``gb_position`` is RGBA32F; 16: ``gb_position16`` (RGBA16F), only to measure the
-    stroke jaggedness that 32 bits avoid (``renderers.trades``)."""
+    """32: ``gb_position`` (the view depth) is R32F; 16: ``gb_position16`` (R16F), only to measure the
+    misplaced, broken strokes that 32 bits avoid (``renderers.trades``)."""
     pass_timer: Any = None
     """Set by ``touchframe bench render``: each pass runs inside ``pass_timer(name)``."""
     pass_floors: dict[str, str] = field(default_factory=lambda: {
@@ -369,11 +374,12 @@ class IllustrativeRenderer:
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_mask = True
         program, vao_of = slice_passes.gbuffer_program(self, view)  # the CUT variant with planes
-        matrices = view.uniform_bytes()
-        for key in ("u_view", "u_proj"):
-            program[key].write(matrices[key])
         assert self.scene is not None
-        self._set(program, u_origin=tuple(float(c) for c in gbuffer_origin(self.scene.bounds.center)))
+        origin = gbuffer_origin(self.scene.bounds.center)
+        shifted = gbuffer_layout.origin_view_matrix(view, origin)  # u_view of the world minus origin
+        program["u_view"].write(np.ascontiguousarray(shifted.T, np.float32).tobytes())
+        program["u_proj"].write(view.uniform_bytes()["u_proj"])
+        self._set(program, u_origin=tuple(float(c) for c in origin))
         for mesh in self._meshes:
             program["u_object_id"].value = float(mesh.object_id)
             vao_of(mesh).render(moderngl.TRIANGLES, vertices=mesh.buffer.vertex_count)
@@ -421,6 +427,7 @@ class IllustrativeRenderer:
         values = hatch_uniforms(base, styles, b.center, b.radius, self._mm_per_image_px(view),
                                 view.pixel_scale)
         values["u_edge_px"] = edge
+        values.update(gbuffer_layout.world_uniforms(view, gbuffer_origin(b.center)))  # gbuffer_world.glsl
         rotation = np.ascontiguousarray(view.view_matrix[:3, :3], np.float32)  # view -> world: R^T
         if "u_view_to_world" in program:
             program["u_view_to_world"].write(rotation.tobytes())  # row-major R = column-major R^T

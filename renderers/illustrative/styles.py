@@ -10,20 +10,24 @@ where AO < ``dark_below``), ``stipple`` (AO-guided dots, world space: see ``hatc
 Objects (``role == "object"``) get their own direction and spacing (``object_style``) unless
 ``IllustrativeRenderer.styles`` names them.
 
-Far away (thesis brains sit near the origin; a scanner's affine may not): the G-buffer stores
-positions minus ``origin`` (the scene centre snapped to ``ORIGIN_SNAP`` mm, exact in float32;
-snapped, so a scene near the world origin, as every brain template is, stores plain world mm:
-a pass that reads ``gb_position`` as world mm adds ``gbuffer_origin(bounds.center)`` back),
-and the shader measures distances from the scene centre; the plane index's integer part at the
+Far away (thesis brains sit near the origin; a scanner's affine may not): the G-buffer works
+relative to ``origin`` (the scene centre snapped to ``ORIGIN_SNAP`` mm, exact in float32;
+snapped, so a scene near the world origin, as every brain template is, uses plain world mm):
+the vertices are shifted by -origin before a view matrix built for the shifted world in
+float64, so view depths carry no cancellation of 1e5 mm numbers; the G-buffer keeps only
+that depth, and the hatching rebuilds position - origin from the pixel and its depth
+(``gbuffer_world.glsl``; ``renderers.illustrative.gbuffer.world_positions`` gives world mm),
+and measures distances from the scene centre; the plane index's integer part at the
 centre is removed here in float64 (``u_offset`` is only its fraction). So the index the
-shader rounds is |c| / spacing with |c| <~ the scene radius, wherever the scene is: float32
-resolves it to 2^-24 |c| / spacing.
+shader rounds is |c| / spacing with |c| <~ the scene radius, wherever the scene is, and the
+rebuilt position is as exact as float32 at the eye distance: ~2^-24 D per pixel.
 Measured (tests/test_hatching_styles.py, a plane 1e5 mm from the origin, 160 px, 8 px slanted
 strokes; jaggedness = std/mean of ink run lengths, ``renderers.trades.jaggedness``): at the
-origin 0.47 at every zoom; 1e5 mm away 0.47 up to zoom 3000, 0.49 at 10^4, 0.57 at 3x10^4 (the
-limit: the mesh's own float32 vertices, 0.008 mm apart at 1e5 mm, and the view transform's
-float32 cancellation). Without the origin (world mm stored as float32) the far plane is
-already 0.55 at zoom 100 and 1.08 at zoom 300.
+origin 0.47 at every zoom up to 3x10^4; 1e5 mm away 0.47 up to zoom 3000, 0.48 at 10^4, 0.53 at
+3x10^4 (the limit: the mesh's own float32 vertices, 0.008 mm apart at 1e5 mm). With positions
+stored (RGBA32F, before depth-only) and the view transform in float32 it was 0.49 at 10^4 and
+0.57 at 3x10^4; without the origin (world mm stored as float32) the far plane is already 0.55
+at zoom 100 and 1.08 at zoom 300.
 """
 
 from __future__ import annotations

@@ -12,8 +12,9 @@ void main() {
 
 #elif defined FRAGMENT_SHADER
 
-uniform sampler2D u_position;
-uniform sampler2D u_normal;
+uniform sampler2D u_position;   // gb_position: r = view depth (0: background)
+#include "gbuffer_pack.glsl"
+uniform sampler2D u_normal;     // gb_normal, packed (gb_unpack_normal)
 #if HATCHED
 uniform sampler2D u_hatch;
 #endif
@@ -37,8 +38,8 @@ uniform sampler2D u_stipple;    // gray-matter dots (1 = ink)
 
 bool edge(ivec2 p, ivec2 q, vec4 here, vec4 nh, ivec2 size) {
     q = clamp(q, ivec2(0), size - 1);
-    vec4 there = texelFetch(u_position, q, 0);
-    vec4 nt = texelFetch(u_normal, q, 0);
+    vec4 there = vec4(0.0, 0.0, 0.0, texelFetch(u_position, q, 0).r);   // only the depth (w)
+    vec4 nt = gb_unpack_normal(texelFetch(u_normal, q, 0));
     if (nt.w != nh.w) {
         // an object boundary: inked on the nearer side only (background is infinitely far)
         return there.w <= 0.0 || there.w > here.w;
@@ -61,10 +62,10 @@ void main() {
 #if HATCHED
     ink = texelFetch(u_hatch, p, 0).r > 0.5;
 #else
-    vec4 here = texelFetch(u_position, p, 0);
+    vec4 here = vec4(0.0, 0.0, 0.0, texelFetch(u_position, p, 0).r);
     if (here.w > 0.0) {
         ivec2 size = textureSize(u_position, 0);
-        vec4 nh = texelFetch(u_normal, p, 0);
+        vec4 nh = gb_unpack_normal(texelFetch(u_normal, p, 0));
         ink = edge(p, p + ivec2(u_edge_px, 0), here, nh, size) || edge(p, p - ivec2(u_edge_px, 0), here, nh, size)
            || edge(p, p + ivec2(0, u_edge_px), here, nh, size) || edge(p, p - ivec2(0, u_edge_px), here, nh, size);
     }

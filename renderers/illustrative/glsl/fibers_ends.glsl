@@ -62,7 +62,7 @@ void main() {
     }
     float depth = max(v_depth - u_lift_mm, 1e-3);
 #if SURFACES
-    float surface = texelFetch(u_position, ivec2(gl_FragCoord.xy), 0).w;
+    float surface = texelFetch(u_position, ivec2(gl_FragCoord.xy), 0).r;
     if (surface > 0.0 && surface < depth) {
         discard;
     }

@@ -1,9 +1,13 @@
-// G-buffer: world position + linear view depth, view-space normal + object id, depth test.
-// Positions are stored minus u_origin (the scene centre snapped to a multiple of 1024 mm, exact
-// in float32): 0 for scenes near the world origin; a volume 1e5 mm away keeps float32's
-// resolution for the hatching distance (renderers/illustrative/renderer.py, "far away").
+// G-buffer: linear view depth (gb_position, R32F; the hatching rebuilds the position from it,
+// gbuffer_world.glsl), packed view-space normal + object id (gbuffer_pack.glsl), depth test.
+// The vertices are moved by -u_origin (the scene centre snapped to a multiple of 1024 mm, exact
+// in float32; 0 for scenes near the world origin) BEFORE the view transform, and u_view is the
+// view matrix of that shifted world (renderers/illustrative/renderer.py, float64 on the CPU): a
+// volume 1e5 mm away gets view coordinates, so depths, without float32's cancellation of two
+// 1e5 mm numbers (styles.py, "far away").
 // Interleaved world-mm position and normal (layout "3f 3f", no indices), as the shaded renderer.
 #include "camera.glsl"
+#include "gbuffer_pack.glsl"
 
 #if defined VERTEX_SHADER
 
@@ -15,8 +19,8 @@ out vec3 v_view;      // view-space position (eye at the origin, looking down -z
 out vec3 v_normal;    // view-space normal
 
 void main() {
-    vec4 p = u_view * vec4(in_position, 1.0);
     v_world = in_position - u_origin;
+    vec4 p = u_view * vec4(v_world, 1.0);    // u_view: of the world shifted by -u_origin
     v_view = p.xyz;
     v_normal = mat3(u_view) * in_normal;   // rotation + translation: no inverse-transpose
     gl_Position = u_proj * p;
@@ -28,7 +32,7 @@ uniform float u_object_id;   // 1, 2, ...; 0 is the background (the clear value)
 in vec3 v_world;
 in vec3 v_view;
 in vec3 v_normal;
-layout(location = 0) out vec4 f_position;
+layout(location = 0) out float f_depth;
 layout(location = 1) out vec4 f_normal;
 #ifndef CUT
 #define CUT 0   // GLSL does not read an undefined name as 0 (Mesa does; others fail)
@@ -51,8 +55,8 @@ void main() {
     if (dot(n, -v_view) < 0.0) {
         n = -n;
     }
-    f_position = vec4(v_world, -v_view.z);
-    f_normal = vec4(n, u_object_id);
+    f_depth = -v_view.z;
+    f_normal = gb_pack_normal(n, u_object_id);
 }
 
 #endif

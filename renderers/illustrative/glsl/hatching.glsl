@@ -24,10 +24,12 @@ void main() {
 #ifndef DISTANCE
 #define DISTANCE 0
 #endif
+#include "gbuffer_pack.glsl"
+#include "gbuffer_world.glsl"
 #define MAX_OBJECTS 16
 #define LAYERS 3
-uniform sampler2D u_position;   // xyz world mm minus the G-buffer origin, w view depth (0: none)
-uniform sampler2D u_normal;     // xyz view normal, w object id
+uniform sampler2D u_position;   // view depth (0: none); gb_position() rebuilds xyz minus the origin
+uniform sampler2D u_normal;     // gb_normal: packed view normal + object id (gb_unpack_normal)
 uniform sampler2D u_ao;
 uniform vec3 u_plane[MAX_OBJECTS * LAYERS];   // per object id, per layer: unit direction (world)
 uniform vec3 u_axis[MAX_OBJECTS * LAYERS];    // per layer: cylinder axis (DISTANCE 2)
@@ -44,7 +46,6 @@ uniform float u_wide_below;     // strokes widen where AO is below this
 uniform int u_edge_px;          // silhouette neighbour distance (render px)
 uniform float u_depth_jump;     // relative depth step that separates surfaces
 uniform float u_crease_cos;     // normals turning more than this (cos) make a line
-uniform mat3 u_view_to_world;   // rotation: view normal -> world normal (stipple)
 uniform float u_dot_mm;         // stipple dot radius (mm at the scene centre)
 uniform float u_stipple_base;   // dot density where AO = 1 ...
 uniform float u_stipple_gain;   // ... plus this times (1 - AO)
@@ -152,8 +153,8 @@ bool ink_at(ivec2 p, vec4 here, vec4 nh, Layers l, int w, ivec2 size) {
         if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) {
             continue;   // beyond the image: no neighbour (the tile overlap covers tiles)
         }
-        vec4 there = texelFetch(u_position, q, 0);
-        vec4 nt = texelFetch(u_normal, q, 0);
+        vec4 there = gb_position(u_position, q);
+        vec4 nt = gb_unpack_normal(texelFetch(u_normal, q, 0));
         if (axis && edge(here, nh, there, nt)) {
             return true;
         }
@@ -169,7 +170,7 @@ bool ink_at(ivec2 p, vec4 here, vec4 nh, Layers l, int w, ivec2 size) {
     if (!shared) {
         for (int r = 0; r < 4; ++r) {
             ivec2 q = clamp(p + RING[r] * u_edge_px, ivec2(0), size - 1);
-            if (edge(here, nh, texelFetch(u_position, q, 0), texelFetch(u_normal, q, 0))) {
+            if (edge(here, nh, gb_position(u_position, q), gb_unpack_normal(texelFetch(u_normal, q, 0)))) {
                 return true;
             }
         }
@@ -180,12 +181,12 @@ bool ink_at(ivec2 p, vec4 here, vec4 nh, Layers l, int w, ivec2 size) {
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     ivec2 size = textureSize(u_position, 0);
-    vec4 here = texelFetch(u_position, p, 0);
+    vec4 here = gb_position(u_position, p);
     f_hatch = 0.0;
     if (here.w <= 0.0) {
         return;     // background: paper
     }
-    vec4 nh = texelFetch(u_normal, p, 0);
+    vec4 nh = gb_unpack_normal(texelFetch(u_normal, p, 0));
     int object = clamp(int(nh.w + 0.5), 0, MAX_OBJECTS - 1);
     int style = u_style[object];
     int layers = 0;

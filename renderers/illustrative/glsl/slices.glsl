@@ -1,9 +1,10 @@
 // Slice faces of the cut (renderers/illustrative/slices.py): the context volume sampled on the
-// plane, into the G-buffer (position, normal, id -1..-3) and the 'slice' target:
+// plane, into the G-buffer (view depth, normal, id -1..-3) and the 'slice' target:
 //   r: 1 on the iso-line (within u_line_px render px of it, by fwidth), else 0
 //   g: code / 255, code = slice id 1..3, + 4 where the gray-matter map >= its threshold (GRAY)
 // Outside the volume (value below its iso) the fragment is discarded: what lies behind shows.
 #include "camera.glsl"
+#include "gbuffer_pack.glsl"
 
 #if defined VERTEX_SHADER
 
@@ -31,13 +32,12 @@ uniform mat4 u_volume_tex;      // world mm -> its texture coordinates
 uniform sampler3D u_gray;       // normalised gray-matter map: threshold at 0.5
 uniform mat4 u_gray_tex;
 #endif
-uniform vec3 u_origin;          // subtracted from stored positions (as gbuffer.glsl)
 uniform vec3 u_side;            // +-1 per axis: the eye's side (the face normal)
 uniform float u_line_px;        // iso-line width in render px
 in vec3 v_world;
 in vec3 v_view;
 flat in int v_id;
-layout(location = 0) out vec4 f_position;
+layout(location = 0) out float f_depth;
 layout(location = 1) out vec4 f_normal;
 layout(location = 2) out vec2 f_slice;
 
@@ -64,8 +64,8 @@ void main() {
         code += 4;
     }
 #endif
-    f_position = vec4(v_world - u_origin, -v_view.z);
-    f_normal = vec4(mat3(u_view) * n, -float(v_id));
+    f_depth = -v_view.z;
+    f_normal = gb_pack_normal(mat3(u_view) * n, -float(v_id));
     f_slice = vec2(ink ? 1.0 : 0.0, float(code) / 255.0);
 }
 

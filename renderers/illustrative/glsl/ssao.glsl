@@ -10,11 +10,13 @@ void main() {
 
 #elif defined FRAGMENT_SHADER
 
+#include "gbuffer_pack.glsl"
+
 #ifndef SAMPLES
 #define SAMPLES 16  // SsaoStyle.samples passes another count as a define
 #endif
-uniform sampler2D u_position;   // xyz world mm, w view depth (0: background)
-uniform sampler2D u_normal;     // xyz view normal, w object id
+uniform sampler2D u_position;   // gb_position: r = view depth (mm; 0: background)
+uniform sampler2D u_normal;     // gb_normal: packed view normal + object id (gbuffer_pack.glsl)
 uniform float u_radius_mm;      // disc radius R in the world
 uniform float u_px_per_mm;      // render pixels per mm at view depth 1 mm (proj[1][1] * h / 2)
 uniform float u_max_radius_px;  // the disc never exceeds this (the renderer's tile overlap)
@@ -24,13 +26,13 @@ out float f_ao;
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     ivec2 size = textureSize(u_position, 0);
-    vec4 here = texelFetch(u_position, p, 0);
-    if (here.w <= 0.0) {
+    float here = texelFetch(u_position, p, 0).r;
+    if (here <= 0.0) {
         f_ao = 1.0;
         return;
     }
-    vec3 n = texelFetch(u_normal, p, 0).xyz;
-    float radius_px = clamp(u_radius_mm * u_px_per_mm / here.w, 1.0, u_max_radius_px);
+    vec3 n = gb_unpack_normal(texelFetch(u_normal, p, 0)).xyz;
+    float radius_px = clamp(u_radius_mm * u_px_per_mm / here, 1.0, u_max_radius_px);
     float occlusion = 0.0;
     for (int i = 0; i < SAMPLES; ++i) {
         // Vogel spiral: evenly spread over the disc, the same for every pixel (no noise to blur)
@@ -40,13 +42,13 @@ void main() {
         if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) {
             continue;
         }
-        float depth = texelFetch(u_position, q, 0).w;
+        float depth = texelFetch(u_position, q, 0).r;
         if (depth <= 0.0) {
             continue;   // background occludes nothing
         }
-        float dz = here.w - depth;   // > 0: the sample is nearer the eye than this fragment
-        float range = dz > 1e-3 * here.w ? clamp(2.0 - dz / u_radius_mm, 0.0, 1.0) : 0.0;
-        vec3 ni = texelFetch(u_normal, q, 0).xyz;
+        float dz = here - depth;   // > 0: the sample is nearer the eye than this fragment
+        float range = dz > 1e-3 * here ? clamp(2.0 - dz / u_radius_mm, 0.0, 1.0) : 0.0;
+        vec3 ni = gb_unpack_normal(texelFetch(u_normal, q, 0)).xyz;
         occlusion += range * clamp(1.0 - dot(n, ni), 0.0, 1.0);
     }
     f_ao = clamp(1.0 - u_strength * occlusion / float(SAMPLES), 0.0, 1.0);

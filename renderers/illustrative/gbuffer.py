@@ -1,0 +1,120 @@
+"""The G-buffer on the CPU: the numpy twins of ``gbuffer_pack.glsl`` and ``gbuffer_world.glsl``.
+
+Why packed: ``gb_normal`` was RGBA16F (8 B per render pixel, 60 MB at 1755x1068 with 2x
+supersampling); a unit normal is 2 numbers on the octahedron, so 12 + 12 bits and an 8-bit id
+fit RGBA8 (4 B). Layout (texel bytes r, g, b, a): octahedral x = r << 4 | a >> 4, y = g << 4 | a & 15
+(0..4095 for -1..1), b = the object id as a signed byte (0 background, 1.. surfaces, -1..-3 the
+slice faces).
+
+Why no positions: ``gb_position`` was RGBA32F (world xyz + view depth, 16 B per render pixel,
+120 MB at that size); the depth and the pixel give the position back (``world_positions``), so
+the target is R32F (4 B). Tests, the AO reference and the trade tables read the G-buffer through
+this module only, so each layout lives in two places: here and its shader include.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+OCT_STEPS = 4095
+"""12 bits per octahedral coordinate."""
+
+
+def _octahedral(n: np.ndarray) -> np.ndarray:
+    n = n / np.maximum(np.abs(n).sum(axis=-1, keepdims=True), 1e-300)
+    e = n[..., :2].copy()
+    sign = np.where(e >= 0.0, 1.0, -1.0)
+    folded = (1.0 - np.abs(e[..., ::-1])) * sign
+    return np.where(n[..., 2:3] < 0.0, folded, e)
+
+
+def pack_normals(normals: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """(..., 3) unit normals and (...) integer ids -> (..., 4) uint8 texels, as the shader writes."""
+    q = np.rint(np.clip(_octahedral(np.asarray(normals, np.float64)) * 0.5 + 0.5, 0.0, 1.0)
+                * OCT_STEPS).astype(np.int64)
+    out = np.empty((*q.shape[:-1], 4), np.uint8)
+    out[..., 0] = q[..., 0] >> 4
+    out[..., 1] = q[..., 1] >> 4
+    out[..., 2] = np.asarray(ids, np.int64) & 255
+    out[..., 3] = ((q[..., 0] & 15) << 4) | (q[..., 1] & 15)
+    return out
+
+
+def unpack_normals(texels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(..., 4) uint8 texels -> ((..., 3) unit normals float64, (...) ids int64)."""
+    b = np.asarray(texels, np.int64)
+    e = np.stack([(b[..., 0] << 4) | (b[..., 3] >> 4), (b[..., 1] << 4) | (b[..., 3] & 15)], axis=-1)
+    e = e * (2.0 / OCT_STEPS) - 1.0
+    z = 1.0 - np.abs(e).sum(axis=-1)
+    fold = np.maximum(-z, 0.0)[..., None]
+    xy = e + np.where(e >= 0.0, -fold, fold)
+    n = np.concatenate([xy, z[..., None]], axis=-1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    ids = b[..., 2]
+    return n, np.where(ids > 127, ids - 256, ids)
+
+
+def read_normals(gl: Any, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``gb_normal`` target of the last frame: ((h, w, 3) view normals, (h, w) object ids),
+    rows in GL order (bottom first)."""
+    raw = np.frombuffer(gl.targets.get("gb_normal").read(alignment=1), np.uint8)
+    return unpack_normals(raw.reshape(height, width, 4))
+
+
+# -- positions: the G-buffer keeps only the view depth (gbuffer_world.glsl) ----------------------
+
+
+def _ray(view: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(scale, offset): the view-space ray at pixel centre c is (c * scale + offset, -1) for this
+    view's own projection (a tile's cropped one too)."""
+    p = np.asarray(view.proj_matrix, np.float64)
+    if p[0, 1] or p[0, 3] or p[1, 0] or p[1, 3] or not np.array_equal(p[3], [0.0, 0.0, -1.0, 0.0]):
+        raise ValueError("G-buffer positions need a perspective projection without shear")
+    size = np.array([view.width, view.height], np.float64)
+    diag = np.array([p[0, 0], p[1, 1]])
+    return 2.0 / (size * diag), (np.array([p[0, 2], p[1, 2]]) - 1.0) / diag
+
+
+def eye_minus_origin(view: Any, origin: Any) -> np.ndarray:
+    """The eye in world mm minus the G-buffer origin, float64."""
+    return np.linalg.inv(np.asarray(view.view_matrix, np.float64))[:3, 3] - np.asarray(origin, np.float64)
+
+
+def world_uniforms(view: Any, origin: Any) -> dict[str, Any]:
+    """``u_gb_ray`` and ``u_gb_eye`` of ``gbuffer_world.glsl`` (``u_view_to_world`` is the hatching's)."""
+    scale, offset = _ray(view)
+    return {"u_gb_ray": (*(float(x) for x in scale), *(float(x) for x in offset)),
+            "u_gb_eye": tuple(float(x) for x in eye_minus_origin(view, origin))}
+
+
+def origin_view_matrix(view: Any, origin: Any) -> np.ndarray:
+    """The view matrix of the world shifted by -origin (what ``gbuffer.glsl``'s ``u_view`` is):
+    float64 here, so the shader never subtracts two 1e5 mm numbers in float32."""
+    shift = np.eye(4)
+    shift[:3, 3] = np.asarray(origin, np.float64)
+    return np.asarray(view.view_matrix, np.float64) @ shift
+
+
+def read_depth(gl: Any, width: int, height: int) -> np.ndarray:
+    """The G-buffer's view depth (h, w) in mm (0: background), GL row order, float64;
+    ``gb_position16`` when the renderer ran with ``position_bits=16``."""
+    names = {e.name for e in gl.targets.memory()}
+    half = "target:gb_position16" in names
+    key, dtype = ("gb_position16", np.float16) if half else ("gb_position", np.float32)
+    raw = np.frombuffer(gl.targets.get(key).read(alignment=1), dtype)
+    return raw.reshape(height, width).astype(np.float64)
+
+
+def world_positions(depth: np.ndarray, view: Any, origin: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """(h, w) view depths (GL row order) -> (h, w, 3) world mm (float64), as the shader rebuilds
+    them (plus the origin back); background pixels (depth 0) get the eye."""
+    h, w = depth.shape
+    scale, offset = _ray(view)
+    cx, cy = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+    v = np.stack([cx * scale[0] + offset[0], cy * scale[1] + offset[1], -np.ones_like(cx)], axis=-1)
+    v *= depth[..., None]
+    rotation = np.asarray(view.view_matrix, np.float64)[:3, :3]
+    eye = np.linalg.inv(np.asarray(view.view_matrix, np.float64))[:3, 3]
+    return v @ rotation + eye        # rows: R^T v
