@@ -3,7 +3,8 @@
 Why here and not in a renderer: every renderer needs the same thing from a scene file (the
 voxels of each shown surface with its iso-value, the streamlines of each shown tractogram),
 so reading data stays in one place and a renderer never opens a file. A label mask becomes a
-0/1 float32 volume with iso 0.5, so one extraction path serves T1 iso-values and masks.
+smoothed 0..255 float32 volume with iso 127.5 (``MASK_SMOOTH_VOXELS``), so one extraction path
+serves T1 iso-values and masks, and masks give smooth surfaces.
 Hidden entries (``show = false``) are not loaded at all.
 """
 
@@ -13,7 +14,14 @@ import numpy as np
 
 from renderers.base import Color, FiberSet, RenderScene, RenderStyle, TissueMap, VolumeSurface
 from touchframe.data.scene_file import SceneSpec
+from touchframe.data.smooth import ISO as SMOOTH_ISO
+from touchframe.data.smooth import smooth_mask
 from touchframe.scene import Bounds
+
+MASK_SMOOTH_VOXELS = 1.0
+"""Label masks are blurred by a Gaussian of this many voxels before extraction, so a voxel mask
+gives a smooth surface, not 1 mm terraces that the hatching would trace as contour lines
+(``touchframe.data.smooth``); the surface stays within a fraction of a voxel of the mask's."""
 
 CONTEXT_COLOR: Color = (0.86, 0.84, 0.80, 0.35)
 """Context surfaces (the brain) are translucent in the shaded renderer, so what lies inside
@@ -33,14 +41,14 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
         if c.iso is not None:
             data, iso = volume.data, float(c.iso)
         else:
-            data, iso = (volume.data == c.label).astype(np.float32), 0.5
+            data, iso = smooth_mask(volume.data == c.label, MASK_SMOOTH_VOXELS), SMOOTH_ISO
         surfaces.append(VolumeSurface(c.name, data, volume.affine, iso, CONTEXT_COLOR, stride,
                                       "context", c.hatching))
     for i, o in enumerate(o for o in spec.objects if o.show):
         volume = spec.volume(o.path)
-        mask = np.isin(volume.data, np.asarray(o.labels, dtype=np.float32)).astype(np.float32)
-        surfaces.append(VolumeSurface(o.name, mask, volume.affine, 0.5, OBJECT_COLORS[i % len(OBJECT_COLORS)],
-                                      stride, "object", o.hatching))
+        mask = smooth_mask(np.isin(volume.data, np.asarray(o.labels, dtype=np.float32)), MASK_SMOOTH_VOXELS)
+        surfaces.append(VolumeSurface(o.name, mask, volume.affine, SMOOTH_ISO,
+                                      OBJECT_COLORS[i % len(OBJECT_COLORS)], stride, "object", o.hatching))
     fibers = [FiberSet(t.name, spec.tractogram_file(t.path).tractogram, FIBER_COLORS[i % len(FIBER_COLORS)])
               for i, t in enumerate(t for t in spec.tractograms if t.show)]
     gray = None
