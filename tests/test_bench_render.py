@@ -9,11 +9,13 @@ import sys
 from contextlib import nullcontext
 
 import pytest
+from render_rig import gl_context
 
 from renderers.bench import pass_scope, run_bench_render
 from touchframe.cli import UserError
 
 pytestmark = pytest.mark.gl
+gl = pytest.fixture(scope="module", name="gl")(gl_context)
 
 
 def bench_args(**kw) -> argparse.Namespace:
@@ -76,3 +78,18 @@ def test_pass_scope_is_free_without_a_timer():
     with pass_scope(hooked, "ssao"):
         pass
     assert seen == ["ssao"]
+
+
+def test_gyroid_mesh_has_about_the_asked_triangle_count(gl):
+    """``--mesh-triangles`` compares with anchors quoted per triangle count: the count must hold."""
+    from renderers.bench import gyroid_surface
+    from renderers.isosurface import IsoVolume
+
+    for target in (20_000, 60_000):
+        surface = gyroid_surface(target, (0.0, 0.0, 0.0))
+        mesh = IsoVolume(gl.ctx, surface.data, surface.affine).mesh(surface.iso, 1)
+        assert mesh.triangle_count == pytest.approx(target, rel=0.1)
+        lo, hi = mesh.bounds
+        assert lo.min() >= -75.01 and hi.max() <= 75.01
+    with pytest.raises(UserError, match="mesh-triangles"):
+        gyroid_surface(10, (0.0, 0.0, 0.0))

@@ -96,6 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     br.add_argument("--fibers", type=int, default=0,  # fibers (renderers/illustrative/fiber_trade.py)
                     help="add a synthetic tractogram of N streamlines to the sample (e.g. 100000)")
     br.add_argument("--full", action="store_true", help="every feature on: cut, fibers, stipples, halos")
+    br.add_argument("--mesh-triangles", type=int, default=0,
+                    help="replace the sample's surfaces by a gyroid of about N triangles (e.g. 1000000)")
 
     sp = sub.add_parser("scene", help="scene files")
     ssub = sp.add_subparsers(dest="scene", required=True)
