@@ -149,6 +149,9 @@ def test_explore_rejects_bad_arguments_in_one_line(cli):
     result = cli("explore", "--headless", "--renderer", "nope")
     assert result.returncode == 2 and result.stderr.startswith("touchframe: error: unknown renderer 'nope'")
     assert result.stderr.count("\n") == 1
+    a_file = ROOT / "pyproject.toml"
+    result = cli("explore", "--headless", "--out", str(a_file / "frames"))  # checked before any work
+    assert result.returncode == 2 and result.stderr.count("\n") == 1 and "is not a folder" in result.stderr
 
 
 def test_pointer_events_become_contacts():

@@ -8,8 +8,9 @@ import types
 
 import pytest
 
+from touchframe.atomic import check_out_dir
 from touchframe.bench import tradeoffs
-from touchframe.bench.report import check_out_dir, write
+from touchframe.bench.report import write
 
 pytestmark = pytest.mark.gl
 

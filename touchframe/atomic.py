@@ -34,3 +34,16 @@ def atomic_write(path: str | os.PathLike[str], data: bytes) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def check_out_dir(out: Path) -> str | None:
+    """Why the folder ``out`` cannot hold what a command writes (one line), or None; checked
+    before the work, so minutes of rendering are not lost to a typo in ``--out``."""
+    if out.exists() and not out.is_dir():
+        return f"--out {out}: exists and is not a folder"
+    parent = out if out.exists() else next((p for p in out.parents if p.exists()), Path("."))
+    if not parent.is_dir():
+        return f"--out {out}: {parent} is not a folder"
+    if not os.access(parent, os.W_OK):
+        return f"--out {out}: {parent} is not writable"
+    return None

@@ -66,6 +66,11 @@ def run_explore(args: argparse.Namespace) -> int:
         except RendererError as exc:
             raise _error(str(exc)) from None
     from touchframe.app.display import no_display_reason
+    from touchframe.atomic import check_out_dir
+
+    problem = check_out_dir(Path(args.out))
+    if problem is not None:
+        raise _error(problem)
 
     why = "--headless" if args.headless else no_display_reason()
     if why is not None:

@@ -360,7 +360,11 @@ def _make_app(options: ExploreOptions, spec: Any, bounds: Any, transport: Any, d
                 self.recording = None
                 return
             out = Path(self.options.out_dir)
-            out.mkdir(parents=True, exist_ok=True)
+            try:
+                out.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                self.say(f"touchframe: cannot record into {out}: {exc.strerror or exc}")
+                return
             self._start_recording(out / time.strftime("recording-%Y%m%d-%H%M%S.jsonl"))
 
         def action_pause(self) -> None:

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 from typing import Any
 
@@ -16,18 +15,6 @@ import numpy as np
 
 from touchframe.atomic import atomic_write
 from touchframe.bench.plots import plot_trade
-
-
-def check_out_dir(out: Path) -> str | None:
-    """Why ``out`` cannot hold the report (one line), or None; checked before the minutes of work."""
-    if out.exists() and not out.is_dir():
-        return f"--out {out}: exists and is not a folder"
-    parent = out if out.exists() else next((p for p in out.parents if p.exists()), Path("."))
-    if not parent.is_dir():
-        return f"--out {out}: {parent} is not a folder"
-    if not os.access(parent, os.W_OK):
-        return f"--out {out}: {parent} is not writable"
-    return None
 
 
 def _atomic_text(path: Path, text: str) -> Path:

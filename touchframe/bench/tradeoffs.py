@@ -550,7 +550,8 @@ def run(mode: str = "quick", progress: Callable[[str], None] | None = None) -> d
 
 
 def run_bench_tradeoffs(args: argparse.Namespace) -> int:
-    from touchframe.bench.report import check_out_dir, write
+    from touchframe.atomic import check_out_dir
+    from touchframe.bench.report import write
     from touchframe.cli import UserError
 
     out = Path(args.out)
