@@ -28,7 +28,7 @@ GL_VERSION = 330
 
 @dataclass(frozen=True)
 class TargetSpec:
-    """One render target kind. ``dtype`` is moderngl's (``f1``, ``f2``, ``f4``) or ``depth24``;
+    """One render target kind. ``dtype`` is moderngl's (``f1``, ``f2``, ``f4``, ``u4``) or ``depth24``;
     ``at`` is ``render`` (the supersampled size) or ``output`` (the image size)."""
 
     dtype: str
@@ -42,7 +42,7 @@ class TargetSpec:
     def bytes_per_pixel(self) -> int:
         if self.dtype == "depth24":
             return 4  # DEPTH_COMPONENT24 is stored padded to 32 bits by every driver we know
-        return {"f1": 1, "f2": 2, "f4": 4}[self.dtype] * self.components
+        return {"f1": 1, "f2": 2, "f4": 4, "u4": 4}[self.dtype] * self.components
 
 
 TARGETS: dict[str, TargetSpec] = {
@@ -52,21 +52,22 @@ TARGETS: dict[str, TargetSpec] = {
     "resolve": TargetSpec("f1", 4, "'color' box-down-sampled to the image size (only when ssaa > 1)",
                           at="output"),
     # -- illustrative renderer (renderers/illustrative): G-buffer, SSAO, hatching --------------
-    "gb_position": TargetSpec("f4", 1, "G-buffer position as its linear view depth (mm; 0 = none), "
-                                       "R32F: the hatching rebuilds world xyz from the pixel and the "
-                                       "depth (gbuffer_world.glsl), no xyz stored; 32-bit because the "
-                                       "hatching distance dot(p, n)/spacing must resolve ~1/100 of a "
-                                       "stroke: float16 steps 0.125-0.25 mm at 200-500 mm from the "
-                                       "eye, which makes the strokes jagged"),
-    "gb_position16": TargetSpec("f2", 1, "gb_position at half precision, R16F (IllustrativeRenderer("
-                                         "position_bits=16)): only for the precision trade-off "
-                                         "(renderers.trades), never the default"),
-    "gb_normal": TargetSpec("f1", 4, "G-buffer view-space normal (turned to the eye), octahedral "
-                                     "12+12 bits in r, g and a's nibbles, + object id as a signed byte "
-                                     "in b (gbuffer_pack.glsl; renderers.illustrative.gbuffer decodes it)"),
+    "gb_texel": TargetSpec("u4", 2, "G-buffer, one RG32UI texel per pixel, so the hatching's and SSAO's "
+                                   "neighbours cost one fetch each (gbuffer_pack.glsl): r = the linear "
+                                   "view depth as float32 bits (mm; 0 = none; the hatching rebuilds "
+                                   "world xyz from pixel and depth, gbuffer_world.glsl), 32-bit because "
+                                   "the hatching distance dot(p, n)/spacing must resolve ~1/100 of a "
+                                   "stroke: float16 steps 0.125-0.25 mm at 200-500 mm from the eye, "
+                                   "which makes the strokes jagged; g = view normal (turned to the "
+                                   "eye), octahedral 12+12 bits, + object id as a signed byte in the "
+                                   "top 8 bits (renderers.illustrative.gbuffer decodes it)"),
+    "gb_texel16": TargetSpec("u4", 2, "gb_texel with the depth rounded to float16 before it is stored "
+                                     "(IllustrativeRenderer(position_bits=16)): the same bytes, the "
+                                     "precision of 16 bits; only for the precision trade-off "
+                                     "(renderers.trades), never the default"),
     "gb_depth": TargetSpec("depth24", 1, "G-buffer depth test, then cleared and reused by the fibers "
                                          "among themselves; never sampled (the passes read the "
-                                         "linear depth in gb_position)", texture=False),
+                                         "linear depth in gb_texel)", texture=False),
     "ao": TargetSpec("f1", 1, "SSAO: 1 open .. 0 occluded; the illustrative renderer's only lighting"),
     "hatch": TargetSpec("f1", 1, "hatching strokes (all layers), stipples and silhouettes (1 = ink), "
                                  "read by the composition"),
@@ -78,7 +79,7 @@ TARGETS: dict[str, TargetSpec] = {
     "fiber_color": TargetSpec("f1", 4, "fiber strips: line colour rgb, a = 1 core / 0.5 halo / 0 none "
                                        "(depth-tested among fibers in gb_depth, which the fiber pass "
                                        "clears and reuses; the surfaces hide fibers by a test on "
-                                       "gb_position, so a halo covers the surface behind it); read by "
+                                       "gb_texel's depth, so a halo covers the surface behind it); read by "
                                        "the composition and the hatching's thinning (only with fibers)"),
     # -- cutting planes (renderers/illustrative/slices.py) -------------------------------------
     "slice": TargetSpec("f1", 2, "slice faces: r = iso-line ink, g = slice id 1..3 (+4 on gray "
@@ -89,7 +90,7 @@ TARGETS: dict[str, TargetSpec] = {
 }
 """Every render target any pass may ask for. Add a row here, not a texture in a pass."""
 
-SAMPLER_UNITS: dict[str, int] = {"color": 0, "gb_position": 1, "gb_position16": 1, "gb_normal": 2, "ao": 3,
+SAMPLER_UNITS: dict[str, int] = {"color": 0, "gb_texel": 1, "gb_texel16": 1, "ao": 3,
                                  "hatch": 4,
                                  "fiber_color": 8,  # fibers (renderers/illustrative/fibers.py)
                                  # cutting planes (renderers/illustrative/slices.py); the two

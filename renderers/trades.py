@@ -11,14 +11,15 @@ Each function returns a dict (``rows`` plus what the error is measured against) 
   pixels, and over the edge pixels (those whose 64 reference samples are not all equal),
   where aliasing lives. ms: the frame (render + GPU box down-sampling), fenced median.
   MB: the frame's render targets (``RenderTargets.memory``).
-- ``trade_position_bits``: the illustrative renderer's ``gb_position`` (view depth) R32F vs R16F on a
+- ``trade_position_bits``: the illustrative renderer's ``gb_texel`` view depth float32 vs float16 on a
   smooth sphere placed at world coordinates ~100 mm (where brain coordinates are) at high zoom;
   the G-buffer keeps only the view depth and the hatching rebuilds positions from it, so the
   precision that matters is float16's at the eye distance (~0.1-0.25 mm steps at 100-500 mm):
   strokes shift and break at the depth's terraces. Reference: the 32-bit render. Errors: the
   fraction of ink pixels (ink in either image) that differ, and the jaggedness = ink/paper 4-neighbour
   std/mean of the ink run lengths along rows and columns (a straight stroke has runs of one
-  length; a wobbling one varies them).
+  length; a wobbling one varies them). Memory is the same (the G-buffer is one RG32UI texel
+  either way; 16 bits only rounds the depth): the table shows what 16 bits would cost in quality.
 - ``trade_ssao_samples``: SSAO samples 4..64 against two references. (1) The SAME estimator
   with 256 samples (self-convergence: the sampling error of the Vogel spiral). Error: mean
   |AO - AO_256| (AO in 0..1) over surface pixels, and the fraction of surface pixels whose
@@ -202,7 +203,7 @@ def trade_position_bits(gl: GLContext, size: tuple[int, int] = (256, 256), zoom:
             view, fbo, _ = _draw(gl, renderer, projection, size, 1)
             image = _read_color(fbo, size)
             ms = fenced_ms(gl.ctx, lambda r=renderer, v=view, f=fbo: r.render(v, f), runs)
-            pos = [e for e in gl.targets.memory() if e.name.startswith("target:gb_position")]
+            pos = [e for e in gl.targets.memory() if e.name.startswith("target:gb_texel")]
             images[label] = np.all(image == 0, axis=2)
             rows.append({"bits": label, "ms": ms, "targets_mb": _targets_mb(gl),
                          "position_mb": sum(e.bytes for e in pos) / 1e6})

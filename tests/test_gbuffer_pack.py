@@ -18,16 +18,21 @@ PROGRAM = """
 void main() { fullscreen_triangle(); }
 #elif defined FRAGMENT_SHADER
 #include "gbuffer_pack.glsl"
-uniform sampler2D u_in;
-out vec4 f_out;
+#if PACK
+uniform sampler2D u_in;        // xyz: normal, w: id; the depth is the id + 0.3 (any float)
+out uvec2 f_out;
 void main() {
     vec4 v = texelFetch(u_in, ivec2(gl_FragCoord.xy), 0);
-#if PACK
-    f_out = gb_pack_normal(normalize(v.xyz), v.w);
-#else
-    f_out = gb_unpack_normal(v);
-#endif
+    f_out = gb_pack(v.w + 0.3, normalize(v.xyz), v.w);
 }
+#else
+uniform usampler2D u_in;
+out vec4 f_out;
+void main() {
+    uvec2 t = texelFetch(u_in, ivec2(gl_FragCoord.xy), 0).xy;
+    f_out = vec4(gb_unpack_normal(t.y).xyz, gb_unpack_normal(t.y).w + 100.0 * gb_depth(t));
+}
+#endif
 #endif
 """
 
@@ -49,7 +54,7 @@ def test_numpy_round_trip_keeps_normals_within_0_06_degrees_and_ids_exact():
     back, back_ids = unpack_normals(pack_normals(n, ids))
     assert angle_deg(n, back).max() < 0.06
     assert np.array_equal(back_ids, ids)
-    _, zero_id = unpack_normals(np.zeros((1, 4), np.uint8))       # the clear value is the background
+    _, zero_id = unpack_normals(np.zeros(1, np.uint32))       # the clear value is the background
     assert zero_id[0] == 0
 
 
@@ -62,7 +67,7 @@ def test_shader_packs_and_unpacks_like_numpy(gl, tmp_path):
     n, ids = normals(side * side)
     data = np.hstack([n, ids[:, None]]).astype(np.float32)
     texture = ctx.texture((side, side), 4, data.tobytes(), dtype="f4")
-    packed = ctx.texture((side, side), 4, dtype="f1")
+    packed = ctx.texture((side, side), 2, dtype="u4")
     unpacked = ctx.texture((side, side), 4, dtype="f4")
     vao = {}
     try:
@@ -74,15 +79,18 @@ def test_shader_packs_and_unpacks_like_numpy(gl, tmp_path):
             program["u_in"].value = 0
             vao[flag] = (ctx.vertex_array(program, []), program, fbo)
             vao[flag][0].render(vertices=3)
-        texels = np.frombuffer(packed.read(), np.uint8).reshape(-1, 4)
+        texels = np.frombuffer(packed.read(), np.uint32).reshape(-1, 2)
+        assert np.array_equal(texels[:, 0].view(np.float32), (ids + 0.3).astype(np.float32))  # depth bits
         ours = pack_normals(n, ids)
         # float32 in the shader vs float64 here: a code may round the other way, never more
-        assert np.abs(texels.astype(int) - ours.astype(int))[:, :3].max() <= 1
-        back, back_ids = unpack_normals(texels)
+        for shift, mask, most in ((0, 4095, 1), (12, 4095, 1), (24, 255, 0)):  # x, y (12 bits), id (8)
+            diff = ((texels[:, 1] >> shift) & mask).astype(int) - ((ours >> shift) & mask).astype(int)
+            assert np.abs(diff).max() <= most, shift
+        back, back_ids = unpack_normals(texels[:, 1])
         assert angle_deg(n, back).max() < 0.07 and np.array_equal(back_ids, ids)
         shader_back = np.frombuffer(unpacked.read(), np.float32).reshape(-1, 4)
         assert np.allclose(shader_back[:, :3], back, atol=1e-5)
-        assert np.array_equal(shader_back[:, 3], back_ids.astype(np.float32))
+        assert np.allclose(shader_back[:, 3], back_ids + 100.0 * (ids + 0.3), atol=1e-3)
     finally:
         for v, program, fbo in vao.values():
             v.release()
@@ -100,7 +108,7 @@ void main() { fullscreen_triangle(); }
 #include "gbuffer_world.glsl"
 uniform sampler2D u_depth;
 out vec4 f_out;
-void main() { f_out = gb_position(u_depth, ivec2(gl_FragCoord.xy)); }
+void main() { ivec2 p = ivec2(gl_FragCoord.xy); f_out = gb_world(texelFetch(u_depth, p, 0).r, p); }
 #endif
 """
 

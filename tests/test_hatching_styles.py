@@ -190,7 +190,7 @@ def test_16_bit_positions_show_in_the_plan(gl):
     r = IllustrativeRenderer(position_bits=16)
     r.prepare(gl, scene([tilted_plane(0.0)]))
     names = targets_of(r.passes)
-    assert "gb_position16" in names and "gb_position" not in names
+    assert "gb_texel16" in names and "gb_texel" not in names
     r.release()
 
 

@@ -63,12 +63,11 @@ def test_targets_are_exactly_those_the_passes_use(gl):
     image, r = draw(gl, scene([sphere_mesh()]), (96, 80))
     made = {e.name.removeprefix("target:"): e.bytes for e in memory_report(gl, r)
             if e.name.startswith("target:")}
-    assert set(made) == set(targets_of(r.passes)) == {"color", "gb_position", "gb_normal", "gb_depth",
-                                                      "ao", "hatch"}
+    assert set(made) == set(targets_of(r.passes)) == {"color", "gb_texel", "gb_depth", "ao",
+                                                      "hatch"}
     for name, nbytes in made.items():
         assert nbytes == 96 * 80 * TARGETS[name].bytes_per_pixel, name
-    assert made["gb_position"] == 96 * 80 * 4  # R32F view depth on purpose (xyz rebuilt from it)
-    assert made["gb_normal"] == 96 * 80 * 4  # RGBA8: octahedral normal + id
+    assert made["gb_texel"] == 96 * 80 * 8  # RG32UI: view depth (xyz rebuilt from it) + normal, id
     assert [e.name for e in r.memory()] == ["mesh:sphere"]
     # Nothing to draw: paper only, no G-buffer.
     gl.targets.release()
@@ -79,7 +78,7 @@ def test_targets_are_exactly_those_the_passes_use(gl):
     none = TriangleMesh("s", *[getattr(sphere_mesh(), a) for a in ("vertices", "normals")], hatching="none")
     _, r = draw(gl, scene([none]), (96, 80))
     assert {e.name for e in memory_report(gl, r) if e.name.startswith("target:")} == {
-        "target:color", "target:gb_position", "target:gb_normal", "target:gb_depth"}
+        "target:color", "target:gb_texel", "target:gb_depth"}
     r.release()
 
 

@@ -81,7 +81,7 @@ def test_cut_shows_a_white_slice_with_a_black_boundary_at_the_right_radius(gl):
         assert black[ring & (angle >= lo) & (angle < lo + 5)].any(), lo
     other = (dx < -3) & (dist < radius_px - 4)      # the rest of the sphere is still hatched
     assert black[other].mean() > 0.05
-    ids = unpack_normals(read(gl, "gb_normal", size, 4))[1]
+    ids = unpack_normals(read(gl, "gb_texel", size, 2, np.uint32)[..., 1])[1]
     assert np.all(ids[quadrant & (dist < radius_px - 3)] == -3)    # the z slice, id -3
     r.release()
 
@@ -92,9 +92,10 @@ def test_stipples_lie_only_on_gray_matter_of_their_slice(gl):
     image, r = render(gl, sphere_scene(shell), size, TURNED, renderer=IllustrativeRenderer(
         stipple=StippleStyle(size_px=2.0, density=2.0)))
     dots = read(gl, "stipple", size, 1)[..., 0] > 127
-    ids = unpack_normals(read(gl, "gb_normal", size, 4))[1]
+    texels = read(gl, "gb_texel", size, 2, np.uint32)
+    ids = unpack_normals(texels[..., 1])[1]
     view = View.from_projection(projection(TURNED), size, size)
-    depth = read(gl, "gb_position", size, 1, np.float32)[..., 0][::-1].astype(np.float64)   # GL rows
+    depth = np.ascontiguousarray(texels[..., 0][::-1]).view(np.float32).astype(np.float64)   # GL rows
     position = world_positions(depth, view)[::-1]                                          # image rows
     mm_per_px = 1.0 / (view.world_to_pixel(np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))[1, 0]
                        - view.world_to_pixel(np.array([[0.0, 0.0, 0.0]]))[0, 0])

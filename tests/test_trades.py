@@ -31,7 +31,8 @@ def test_16_bit_positions_differ_from_the_32_bit_reference(gl):
     assert rows["32"]["differ_fraction"] == rows["32 (again)"]["differ_fraction"] == 0.0
     assert rows["16"]["differ_fraction"] > 0.05
     assert rows["16"]["jaggedness"] > rows["32"]["jaggedness"]
-    assert rows["16"]["position_mb"] * 2 == pytest.approx(rows["32"]["position_mb"])
+    # one RG32UI G-buffer either way (the 16-bit one only rounds the depth): precision, not memory
+    assert rows["16"]["position_mb"] == rows["32"]["position_mb"] == pytest.approx(96 * 96 * 8 / 1e6)
     assert "jagged" in trades.format_position_bits(r)
 
 
@@ -74,6 +75,6 @@ def test_a_16_bit_renderer_uses_the_half_precision_target(gl):
     r.prepare(gl, scene([sphere_mesh()]))
     OffscreenFrame(gl).render(r, projection(), (64, 64), 1)
     names = {e.name for e in gl.targets.memory()}
-    assert "target:gb_position16" in names and "target:gb_position" not in names
+    assert "target:gb_texel16" in names and "target:gb_texel" not in names
     r.release()
     gl.targets.release()

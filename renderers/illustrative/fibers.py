@@ -11,7 +11,7 @@ What a frame does (``fibers.glsl``; the halo's depth rule is explained there):
   segment a view-facing quad ``line + 2 halo`` px wide, into ``fiber_color`` (rgb colour,
   a = 1 core, 0.5 halo), depth-tested among fibers in ``gb_depth`` (cleared for them: nothing
   after the G-buffer and slice passes reads it); a surface hides a fiber
-  fragment when the G-buffer's depth (``gb_position``) lies in front of the fiber's centre
+  fragment when the G-buffer's depth (``gb_texel``) lies in front of the fiber's centre
   line, so the brain hides the fibers inside it unless a cut opens it, while a halo still
   covers the surface behind its fiber (a depth buffer shared with the surfaces would bury the
   halo's pushed-back edge in the surface a fiber lies on). Optionally the streamline ends as
@@ -290,7 +290,7 @@ def pass_fibers(r: IllustrativeRenderer, view: View) -> None:
     assert r.gl is not None and r.scene is not None
     ctx = r.gl.ctx
     # gb_depth is free once the G-buffer and slice passes are done (the later passes read the
-    # linear depth in gb_position), so the fibers clear and reuse it: no depth target of their own
+    # linear depth in gb_texel), so the fibers clear and reuse it: no depth target of their own
     fbo = r._target_fbo(("fiber_color", "gb_depth"), view)
     fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
     ctx.enable(moderngl.DEPTH_TEST)
@@ -304,7 +304,7 @@ def pass_fibers(r: IllustrativeRenderer, view: View) -> None:
     for key in ("u_view", "u_proj"):
         program[key].write(matrices[key])
     if surfaces:
-        r._bind(program, {"u_position": r._position_target()})
+        r._bind(program, {"u_gbuffer": r._position_target()})
     r._set(program, u_viewport=(float(view.width), float(view.height)), u_core_px=core, u_total_px=total,
            u_depth=(p22, p32), u_push=-style.halo_depth * r.scene.bounds.radius / (2.0 * p32 * total))
     for b in r._fiber_sets:
@@ -323,7 +323,7 @@ def pass_fibers(r: IllustrativeRenderer, view: View) -> None:
         for key in ("u_view", "u_proj"):
             ends[key].write(matrices[key])
         if surfaces:
-            r._bind(ends, {"u_position": r._position_target()})
+            r._bind(ends, {"u_gbuffer": r._position_target()})
         r._set(ends, u_viewport=(float(view.width), float(view.height)),
                u_dot_px=style.endpoint_px * view.pixel_scale, u_lift_mm=style.endpoint_lift_mm)
         for b in r._fiber_sets:

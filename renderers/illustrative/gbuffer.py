@@ -1,14 +1,16 @@
 """The G-buffer on the CPU: the numpy twins of ``gbuffer_pack.glsl`` and ``gbuffer_world.glsl``.
 
-Why packed: ``gb_normal`` was RGBA16F (8 B per render pixel, 60 MB at 1755x1068 with 2x
-supersampling); a unit normal is 2 numbers on the octahedron, so 12 + 12 bits and an 8-bit id
-fit RGBA8 (4 B). Layout (texel bytes r, g, b, a): octahedral x = r << 4 | a >> 4, y = g << 4 | a & 15
-(0..4095 for -1..1), b = the object id as a signed byte (0 background, 1.. surfaces, -1..-3 the
-slice faces).
+Why one texel: the G-buffer was two targets (R32F view depth + RGBA8 normal and id), so every
+neighbour the hatching visits and every SSAO sample cost two fetches; it is one RG32UI
+(``gb_texel``, 8 B per render pixel, as the two were together), so one. Layout (``gbuffer_pack.glsl``):
+r = the view depth's float32 bits (mm; 0 background; ``gb_texel16``: rounded to float16 first),
+g = octahedral x in bits 0..11 and y in bits 12..23 (0..4095 for -1..1), the object id as a
+signed byte in bits 24..31 (0 background, 1.. surfaces, -1..-3 the slice faces). An integer
+target because a float one need not keep every bit pattern.
 
-Why no positions: ``gb_position`` was RGBA32F (world xyz + view depth, 16 B per render pixel,
-120 MB at that size); the depth and the pixel give the position back (``world_positions``), so
-the target is R32F (4 B). Tests, the AO reference and the trade tables read the G-buffer through
+Why no positions: the position was RGBA32F (world xyz + view depth, 16 B per render pixel,
+120 MB at 1755x1068 with 2x supersampling); the depth and the pixel give the position back
+(``world_positions``). Tests, the AO reference and the trade tables read the G-buffer through
 this module only, so each layout lives in two places: here and its shader include.
 """
 
@@ -31,36 +33,44 @@ def _octahedral(n: np.ndarray) -> np.ndarray:
 
 
 def pack_normals(normals: np.ndarray, ids: np.ndarray) -> np.ndarray:
-    """(..., 3) unit normals and (...) integer ids -> (..., 4) uint8 texels, as the shader writes."""
+    """(..., 3) unit normals and (...) integer ids -> (...) uint32 g words, as the shader writes."""
     q = np.rint(np.clip(_octahedral(np.asarray(normals, np.float64)) * 0.5 + 0.5, 0.0, 1.0)
                 * OCT_STEPS).astype(np.int64)
-    out = np.empty((*q.shape[:-1], 4), np.uint8)
-    out[..., 0] = q[..., 0] >> 4
-    out[..., 1] = q[..., 1] >> 4
-    out[..., 2] = np.asarray(ids, np.int64) & 255
-    out[..., 3] = ((q[..., 0] & 15) << 4) | (q[..., 1] & 15)
-    return out
+    code = np.asarray(ids, np.int64) & 255
+    return (q[..., 0] | (q[..., 1] << 12) | (code << 24)).astype(np.uint32)
 
 
-def unpack_normals(texels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(..., 4) uint8 texels -> ((..., 3) unit normals float64, (...) ids int64)."""
-    b = np.asarray(texels, np.int64)
-    e = np.stack([(b[..., 0] << 4) | (b[..., 3] >> 4), (b[..., 1] << 4) | (b[..., 3] & 15)], axis=-1)
-    e = e * (2.0 / OCT_STEPS) - 1.0
+def unpack_normals(words: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(...) uint32 g words -> ((..., 3) unit normals float64, (...) ids int64)."""
+    g = np.asarray(words, np.int64)
+    e = np.stack([g & OCT_STEPS, (g >> 12) & OCT_STEPS], axis=-1) * (2.0 / OCT_STEPS) - 1.0
     z = 1.0 - np.abs(e).sum(axis=-1)
     fold = np.maximum(-z, 0.0)[..., None]
     xy = e + np.where(e >= 0.0, -fold, fold)
     n = np.concatenate([xy, z[..., None]], axis=-1)
     n /= np.linalg.norm(n, axis=-1, keepdims=True)
-    ids = b[..., 2]
+    ids = (g >> 24) & 255
     return n, np.where(ids > 127, ids - 256, ids)
 
 
-def read_normals(gl: Any, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
-    """The ``gb_normal`` target of the last frame: ((h, w, 3) view normals, (h, w) object ids),
+def gbuffer_target(gl: Any) -> str:
+    """The G-buffer target of the last frame: ``gb_texel16`` when the renderer ran with
+    ``position_bits=16``, else ``gb_texel``."""
+    names = {e.name for e in gl.targets.memory()}
+    return "gb_texel16" if "target:gb_texel16" in names else "gb_texel"
+
+
+def read_texels(gl: Any, width: int, height: int) -> np.ndarray:
+    """The G-buffer of the last frame as (h, w, 2) uint32 texels (r: depth bits, g: normal + id),
     rows in GL order (bottom first)."""
-    raw = np.frombuffer(gl.targets.get("gb_normal").read(alignment=1), np.uint8)
-    return unpack_normals(raw.reshape(height, width, 4))
+    raw = np.frombuffer(gl.targets.get(gbuffer_target(gl)).read(alignment=1), np.uint32)
+    return raw.reshape(height, width, 2)
+
+
+def read_normals(gl: Any, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """The G-buffer's ((h, w, 3) view normals, (h, w) object ids) of the last frame, rows in GL
+    order (bottom first)."""
+    return unpack_normals(read_texels(gl, width, height)[..., 1])
 
 
 # -- positions: the G-buffer keeps only the view depth (gbuffer_world.glsl) ----------------------
@@ -98,13 +108,10 @@ def origin_view_matrix(view: Any, origin: Any) -> np.ndarray:
 
 
 def read_depth(gl: Any, width: int, height: int) -> np.ndarray:
-    """The G-buffer's view depth (h, w) in mm (0: background), GL row order, float64;
-    ``gb_position16`` when the renderer ran with ``position_bits=16``."""
-    names = {e.name for e in gl.targets.memory()}
-    half = "target:gb_position16" in names
-    key, dtype = ("gb_position16", np.float16) if half else ("gb_position", np.float32)
-    raw = np.frombuffer(gl.targets.get(key).read(alignment=1), dtype)
-    return raw.reshape(height, width).astype(np.float64)
+    """The G-buffer's view depth (h, w) in mm (0: background), GL row order, float64 (float16
+    steps when the renderer ran with ``position_bits=16``: the shader rounded it so)."""
+    bits = np.ascontiguousarray(read_texels(gl, width, height)[..., 0])
+    return bits.view(np.float32).astype(np.float64)
 
 
 def world_positions(depth: np.ndarray, view: Any, origin: Any = (0.0, 0.0, 0.0)) -> np.ndarray:

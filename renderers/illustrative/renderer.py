@@ -4,12 +4,13 @@ Passes (``PASSES``; ``renderers.passes.plan`` keeps those the scene needs, so a 
 surfaces allocates no G-buffer, and one whose surfaces are all ``none``/``contour`` no AO or
 hatch target):
 
-- ``gbuffer``: every surface into ``gb_position`` (the linear view depth only, R32F: the
-  hatching rebuilds world xyz minus ``styles.gbuffer_origin`` from the pixel and the depth,
-  ``gbuffer_world.glsl``), ``gb_normal`` (view normal turned to the eye, octahedral 12+12 bits,
-  + object id, RGBA8: ``gbuffer_pack.glsl``) and ``gb_depth`` (which the fibers then clear and
-  reuse among themselves). 4 + 4 + 4 B per render pixel (it was 16 + 8 + 4, and 4 more for a
-  fiber depth buffer); ``renderers.illustrative.gbuffer`` decodes both on the CPU.
+- ``gbuffer``: every surface into ``gb_texel``, one RG32UI texel (``gbuffer_pack.glsl``): the
+  linear view depth (the hatching rebuilds world xyz minus ``styles.gbuffer_origin`` from the
+  pixel and the depth, ``gbuffer_world.glsl``) and the view normal turned to the eye
+  (octahedral 12+12 bits) + object id, so a neighbour costs the hatching and SSAO one fetch; and
+  ``gb_depth`` (which the fibers then clear and reuse among themselves). 8 + 4 B per render
+  pixel (it was 16 + 8 + 4, and 4 more for a fiber depth buffer);
+  ``renderers.illustrative.gbuffer`` decodes it on the CPU.
 - ``slices``, ``stipple`` (only in frames with cutting planes; ``renderers.illustrative.slices``):
   the cut-away octant, the slice faces into the G-buffer (ids -1..-3) and ``slice``, the
   gray-matter dots into ``stipple``; the composition inks both.
@@ -102,7 +103,7 @@ def _unhatched_only(scene: RenderScene) -> bool:
     return bool(scene.surfaces) and not _hatched(scene)
 
 
-G = ("gb_position", "gb_normal")
+G = ("gb_texel",)
 PASSES = (
     PassSpec("paper", "", lambda scene: not scene.surfaces and not fiber_passes.needed(scene),
              writes=("color",),
@@ -181,8 +182,9 @@ class IllustrativeRenderer:
     """Gray-matter stipple size and density (read every frame; ``slices.py``)."""
     """Fiber lines, halos, end points and their effect on the context (read every frame)."""
     position_bits: int = 32
-    """32: ``gb_position`` (the view depth) is R32F; 16: ``gb_position16`` (R16F), only to measure the
-    misplaced, broken strokes that 32 bits avoid (``renderers.trades``)."""
+    """32: the ``gb_texel``'s view depth is float32; 16: ``gb_texel16`` (the depth rounded to float16,
+    the same bytes), only to measure
+    the misplaced, broken strokes that 32 bits avoid (``renderers.trades``)."""
     pass_timer: Any = None
     """Set by ``touchframe bench render``: each pass runs inside ``pass_timer(name)``."""
     pass_floors: dict[str, str] = field(default_factory=lambda: {
@@ -267,27 +269,33 @@ class IllustrativeRenderer:
     # -- building ---------------------------------------------------------------------------
 
     def _planned(self, scene: RenderScene) -> list[PassSpec]:
-        """``plan`` of ``PASSES``, with ``gb_position16`` for ``gb_position`` at 16 bits, so the
+        """``plan`` of ``PASSES``, with ``gb_texel16`` for ``gb_texel`` at 16 bits, so the
         plan and ``--memory`` name the target really made."""
         from dataclasses import replace
 
         kept = plan(PASSES, scene, given=())
         target = self._position_target()
-        if target == "gb_position":
+        if target == "gb_texel":
             return kept
-        swap = {"gb_position": target}
+        swap = {"gb_texel": target}
         return [replace(p, reads=tuple(swap.get(t, t) for t in p.reads),
                         writes=tuple(swap.get(t, t) for t in p.writes)) for p in kept]
 
     def _position_target(self) -> str:
         if self.position_bits not in (16, 32):
             raise RendererError(f"position_bits must be 16 or 32, got {self.position_bits}")
-        return "gb_position" if self.position_bits == 32 else "gb_position16"
+        return "gb_texel" if self.position_bits == 32 else "gb_texel16"
+
+    def _gb_half(self) -> int:
+        """``GB_HALF`` of ``gbuffer_pack.glsl``: 1 when the writers round the depth to float16."""
+        return int(self._position_target() == "gb_texel16")
 
     def _defines(self, name: str, hatched: int, width: int) -> dict[str, object]:
         """The ``#define``s that pick a program's variant: compiled in, not uniforms, so loops
         have constant bounds (SSAO samples) and the distance function is no run-time switch.
         The stroke width is a uniform: the hatching tests 8 ring pixels at any width."""
+        if name == "gbuffer.glsl":
+            return {"GB_HALF": self._gb_half()}
         if name == "compose.glsl":
             return {"HATCHED": hatched, "FIBERS": fiber_passes.context_define(self),
                     "SLICES": slice_passes.compose_define(self)}  # cutting planes (slices.py)
@@ -368,7 +376,7 @@ class IllustrativeRenderer:
         import moderngl
 
         assert self.gl is not None
-        fbo = self._target_fbo((self._position_target(), "gb_normal", "gb_depth"), view)
+        fbo = self._target_fbo((self._position_target(), "gb_depth"), view)
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         ctx = self.gl.ctx
         ctx.enable(moderngl.DEPTH_TEST)
@@ -395,7 +403,7 @@ class IllustrativeRenderer:
         assert self.scene is not None
         self._target_fbo(("ao",), view)
         program, vao = self._fullscreen("ssao.glsl")
-        self._bind(program, {"u_position": self._position_target(), "u_normal": "gb_normal"})
+        self._bind(program, {"u_gbuffer": self._position_target()})
         s = self.ssao
         self._set(program, u_radius_mm=s.radius * self.scene.bounds.radius,
                   u_px_per_mm=self._px_per_mm_at_unit_depth(view),
@@ -418,7 +426,7 @@ class IllustrativeRenderer:
         stroke_radii(base, view.pixel_scale)  # a one-line error before any GL work
         edge = max(1, round(view.pixel_scale))
         program, vao = self._fullscreen("hatching.glsl")
-        self._bind(program, {"u_position": self._position_target(), "u_normal": "gb_normal", "u_ao": "ao"})
+        self._bind(program, {"u_gbuffer": self._position_target(), "u_ao": "ao"})
         self._bind(program, {"u_fiber": "fiber_color"})  # fibers thin the strokes (fibers.py)
         fiber_passes.context_uniforms(self, program, view)
         chosen = surface_styles(base, [m.source for m in self._meshes], self.styles)
@@ -450,8 +458,8 @@ class IllustrativeRenderer:
         framebuffer.viewport = view.gl_viewport
         self.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
         program, vao = self._fullscreen("compose.glsl", hatched)
-        self._bind(program, {"u_position": self._position_target(), "u_normal": "gb_normal",
-                             "u_hatch": "hatch", "u_fiber": "fiber_color"})
+        self._bind(program, {"u_gbuffer": self._position_target(), "u_hatch": "hatch",
+                             "u_fiber": "fiber_color"})
         fiber_passes.context_uniforms(self, program, view)  # fibers (fibers.py)
         self._bind(program, slice_passes.compose_targets(self))  # cutting planes (slices.py)
         h = self.base_style

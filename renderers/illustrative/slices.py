@@ -141,6 +141,7 @@ def program(r: IllustrativeRenderer, name: str, defines: dict[str, object]) -> A
     from renderers.illustrative.renderer import SHADERS
 
     st = state(r)
+    defines = {**defines, "GB_HALF": r._gb_half()}  # the G-buffer writers round 16-bit depths
     key = (name, *sorted(defines.items()))
     if key not in st.programs:
         assert r.gl is not None
@@ -323,7 +324,7 @@ def pass_slices(r: IllustrativeRenderer, view: View) -> None:
     targets = r.gl.targets
     targets.framebuffer(("slice",)).use()
     targets.framebuffer(("slice",)).clear(0.0, 0.0, 0.0, 0.0)
-    r._target_fbo((r._position_target(), "gb_normal", "slice", "gb_depth"), view)
+    r._target_fbo((r._position_target(), "slice", "gb_depth"), view)
     ctx = r.gl.ctx
     ctx.enable(moderngl.DEPTH_TEST)
     ctx.depth_mask = True

@@ -12,9 +12,8 @@ void main() {
 
 #elif defined FRAGMENT_SHADER
 
-uniform sampler2D u_position;   // gb_position: r = view depth (0: background)
 #include "gbuffer_pack.glsl"
-uniform sampler2D u_normal;     // gb_normal, packed (gb_unpack_normal)
+uniform usampler2D u_gbuffer;   // depth (0: background) + packed normal, id (gbuffer_pack.glsl)
 #if HATCHED
 uniform sampler2D u_hatch;
 #endif
@@ -38,8 +37,9 @@ uniform sampler2D u_stipple;    // gray-matter dots (1 = ink)
 
 bool edge(ivec2 p, ivec2 q, vec4 here, vec4 nh, ivec2 size) {
     q = clamp(q, ivec2(0), size - 1);
-    vec4 there = vec4(0.0, 0.0, 0.0, texelFetch(u_position, q, 0).r);   // only the depth (w)
-    vec4 nt = gb_unpack_normal(texelFetch(u_normal, q, 0));
+    uvec2 texel = texelFetch(u_gbuffer, q, 0).xy;
+    vec4 there = vec4(0.0, 0.0, 0.0, gb_depth(texel));   // only the depth (w)
+    vec4 nt = gb_unpack_normal(texel.y);
     if (nt.w != nh.w) {
         // an object boundary: inked on the nearer side only (background is infinitely far)
         return there.w <= 0.0 || there.w > here.w;
@@ -62,10 +62,11 @@ void main() {
 #if HATCHED
     ink = texelFetch(u_hatch, p, 0).r > 0.5;
 #else
-    vec4 here = vec4(0.0, 0.0, 0.0, texelFetch(u_position, p, 0).r);
+    uvec2 texel = texelFetch(u_gbuffer, p, 0).xy;
+    vec4 here = vec4(0.0, 0.0, 0.0, gb_depth(texel));
     if (here.w > 0.0) {
-        ivec2 size = textureSize(u_position, 0);
-        vec4 nh = gb_unpack_normal(texelFetch(u_normal, p, 0));
+        ivec2 size = textureSize(u_gbuffer, 0);
+        vec4 nh = gb_unpack_normal(texel.y);
         ink = edge(p, p + ivec2(u_edge_px, 0), here, nh, size) || edge(p, p - ivec2(u_edge_px, 0), here, nh, size)
            || edge(p, p + ivec2(0, u_edge_px), here, nh, size) || edge(p, p - ivec2(0, u_edge_px), here, nh, size);
     }

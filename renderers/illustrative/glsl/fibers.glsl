@@ -8,7 +8,7 @@
 // stay bundles; where it lies more than halo_depth_mm behind, the halo covers it: a white gap
 // that shows which fiber crosses in front. The depth test is among fibers only (gb_depth, cleared):
 // a surface hides a fiber fragment when it lies in front of the fiber's centre line
-// (gb_position: the view depth; SURFACES), so the context hides what is inside it while a halo still covers
+// (gb_texel's view depth; SURFACES), so the context hides what is inside it while a halo still covers
 // the surface its fiber lies on.
 // Output f_fiber: rgb = the line colour, a = 1 core, 0.5 halo (0 = no fiber: the clear value).
 #include "camera.glsl"
@@ -17,7 +17,8 @@
 #define SURFACES 1      // 0: the scene has no surfaces (no G-buffer to hide fibers)
 #endif
 #if SURFACES
-uniform sampler2D u_position;   // G-buffer: r = view depth of the nearest surface (0: none)
+#include "gbuffer_pack.glsl"
+uniform usampler2D u_gbuffer;   // G-buffer: gb_depth = view depth of the nearest surface (0: none)
 #endif
 
 #if defined VERTEX_SHADER
@@ -47,7 +48,7 @@ bool hidden(vec2 s, float z) {
     if (any(lessThan(s, vec2(0.0))) || any(greaterThanEqual(s, u_viewport))) {
         return false;
     }
-    float w = texelFetch(u_position, ivec2(s), 0).r;
+    float w = gb_depth(texelFetch(u_gbuffer, ivec2(s), 0).xy);
     return w > 0.0 && w < z * (1.0 - 1e-5);
 }
 #endif
@@ -112,7 +113,7 @@ void main() {
     // t = ndc + P22 = P32 / view depth of the centre line, from the rasterised depth
     float t = 2.0 * gl_FragCoord.z - 1.0 + u_depth.x;
 #if SURFACES
-    float surface = texelFetch(u_position, ivec2(gl_FragCoord.xy), 0).r;
+    float surface = gb_depth(texelFetch(u_gbuffer, ivec2(gl_FragCoord.xy), 0).xy);
     if (surface > 0.0 && surface * t > u_depth.y * (1.0 - 1e-5)) {
         discard;                // the surface lies in front of the centre line: hidden
     }

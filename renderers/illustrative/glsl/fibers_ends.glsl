@@ -50,7 +50,8 @@ uniform vec3 u_color;
 #define SURFACES 1
 #endif
 #if SURFACES
-uniform sampler2D u_position;
+#include "gbuffer_pack.glsl"
+uniform usampler2D u_gbuffer;   // G-buffer: gb_depth = view depth of the nearest surface (0: none)
 #endif
 noperspective in vec2 v_local;
 in float v_depth;
@@ -62,7 +63,7 @@ void main() {
     }
     float depth = max(v_depth - u_lift_mm, 1e-3);
 #if SURFACES
-    float surface = texelFetch(u_position, ivec2(gl_FragCoord.xy), 0).r;
+    float surface = gb_depth(texelFetch(u_gbuffer, ivec2(gl_FragCoord.xy), 0).xy);
     if (surface > 0.0 && surface < depth) {
         discard;
     }

@@ -1,5 +1,5 @@
-// G-buffer: linear view depth (gb_position, R32F; the hatching rebuilds the position from it,
-// gbuffer_world.glsl), packed view-space normal + object id (gbuffer_pack.glsl), depth test.
+// G-buffer: one RG32UI texel (gbuffer, gbuffer_pack.glsl): linear view depth (the hatching rebuilds
+// the position from it, gbuffer_world.glsl) + packed view-space normal and object id; depth test.
 // The vertices are moved by -u_origin (the scene centre snapped to a multiple of 1024 mm, exact
 // in float32; 0 for scenes near the world origin) BEFORE the view transform, and u_view is the
 // view matrix of that shifted world (renderers/illustrative/renderer.py, float64 on the CPU): a
@@ -32,8 +32,7 @@ uniform float u_object_id;   // 1, 2, ...; 0 is the background (the clear value)
 in vec3 v_world;
 in vec3 v_view;
 in vec3 v_normal;
-layout(location = 0) out float f_depth;
-layout(location = 1) out vec4 f_normal;
+layout(location = 0) out uvec2 f_gbuffer;
 #ifndef CUT
 #define CUT 0   // GLSL does not read an undefined name as 0 (Mesa does; others fail)
 #endif
@@ -55,8 +54,7 @@ void main() {
     if (dot(n, -v_view) < 0.0) {
         n = -n;
     }
-    f_depth = -v_view.z;
-    f_normal = gb_pack_normal(n, u_object_id);
+    f_gbuffer = gb_pack(-v_view.z, n, u_object_id);
 }
 
 #endif

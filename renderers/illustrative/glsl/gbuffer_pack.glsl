@@ -1,10 +1,19 @@
-// The G-buffer's normal + object id in one RGBA8 texel (gb_normal, 4 B/px instead of RGBA16F's 8).
-// Why this layout: the view-space normal is a unit vector, 2 numbers on the octahedron
-// (Cigolle et al. 2014), here 12 bits each (r, g = the high 8 bits, a = the two low nibbles):
-// steps of 2/4095 on the octahedron, < 0.06 degrees, finer than the SSAO and crease tests see
-// (float16 xyz gave ~0.03 degrees). b = the object id as a signed byte (two's complement):
-// 1..MAX_OBJECTS for surfaces, -1..-3 for the slice faces, 0 for the background (the clear value
-// 0 decodes to id 0). The numpy twin is renderers/illustrative/gbuffer.py: keep the two in step.
+// The whole G-buffer texel in one RG32UI (gb_texel, 8 B/px): one texelFetch per neighbour for the
+// passes that walk the G-buffer (hatching's ring, SSAO's disc), where two targets (R32F depth +
+// RGBA8 normal) cost two. An integer target, not uintBitsToFloat into a float one: a float
+// target need not keep every bit pattern (NaNs), a uint one does.
+//   r: the linear view depth (mm; 0 = background) as float bits; GB_HALF (IllustrativeRenderer(
+//      position_bits=16), the precision trade-off) rounds it to float16's precision first: same
+//      bytes, 16 bits.
+//   g: the view-space normal on the octahedron (Cigolle et al. 2014), 12 bits per coordinate in
+//      bits 0..11 and 12..23: steps of 2/4095, < 0.06 degrees, finer than the SSAO and crease
+//      tests see; bits 24..31: the object id as a signed byte (two's complement): 1..MAX_OBJECTS
+//      for surfaces, -1..-3 for the slice faces, 0 for the background (the clear value 0 decodes
+//      to depth 0, id 0).
+// The numpy twin is renderers/illustrative/gbuffer.py: keep the two in step.
+#ifndef GB_HALF
+#define GB_HALF 0
+#endif
 
 vec2 gb_octahedral(vec3 n) {
     n /= abs(n.x) + abs(n.y) + abs(n.z);
@@ -15,21 +24,36 @@ vec2 gb_octahedral(vec3 n) {
     return e;
 }
 
-// n: unit normal; id: integer object id in -128..127.
-vec4 gb_pack_normal(vec3 n, float id) {
+// n: unit normal; id: integer object id in -128..127 -> the g word.
+uint gb_pack_normal(vec3 n, float id) {
     uvec2 q = uvec2(round(clamp(gb_octahedral(n) * 0.5 + 0.5, 0.0, 1.0) * 4095.0));
     uint code = uint(int(round(id)) & 255);
-    uint low = ((q.x & 15u) << 4u) | (q.y & 15u);
-    return vec4(float(q.x >> 4u), float(q.y >> 4u), float(code), float(low)) / 255.0;
+    return q.x | (q.y << 12u) | (code << 24u);
 }
 
-// xyz: the unit normal, w: the object id (an exact integer, so ids compare with ==).
-vec4 gb_unpack_normal(vec4 texel) {
-    uvec4 b = uvec4(round(texel * 255.0));
-    vec2 e = vec2(float((b.x << 4u) | (b.w >> 4u)), float((b.y << 4u) | (b.w & 15u))) * (2.0 / 4095.0) - 1.0;
+// The g word -> xyz: the unit normal, w: the object id (an exact integer, so ids compare with ==).
+vec4 gb_unpack_normal(uint g) {
+    vec2 e = vec2(float(g & 4095u), float((g >> 12u) & 4095u)) * (2.0 / 4095.0) - 1.0;
     vec3 n = vec3(e, 1.0 - abs(e.x) - abs(e.y));
     float fold = max(-n.z, 0.0);
     n.xy += vec2(n.x >= 0.0 ? -fold : fold, n.y >= 0.0 ? -fold : fold);
-    int id = int(b.z);
+    int id = int(g >> 24u);
     return vec4(normalize(n), float(id > 127 ? id - 256 : id));
+}
+
+// The texel a G-buffer writer stores: depth (mm), unit normal, object id.
+uvec2 gb_pack(float depth, vec3 n, float id) {
+    uint bits = floatBitsToUint(depth);
+#if GB_HALF
+    // float16's 10 mantissa bits, rounded toward zero as llvmpipe's R16F store does (measured: the
+    // same values as the R16F target this replaced; packHalf2x16 is GLSL 4.20, we are 3.30);
+    // depths lie in float16's normal range (near plane > 6.1e-5 mm, far < 65504 mm)
+    bits &= ~0x1FFFu;
+#endif
+    return uvec2(bits, gb_pack_normal(n, id));
+}
+
+// The view depth (mm; 0: background) of a texel.
+float gb_depth(uvec2 texel) {
+    return uintBitsToFloat(texel.x);
 }

@@ -1,4 +1,4 @@
-// The G-buffer stores no position, only the linear view depth (gb_position: R32F, 4 B/px instead
+// The G-buffer stores no position, only the linear view depth (gb_texel's r: 4 B/px instead
 // of RGBA32F's 16): a pass that needs the position rebuilds it from the pixel and its depth.
 // Pixel centre c (render px of this view or tile), depth d (mm): view position
 //   v = d * (c * u_gb_ray.xy + u_gb_ray.zw, -1)
@@ -12,9 +12,9 @@ uniform vec4 u_gb_ray;
 uniform vec3 u_gb_eye;
 uniform mat3 u_view_to_world;   // rotation: view -> world (R^T)
 
-// xyz: world position minus the G-buffer origin (mm), w: view depth (mm; 0: background)
-vec4 gb_position(sampler2D depths, ivec2 p) {
-    float d = texelFetch(depths, p, 0).r;
+// xyz: world position minus the G-buffer origin (mm), w: view depth d (mm; 0: background) of
+// pixel p (gb_depth of its texel: the caller fetches the texel once for depth, normal and id)
+vec4 gb_world(float d, ivec2 p) {
     vec3 v = vec3((vec2(p) + 0.5) * u_gb_ray.xy + u_gb_ray.zw, -1.0) * d;
     return vec4(u_view_to_world * v + u_gb_eye, d);
 }

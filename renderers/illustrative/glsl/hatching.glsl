@@ -28,8 +28,7 @@ void main() {
 #include "gbuffer_world.glsl"
 #define MAX_OBJECTS 16
 #define LAYERS 3
-uniform sampler2D u_position;   // view depth (0: none); gb_position() rebuilds xyz minus the origin
-uniform sampler2D u_normal;     // gb_normal: packed view normal + object id (gb_unpack_normal)
+uniform usampler2D u_gbuffer;   // depth (gb_world rebuilds xyz minus the origin) + packed normal, id
 uniform sampler2D u_ao;
 uniform vec3 u_plane[MAX_OBJECTS * LAYERS];   // per object id, per layer: unit direction (world)
 uniform vec3 u_axis[MAX_OBJECTS * LAYERS];    // per layer: cylinder axis (DISTANCE 2)
@@ -153,8 +152,9 @@ bool ink_at(ivec2 p, vec4 here, vec4 nh, Layers l, int w, ivec2 size) {
         if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) {
             continue;   // beyond the image: no neighbour (the tile overlap covers tiles)
         }
-        vec4 there = gb_position(u_position, q);
-        vec4 nt = gb_unpack_normal(texelFetch(u_normal, q, 0));
+        uvec2 texel = texelFetch(u_gbuffer, q, 0).xy;   // one fetch per neighbour
+        vec4 there = gb_world(gb_depth(texel), q);
+        vec4 nt = gb_unpack_normal(texel.y);
         if (axis && edge(here, nh, there, nt)) {
             return true;
         }
@@ -170,7 +170,8 @@ bool ink_at(ivec2 p, vec4 here, vec4 nh, Layers l, int w, ivec2 size) {
     if (!shared) {
         for (int r = 0; r < 4; ++r) {
             ivec2 q = clamp(p + RING[r] * u_edge_px, ivec2(0), size - 1);
-            if (edge(here, nh, gb_position(u_position, q), gb_unpack_normal(texelFetch(u_normal, q, 0)))) {
+            uvec2 texel = texelFetch(u_gbuffer, q, 0).xy;
+            if (edge(here, nh, gb_world(gb_depth(texel), q), gb_unpack_normal(texel.y))) {
                 return true;
             }
         }
@@ -180,13 +181,14 @@ bool ink_at(ivec2 p, vec4 here, vec4 nh, Layers l, int w, ivec2 size) {
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
-    ivec2 size = textureSize(u_position, 0);
-    vec4 here = gb_position(u_position, p);
+    ivec2 size = textureSize(u_gbuffer, 0);
+    uvec2 texel = texelFetch(u_gbuffer, p, 0).xy;
+    vec4 here = gb_world(gb_depth(texel), p);
     f_hatch = 0.0;
     if (here.w <= 0.0) {
         return;     // background: paper
     }
-    vec4 nh = gb_unpack_normal(texelFetch(u_normal, p, 0));
+    vec4 nh = gb_unpack_normal(texel.y);
     int object = clamp(int(nh.w + 0.5), 0, MAX_OBJECTS - 1);
     int style = u_style[object];
     int layers = 0;

@@ -37,9 +37,8 @@ uniform float u_line_px;        // iso-line width in render px
 in vec3 v_world;
 in vec3 v_view;
 flat in int v_id;
-layout(location = 0) out float f_depth;
-layout(location = 1) out vec4 f_normal;
-layout(location = 2) out vec2 f_slice;
+layout(location = 0) out uvec2 f_gbuffer;   // gbuffer_pack.glsl
+layout(location = 1) out vec2 f_slice;
 
 float sample_at(sampler3D volume, mat4 to_tex, vec3 world) {
     vec3 t = (to_tex * vec4(world, 1.0)).xyz;
@@ -64,8 +63,7 @@ void main() {
         code += 4;
     }
 #endif
-    f_depth = -v_view.z;
-    f_normal = gb_pack_normal(mat3(u_view) * n, -float(v_id));
+    f_gbuffer = gb_pack(-v_view.z, mat3(u_view) * n, -float(v_id));
     f_slice = vec2(ink ? 1.0 : 0.0, float(code) / 255.0);
 }
 

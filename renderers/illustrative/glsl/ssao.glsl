@@ -15,8 +15,7 @@ void main() {
 #ifndef SAMPLES
 #define SAMPLES 16  // SsaoStyle.samples passes another count as a define
 #endif
-uniform sampler2D u_position;   // gb_position: r = view depth (mm; 0: background)
-uniform sampler2D u_normal;     // gb_normal: packed view normal + object id (gbuffer_pack.glsl)
+uniform usampler2D u_gbuffer;   // depth + packed view normal + object id (gbuffer_pack.glsl)
 uniform float u_radius_mm;      // disc radius R in the world
 uniform float u_px_per_mm;      // render pixels per mm at view depth 1 mm (proj[1][1] * h / 2)
 uniform float u_max_radius_px;  // the disc never exceeds this (the renderer's tile overlap)
@@ -25,13 +24,14 @@ out float f_ao;
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
-    ivec2 size = textureSize(u_position, 0);
-    float here = texelFetch(u_position, p, 0).r;
+    ivec2 size = textureSize(u_gbuffer, 0);
+    uvec2 texel = texelFetch(u_gbuffer, p, 0).xy;
+    float here = gb_depth(texel);
     if (here <= 0.0) {
         f_ao = 1.0;
         return;
     }
-    vec3 n = gb_unpack_normal(texelFetch(u_normal, p, 0)).xyz;
+    vec3 n = gb_unpack_normal(texel.y).xyz;
     float radius_px = clamp(u_radius_mm * u_px_per_mm / here, 1.0, u_max_radius_px);
     float occlusion = 0.0;
     for (int i = 0; i < SAMPLES; ++i) {
@@ -42,13 +42,14 @@ void main() {
         if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) {
             continue;
         }
-        float depth = texelFetch(u_position, q, 0).r;
+        uvec2 there = texelFetch(u_gbuffer, q, 0).xy;   // one fetch: depth and normal
+        float depth = gb_depth(there);
         if (depth <= 0.0) {
             continue;   // background occludes nothing
         }
         float dz = here - depth;   // > 0: the sample is nearer the eye than this fragment
         float range = dz > 1e-3 * here ? clamp(2.0 - dz / u_radius_mm, 0.0, 1.0) : 0.0;
-        vec3 ni = gb_unpack_normal(texelFetch(u_normal, q, 0)).xyz;
+        vec3 ni = gb_unpack_normal(there.y).xyz;
         occlusion += range * clamp(1.0 - dot(n, ni), 0.0, 1.0);
     }
     f_ao = clamp(1.0 - u_strength * occlusion / float(SAMPLES), 0.0, 1.0);
