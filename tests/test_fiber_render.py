@@ -11,10 +11,11 @@ import pytest
 from render_rig import fiber, gl_context, projection, scene, sphere_mesh
 
 from renderers.base import FrameState, TriangleMesh
+from renderers.fiber_draws import draw_commands
 from renderers.frame import OffscreenFrame
 from renderers.gl import memory_report
 from renderers.illustrative import IllustrativeRenderer
-from renderers.illustrative.fibers import FiberStyle, draw_commands
+from renderers.illustrative.fibers import FiberStyle
 from renderers.passes import targets_of
 from renderers.view import View
 

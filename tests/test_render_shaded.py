@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from render_rig import BOUNDS, SPHERE_R, fiber, gl_context, projection, scene, sphere_mesh
 
+from renderers.fiber_draws import INDIRECT_WORDS
 from renderers.frame import OffscreenFrame
 from renderers.gl import memory_report
 from renderers.shaded import ShadedRenderer
-from renderers.shaded.renderer import INDIRECT_WORDS
 from renderers.view import View
 from touchframe import quaternion as qt
 from touchframe.camera import Camera

@@ -102,7 +102,7 @@ def lines_floor(gl: Any, view: Any, fiber_sets: Any) -> tuple[Any, Any]:
     import moderngl
     import numpy as np
 
-    from renderers.illustrative.fibers import draw_commands
+    from renderers.fiber_draws import draw_commands
     from renderers.shaders import DEFAULT as SHADERS
 
     ctx, targets = gl.ctx, gl.targets

@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from renderers.base import FiberSet, MemoryEntry, RendererError, RenderScene, reuse_uploads
+from renderers.fiber_draws import INDIRECT_WORDS, draw_commands, selection_mask
 from renderers.gl import SAMPLER_UNITS
 from touchframe.fibers.simplify import simplify_tractogram
 from touchframe.fibers.tractogram import Tractogram
@@ -49,7 +50,6 @@ if TYPE_CHECKING:
     from renderers.illustrative.renderer import IllustrativeRenderer
     from renderers.view import View
 
-INDIRECT_WORDS = 5
 """uint32 words per indirect draw command: moderngl's stride for ``render_indirect`` (20 B)."""
 CONTEXT_MODES = {"none": 3, "thin": 1, "gray": 2}
 """``FiberStyle.context`` -> the shaders' ``FIBERS`` define (0: the scene has no fibers)."""
@@ -94,16 +94,6 @@ def fibers_only(scene: RenderScene) -> bool:
 
 
 # -- GPU objects ---------------------------------------------------------------------------------
-
-
-def draw_commands(offsets: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
-    """(k, 5) uint32 commands (count, 1, first, 0, 0): one line strip per drawn streamline."""
-    index = np.arange(len(offsets) - 1) if mask is None else np.flatnonzero(mask)
-    commands = np.zeros((len(index), INDIRECT_WORDS), dtype=np.uint32)
-    commands[:, 0] = offsets[index + 1] - offsets[index]
-    commands[:, 1] = 1
-    commands[:, 2] = offsets[index]
-    return commands
 
 
 @dataclass
@@ -242,20 +232,6 @@ def memory(r: IllustrativeRenderer) -> list[MemoryEntry]:
 
 
 # -- per frame -----------------------------------------------------------------------------------
-
-
-def selection_mask(view: View, fiber_set: FiberSet) -> np.ndarray | None:
-    """The streamlines to draw: None (all), or a bool mask in selection mode. A set the
-    selection does not name is drawn whole (the filter said nothing about it)."""
-    state = view.state
-    if not state.selection_mode or state.selected is None or fiber_set.name not in state.selected:
-        return None
-    mask = np.asarray(state.selected[fiber_set.name], dtype=bool).reshape(-1)
-    n = fiber_set.tractogram.n_streamlines
-    if mask.size != n:
-        raise RendererError(f"selection mask for fiber set {fiber_set.name!r} has {mask.size} "
-                            f"entries, the set has {n} streamlines")
-    return mask
 
 
 def program_defines(r: IllustrativeRenderer) -> dict[str, object]:

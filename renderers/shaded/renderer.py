@@ -39,6 +39,7 @@ from renderers.base import (
     VolumeSurface,
     reuse_uploads,
 )
+from renderers.fiber_draws import INDIRECT_WORDS, draw_commands, selection_mask
 from renderers.gl import GLContext
 from renderers.passes import PassSpec, plan
 from renderers.shaders import DEFAULT as SHADERS
@@ -62,10 +63,6 @@ PASSES = (
     PassSpec("translucent", "shaded_mesh.glsl", _translucent, reads=("depth",), writes=("color",),
              uniforms=("u_view", "u_proj", "u_color"), why="translucent surfaces over the rest"),
 )
-
-
-INDIRECT_WORDS = 5
-"""uint32 words per indirect draw command: moderngl's stride for ``render_indirect`` (20 B)."""
 
 
 @dataclass(frozen=True)
@@ -214,12 +211,7 @@ class ShadedRenderer:
             return None
         ctx = self.gl.ctx
         vbo = ctx.buffer(np.ascontiguousarray(tractogram.points, dtype=np.float32).tobytes())
-        offsets = tractogram.offsets
-        draws = np.zeros((tractogram.n_streamlines, INDIRECT_WORDS), dtype=np.uint32)
-        draws[:, 0] = np.diff(offsets)
-        draws[:, 1] = 1
-        draws[:, 2] = offsets[:-1]
-        indirect = ctx.buffer(draws.tobytes())
+        indirect = ctx.buffer(draw_commands(tractogram.offsets, None).tobytes())
         vao = ctx.vertex_array(self._program("shaded_lines.glsl"), [(vbo, "3f", "in_position")])
         return _Fibers(fiber_set, vbo, indirect, tractogram.n_streamlines, vao)
 
@@ -275,7 +267,6 @@ class ShadedRenderer:
     def _fiber_draws(self, f: _Fibers, view: View) -> tuple[Any, int]:
         """All streamlines, or in selection mode the selected ones: a second indirect buffer,
         rewritten only when the mask changes (the points stay uploaded once)."""
-        from renderers.illustrative.fibers import draw_commands, selection_mask
 
         mask = selection_mask(view, f.source)
         if mask is None:
