@@ -171,12 +171,11 @@ def scene_triangles(gl: Any, scene: Any) -> TriangleSet:
     return TriangleSet.build(np.concatenate(vertices), np.concatenate(normals))
 
 
-def gbuffer_points(gl: Any, view: Any, origin: Any = (0.0, 0.0, 0.0)
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def gbuffer_points(gl: Any, view: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """After an illustrative render: (surface mask (h, w), world points (M, 3), world normals
     (M, 3)) of the surface pixels, rows in GL order (bottom first), like the ``ao`` target.
-    ``origin``: unused since the G-buffer stores only view depths, from which
-    ``renderers.illustrative.gbuffer.world_positions`` gives world mm directly (kept for callers)."""
+    World mm come from the stored view depths (``renderers.illustrative.gbuffer.world_positions``),
+    in float64, so no G-buffer origin is involved."""
     from renderers.illustrative.gbuffer import read_depth, read_normals, world_positions
 
     h, w = view.height, view.width
@@ -186,7 +185,6 @@ def gbuffer_points(gl: Any, view: Any, origin: Any = (0.0, 0.0, 0.0)
     n_view = nrm[mask]
     n_world = n_view @ np.asarray(view.view_matrix, dtype=np.float64)[:3, :3]  # R^T n, row vectors
     n_world /= np.maximum(np.linalg.norm(n_world, axis=1, keepdims=True), 1e-30)
-    del origin
     return mask, world_positions(depth, view)[mask], n_world
 
 
@@ -196,11 +194,11 @@ def read_ao(gl: Any, view: Any) -> np.ndarray:
     return raw.reshape(view.height, view.width) / 255.0
 
 
-def view_reference(gl: Any, view: Any, triangles: TriangleSet, radius: float, directions: int = 64,
-                   origin: Any = (0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+def view_reference(gl: Any, view: Any, triangles: TriangleSet, radius: float, directions: int = 64
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """(surface mask, AO_ref image) for the view just rendered by the illustrative renderer;
     the image is NaN off the surface."""
-    mask, points, normals = gbuffer_points(gl, view, origin)
+    mask, points, normals = gbuffer_points(gl, view)
     image = np.full(mask.shape, np.nan)
     image[mask] = occlusion(points, normals, triangles, radius, directions)
     return mask, image
@@ -229,7 +227,6 @@ def ssao_against_reference(gl: Any, scene: Any, projection: Any, size: tuple[int
 
     from renderers.frame import OffscreenFrame
     from renderers.illustrative import IllustrativeRenderer
-    from renderers.illustrative.styles import gbuffer_origin
     from renderers.view import View
 
     w, h = size
@@ -250,8 +247,7 @@ def ssao_against_reference(gl: Any, scene: Any, projection: Any, size: tuple[int
                 if reference is None:
                     start = time.perf_counter()
                     radius = renderer.ssao.radius * scene.bounds.radius
-                    mask, reference = view_reference(gl, view, scene_triangles(gl, scene), radius, directions,
-                                                     gbuffer_origin(scene.bounds.center))
+                    mask, reference = view_reference(gl, view, scene_triangles(gl, scene), radius, directions)
                     seconds = time.perf_counter() - start
                 assert mask is not None
                 rows[n] = compare(read_ao(gl, view), reference, mask)

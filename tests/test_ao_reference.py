@@ -140,7 +140,7 @@ def test_view_reference_on_a_rendered_sphere_is_open(gl):
 def test_ssao_against_the_reference_in_a_rendered_crease(gl, offset):
     """A floor and a wall seen from inside the corner, zoomed onto the crease: the traced AO
     falls to 1/2 at the crease and is 1 on the open faces; SSAO at 16 samples follows it. Far
-    from the origin too (the G-buffer stores positions minus a snapped origin)."""
+    from the origin too (the G-buffer is built about a snapped origin; points come back in world mm)."""
     from renderers.base import RenderScene
     from touchframe import quaternion as qt
     from touchframe.camera import Camera, Projection
