@@ -66,9 +66,9 @@ from renderers.base import (
 )
 from renderers.bench import pass_scope
 from renderers.gl import SAMPLER_UNITS, GLContext
-from renderers.illustrative import fibers as fiber_passes  # fibers (helper D)
+from renderers.illustrative import fibers as fiber_passes
 from renderers.illustrative import gbuffer as gbuffer_layout
-from renderers.illustrative import slices as slice_passes  # cutting planes (helper C)
+from renderers.illustrative import slices as slice_passes
 from renderers.illustrative.fibers import FiberStyle
 from renderers.illustrative.slices import StippleStyle
 from renderers.illustrative.styles import (
@@ -140,7 +140,7 @@ PASSES = (
              why="silhouettes only: no surface is hatched"),
     PassSpec("fibers_paper", "fibers_paper.glsl", fiber_passes.fibers_only, reads=("fiber_color",),
              writes=("color",), uniforms=("u_paper",),
-             why="fibers without surfaces: cores and halos on paper (fibers, helper D)"),
+             why="fibers without surfaces: cores and halos on paper"),
 )
 
 

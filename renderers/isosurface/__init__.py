@@ -6,7 +6,7 @@ by a count pass, cached until the iso-value or the stride changes (thesis 3.1).
 
 ``IsoVolume`` is the same without the content digest, for renderers that keep their volumes;
 ``reference.reference_mesh`` is the CPU twin the tests hold the shaders to; ``bench`` measures
-the stride trade (``touchframe bench`` wiring is the lead's).
+the stride trade (``touchframe bench render`` and ``bench tradeoffs`` print it).
 """
 
 from renderers.isosurface.extract import (

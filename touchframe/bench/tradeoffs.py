@@ -9,9 +9,9 @@ default sits where it does):
     3 supersampling    renderers.trades.trade_supersampling
     4 position_bits    renderers.trades.trade_position_bits
     5 selection        touchframe.fibers.bench.measure
-    6 simplification   renderers.illustrative.fiber_trade.trade_rows   (helper D's; optional)
+    6 simplification   renderers.illustrative.fiber_trade.trade_rows   (optional)
     7 retain           touchframe.bench.input.retain_trade
-    8 stipples         renderers.stipple.trade.trade_rows               (helper C's; optional)
+    8 stipples         renderers.stipple.trade.trade_rows               (optional)
 
 A trade whose module is not importable (or raises) is kept in the report as
 ``not available: <why>`` instead of failing the run. Sizes: ``full`` (realistic, minutes,
@@ -51,7 +51,7 @@ class Sizes:
     streamlines: tuple[int, ...]
     lift_episodes: int
     fiber_streamlines: int | None = None
-    """Helper D's simplification trade size (None: its own quick/full size)."""
+    """The simplification trade's size (None: its own quick/full size)."""
     ao_scene: str = "sample"
     """The scene of the SSAO and supersampling trades: ``sample`` (the embedded brain) or
     ``spheres`` (two overlapping spheres: a crease, no files to load, no extraction)."""
@@ -370,7 +370,7 @@ def _external(module_name: str, call: Callable[[Any], list[dict[str, Any]]]) -> 
         return None, f"{module_name} has no trade_rows()"
     try:
         rows = call(module)
-    except Exception as exc:  # another helper's code: report it, do not lose the other trades
+    except Exception as exc:  # a trade module that fails: report it, do not lose the other trades
         return None, f"{module_name}.trade_rows raised {type(exc).__name__}: {exc}"
     if not rows:
         return None, f"{module_name}.trade_rows returned no rows"
