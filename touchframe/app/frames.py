@@ -7,7 +7,7 @@ grid: ~0.6 s), then at full detail; ``prepare_next`` runs one stage at a time an
 it (the render thread, the headless replay) draws frames in between.
 
 One frame (``frame``) is the renderer's picture at 1x plus the gesture hints drawn over it by
-``renderers.overlay`` (helper module; without it no hints are drawn and ``hints`` says so);
+``renderers.overlay`` (the frame band, icons, plane lines, boxes);
 the print image (``print_image``) is ``touchframe render``'s: 2x supersampling, no hints.
 """
 
@@ -23,6 +23,7 @@ from renderers import registry
 from renderers.base import FrameState, RendererError, RenderScene
 from renderers.frame import OffscreenFrame
 from renderers.gl import GLContext
+from renderers.overlay import OverlayPainter
 from renderers.scene_inputs import render_scene
 from renderers.view import View
 from touchframe.app.loop import Snapshot
@@ -34,15 +35,6 @@ from touchframe.settings import Settings
 DEFAULT_RENDERER = "illustrative"
 PREVIEW_STRIDE = 2
 """Voxel stride of the first, quick preparation (full detail follows)."""
-
-
-def load_overlay_painter(gl: GLContext) -> Any | None:
-    """``renderers.overlay.OverlayPainter(gl)``, or None where that module is not there."""
-    try:
-        from renderers.overlay import OverlayPainter
-    except ImportError:
-        return None
-    return OverlayPainter(gl)
 
 
 def select_fibers(scene: Scene, render: RenderScene, indexes: dict[str, Any]) -> dict[str, np.ndarray] | None:
@@ -90,11 +82,7 @@ class FrameMaker:
         """The context and the renderer (an unknown name is a one-line ``RendererError``)."""
         self.renderer = registry.create(self.renderer_name)
         self.gl = GLContext.create()
-        self.painter = load_overlay_painter(self.gl)
-
-    @property
-    def hints(self) -> bool:
-        return self.painter is not None
+        self.painter = OverlayPainter(self.gl)
 
     @property
     def detail(self) -> str:

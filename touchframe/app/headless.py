@@ -106,7 +106,6 @@ def run_headless(scene_name: str = "sample", log_path: str | None = None, out_di
         driver.settle()
         final_snap: Snapshot = driver.snapshot(source.duration)
         final = maker.print_image(final_snap, final_size, FINAL_SSAA)
-        hints = maker.hints
         warnings = maker.warnings()
     finally:
         driver.stop()
@@ -130,8 +129,6 @@ def run_headless(scene_name: str = "sample", log_path: str | None = None, out_di
     planes = ", ".join(f"{a}={v:.1f}" for a, v in zip("xyz", fs.planes or (), strict=False))
     say(f"  final      {final_snap.state:<10} {final_path}  ({final_size[0]}x{final_size[1]}, ssaa "
         f"{FINAL_SSAA}, {FINAL_DPI:g} dpi): zoom x{fs.camera.zoom:.2f}, planes {planes} mm")
-    if not hints:
-        say("  (gesture hints not drawn: the renderers.overlay module is not installed)")
     for warning in warnings:
         say(f"  note: {warning}")
     say(f"Wrote {len(written) + 1} PNGs to {out}/ in {seconds:.1f} s.")
