@@ -26,7 +26,7 @@ def bench_args(**kw) -> argparse.Namespace:
 def test_json_keys_and_floors():
     """Through the CLI, as a user runs it: one JSON object, positive times, floors <= the frame."""
     done = subprocess.run([sys.executable, "-m", "touchframe", "bench", "render", "--size", "160x120",
-                           "--runs", "2", "--json"], capture_output=True, text=True, timeout=300)
+                           "--runs", "3", "--json"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     r = json.loads(done.stdout)
     for key in ("size", "ssaa", "triangles", "ms_median", "baseline_ms_median", "passes", "floors",
@@ -40,8 +40,9 @@ def test_json_keys_and_floors():
     for name in ("trivial", "fetch16"):
         assert 0 < r["floors"][name] <= r["ms_median"], name
     # the depth-only draw of the same meshes is most of a shaded frame (~80 %, 160x120,
-    # llvmpipe): 25 % slack so a busy 2-core runner does not flip a 2-run median
-    assert 0 < r["floors"]["depth"] <= 1.25 * r["ms_median"]
+    # llvmpipe); two medians of a few runs on a shared 2-core runner were seen 1.4x apart
+    # (72 vs 51 ms), so this only checks the floor is the same order as the frame, not above it
+    assert 0 < r["floors"]["depth"] <= 2.0 * r["ms_median"]
     assert r["baseline_ms_median"] == r["floors"]["trivial"]
     assert {row["stride"] for row in r["isosurface"]} == {1, 2, 4}
     assert all(row["ms_median"] > 0 for row in r["isosurface"])
