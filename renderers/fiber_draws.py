@@ -8,7 +8,8 @@ layout) when the mask changes, never the points.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,6 +30,39 @@ def draw_commands(offsets: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
     commands[:, 1] = 1
     commands[:, 2] = offsets[index]
     return commands
+
+
+@dataclass
+class DrawList:
+    """A tractogram's indirect buffer of ``draw_commands``, rewritten only when the mask changes
+    (leaving selection mode rewrites it to every streamline); ``count`` commands are valid."""
+
+    buffer: Any = None
+    count: int = 0
+    mask: np.ndarray | None = None
+    built: bool = False
+
+    def update(self, ctx: Any, offsets: np.ndarray, mask: np.ndarray | None) -> None:
+        same = (mask is None and self.mask is None) or (
+            mask is not None and self.mask is not None and np.array_equal(mask, self.mask))
+        if self.built and same:
+            return
+        data = draw_commands(offsets, mask).tobytes()
+        self.count = len(data) // (4 * INDIRECT_WORDS)
+        size = max(len(data), 4 * INDIRECT_WORDS)  # GL refuses an empty buffer
+        if self.buffer is None or self.buffer.size != size:
+            if self.buffer is not None:
+                self.buffer.release()
+            self.buffer = ctx.buffer(reserve=size)
+        if data:
+            self.buffer.write(data)
+        self.mask = None if mask is None else mask.copy()
+        self.built = True
+
+    def release(self) -> None:
+        if self.buffer is not None:
+            self.buffer.release()
+        self.buffer, self.count, self.mask, self.built = None, 0, None, False
 
 
 def selection_mask(view: View, fiber_set: FiberSet) -> np.ndarray | None:

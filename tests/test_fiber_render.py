@@ -187,7 +187,7 @@ def test_moving_draws_the_simplified_level(gl):
     b = r._fiber_sets[0]
     assert b.moving is not None and b.moving.tractogram.n_points < 40 < b.full.tractogram.n_points
     moving = OffscreenFrame(gl).render(r, projection(), (SIZE, SIZE), 1, state=FrameState(moving=True))
-    assert b.moving.count == 1
+    assert b.moving.draws.count == 1
     differ = np.count_nonzero(ink(image) != ink(moving))
     assert 0 < differ < 0.2 * ink(image).sum()   # a slightly different polyline (0.5 mm ~ 0.7 px)
     names = [e.name for e in r.memory()]

@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from renderers.base import FiberSet, MemoryEntry, RendererError, RenderScene, reuse_uploads
-from renderers.fiber_draws import INDIRECT_WORDS, draw_commands, selection_mask
+from renderers.fiber_draws import DrawList, selection_mask
 from renderers.gl import SAMPLER_UNITS
 from touchframe.fibers.simplify import simplify_tractogram
 from touchframe.fibers.tractogram import Tractogram
@@ -103,28 +103,8 @@ class _Level:
     tractogram: Tractogram
     vbo: Any
     vao: Any
-    indirect: Any = None
-    count: int = 0
-    mask: np.ndarray | None = None
-    built: bool = False
+    draws: DrawList = field(default_factory=DrawList)
     tolerance_mm: float = 0.0
-
-    def commands_for(self, ctx: Any, mask: np.ndarray | None, offsets: np.ndarray) -> None:
-        """Rewrite the indirect buffer when the selection differs from the one it holds."""
-        same = (mask is None and self.mask is None) or (
-            mask is not None and self.mask is not None and np.array_equal(mask, self.mask))
-        if self.built and same:
-            return
-        data = draw_commands(offsets, mask).tobytes()
-        self.count = len(data) // (4 * INDIRECT_WORDS)
-        if self.indirect is None or self.indirect.size != max(len(data), 4 * INDIRECT_WORDS):
-            if self.indirect is not None:
-                self.indirect.release()
-            self.indirect = ctx.buffer(reserve=max(len(data), 4 * INDIRECT_WORDS))
-        if data:
-            self.indirect.write(data)
-        self.mask = None if mask is None else mask.copy()
-        self.built = True
 
     def vao_for(self, ctx: Any, program: Any) -> Any:
         """The vertex array of this level for ``program`` (a variant compiled for another scene
@@ -135,9 +115,10 @@ class _Level:
         return self.vao
 
     def release(self) -> None:
-        for obj in (self.vao, self.vbo, self.indirect):
+        for obj in (self.vao, self.vbo):
             if obj is not None:
                 obj.release()
+        self.draws.release()
 
 
 @dataclass
@@ -225,9 +206,10 @@ def memory(r: IllustrativeRenderer) -> list[MemoryEntry]:
             extra = f" ({level.tolerance_mm:g} mm)" if level.tolerance_mm else ""
             entries.append(MemoryEntry(f"fibers:{name}{key}", "buffer", level.vbo.size,
                                        f"{level.tractogram.n_points} {what}{extra} float32"))
-            if level.indirect is not None:
-                entries.append(MemoryEntry(f"fibers:{name}{key}:draws", "buffer", level.indirect.size,
-                                           f"{level.count} indirect draws (count, 1, first, 0, pad) uint32"))
+            draws = level.draws
+            if draws.buffer is not None:
+                entries.append(MemoryEntry(f"fibers:{name}{key}:draws", "buffer", draws.buffer.size,
+                                           f"{draws.count} indirect draws (count, 1, first, 0, pad) uint32"))
     return entries
 
 
@@ -289,11 +271,12 @@ def pass_fibers(r: IllustrativeRenderer, view: View) -> None:
             _sync_levels(r, b)
         mask = selection_mask(view, b.source)
         level = b.moving if view.state.moving and b.moving is not None else b.full
-        level.commands_for(ctx, mask, level.tractogram.offsets)
-        if not level.count:
+        level.draws.update(ctx, level.tractogram.offsets, mask)
+        if not level.draws.count:
             continue
         r._set(program, u_color=_color(style, b.source))
-        level.vao_for(ctx, program).render_indirect(level.indirect, moderngl.LINE_STRIP, count=level.count)
+        level.vao_for(ctx, program).render_indirect(level.draws.buffer, moderngl.LINE_STRIP,
+                                                    count=level.draws.count)
     if style.endpoints:
         ends = r._program("fibers_ends.glsl")
         for key in ("u_view", "u_proj"):
@@ -305,11 +288,11 @@ def pass_fibers(r: IllustrativeRenderer, view: View) -> None:
         for b in r._fiber_sets:
             if b.ends is None:
                 continue
-            b.ends.commands_for(ctx, selection_mask(view, b.source), b.ends.tractogram.offsets)
-            if b.ends.count:
+            b.ends.draws.update(ctx, b.ends.tractogram.offsets, selection_mask(view, b.source))
+            if b.ends.draws.count:
                 r._set(ends, u_color=_color(style, b.source))
                 vao = b.ends.vao_for(ctx, ends)
-                vao.render_indirect(b.ends.indirect, moderngl.POINTS, count=b.ends.count)
+                vao.render_indirect(b.ends.draws.buffer, moderngl.POINTS, count=b.ends.draws.count)
     ctx.disable(moderngl.DEPTH_TEST)
 
 

@@ -7,14 +7,15 @@ renderers is proven by a test, not promised; and it is a quick, readable picture
 What it allocates, and only when the scene has it:
 - per surface, one vbo (``3f 3f`` interleaved position + normal; from the iso-surface
   extractor for volumes, uploaded here for ``TriangleMesh``);
-- per tractogram, a vbo of its points (12 B/point) and an indirect draw buffer of
+- per tractogram, a vbo of its points (12 B/point) and an indirect draw buffer
+  (``renderers.fiber_draws.DrawList``) of
   (count, 1, first, 0, pad) uint32 per streamline (20 B/streamline): one
   ``glMultiDrawArraysIndirect`` draws every streamline as its own line strip, cheaper than a
   GL_LINES index buffer (8 B per segment, ~19 segments per sample streamline) and than one
   draw call per streamline. The pad word: moderngl 5.13 passes a stride of 20 bytes (the
   elements command's size) for array draws too; measured, see tests/test_render_shaded.py;
-  in selection mode (``FrameState.selected``) a second indirect buffer lists only the selected
-  streamlines, rewritten when the mask changes (the points stay uploaded once);
+  in selection mode (``FrameState.selected``) it lists only the selected streamlines,
+  rewritten when the mask changes (the points stay uploaded once);
 - the frame's ``color`` + ``depth`` targets (it draws geometry straight into the output).
 
 Order: opaque surfaces and fibers with depth writes, then translucent surfaces back to front
@@ -39,7 +40,7 @@ from renderers.base import (
     VolumeSurface,
     reuse_uploads,
 )
-from renderers.fiber_draws import INDIRECT_WORDS, draw_commands, selection_mask
+from renderers.fiber_draws import DrawList, selection_mask
 from renderers.gl import GLContext
 from renderers.passes import PassSpec, plan
 from renderers.shaders import DEFAULT as SHADERS
@@ -84,11 +85,8 @@ class _Mesh:
 class _Fibers:
     source: FiberSet
     vbo: Any
-    indirect: Any
-    streamlines: int
+    draws: DrawList
     vao: Any
-    selection: Any = None
-    """Selection mode: (indirect buffer, count, mask) of the selected streamlines only."""
 
 
 @dataclass
@@ -166,11 +164,8 @@ class ShadedRenderer:
         for f in self._fibers:
             entries.append(MemoryEntry(f"fibers:{f.source.name}", "buffer", f.vbo.size,
                                        f"{f.source.tractogram.n_points} points float32"))
-            entries.append(MemoryEntry(f"fibers:{f.source.name}:draws", "buffer", f.indirect.size,
-                                       f"{f.streamlines} indirect draws (count, 1, first, 0, pad) uint32"))
-            if f.selection is not None:
-                entries.append(MemoryEntry(f"fibers:{f.source.name}:selected", "buffer", f.selection[0].size,
-                                           f"{f.selection[1]} indirect draws of the selected streamlines"))
+            entries.append(MemoryEntry(f"fibers:{f.source.name}:draws", "buffer", f.draws.buffer.size,
+                                       f"{f.draws.count} indirect draws (count, 1, first, 0, pad) uint32"))
         if self.gl is not None and any(not m.buffer.owned for m in self._meshes):
             from renderers.isosurface import cache_memory
 
@@ -211,9 +206,10 @@ class ShadedRenderer:
             return None
         ctx = self.gl.ctx
         vbo = ctx.buffer(np.ascontiguousarray(tractogram.points, dtype=np.float32).tobytes())
-        indirect = ctx.buffer(draw_commands(tractogram.offsets, None).tobytes())
+        draws = DrawList()
+        draws.update(ctx, tractogram.offsets, None)
         vao = ctx.vertex_array(self._program("shaded_lines.glsl"), [(vbo, "3f", "in_position")])
-        return _Fibers(fiber_set, vbo, indirect, tractogram.n_streamlines, vao)
+        return _Fibers(fiber_set, vbo, draws, vao)
 
     @staticmethod
     def _release_item(item: _Mesh | _Fibers) -> None:
@@ -223,9 +219,7 @@ class ShadedRenderer:
                 item.buffer.vbo.release()
         else:
             item.vbo.release()
-            item.indirect.release()
-            if item.selection is not None:
-                item.selection[0].release()
+            item.draws.release()
 
     # -- drawing ----------------------------------------------------------------------------
 
@@ -257,25 +251,9 @@ class ShadedRenderer:
         program = self._program("shaded_lines.glsl")
         self._set_camera(program, view)
         for f in self._fibers:
-            indirect, count = self._fiber_draws(f, view)
-            if not count:
+            f.draws.update(ctx, f.source.tractogram.offsets, selection_mask(view, f.source))
+            if not f.draws.count:
                 continue
             program["u_color"].value = tuple(f.source.color)
-            f.vao.render_indirect(indirect, moderngl.LINE_STRIP, count=count)
+            f.vao.render_indirect(f.draws.buffer, moderngl.LINE_STRIP, count=f.draws.count)
         ctx.line_width = 1.0
-
-    def _fiber_draws(self, f: _Fibers, view: View) -> tuple[Any, int]:
-        """All streamlines, or in selection mode the selected ones: a second indirect buffer,
-        rewritten only when the mask changes (the points stay uploaded once)."""
-
-        mask = selection_mask(view, f.source)
-        if mask is None:
-            return f.indirect, f.streamlines
-        if f.selection is None or not np.array_equal(f.selection[2], mask):
-            assert self.gl is not None
-            if f.selection is not None:
-                f.selection[0].release()
-            data = draw_commands(f.source.tractogram.offsets, mask)
-            buffer = self.gl.ctx.buffer(data.tobytes() if len(data) else bytes(4 * INDIRECT_WORDS))
-            f.selection = (buffer, len(data), mask.copy())
-        return f.selection[0], f.selection[1]
