@@ -59,7 +59,9 @@ class AnaglyphComposer:
 
     def add_eye(self, eye: int, image: Any, size: tuple[int, int]) -> Any:
         """Write eye 0 (left: red) or 1 (right: green, blue) from the texture ``image`` (the eye's
-        finished image, ``size`` px); returns the anaglyph framebuffer."""
+        finished image, ``size`` px); returns the anaglyph framebuffer. ``image`` is always RGB
+        (``renderers.frame.resolved``: ``resolve``, or ``color`` at ssaa 1), so a renderer drawing
+        one-channel ``ink`` needs nothing here."""
         import moderngl
 
         ctx = self.gl.ctx

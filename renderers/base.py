@@ -23,8 +23,9 @@ textures); ``renderers.gl.memory_report`` adds the targets table, so nothing is 
 Meshes from the iso-surface extractor (``renderers.isosurface``): anything with the
 attributes of ``MeshBuffer`` below (``vbo``, ``vertex_count``, ``nbytes``, ``bounds``,
 ``layout``) can be drawn; ``as_mesh_buffer`` adapts an object that spells ``nbytes`` as
-``bytes`` or lacks ``layout`` (then ``"3f 3f"``: interleaved world-mm position and normal,
-float32, one vertex per triangle corner, no index buffer — what transform feedback writes).
+``bytes`` or lacks ``layout`` (then ``"3f 1u"``, ``renderers.mesh_normal.MESH_LAYOUT``:
+interleaved world-mm position float32 and the unit normal as an octahedral code in one uint32,
+16 B, one vertex per triangle corner, no index buffer — what transform feedback writes).
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
+
+from renderers.mesh_normal import MESH_LAYOUT, pack_vertices
 
 if TYPE_CHECKING:
     import moderngl
@@ -193,7 +196,7 @@ class SimpleMeshBuffer:
     vertex_count: int
     nbytes: int
     bounds: tuple[np.ndarray, np.ndarray]
-    layout: str = "3f 3f"
+    layout: str = MESH_LAYOUT
     owned: bool = True
     """Release the vbo with the renderer (False: the extractor's cache owns it)."""
 
@@ -207,17 +210,17 @@ def as_mesh_buffer(mesh: Any) -> SimpleMeshBuffer:
         nbytes = mesh.vbo.size
     bounds = getattr(mesh, "bounds", None)
     return SimpleMeshBuffer(mesh.vbo, int(mesh.vertex_count), int(nbytes), bounds,
-                            getattr(mesh, "layout", "3f 3f"), owned=False)
+                            getattr(mesh, "layout", MESH_LAYOUT), owned=False)
 
 
 def upload_mesh(ctx: moderngl.Context, vertices: np.ndarray, normals: np.ndarray) -> SimpleMeshBuffer:
-    """Interleave (N, 3) positions and normals into one float32 vbo (layout ``3f 3f``)."""
+    """Interleave (N, 3) positions (float32) and normals (octahedral uint32 codes) into one vbo
+    (layout ``3f 1u``, 16 B a vertex: ``renderers.mesh_normal``)."""
     v = np.asarray(vertices, dtype=np.float64)
     n = np.asarray(normals, dtype=np.float64)
     if v.shape != n.shape or v.ndim != 2 or v.shape[1] != 3 or len(v) % 3:
         raise ValueError(f"mesh needs (3k, 3) vertices and normals, got {v.shape} and {n.shape}")
-    data = np.ascontiguousarray(np.hstack([v, n]), dtype=np.float32)
-    vbo = ctx.buffer(data.tobytes())
+    vbo = ctx.buffer(pack_vertices(v, n))
     bounds = (v.min(axis=0), v.max(axis=0)) if len(v) else (np.zeros(3), np.zeros(3))
     return SimpleMeshBuffer(vbo, len(v), vbo.size, bounds)
 

@@ -28,10 +28,14 @@ benchmarking it is set to a callable; the renderer wraps each pass in
 ``with self.pass_timer(name):`` when it is not ``None`` (``renderers.bench.pass_scope`` does
 the ``None`` check). An optional ``pass_floors`` attribute (pass name -> floor name, e.g.
 ``{"gbuffer": "depth", "ssao": "fetch16"}``) says which floor a pass stands on; without it a
-pass is compared to ``trivial``. The shaded renderer has no hook: its passes are timed here by
-wrapping its draw methods on the instance (``surfaces``/``translucent``: each mesh drawn,
-floor: the depth-only draw of the same meshes; ``fibers``: floor ``trivial``). The per-pass
-runs are separate from the whole-frame runs, since the fences inside a frame cost time.
+pass is compared to ``trivial``. Passes and floors are timed interleaved, round by round (one
+frame's passes, then each floor once), and a pass's ``ratio`` is the median over the rounds of
+its time over its floor's in the same round: the load of a shared machine moves absolute times
+by 1.5x within seconds, a ratio taken in one round much less. The shaded renderer has no hook:
+its passes are timed here by wrapping its draw methods on the instance (``surfaces`` /
+``translucent``: each mesh drawn, floor: the depth-only draw of the same meshes; ``fibers``:
+floor ``trivial``). The per-pass rounds are separate from the whole-frame runs, since the
+fences inside a frame cost time.
 """
 
 from __future__ import annotations
@@ -181,7 +185,7 @@ class Floors:
             if key in program:
                 program[key].write(data)
         chosen = [m for n, m in self.meshes if names is None or n in names]
-        vaos = [(self._keep(ctx.vertex_array(program, [(m.vbo, "3f 12x", "in_position")])), m.vertex_count)
+        vaos = [(self._keep(ctx.vertex_array(program, [(m.vbo, "3f 4x", "in_position")])), m.vertex_count)
                 for m in chosen]
         fbo = targets.framebuffer(("depth",))
 
@@ -219,34 +223,31 @@ def _scene_meshes(gl: Any, scene: Any) -> list[tuple[str, Any]]:
 
 
 class _Resolve:
-    """The frame's box down-sampling (``downsample.glsl``) into ``resolve``, without read-back."""
+    """The frame's box down-sampling (``renderers.frame.Downsample``) into ``resolve``, without
+    read-back: from the renderer's output target (``renderers.frame.output_target``: ``ink`` is
+    expanded to RGB even at ssaa 1); without a renderer from ``color``."""
 
-    def __init__(self, gl: Any, ssaa: int) -> None:
-        from renderers.shaders import DEFAULT as SHADERS
+    def __init__(self, gl: Any, ssaa: int, renderer: Any = None) -> None:
+        from renderers.frame import Downsample
 
-        self.gl, self.ssaa = gl, ssaa
-        self.program = SHADERS.program(gl.ctx, "downsample.glsl")
-        self.vao = gl.ctx.vertex_array(self.program, [])
+        self.gl, self.ssaa, self.renderer = gl, ssaa, renderer
+        self.downsample = Downsample(gl)
+
+    @classmethod
+    def wanted(cls, gl: Any, renderer: Any, ssaa: int) -> _Resolve | None:
+        """The resolve the frame runs for ``renderer`` (``renderers.frame.needs_resolve``), or None."""
+        from renderers.frame import needs_resolve
+
+        return cls(gl, ssaa, renderer) if needs_resolve(renderer, ssaa) else None
 
     def __call__(self) -> None:
-        import moderngl
+        from renderers.frame import output_target
 
-        from renderers.gl import SAMPLER_UNITS
-
-        targets = self.gl.targets
-        out = targets.framebuffer(("resolve",))
-        out.use()
-        out.viewport = (0, 0, *targets.output_size)
-        self.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
-        unit = SAMPLER_UNITS["color"]
-        targets.get("color").use(location=unit)
-        self.program["u_color"].value = unit
-        self.program["u_factor"].value = self.ssaa
-        self.vao.render(moderngl.TRIANGLES, vertices=3)
+        source = output_target(self.renderer) if self.renderer is not None else "color"
+        self.downsample(source, self.ssaa, self.gl.targets.output_size)
 
     def release(self) -> None:
-        self.vao.release()
-        self.program.release()
+        self.downsample.release()
 
 
 GYROID_TRIANGLES_PER_CELL = 9.58
@@ -333,7 +334,7 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
         renderer.resize(rw, rh)
         view = View.from_projection(projection, rw, rh, pixel_scale=ssaa, state=state)
         fbo = gl.targets.framebuffer(renderer.output_targets)
-        resolve = _Resolve(gl, ssaa) if ssaa > 1 else None
+        resolve = _Resolve.wanted(gl, renderer, ssaa)  # ink: a 1:1 copy to RGB at ssaa 1
         ctx = gl.ctx
 
         def frame() -> None:
@@ -356,7 +357,10 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
 
             moving_ms = fenced_ms(ctx, moving_frame, runs)
 
-        # per pass, in runs of their own
+        # per pass and the floors, interleaved round by round: on a shared machine the load
+        # changes within seconds (medians of back-to-back runs seen 1.6x apart), so each round
+        # times one frame's passes and then every floor once, and a pass's ratio is the median
+        # of its rounds' ratios
         clock = PassClock(ctx)
         undo: Callable[[], None] | None = None
         if hasattr(renderer, "pass_timer"):
@@ -364,46 +368,57 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
         elif hasattr(renderer, "_draw_mesh") and hasattr(renderer, "_draw_fibers"):
             undo = _wrap_shaded(renderer, clock)
         hooked = hasattr(renderer, "pass_timer") or undo is not None
-        if hooked:
-            for _ in range(runs + 1):
-                clock.new_frame()
-                renderer.render(view, fbo)
-                if resolve is not None:
-                    with clock("downsample"):
-                        resolve()
-            if undo is not None:
-                undo()
-            else:
-                renderer.pass_timer = None
-        passes = clock.medians() if hooked else {}
 
-        # floors, same context, same targets
+        def timed_frame() -> None:
+            clock.new_frame()
+            renderer.render(view, fbo)
+            if resolve is not None:
+                with clock("downsample"):
+                    resolve()
+
+        if hooked:
+            timed_frame()  # warm-up (skipped by medians); names the meshes the shaded passes draw
         meshes = _scene_meshes(gl, scene)
         floors_gl = Floors(gl, meshes)
-        floors = {
-            FLOOR_TRIVIAL: fenced_ms(ctx, floors_gl.fullscreen(0), runs),
-            FLOOR_FETCH16: fenced_ms(ctx, floors_gl.fullscreen(16), runs),
-            FLOOR_DEPTH: fenced_ms(ctx, floors_gl.depth(view), runs),
-        }
+        draws: dict[str, Callable[[], None]] = {
+            FLOOR_TRIVIAL: floors_gl.fullscreen(0), FLOOR_FETCH16: floors_gl.fullscreen(16),
+            FLOOR_DEPTH: floors_gl.depth(view)}
         for surface_name, _ in meshes:
-            draw = floors_gl.depth(view, {surface_name})
-            floors[f"{FLOOR_DEPTH}:{surface_name}"] = fenced_ms(ctx, draw, runs)
+            draws[f"{FLOOR_DEPTH}:{surface_name}"] = floors_gl.depth(view, {surface_name})
+        release_lines: Callable[[], None] | None = None
         if scene.fibers:  # fibers: the same streamlines as plain line strips (fiber_trade.lines_floor)
             from renderers.illustrative.fiber_trade import lines_floor
 
-            draw_lines, release_lines = lines_floor(gl, view, scene.fibers)
-            floors["lines"] = fenced_ms(ctx, draw_lines, runs)
-            release_lines()
+            draws["lines"], release_lines = lines_floor(gl, view, scene.fibers)
         pass_floor = dict(getattr(renderer, "pass_floors", None) or {})
         for pass_name, drawn in clock.drawn.items():
             key = f"depth:{pass_name}"
-            floors[key] = fenced_ms(ctx, floors_gl.depth(view, drawn), runs)
+            draws[key] = floors_gl.depth(view, drawn)
             pass_floor.setdefault(pass_name, key)
         if resolve is not None:
             pass_floor.setdefault("downsample", FLOOR_TRIVIAL)
-        vs_floor = {p: {"floor": pass_floor.get(p, FLOOR_TRIVIAL),
-                        "floor_ms": floors[pass_floor.get(p, FLOOR_TRIVIAL)],
-                        "ratio": ms / floors[pass_floor.get(p, FLOOR_TRIVIAL)]} for p, ms in passes.items()}
+        floor_runs: dict[str, list[float]] = defaultdict(list)
+        for draw in draws.values():
+            draw()  # warm-up: llvmpipe compiles a variant at its first draw
+        for _ in range(runs):
+            if hooked:
+                timed_frame()
+            for key, draw in draws.items():
+                floor_runs[key].append(fenced_ms(ctx, draw, 1, warmup=0))
+        if undo is not None:
+            undo()
+        elif hooked:
+            renderer.pass_timer = None
+        if release_lines is not None:
+            release_lines()
+        passes = clock.medians() if hooked else {}
+        floors = {key: statistics.median(ms) for key, ms in floor_runs.items()}
+        rounds = clock.frames[1:]
+        vs_floor = {}
+        for p in passes:
+            f = pass_floor.get(p, FLOOR_TRIVIAL)
+            ratios = [r.get(p, 0.0) / floor_runs[f][i] for i, r in enumerate(rounds)]
+            vs_floor[p] = {"floor": f, "floor_ms": floors[f], "ratio": statistics.median(ratios)}
 
         offscreen = OffscreenFrame(gl)
         image_ms = fenced_ms(ctx, lambda: offscreen.render(renderer, projection, (width, height), ssaa,
@@ -461,7 +476,7 @@ def format_report(r: dict[str, Any]) -> str:
     ]
     lines += [f"  {name:<22} {ms:8.2f} ms" for name, ms in r["floors"].items()]
     if r["passes"]:
-        lines.append("passes (fenced each; separate runs):")
+        lines.append("passes (fenced each; interleaved with the floors, x = median of the rounds' ratios):")
         for name, ms in r["passes"].items():
             f = r["passes_vs_floor"][name]
             lines.append(f"  {name:<22} {ms:8.2f} ms   floor {f['floor']:<20} {f['floor_ms']:8.2f} ms   "

@@ -4,6 +4,13 @@ Supersampling: the renderer draws at ``ssaa`` times the image size; ``downsample
 averages each ssaa x ssaa block exactly (a box filter on whole render pixels, so an image
 pixel never mixes with its neighbour's samples) into the ``resolve`` target.
 
+One-channel output: a renderer whose ``output_targets[0]`` has one component (``ink``, R8:
+the illustrative renderer's pen and ink) draws a gray picture in a quarter of the bytes;
+``resolved`` then always runs the down-sampling (``MONO``: rgb = r), at ssaa 1 as a 1:1 copy,
+so everything after it — overlays, anaglyph, read-back, tiles — sees RGB in ``resolve``.
+``resolved`` is the one place that says where a renderer's finished RGB image is: the frame,
+``touchframe bench render`` (``renderers.bench._Resolve``) and the explorer's frames use it.
+
 Tiling: a GL implementation caps a render target's width and height (16384 on llvmpipe;
 ``renderers.gl.max_target_size``). Bigger images (print, with supersampling), or any image
 when ``max_tile`` caps the memory, are cut into tiles rendered into one tile-sized set of
@@ -33,7 +40,7 @@ import numpy as np
 
 from renderers.anaglyph import AnaglyphComposer, Stereo
 from renderers.base import FrameState, MemoryEntry, Renderer, RendererError
-from renderers.gl import SAMPLER_UNITS, GLContext
+from renderers.gl import SAMPLER_UNITS, TARGETS, GLContext
 from renderers.overlay import OverlayPainter, overlay_wanted
 from renderers.shaders import DEFAULT as SHADERS
 from renderers.view import View
@@ -74,13 +81,70 @@ def plan_tiles(width: int, height: int, ssaa: int, limit: int, overlap_render_px
     return TilePlan(width, height, min(width, core), min(height, core), overlap)
 
 
+def output_target(renderer: Renderer) -> str:
+    """The target a renderer's picture ends in: the first of its ``output_targets``."""
+    return renderer.output_targets[0]
+
+
+def needs_resolve(renderer: Renderer, ssaa: int) -> bool:
+    """Whether the picture must go through ``downsample.glsl`` into ``resolve``: supersampled,
+    or not RGB (a one-channel ``ink``, expanded to gray RGB even at ssaa 1)."""
+    return ssaa > 1 or TARGETS[output_target(renderer)].components < 3
+
+
+class Downsample:
+    """The box down-sampling pass: a render target -> the ``resolve`` framebuffer (RGBA8, image
+    size). One program per (factor, source kind: ``MONO`` for one channel), compiled on first use:
+    the factor is a ``#define`` so the shader's loops unroll."""
+
+    def __init__(self, gl: GLContext) -> None:
+        self.gl = gl
+        self._programs: dict[tuple[int, int], tuple[Any, Any]] = {}
+
+    def __call__(self, source: str, ssaa: int, size: tuple[int, int]) -> Any:
+        """Down-sample target ``source`` by ``ssaa`` into ``resolve`` over ``size`` image px."""
+        import moderngl
+
+        ctx, targets = self.gl.ctx, self.gl.targets
+        key = (ssaa, int(TARGETS[source].components == 1))
+        if key not in self._programs:
+            program = SHADERS.program(ctx, "downsample.glsl", {"FACTOR": key[0], "MONO": key[1]})
+            self._programs[key] = (program, ctx.vertex_array(program, []))
+        program, vao = self._programs[key]
+        out = targets.framebuffer(("resolve",))
+        out.use()
+        out.viewport = (0, 0, *size)
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        unit = SAMPLER_UNITS[source]
+        targets.get(source).use(location=unit)
+        program["u_color"].value = unit
+        vao.render(moderngl.TRIANGLES, vertices=3)
+        return out
+
+    def release(self) -> None:
+        for program, vao in self._programs.values():
+            vao.release()
+            program.release()
+        self._programs.clear()
+
+
+def resolved(gl: GLContext, renderer: Renderer, framebuffer: Any, ssaa: int, size: tuple[int, int],
+             downsample: Downsample) -> tuple[Any, Any]:
+    """(framebuffer, texture) holding the renderer's finished picture as RGB at the image size
+    (``size`` px), after ``renderer.render`` drew into ``framebuffer``: ``resolve`` when
+    ``needs_resolve`` (then filled now), else the renderer's own framebuffer and output target."""
+    if needs_resolve(renderer, ssaa):
+        out = downsample(output_target(renderer), ssaa, size)
+        return out, gl.targets.get("resolve")
+    return framebuffer, gl.targets.get(output_target(renderer))
+
+
 @dataclass
 class OffscreenFrame:
     """Renders a renderer's view of a projection into a numpy image (H, W, 3) uint8."""
 
     gl: GLContext
-    _downsample: Any = None
-    _vao: Any = None
+    _downsample: Downsample | None = None
     last_plan: TilePlan | None = field(default=None)
     _painter: OverlayPainter | None = None
     _composer: AnaglyphComposer | None = None
@@ -120,9 +184,8 @@ class OffscreenFrame:
                 view = full if whole else full.crop((x0 - ov) * ssaa, (y0 - ov) * ssaa, bw * ssaa, bh * ssaa)
                 framebuffer = self.gl.targets.framebuffer(renderer.output_targets)
                 renderer.render(view, framebuffer)
-                out = self._resolve(ssaa, (bw, bh)) if ssaa > 1 else framebuffer
+                out, source = self.resolved(renderer, framebuffer, ssaa, (bw, bh))
                 if self._composer is not None and stereo is not None:
-                    source = self.gl.targets.get("resolve" if ssaa > 1 else "color")
                     out = self._composer.add_eye(eye, source, (bw, bh))
             if marks is not None and self._painter is not None:
                 self._painter.draw(marks if whole else marks.crop(x0 - ov, y0 - ov, bw, bh), out)
@@ -137,25 +200,12 @@ class OffscreenFrame:
         data = framebuffer.read(viewport=(0, 0, w, h), components=3, alignment=1)
         return np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)[::-1]
 
-    def _resolve(self, ssaa: int, size: tuple[int, int]) -> Any:
-        """The ``resolve`` framebuffer, holding ``color`` box-down-sampled."""
-        ctx = self.gl.ctx
+    def resolved(self, renderer: Renderer, framebuffer: Any, ssaa: int, size: tuple[int, int]
+                 ) -> tuple[Any, Any]:
+        """``resolved`` with this frame's down-sampling programs (the explorer's 1x frames use it too)."""
         if self._downsample is None:
-            self._downsample = SHADERS.program(ctx, "downsample.glsl")
-            self._vao = ctx.vertex_array(self._downsample, [])
-        import moderngl
-
-        targets = self.gl.targets
-        out = targets.framebuffer(("resolve",))
-        out.use()
-        out.viewport = (0, 0, *size)
-        ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
-        unit = SAMPLER_UNITS["color"]
-        targets.get("color").use(location=unit)
-        self._downsample["u_color"].value = unit
-        self._downsample["u_factor"].value = ssaa
-        self._vao.render(moderngl.TRIANGLES, vertices=3)
-        return out
+            self._downsample = Downsample(self.gl)
+        return resolved(self.gl, renderer, framebuffer, ssaa, size, self._downsample)
 
     def memory(self) -> list[MemoryEntry]:
         """What the frame owns besides the targets table: the overlay's vertex buffer, if any."""
@@ -163,9 +213,8 @@ class OffscreenFrame:
 
     def release(self) -> None:
         if self._downsample is not None:
-            self._vao.release()
             self._downsample.release()
-            self._downsample = self._vao = None
+            self._downsample = None
         for part in (self._painter, self._composer):
             if part is not None:
                 part.release()

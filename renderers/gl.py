@@ -37,6 +37,9 @@ class TargetSpec:
     at: str = "render"
     texture: bool = True
     """False: a renderbuffer (cannot be sampled; cheaper for depth nobody reads)."""
+    mipmaps: bool = False
+    """True: the full mip chain is allocated with the texture (``RenderTargets.build_mipmaps``
+    fills it each frame); the memory report counts every level."""
 
     @property
     def bytes_per_pixel(self) -> int:
@@ -49,8 +52,12 @@ TARGETS: dict[str, TargetSpec] = {
     "color": TargetSpec("f1", 4, "the image a renderer draws into (RGBA8), at the supersampled size"),
     "depth": TargetSpec("depth24", 1, "depth test for geometry drawn straight into 'color' "
                                       "(shaded renderer); never sampled", texture=False),
-    "resolve": TargetSpec("f1", 4, "'color' box-down-sampled to the image size (only when ssaa > 1)",
-                          at="output"),
+    "resolve": TargetSpec("f1", 4, "the output ('color' or 'ink') box-down-sampled to the image size, "
+                                   "always RGB (when ssaa > 1, and always for 'ink': overlays, anaglyph "
+                                   "and read-back want RGB; renderers.frame.resolved)", at="output"),
+    "ink": TargetSpec("f1", 1, "the image a monochrome renderer draws into (R8: pen and ink is gray, "
+                               "r = g = b, so one channel holds it; 1/4 of 'color'), at the supersampled "
+                               "size; renderers.illustrative.output picks it"),
     # -- illustrative renderer (renderers/illustrative): G-buffer, SSAO, hatching --------------
     "gb_texel": TargetSpec("u4", 2, "G-buffer, one RG32UI texel per pixel, so the hatching's and SSAO's "
                                    "neighbours cost one fetch each (gbuffer_pack.glsl): r = the linear "
@@ -69,18 +76,20 @@ TARGETS: dict[str, TargetSpec] = {
                                          "among themselves; never sampled (the passes read the "
                                          "linear depth in gb_texel)", texture=False),
     "ao": TargetSpec("f1", 1, "SSAO: 1 open .. 0 occluded; the illustrative renderer's only lighting"),
-    "hatch": TargetSpec("f1", 1, "hatching strokes (all layers), stipples and silhouettes (1 = ink), "
-                                 "read by the composition"),
     # -- anaglyph (renderers/anaglyph.py) ------------------------------------------------------
     "anaglyph": TargetSpec("f1", 4, "red/cyan stereo: keeps the left eye's luminance in red while the "
                                     "right eye renders, then gets the right's in green and blue "
                                     "(image size; only with anaglyph on)", at="output"),
     # -- fibers (renderers/illustrative/fibers.py) ---------------------------------------------
-    "fiber_color": TargetSpec("f1", 4, "fiber strips: line colour rgb, a = 1 core / 0.5 halo / 0 none "
-                                       "(depth-tested among fibers in gb_depth, which the fiber pass "
-                                       "clears and reuses; the surfaces hide fibers by a test on "
-                                       "gb_texel's depth, so a halo covers the surface behind it); read by "
-                                       "the composition and the hatching's thinning (only with fibers)"),
+    "fiber_color": TargetSpec("f1", 4, "fiber strips: rgb = the core's colour or the halo's paper, a = "
+                                       "coverage (fiber_texel.glsl; depth-tested among fibers in gb_depth, "
+                                       "which the fiber pass clears and reuses; the surfaces hide fibers by "
+                                       "a test on gb_texel's depth, so a halo covers the surface behind it); "
+                                       "read by the ink pass, whose thinning reads the coverage's mipmaps "
+                                       "(only with fibers of some colour)", mipmaps=True),
+    "fiber_ink": TargetSpec("f1", 2, "fiber_color of a monochrome scene: r = the gray of core or halo, "
+                                     "g = coverage; half the bytes (only with fibers, all gray)",
+                            mipmaps=True),
     # -- cutting planes (renderers/illustrative/slices.py) -------------------------------------
     "slice": TargetSpec("f1", 2, "slice faces: r = iso-line ink, g = slice id 1..3 (+4 on gray "
                                  "matter) per pixel, the three slices' shared gray-matter mask; "
@@ -90,9 +99,9 @@ TARGETS: dict[str, TargetSpec] = {
 }
 """Every render target any pass may ask for. Add a row here, not a texture in a pass."""
 
-SAMPLER_UNITS: dict[str, int] = {"color": 0, "gb_texel": 1, "gb_texel16": 1, "ao": 3,
-                                 "hatch": 4,
-                                 "fiber_color": 8,  # fibers (renderers/illustrative/fibers.py)
+SAMPLER_UNITS: dict[str, int] = {"color": 0, "ink": 14, "gb_texel": 1, "gb_texel16": 1, "ao": 3,
+                                 # fibers (renderers/illustrative/fibers.py)
+                                 "fiber_color": 8, "fiber_ink": 8,
                                  # cutting planes (renderers/illustrative/slices.py); the two
                                  # volumes are 3-D textures the slices own, not targets
                                  "slice": 10, "stipple": 11, "slice_volume": 12, "gray_volume": 13}
@@ -128,6 +137,15 @@ def max_target_size(ctx: moderngl.Context) -> int:
     return min(limits)
 
 
+def mip_levels(width: int, height: int) -> list[tuple[int, int]]:
+    """Sizes of a full mip chain, level 0 first (GL: halve, round down, at least 1, to 1x1)."""
+    levels = [(width, height)]
+    while levels[-1] != (1, 1):
+        w, h = levels[-1]
+        levels.append((max(1, w // 2), max(1, h // 2)))
+    return levels
+
+
 @dataclass
 class RenderTargets:
     """The targets of one frame, created on first ``get`` and dropped on ``resize``."""
@@ -159,6 +177,9 @@ class RenderTargets:
             else:
                 obj = self.ctx.texture(size, spec.components, dtype=spec.dtype)
                 obj.filter = (self._nearest(), self._nearest())
+                if spec.mipmaps:
+                    obj.build_mipmaps()  # allocates the levels now, so the report is true from the start
+                    obj.filter = (self._nearest(), self._nearest())
             self._made[name] = obj
         return self._made[name]
 
@@ -167,6 +188,17 @@ class RenderTargets:
         import moderngl
 
         return moderngl.NEAREST
+
+    def build_mipmaps(self, name: str) -> None:
+        """Fill the mip chain of ``name`` (a ``mipmaps`` target) from level 0, and sample it
+        trilinearly from now on (``texelFetch`` of level 0 is unaffected)."""
+        import moderngl
+
+        if not TARGETS[name].mipmaps:
+            raise RendererError(f"render target {name!r} has no mipmaps")
+        obj = self.get(name)
+        obj.build_mipmaps()  # type: ignore[attr-defined]
+        obj.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)  # type: ignore[attr-defined]
 
     def framebuffer(self, names: tuple[str, ...]) -> moderngl.Framebuffer:
         """A framebuffer over the named targets (colour ones first, then at most one depth)."""
@@ -184,8 +216,11 @@ class RenderTargets:
             w, h = self.size_of(name)
             kind = "texture" if spec.texture else "renderbuffer"
             assert (obj.width, obj.height) == (w, h)  # type: ignore[attr-defined]
-            entries.append(MemoryEntry(f"target:{name}", kind, w * h * spec.bytes_per_pixel,
-                                       f"{w}x{h} {spec.dtype}x{spec.components}: {spec.why}"))
+            levels = mip_levels(w, h) if spec.mipmaps else [(w, h)]
+            mips = f" + {len(levels) - 1} mip levels" if spec.mipmaps else ""
+            entries.append(MemoryEntry(f"target:{name}", kind,
+                                       sum(a * b for a, b in levels) * spec.bytes_per_pixel,
+                                       f"{w}x{h} {spec.dtype}x{spec.components}{mips}: {spec.why}"))
         return entries
 
     def release(self) -> None:

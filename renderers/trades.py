@@ -65,7 +65,7 @@ def _draw(gl: GLContext, renderer: Any, projection: Projection, size: tuple[int,
     view = View.from_projection(projection, w * ssaa, h * ssaa, pixel_scale=ssaa)
     fbo = gl.targets.framebuffer(renderer.output_targets)
     renderer.render(view, fbo)
-    return view, fbo, (_Resolve(gl, ssaa) if ssaa > 1 else None)
+    return view, fbo, (_Resolve(gl, ssaa, renderer) if ssaa > 1 else None)  # from its output target
 
 
 def pass_medians(gl: GLContext, renderer: Any, view: Any, fbo: Any, runs: int) -> dict[str, float]:

@@ -14,6 +14,7 @@ from test_illustrative import VERTICAL, crossings, ink, quad, runs, tilted_plane
 from renderers.base import RenderScene, RenderStyle
 from renderers.frame import OffscreenFrame
 from renderers.illustrative import HatchStyle, IllustrativeRenderer, SsaoStyle
+from renderers.illustrative.gbuffer import read_ao
 from renderers.illustrative.styles import DISTANCES
 from renderers.passes import targets_of
 from renderers.trades import jaggedness
@@ -159,8 +160,10 @@ def test_object_spacing_and_direction_follow_its_style(gl):
 def test_stipple_is_dots_denser_where_ao_is_dark(gl):
     r = IllustrativeRenderer(hatch=HatchStyle(spacing_px=6.0), ssao=WIDE_AO)
     image = draw(gl, scene(groove("stipple")), r, size=128)
-    ao = np.frombuffer(gl.targets.get("ao").read(), np.uint8).reshape(128, 128)[::-1] / 255.0
+    ao, dots = read_ao(gl, 128, 128)  # the SSAO pass writes the dots into the ao target
+    ao, dots = ao[::-1], dots[::-1]
     r.release()
+    assert (ink(image) | ~dots).all()  # every dot it found is ink
     line = ink(image)[20:108, 4:124]
     ao = ao[20:108, 4:124]
     labels, count = ndimage.label(line)

@@ -63,8 +63,7 @@ def test_targets_are_exactly_those_the_passes_use(gl):
     image, r = draw(gl, scene([sphere_mesh()]), (96, 80))
     made = {e.name.removeprefix("target:"): e.bytes for e in memory_report(gl, r)
             if e.name.startswith("target:")}
-    assert set(made) == set(targets_of(r.passes)) == {"color", "gb_texel", "gb_depth", "ao",
-                                                      "hatch"}
+    assert set(made) == set(targets_of(r.passes)) == {"color", "gb_texel", "gb_depth", "ao"}
     for name, nbytes in made.items():
         assert nbytes == 96 * 80 * TARGETS[name].bytes_per_pixel, name
     assert made["gb_texel"] == 96 * 80 * 8  # RG32UI: view depth (xyz rebuilt from it) + normal, id
@@ -73,7 +72,7 @@ def test_targets_are_exactly_those_the_passes_use(gl):
     gl.targets.release()
     image, r = draw(gl, scene(), (96, 80))
     assert [e.name for e in memory_report(gl, r)] == ["target:color"] and np.all(image == 255)
-    # No surface hatched: no AO, no hatch target.
+    # No surface hatched: no AO.
     gl.targets.release()
     none = TriangleMesh("s", *[getattr(sphere_mesh(), a) for a in ("vertices", "normals")], hatching="none")
     _, r = draw(gl, scene([none]), (96, 80))

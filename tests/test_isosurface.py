@@ -14,6 +14,7 @@ from renderers.isosurface import IsoVolume, cache_memory, cached_volumes, extrac
 from renderers.isosurface.reference import block_order, cell_grid, reference_mesh, triangle_areas
 from renderers.isosurface.tables import FACES, edge_corners, max_triangles, triangle_table
 from renderers.isosurface.texture import choose_format
+from renderers.mesh_normal import MESH_LAYOUT, VERTEX_BYTES, decode_normals, encode_normals
 from touchframe.data.scene_file import sample_path
 from touchframe.data.volumes import Volume
 
@@ -82,7 +83,9 @@ def assert_matches_reference(mesh, volume, iso, stride, a=None):
     assert vertices.shape == ref_v.shape
     scale = 1.0 if a is None else float(np.abs(a[:3, :3]).sum(axis=1).max())
     np.testing.assert_allclose(vertices, ref_v, rtol=0, atol=2e-4 * scale * max(1, np.abs(ref_v).max() / 50))
-    np.testing.assert_allclose(normals, ref_n, rtol=0, atol=2e-4)
+    # the GPU stores the normal as a 16-bit octahedral code: compare with the reference's own
+    # code decoded (a zero normal, no gradient and a degenerate face, decodes to +z on both)
+    np.testing.assert_allclose(normals, decode_normals(encode_normals(ref_n)), rtol=0, atol=2e-4)
 
 
 def closed_and_oriented(vertices: np.ndarray) -> bool:
@@ -255,7 +258,8 @@ def test_count_pass_equals_output(gl):
     v, a = brain(3)
     mesh = IsoVolume(gl.ctx, v, a).mesh(0.5)
     assert mesh.counted_triangles == mesh.written_triangles == mesh.triangle_count > 10000
-    assert mesh.nbytes == mesh.vbo.size == 72 * mesh.triangle_count  # exactly: no worst case, no slack
+    assert VERTEX_BYTES == 16  # position float32 x3 + octahedral normal code uint32
+    assert mesh.nbytes == mesh.vbo.size == 48 * mesh.triangle_count  # exactly: no worst case, no slack
     _, normals = mesh.read_back()
     np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-5)  # no unwritten tail
     assert_matches_reference(mesh, v, 0.5, 1, a)
@@ -344,8 +348,8 @@ def test_cache_hits_when_nothing_changed(gl):
     meshes = [e for e in entries if ":mesh(" in e.name]
     assert len(meshes) == 5 and sum(e.bytes for e in meshes) == sum(
         m.nbytes for vol in cached_volumes(gl.ctx) for m in vol.meshes())
-    textures = [e for e in entries if e.name.endswith(":volume")]
-    assert [e.bytes for e in textures] == [v.size * 4] * 3  # float distances: R32F
+    assert not [e for e in entries if e.name.endswith(":volume")]  # textures only during extraction
+    assert [vol.texture_bytes for vol in cached_volumes(gl.ctx)] == [v.size * 4] * 3  # float: R32F
 
     keep = extract(gl.ctx, v, np.eye(4), 0.0, 1)
     trim_cache(gl.ctx, [keep])
@@ -355,6 +359,38 @@ def test_cache_hits_when_nothing_changed(gl):
         first.read_back()
     release_cache(gl.ctx)
     assert keep.released and cached_volumes(gl.ctx) == [] and cache_memory(gl.ctx) == []
+
+
+@pytest.mark.gl
+def test_volume_texture_lives_only_during_an_extraction(gl):
+    """The meshes stay cached; the volume texture is uploaded for an extraction and dropped after
+    it, so the memory report holds no volume; a hit uploads nothing; a new iso uploads again."""
+    release_cache(gl.ctx)
+    v = sphere_field(24, 8.0, np.array([11.3, 11.6, 11.1]))
+    first = extract(gl.ctx, v, np.eye(4), 0.0, 1)
+    (volume,) = cached_volumes(gl.ctx)
+    assert volume.uploads == 1 and not volume.holds_texture and first.upload_ms > 0
+    names = [e.name for e in cache_memory(gl.ctx)]
+    assert not [n for n in names if n.endswith(":volume")] and "isosurface[0]:mesh(iso=0,stride=1)" in names
+    again = extract(gl.ctx, v.copy(), np.eye(4), 0.0, 1)
+    assert again is first and again.vbo is first.vbo and volume.uploads == 1 and volume.extractions == 1
+    other = extract(gl.ctx, v, np.eye(4), 2.0, 1)
+    assert volume.uploads == 2 and volume.extractions == 2 and not volume.holds_texture
+    assert other.upload_ms > 0 and not first.released
+    assert_matches_reference(other, v, 2.0, 1)
+    assert other.triangle_count < first.triangle_count  # a smaller sphere
+    assert sum(e.bytes for e in cache_memory(gl.ctx) if ":mesh(" in e.name) == first.nbytes + other.nbytes
+    # an IsoVolume that keeps its texture (benchmarks) lists it, and uploads once
+    kept = IsoVolume(gl.ctx, v, np.eye(4), keep_texture=True)
+    kept.mesh(0.0)
+    kept.mesh(1.0)
+    textures = [e.bytes for e in kept.memory() if e.name.endswith(":volume")]
+    assert kept.uploads == 1 and textures == [v.size * 4]
+    kept.release()
+    assert not kept.holds_texture and kept.memory() == []
+    with pytest.raises(RendererError, match="released"):
+        kept.mesh(3.0)
+    release_cache(gl.ctx)
 
 
 @pytest.mark.gl
@@ -390,7 +426,7 @@ def test_empty_surface_and_bad_arguments(gl):
 @pytest.mark.gl
 def test_gpu_mesh_is_a_mesh_buffer_for_the_renderers(gl):
     mesh = IsoVolume(gl.ctx, sphere_field(16, 5.0, np.array([7.3, 7.6, 7.1])), np.eye(4)).mesh(0.0)
-    assert isinstance(mesh, MeshBuffer) and mesh.layout == "3f 3f"
+    assert isinstance(mesh, MeshBuffer) and mesh.layout == MESH_LAYOUT == "3f 1u"
     adapted = as_mesh_buffer(mesh)
     assert (adapted.vbo, adapted.vertex_count, adapted.nbytes, adapted.owned) == (
         mesh.vbo, mesh.vertex_count, mesh.nbytes, False)

@@ -12,6 +12,7 @@ from render_rig import BOUNDS, SPHERE_R, fiber, gl_context, projection, scene, s
 from renderers.fiber_draws import INDIRECT_WORDS
 from renderers.frame import OffscreenFrame
 from renderers.gl import memory_report
+from renderers.mesh_normal import LAYOUT_DESCRIPTION, VERTEX_BYTES
 from renderers.shaded import ShadedRenderer
 from renderers.view import View
 from touchframe import quaternion as qt
@@ -96,8 +97,9 @@ def test_memory_report_is_what_was_allocated(gl):
         entries = memory_report(gl, renderer)
         w, h = 96 * ssaa, 64 * ssaa
         targets = 2 * w * h * 4 + (96 * 64 * 4 if ssaa > 1 else 0)
-        buffers = len(mesh.vertices) * 24 + 5 * 12 + 2 * INDIRECT_WORDS * 4
-        assert sum(e.bytes for e in entries) == targets + buffers
+        buffers = len(mesh.vertices) * VERTEX_BYTES + 5 * 12 + 2 * INDIRECT_WORDS * 4  # 16 B a vertex
+        assert VERTEX_BYTES == 16 and sum(e.bytes for e in entries) == targets + buffers
+        assert LAYOUT_DESCRIPTION in next(e.why for e in entries if e.name.startswith("mesh:"))
         # ... and each entry is the size of the real GL object it names.
         made = gl.targets._made
         for e in entries:

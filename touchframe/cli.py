@@ -99,6 +99,16 @@ def build_parser() -> argparse.ArgumentParser:
     br.add_argument("--mesh-triangles", type=int, default=0,
                     help="replace the sample's surfaces by a gyroid of about N triangles (e.g. 1000000)")
 
+    # -- bench vtk (renderers/vtk_compare.py; needs the optional extra: pip install -e '.[vtk]') --
+    bv = bsub.add_parser("vtk", help="our illustrative frame vs VTK's SSAO frame, same mesh, same run")
+    bv.add_argument("--size", default="880x720", help="image size in px, WxH (default 880x720)")
+    bv.add_argument("--runs", type=int, default=10, help="frames per measurement (median)")
+    bv.add_argument("--mesh-triangles", type=int, default=0,
+                    help="replace the sample's surfaces by a gyroid of about N triangles (e.g. 1000000)")
+    bv.add_argument("--out", default=None, help="write one VTK SSAO frame to this PNG")
+    bv.add_argument("--json", action="store_true", help="print one JSON object")
+    # -- end bench vtk --
+
     sp = sub.add_parser("scene", help="scene files")
     ssub = sp.add_subparsers(dest="scene", required=True)
     sc = ssub.add_parser("check", help="validate a scene and print what would be loaded")
@@ -137,6 +147,7 @@ COMMANDS = {
     ("explore",): "touchframe.app.cli:run_explore",
     ("bench", "app"): "touchframe.app.bench:run_bench_app",
     ("bench", "tradeoffs"): "touchframe.bench.tradeoffs:run_bench_tradeoffs",
+    ("bench", "vtk"): "renderers.vtk_compare:run_bench_vtk",  # bench vtk
 }
 
 

@@ -1,5 +1,5 @@
 // Floor for `touchframe bench render`: a depth-only draw of the scene's meshes (layout
-// "3f 12x": the position of the interleaved position + normal vbo), no colour output. What
+// "3f 4x": the position of the interleaved position + normal-code vbo), no colour output. What
 // rasterising the triangles costs before any shading.
 #include "camera.glsl"
 

@@ -8,21 +8,23 @@ moving, end points, the thinning of the context's strokes — lives in this one 
 What a frame does (``fibers.glsl``; the halo's depth rule is explained there):
 
 - ``fibers``: every drawn streamline as a line strip through a geometry shader that makes each
-  segment a view-facing quad ``line + 2 halo`` px wide, into ``fiber_color`` (rgb colour,
-  a = 1 core, 0.5 halo), depth-tested among fibers in ``gb_depth`` (cleared for them: nothing
+  segment a view-facing quad ``line + 2 halo`` px wide, into ``fiber_color`` (rgb = the core's
+  colour or the halo's paper, a = coverage; ``fiber_ink``, RG8, in monochrome scenes:
+  ``fiber_texel.glsl``), depth-tested among fibers in ``gb_depth`` (cleared for them: nothing
   after the G-buffer and slice passes reads it); a surface hides a fiber
   fragment when the G-buffer's depth (``gb_texel``) lies in front of the fiber's centre
   line, so the brain hides the fibers inside it unless a cut opens it, while a halo still
   covers the surface behind its fiber (a depth buffer shared with the surfaces would bury the
   halo's pushed-back edge in the surface a fiber lies on). Optionally the streamline ends as
   dots on the surface (``fibers_ends.glsl``).
-- the composition (``compose.glsl``, its ``#if FIBERS`` block) exits early: a core pixel is ink
-  (or the set's colour), a halo pixel paper, else the slices and the surface as before; in a
-  scene without surfaces ``fibers_paper.glsl`` composes instead.
-- the hatching (``hatching.glsl``, its ``#if FIBERS`` block, ``fibers_near.glsl``): the stroke
-  radius shrinks with the count of fiber pixels in a 5x5 window and reaches 0 at
-  ``FiberStyle.vanish_count`` (thesis 5.2): strokes thin out and vanish around fibers. In
-  ``context="gray"`` mode the strokes stay and the composition turns them gray there instead.
+- the ink pass (``hatching.glsl``, its ``#if FIBERS`` blocks): a covered pixel takes the fiber
+  target's colour (the core's ink or the set's colour, the halo's paper), else the slices and
+  the surface as before; in a scene without surfaces ``fibers_paper.glsl`` composes instead.
+- the thinning (``fibers_near.glsl``): the stroke radius shrinks with the count of fiber pixels
+  in a 5x5 window and reaches 0 at ``FiberStyle.vanish_count`` (thesis 5.2): strokes thin out
+  and vanish around fibers. In ``context="gray"`` mode the strokes stay and turn gray there
+  instead. The count is one trilinear fetch of the coverage's mipmaps, which this pass builds
+  after drawing (2 ms at 880x720 on llvmpipe, against 9 ms for the 25 fetches it replaced).
 
 GPU memory per fiber set: the points (12 B each, float32), an indirect draw buffer of
 (count, 1, first, 0, pad) uint32 per drawn streamline (as the shaded renderer), and the same
@@ -217,8 +219,24 @@ def memory(r: IllustrativeRenderer) -> list[MemoryEntry]:
 
 
 def program_defines(r: IllustrativeRenderer) -> dict[str, object]:
-    """The ``#define``s of ``fibers*.glsl``: SURFACES 1 when a G-buffer hides the fibers."""
-    return {"SURFACES": int(any(p.name == "gbuffer" for p in r.passes))}
+    """The ``#define``s of ``fibers*.glsl``: SURFACES 1 when a G-buffer hides the fibers,
+    FIBER_RG 1 when they draw into ``fiber_ink``."""
+    return {"SURFACES": int(any(p.name == "gbuffer" for p in r.passes)),
+            "FIBER_RG": int(fiber_target(r) == "fiber_ink")}
+
+
+def fiber_target(r: IllustrativeRenderer) -> str:
+    """``fiber_ink`` (RG8) when the scene is monochrome (every fiber and the paper gray:
+    ``renderers.illustrative.output.monochrome``), else ``fiber_color`` (RGBA8)."""
+    from renderers.illustrative.output import monochrome
+
+    return "fiber_ink" if r.scene is not None and monochrome(r.scene, r.fibers) else "fiber_color"
+
+
+def thinning(r: IllustrativeRenderer) -> bool:
+    """The ink pass reads the fiber coverage around a pixel (``thin`` and ``gray`` modes): the
+    fiber pass then builds the target's mipmaps."""
+    return context_define(r) in (CONTEXT_MODES["thin"], CONTEXT_MODES["gray"])
 
 
 def context_define(r: IllustrativeRenderer) -> int:
@@ -237,8 +255,10 @@ def widths_px(r: IllustrativeRenderer, view: View) -> tuple[float, float]:
 
 
 def context_uniforms(r: IllustrativeRenderer, program: Any, view: View) -> None:
-    """The uniforms of ``fibers_near.glsl`` in the hatching and composition programs."""
-    r._set(program, u_fiber_step=max(1, round(view.pixel_scale)), u_fiber_vanish=float(r.fibers.vanish_count),
+    """The uniforms of ``fibers_near.glsl`` in the ink pass: the mip level whose trilinear
+    footprint spreads like the 5x5 window of image pixels (see there)."""
+    step = max(1, round(view.pixel_scale))
+    r._set(program, u_fiber_lod=float(np.log2(8.0 * step)), u_fiber_vanish=float(r.fibers.vanish_count),
            u_fiber_gray=float(r.fibers.gray))
 
 
@@ -249,7 +269,8 @@ def pass_fibers(r: IllustrativeRenderer, view: View) -> None:
     ctx = r.gl.ctx
     # gb_depth is free once the G-buffer and slice passes are done (the later passes read the
     # linear depth in gb_texel), so the fibers clear and reuse it: no depth target of their own
-    fbo = r._target_fbo(("fiber_color", "gb_depth"), view)
+    target = fiber_target(r)
+    fbo = r._target_fbo((target, "gb_depth"), view)
     fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
     ctx.enable(moderngl.DEPTH_TEST)
     ctx.depth_mask = True
@@ -264,7 +285,8 @@ def pass_fibers(r: IllustrativeRenderer, view: View) -> None:
     if surfaces:
         r._bind(program, {"u_gbuffer": r._position_target()})
     r._set(program, u_viewport=(float(view.width), float(view.height)), u_core_px=core, u_total_px=total,
-           u_depth=(p22, p32), u_push=-style.halo_depth * r.scene.bounds.radius / (2.0 * p32 * total))
+           u_depth=(p22, p32), u_push=-style.halo_depth * r.scene.bounds.radius / (2.0 * p32 * total),
+           u_paper=tuple(float(c) for c in r.scene.background[:3]))
     for b in r._fiber_sets:
         if (style.moving_tolerance_mm or None) != (b.moving.tolerance_mm if b.moving else None) \
                 or style.endpoints != (b.ends is not None):
@@ -294,6 +316,8 @@ def pass_fibers(r: IllustrativeRenderer, view: View) -> None:
                 vao = b.ends.vao_for(ctx, ends)
                 vao.render_indirect(b.ends.draws.buffer, moderngl.POINTS, count=b.ends.draws.count)
     ctx.disable(moderngl.DEPTH_TEST)
+    if thinning(r):
+        r.gl.targets.build_mipmaps(target)
 
 
 def _color(style: FiberStyle, fiber_set: FiberSet) -> tuple[float, float, float]:
@@ -311,8 +335,9 @@ def pass_fibers_paper(r: IllustrativeRenderer, view: View, framebuffer: Any) -> 
     framebuffer.viewport = view.gl_viewport
     r.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
     program, vao = r._fullscreen("fibers_paper.glsl")
-    unit = SAMPLER_UNITS["fiber_color"]
-    r.gl.targets.get("fiber_color").use(location=unit)
+    target = fiber_target(r)
+    unit = SAMPLER_UNITS[target]
+    r.gl.targets.get(target).use(location=unit)
     program["u_fiber"].value = unit
     r._set(program, u_paper=tuple(r.scene.background))
     vao.render(moderngl.TRIANGLES, vertices=3)

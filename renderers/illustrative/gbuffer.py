@@ -67,6 +67,26 @@ def read_texels(gl: Any, width: int, height: int) -> np.ndarray:
     return raw.reshape(height, width, 2)
 
 
+SSAO_DOT = 255
+"""The ``ao`` byte of a stipple dot (``stipple_surface.glsl``): a surface's AO is stored at most 254."""
+
+
+def read_ao(gl: Any, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``ao`` target of the last frame as ((h, w) AO in 0..1, (h, w) stipple dots), rows in
+    GL order (bottom first). A dot pixel carries no AO of its own: it gets its nearest non-dot
+    pixel's, so the AO reads as the SSAO pass computed it around the dots."""
+    raw = np.frombuffer(gl.targets.get("ao").read(alignment=1), np.uint8).reshape(height, width)
+    dots = raw == SSAO_DOT
+    ao, unknown = raw.astype(np.float64), dots.copy()
+    while unknown.any() and not unknown.all():  # grow the known AO into the dots, a ring a step
+        for axis, step in ((0, 1), (0, -1), (1, 1), (1, -1)):
+            src, known = np.roll(ao, step, axis), ~np.roll(unknown, step, axis)
+            take = unknown & known
+            ao[take] = src[take]
+            unknown &= ~take
+    return ao / 255.0, dots
+
+
 def read_normals(gl: Any, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
     """The G-buffer's ((h, w, 3) view normals, (h, w) object ids) of the last frame, rows in GL
     order (bottom first)."""

@@ -15,15 +15,22 @@ hatch target):
   the cut-away octant, the slice faces into the G-buffer (ids -1..-3) and ``slice``, the
   gray-matter dots into ``stipple``; the composition inks both.
 - ``ssao``: ``ao`` from 16 samples on a screen-space disc of world radius R (``ssao`` below).
-- ``hatching``: ``hatch`` from the plane-crossing test (``hatching.glsl``): a first layer on
-  every hatched surface, a second (cross) layer where AO < ``cross_below``, a third where
-  AO < ``dark_below``, strokes widened where AO is dark; stipples for ``stipple`` surfaces; and
-  the silhouettes (id, depth or normal jumps between 4-neighbours), from the same fetches.
-- ``compose``: the output ``color``: white paper, black where ``hatch`` is inked (one fetch);
-  ``compose_plain`` (nothing hatched) finds the silhouettes itself. Why fused: the old
-  composition fetched 8 G-buffer texels per pixel that the hatching had just fetched
-  (measured single-threaded on llvmpipe, 880x720, sample: hatching 24 + compose 34 ms before,
-  hatching ~52 + compose ~4 ms after; the sum is the same, the composition is now ~1 fetch).
+- ``hatching``, the ink pass (``hatching.glsl``), straight into the output: the plane-crossing
+  test (a first layer on every hatched surface, a second (cross) layer where AO <
+  ``cross_below``, a third where AO < ``dark_below``, strokes widened where AO is dark);
+  stipples for ``stipple`` surfaces; the silhouettes (id, depth or normal jumps between
+  4-neighbours) from the same ring of 8 fetches; and the composition: fibers over slices over
+  the surface's ink over paper. ``silhouettes`` is the same program for scenes where nothing is
+  hatched (no AO, no strokes).
+
+Why one ink pass, and why every optional part is a ``#define``: on llvmpipe, what a full-screen
+pass costs is its setup plus every instruction every fragment executes; a branch skips nothing
+(880x720, a 16-fetch body: run always 12.4 ms, behind an ``if`` never taken 13.0, behind a loop
+of 0 iterations 12.4, against 0.7 for a constant colour). The composition as a pass of its own
+cost 4.3 ms (x5.7 the trivial pass) for what is a few instructions at the end of the ink pass;
+the hatching had stipple hashing, a second silhouette ring and 25 fiber fetches compiled in for
+scenes that used none of them. Measured on the sample (880x720, ssaa 1): hatching 32.8 +
+compose 4.3 ms before, the ink pass alone after (``touchframe bench render``).
 
 Styles per surface and object, distance functions, far-away scenes: ``renderers.illustrative.styles``.
 
@@ -80,9 +87,11 @@ from renderers.illustrative.styles import (
     HatchStyle,
     gbuffer_origin,
     hatch_uniforms,
+    layer_uniforms,
     stroke_radii,
     surface_styles,
 )
+from renderers.mesh_normal import LAYOUT_DESCRIPTION
 from renderers.passes import PassSpec, plan
 from renderers.shaders import GLSL_DIR, ShaderSource
 from renderers.surfaces import surface_buffer
@@ -128,16 +137,12 @@ PASSES = (
     PassSpec("ssao", "ssao.glsl", _hatched, reads=G, writes=("ao",),
              uniforms=("u_radius_mm", "u_px_per_mm", "u_max_radius_px", "u_strength"),
              why="ambient occlusion, the only lighting (guides cross-hatching)"),
-    PassSpec("hatching", "hatching.glsl", _hatched, reads=(*G, "ao"), writes=("hatch",),
-             uniforms=("u_plane", "u_inv_spacing", "u_offset", "u_cross_below", "u_style", "u_width",
-                       "u_gb_ray", "u_gb_eye", "u_view_to_world"),
-             why="plane-crossing strokes, stipples and silhouettes in screen space"),
-    PassSpec("compose", "compose.glsl", _hatched, reads=(*G, "hatch"), writes=("color",),
-             uniforms=("u_paper",),
-             why="black strokes and silhouettes on white paper"),
-    PassSpec("compose_plain", "compose.glsl", _unhatched_only, reads=G, writes=("color",),
+    PassSpec("hatching", "hatching.glsl", _hatched, reads=(*G, "ao"), writes=("color",),
+             uniforms=("u_layer", "u_cross_below", "u_style", "u_width", "u_gb_ray", "u_paper"),
+             why="the ink pass: plane-crossing strokes, stipples, silhouettes, fibers and slices on paper"),
+    PassSpec("silhouettes", "hatching.glsl", _unhatched_only, reads=G, writes=("color",),
              uniforms=("u_paper", "u_edge_px", "u_depth_jump", "u_crease_cos"),
-             why="silhouettes only: no surface is hatched"),
+             why="the ink pass without strokes: no surface is hatched"),
     PassSpec("fibers_paper", "fibers_paper.glsl", fiber_passes.fibers_only, reads=("fiber_color",),
              writes=("color",), uniforms=("u_paper",),
              why="fibers without surfaces: cores and halos on paper"),
@@ -168,7 +173,16 @@ class IllustrativeRenderer:
     """``renderers.base.Renderer`` in pen and ink; see the module docstring."""
 
     name: str = "illustrative"
-    output_targets: tuple[str, ...] = ("color",)
+    output: str = "auto"
+    """``auto``: the one-channel ``ink`` target for a gray picture, else ``color``; ``ink`` or
+    ``color`` force one (``renderers.illustrative.output``; the frame expands ``ink`` to RGB)."""
+
+    @property
+    def output_targets(self) -> tuple[str, ...]:
+        from renderers.illustrative.output import output_targets  # read live: the fiber style may change
+
+        return output_targets(self)
+
     overlap_px: int = SsaoStyle.max_radius_px + 2 * MAX_WIDTH_PX
     hatch: HatchStyle | None = None
     """The base style; None: from the scene file's ``[style]`` (``HatchStyle.from_scene``)."""
@@ -188,7 +202,7 @@ class IllustrativeRenderer:
     pass_timer: Any = None
     """Set by ``touchframe bench render``: each pass runs inside ``pass_timer(name)``."""
     pass_floors: dict[str, str] = field(default_factory=lambda: {
-        "gbuffer": "depth", "ssao": "fetch16", "hatching": "fetch16", "compose": "trivial"})
+        "gbuffer": "depth", "ssao": "fetch16", "hatching": "fetch16", "silhouettes": "fetch16"})
     """The bench's floor each pass stands on: geometry -> a depth-only draw of the same mesh;
     screen-space passes with ~16 fetches per pixel -> the 16-fetch pass."""
     warnings: list[str] = field(default_factory=list)
@@ -244,8 +258,8 @@ class IllustrativeRenderer:
         for m in self._meshes:
             owner = "own" if m.buffer.owned else "extractor's cache"
             entries.append(MemoryEntry(f"mesh:{m.source.name}", "buffer", m.buffer.nbytes,
-                                       f"{m.buffer.vertex_count // 3} triangles, position+normal "
-                                       f"float32 ({owner})"))
+                                       f"{m.buffer.vertex_count // 3} triangles, {LAYOUT_DESCRIPTION} "
+                                       f"({owner})"))
         if self.gl is not None and any(not m.buffer.owned for m in self._meshes):
             from renderers.isosurface import cache_memory
 
@@ -269,15 +283,17 @@ class IllustrativeRenderer:
     # -- building ---------------------------------------------------------------------------
 
     def _planned(self, scene: RenderScene) -> list[PassSpec]:
-        """``plan`` of ``PASSES``, with ``gb_texel16`` for ``gb_texel`` at 16 bits, so the
-        plan and ``--memory`` name the target really made."""
+        """``plan`` of ``PASSES``, with ``gb_texel16`` for ``gb_texel`` at 16 bits and
+        ``fiber_ink`` for ``fiber_color`` in a monochrome scene, so the plan and ``--memory``
+        name the targets really made."""
         from dataclasses import replace
 
         kept = plan(PASSES, scene, given=())
-        target = self._position_target()
-        if target == "gb_texel":
+        swap = {"gb_texel": self._position_target(), "fiber_color": fiber_passes.fiber_target(self),
+                "color": self.output_targets[0]}
+        swap = {a: b for a, b in swap.items() if a != b}
+        if not swap:
             return kept
-        swap = {"gb_texel": target}
         return [replace(p, reads=tuple(swap.get(t, t) for t in p.reads),
                         writes=tuple(swap.get(t, t) for t in p.writes)) for p in kept]
 
@@ -296,16 +312,16 @@ class IllustrativeRenderer:
         The stroke width is a uniform: the hatching tests 8 ring pixels at any width."""
         if name == "gbuffer.glsl":
             return {"GB_HALF": self._gb_half()}
-        if name == "compose.glsl":
-            return {"HATCHED": hatched, "FIBERS": fiber_passes.context_define(self),
-                    "SLICES": slice_passes.compose_define(self)}  # cutting planes (slices.py)
         if name == "ssao.glsl":
-            return {"SAMPLES": self.ssao.samples}
+            return {"SAMPLES": self.ssao.samples, "STIPPLED": self._stippled()}
         if name.startswith("fibers"):
             return fiber_passes.program_defines(self)  # fibers.py
         if name == "hatching.glsl":
-            return {"DISTANCE": DISTANCES[self.base_style.distance],
-                    "FIBERS": fiber_passes.context_define(self)}
+            fibers = fiber_passes.context_define(self)
+            rg = fibers > 0 and fiber_passes.fiber_target(self) == "fiber_ink"
+            return {"DISTANCE": DISTANCES[self.base_style.distance] if hatched else 0, "HATCHED": hatched,
+                    "STIPPLED": hatched and self._stippled(), "FIBERS": fibers, "FIBER_RG": int(rg),
+                    "SLICES": slice_passes.compose_define(self)}  # cutting planes (slices.py)
         return {}
 
     def _program(self, name: str, hatched: int = 1, width: int = 1) -> Any:
@@ -408,7 +424,45 @@ class IllustrativeRenderer:
         self._set(program, u_radius_mm=s.radius * self.scene.bounds.radius,
                   u_px_per_mm=self._px_per_mm_at_unit_depth(view),
                   u_max_radius_px=float(s.max_radius_px), u_strength=s.strength)
+        if self._stippled():  # the dots of 'stipple' surfaces (stipple_surface.glsl)
+            self._write_uniforms(program, self._style_values(view))
         vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def _stippled(self) -> int:
+        """``STIPPLED``: some surface has the ``stipple`` style (the SSAO pass draws its dots)."""
+        return int(any(m.source.hatching == "stipple" for m in self._meshes))
+
+    def _style_values(self, view: View) -> dict[str, Any]:
+        """The uniforms the SSAO and ink passes take from the styles (``styles.py``) this frame."""
+        assert self.scene is not None
+        chosen = surface_styles(self.base_style, [m.source for m in self._meshes], self.styles)
+        styles = {m.object_id: (m.source.hatching, st) for m, st in zip(self._meshes, chosen, strict=True)}
+        b = self.scene.bounds
+        values = hatch_uniforms(self.base_style, styles, b.center, b.radius, self._mm_per_image_px(view),
+                                view.pixel_scale)
+        values.update(gbuffer_layout.world_uniforms(view, gbuffer_origin(b.center)))  # gbuffer_world.glsl
+        values.update(layer_uniforms(values, view, b.center))  # DISTANCE 0: the layers in view space
+        values.update(u_edge_px=max(1, round(view.pixel_scale)),
+                      u_paper=tuple(float(c) for c in self.scene.background[:3]))
+        # view -> world is R^T: R's rows written row-major are R^T's columns, as GLSL reads a mat3
+        values["u_view_to_world"] = np.ascontiguousarray(view.view_matrix[:3, :3], np.float32).tobytes()
+        return values
+
+    @staticmethod
+    def _write_uniforms(program: Any, values: dict[str, Any]) -> None:
+        """Set those of ``values`` the program has (arrays cut to the program's length, bytes
+        written as they are)."""
+        for key, value in values.items():
+            if key not in program:
+                continue
+            if isinstance(value, bytes):
+                program[key].write(value)
+            elif isinstance(value, np.ndarray):
+                uniform = program[key]
+                dtype = np.int32 if value.dtype.kind == "i" else np.float32
+                uniform.write(np.ascontiguousarray(value[:uniform.array_length], dtype).tobytes())
+            else:
+                program[key].value = value
 
     def line_spacing_mm(self, view: View) -> float:
         """Plane spacing in mm: ``spacing_px`` image pixels in the plane through the centre."""
@@ -417,59 +471,26 @@ class IllustrativeRenderer:
     def _mm_per_image_px(self, view: View) -> float:
         return view.pixel_scale * view.projection.distance / self._px_per_mm_at_unit_depth(view)
 
-    def _pass_hatching(self, view: View, framebuffer: Any) -> None:
-        import moderngl
-
-        assert self.scene is not None
-        self._target_fbo(("hatch",), view)
-        base = self.base_style
-        stroke_radii(base, view.pixel_scale)  # a one-line error before any GL work
-        edge = max(1, round(view.pixel_scale))
-        program, vao = self._fullscreen("hatching.glsl")
-        self._bind(program, {"u_gbuffer": self._position_target(), "u_ao": "ao"})
-        self._bind(program, {"u_fiber": "fiber_color"})  # fibers thin the strokes (fibers.py)
-        fiber_passes.context_uniforms(self, program, view)
-        chosen = surface_styles(base, [m.source for m in self._meshes], self.styles)
-        styles = {m.object_id: (m.source.hatching, st) for m, st in zip(self._meshes, chosen, strict=True)}
-        b = self.scene.bounds
-        values = hatch_uniforms(base, styles, b.center, b.radius, self._mm_per_image_px(view),
-                                view.pixel_scale)
-        values["u_edge_px"] = edge
-        values.update(gbuffer_layout.world_uniforms(view, gbuffer_origin(b.center)))  # gbuffer_world.glsl
-        rotation = np.ascontiguousarray(view.view_matrix[:3, :3], np.float32)  # view -> world: R^T
-        if "u_view_to_world" in program:
-            program["u_view_to_world"].write(rotation.tobytes())  # row-major R = column-major R^T
-        for key, value in values.items():
-            if key not in program:
-                continue
-            if isinstance(value, np.ndarray):
-                uniform = program[key]
-                dtype = np.int32 if value.dtype.kind == "i" else np.float32
-                uniform.write(np.ascontiguousarray(value[:uniform.array_length], dtype).tobytes())
-            else:
-                program[key].value = value
-        vao.render(moderngl.TRIANGLES, vertices=3)
-
-    def _pass_compose(self, view: View, framebuffer: Any, hatched: int = 1) -> None:
+    def _pass_hatching(self, view: View, framebuffer: Any, hatched: int = 1) -> None:
         import moderngl
 
         assert self.gl is not None and self.scene is not None
         framebuffer.use()
         framebuffer.viewport = view.gl_viewport
-        self.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
-        program, vao = self._fullscreen("compose.glsl", hatched)
-        self._bind(program, {"u_gbuffer": self._position_target(), "u_hatch": "hatch",
-                             "u_fiber": "fiber_color"})
-        fiber_passes.context_uniforms(self, program, view)  # fibers (fibers.py)
+        self.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+        base = self.base_style
+        stroke_radii(base, view.pixel_scale)  # a one-line error before any GL work
+        program, vao = self._fullscreen("hatching.glsl", hatched)
+        self._bind(program, {"u_gbuffer": self._position_target(), "u_ao": "ao"})
         self._bind(program, slice_passes.compose_targets(self))  # cutting planes (slices.py)
-        h = self.base_style
-        self._set(program, u_paper=tuple(self.scene.background),
-                  u_edge_px=max(1, round(view.pixel_scale)), u_depth_jump=h.depth_jump,
-                  u_crease_cos=float(np.cos(np.radians(h.crease_deg))))
+        if fiber_passes.context_define(self):  # fibers: covered pixels, thinning (fibers.py)
+            self._bind(program, {"u_fiber": fiber_passes.fiber_target(self)})
+            fiber_passes.context_uniforms(self, program, view)
+        self._write_uniforms(program, self._style_values(view))
         vao.render(moderngl.TRIANGLES, vertices=3)
 
-    def _pass_compose_plain(self, view: View, framebuffer: Any) -> None:
-        self._pass_compose(view, framebuffer, hatched=0)
+    def _pass_silhouettes(self, view: View, framebuffer: Any) -> None:
+        self._pass_hatching(view, framebuffer, hatched=0)
 
     # -- cutting planes (renderers/illustrative/slices.py) ---------------------------------------
 

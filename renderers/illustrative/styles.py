@@ -189,3 +189,31 @@ def hatch_uniforms(base: HatchStyle, styles: dict[int, tuple[str, HatchStyle]], 
             "u_stipple_base": float(base.stipple_base), "u_stipple_gain": float(base.stipple_gain),
             "u_depth_jump": float(base.depth_jump),
             "u_crease_cos": float(np.cos(np.radians(base.crease_deg)))}
+
+
+def layer_uniforms(values: dict[str, Any], view: Any, center: Any) -> dict[str, Any]:
+    """``u_layer`` of ``hatching.glsl`` (DISTANCE 0) from ``hatch_uniforms``'s ``values``: per
+    object and layer, xyz = R n / spacing (R the view rotation) and w = the index's bracket
+    fract(n . (eye - centre) / spacing + offset), float64 here; and ``u_object``, per object
+    (style code, cross_below, dark_below, 1 / spacing), one vec4 for the ink and SSAO passes.
+
+    Why: with the view position v of a pixel (depth times its ray), the plane index is
+    D = (R n / spacing) . v + w, one 3x3 product per neighbour for all layers and no world
+    position; the bracket carries the eye's distance from the centre, whose integer part only
+    renumbers the planes (a stroke is where floor(D) changes), so it is dropped here and the
+    shader's index stays below the view depth over the spacing, wherever the scene is.
+    """
+    rotation = np.asarray(view.view_matrix, np.float64)[:3, :3]
+    eye = np.linalg.inv(np.asarray(view.view_matrix, np.float64))[:3, 3]
+    to_eye = eye - np.asarray(center, np.float64)
+    planes = np.asarray(values["u_plane"], np.float64)
+    inv = np.repeat(np.asarray(values["u_inv_spacing"], np.float64), LAYERS)
+    layer = np.empty((MAX_OBJECTS * LAYERS, 4))
+    layer[:, :3] = (planes @ rotation.T) * inv[:, None]
+    layer[:, 3] = np.mod(planes @ to_eye * inv + np.asarray(values["u_offset"], np.float64), 1.0)
+    objects = np.zeros((MAX_OBJECTS, 4))
+    objects[:, 0] = values["u_style"]
+    objects[:, 1] = values["u_cross_below"]
+    objects[:, 2] = values["u_dark_below"]
+    objects[:, 3] = values["u_inv_spacing"]
+    return {"u_layer": layer, "u_object": objects}

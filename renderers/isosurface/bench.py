@@ -3,7 +3,9 @@
 ``bench_isosurface()`` runs the four GPU passes (``extract.Extractor.run``, bypassing the
 cache) on the sample's brain mask and on a 128^3 sphere, ``repeats`` times after one warm-up
 (llvmpipe compiles a shader variant at its first draw), and gives one row per (volume,
-stride): median ms of the whole extraction and of each pass, triangles, bytes, and the error:
+stride): median ms of the whole extraction and of each pass, triangles, bytes, the volume
+upload (``upload_ms``: paid again by every re-extraction, since extraction drops the texture),
+and the error:
 
 - sphere (a signed distance field, iso 0): distance of every vertex to the analytic sphere, mm;
 - brain mask (no analytic surface): distance of every vertex to the stride-1 surface, mm
@@ -71,7 +73,7 @@ def bench_isosurface(ctx: Any = None, cases: list[BenchCase] | None = None,
         cases = cases if cases is not None else [brain_case(), sphere_case()]
         rows = []
         for case in cases:
-            volume = IsoVolume(ctx, case.data, case.affine)
+            volume = IsoVolume(ctx, case.data, case.affine, keep_texture=True)  # one upload per case
             fine: np.ndarray | None = None
             fine_area = None
             for stride in sorted(strides):
@@ -94,6 +96,7 @@ def bench_isosurface(ctx: Any = None, cases: list[BenchCase] | None = None,
                     "ms_median": statistics.median(sum(r.values()) for r in runs),
                     "passes": {k: statistics.median(r[k] for r in runs) for k in runs[0]},
                     "area_mm2": area, "area_vs_finest": area / fine_area if fine_area else None,
+                    "upload_ms": _upload_ms(volume, repeats),
                 }
                 row.update(_errors(case, vertices, fine, stride == min(strides)))
                 row["skimage_ms"] = _skimage_ms(case, stride, repeats)
@@ -104,6 +107,17 @@ def bench_isosurface(ctx: Any = None, cases: list[BenchCase] | None = None,
     finally:
         if own:
             ctx.release()
+
+
+def _upload_ms(volume: IsoVolume, repeats: int) -> float:
+    """Median wall ms of uploading the volume texture (what a re-extraction pays on top of the
+    passes now that textures are dropped after each extraction)."""
+    times = []
+    for _ in range(max(1, min(repeats, 3))):
+        volume.drop_texture()
+        volume.upload()
+        times.append(float(volume.upload_ms or 0.0))
+    return statistics.median(times)
 
 
 def _errors(case: BenchCase, vertices: np.ndarray, fine: np.ndarray | None, finest: bool) -> dict[str, Any]:
@@ -174,7 +188,7 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     """The trade table: one line per (volume, stride)."""
     head = (f"{'volume':<12} {'stride':>6} {'triangles':>10} {'MB':>7} {'ms':>8} "
             f"{'count/compact/bounds/extract ms':>32} {'err mean':>9} {'err max':>8} {'area':>6} "
-            f"{'skimage ms':>10}")
+            f"{'skimage ms':>10} {'upload ms':>9}")
     lines = [head]
     for r in rows:
         p = r["passes"]
@@ -183,8 +197,9 @@ def format_table(rows: list[dict[str, Any]]) -> str:
         worst = "-" if r["error_max_mm"] is None else f"{r['error_max_mm']:.3f}"
         area = "-" if r["area_vs_finest"] is None else f"{r['area_vs_finest']:.3f}"
         sk = "-" if r["skimage_ms"] is None else f"{r['skimage_ms']:.1f}"
+        up = "-" if r.get("upload_ms") is None else f"{r['upload_ms']:.1f}"
         lines.append(f"{r['volume']:<12} {r['stride']:>6} {r['triangles']:>10} {r['bytes'] / 1e6:>7.2f} "
-                     f"{r['ms_median']:>8.1f} {passes:>32} {mean:>9} {worst:>8} {area:>6} {sk:>10}")
+                     f"{r['ms_median']:>8.1f} {passes:>32} {mean:>9} {worst:>8} {area:>6} {sk:>10} {up:>9}")
     return "\n".join(lines)
 
 

@@ -3,7 +3,7 @@ feedback writes into a buffer sized exactly by the count, cached until the iso-v
 stride changes (thesis 3.1).
 
 Why count first (the thesis sized its buffer by a guess, "a quarter of the worst case"): the
-worst case is 5 triangles (360 B) a cell — 3.1 GB for the 197 x 233 x 189 sample — and a
+worst case is 5 triangles (240 B) a cell — 2.1 GB for the 197 x 233 x 189 sample — and a
 guess either wastes memory or drops triangles. The passes (``glsl/mc_*.glsl``):
 
 1. count (full grid): one point per block of 2x2x2 cells classifies its 8 cells from 27 texel
@@ -14,7 +14,7 @@ guess either wastes memory or drops triangles. The passes (``glsl/mc_*.glsl``):
 3. bounds (active cells): their world boxes as points on a 1x1 pair of RGBA32F targets with
    MAX blending, so ``GpuMesh.bounds`` (within one cell of the surface) needs no read-back.
 4. extract (active cells): vertices on the cut edges and gradient normals, captured into
-   ``72 * count`` bytes; ``GL_PRIMITIVES_GENERATED`` must equal the count or it is an error.
+   ``48 * count`` bytes; ``GL_PRIMITIVES_GENERATED`` must equal the count or it is an error.
 
 Why compact: a geometry shader's cost is mostly per invocation (on llvmpipe an extraction over
 all 8.6 M cells of the sample costs 1.7 s *with nothing to emit*); the heavy shader runs only
@@ -22,10 +22,11 @@ on the ~3 % of cells the surface crosses, the full-grid passes stay light. Why q
 a compute shader with an atomic counter: compute needs GL 4.3, which macOS never got; this
 runs on any GL 3.3 core context.
 
-Output layout ``"3f 3f"``: interleaved position and unit normal, world mm (voxel indices
-through the full 4x4 affine, oblique or mirrored), float32, three vertices per triangle, no
-index buffer; triangles counter-clockwise seen from the side below the iso-value (outside a
-mask), normals pointing there (down the gradient). ``renderers.isosurface.reference`` is
+Output layout ``"3f 1u"`` (16 B a vertex): interleaved position, world mm float32 (voxel
+indices through the full 4x4 affine, oblique or mirrored), and the unit normal as an octahedral
+code in one uint32 (``renderers.mesh_normal``), three vertices per triangle, no index buffer;
+triangles counter-clockwise seen from the side below the iso-value (outside a mask), normals
+pointing there (down the gradient). ``renderers.isosurface.reference`` is
 the same algorithm on the CPU, vertex for vertex and in the same order.
 
 GL state: extraction binds its own 1x1 framebuffer (every draw needs a complete one, even with
@@ -46,6 +47,7 @@ from renderers.base import MemoryEntry, RendererError
 from renderers.isosurface.reference import cell_grid
 from renderers.isosurface.tables import max_triangles, triangle_table
 from renderers.isosurface.texture import TexelFormat, choose_format, texel_bytes
+from renderers.mesh_normal import LAYOUT_DESCRIPTION, MESH_LAYOUT, VERTEX_BYTES, unpack_vertices
 from renderers.shaders import GLSL_DIR, ShaderSource
 
 if TYPE_CHECKING:
@@ -53,8 +55,6 @@ if TYPE_CHECKING:
 
 SHADERS = ShaderSource((Path(__file__).resolve().parent / "glsl", GLSL_DIR))
 STRIDES = (1, 2, 3, 4)
-VERTEX_BYTES = 24
-"""``3f 3f``: position and normal, float32."""
 
 
 @dataclass(eq=False)
@@ -79,7 +79,9 @@ class GpuMesh:
     """Cells with triangles: what the extraction pass visited."""
     timings: dict[str, float]
     """Wall ms of each pass (count, compact, bounds, extract), each ended by a query read."""
-    layout: str = "3f 3f"
+    upload_ms: float = 0.0
+    """Wall ms of the volume upload this extraction needed (0: the texture was on the GPU)."""
+    layout: str = MESH_LAYOUT
     released: bool = False
 
     @property
@@ -97,19 +99,19 @@ class GpuMesh:
         return self.nbytes
 
     def read_back(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(vertices, normals)``, each (N, 3) float64: world mm and unit normals (tests, export)."""
+        """``(vertices, normals)``, each (N, 3) float64: world mm and unit normals, decoded from
+        their octahedral codes (tests, export)."""
         if self.released:
             raise RendererError("iso-surface mesh was released (its cache evicted it)")
         if self.vertex_count == 0:
             return np.zeros((0, 3)), np.zeros((0, 3))
-        raw = np.frombuffer(self.vbo.read(size=self.vertex_count * VERTEX_BYTES), dtype=np.float32)
-        data = raw.reshape(-1, 6).astype(np.float64)
-        return data[:, :3].copy(), data[:, 3:].copy()
+        return unpack_vertices(self.vbo.read(size=self.vertex_count * VERTEX_BYTES))
 
     def memory_entry(self, name: str) -> MemoryEntry:
         return MemoryEntry(name, "buffer", self.nbytes,
                            f"{self.triangle_count} triangles, iso {self.iso:g}, stride {self.stride}: "
-                           "3f 3f vertices from transform feedback, sized by the count pass")
+                           f"{LAYOUT_DESCRIPTION} vertices from transform feedback, sized by the "
+                           "count pass")
 
     def release(self) -> None:
         if not self.released:
@@ -277,16 +279,24 @@ class Extractor:
 class IsoVolume:
     """A volume on the GPU as a 3-D texture, with its affine; meshes cached by (iso, stride).
 
-    Renderers hold one of these per surface: the texture is uploaded once (the array is not
-    kept), ``mesh()`` runs the passes only for an (iso, stride) it has not got, and keeps at
-    most ``keep`` meshes (least recently used goes first), so moving an iso slider does not
-    pile up buffers. Values are classified as float32 (``Volume.data`` already is).
+    Renderers hold one of these per surface: ``mesh()`` runs the passes only for an (iso,
+    stride) it has not got, and keeps at most ``keep`` meshes (least recently used goes first),
+    so moving an iso slider does not pile up buffers. Values are classified as float32
+    (``Volume.data`` already is).
+
+    Why the texture lives only during an extraction (``keep_texture=False``, the default): the
+    meshes are what is drawn; the sample's two R8UI volumes held 17.4 MB of GPU memory between
+    extractions only to spare a re-extraction an upload that costs a few ms (measured on
+    llvmpipe: 7-15 ms for 197 x 233 x 189, half of it numpy's uint8 conversion, against ~480 ms
+    for the passes). So the array is *referenced* (not copied: the scene holds it anyway) and
+    uploaded again when a new (iso, stride) needs it; a cache hit touches neither. Do not change
+    the array in place while this lives (``extract`` hands the caller's current array to
+    ``mesh(data=...)``, which its content digest proved equal). ``keep_texture=True`` keeps it
+    between extractions (benchmarks that extract the same volume many times).
     """
 
     def __init__(self, ctx: moderngl.Context, data: np.ndarray, affine: np.ndarray, keep: int = 2,
-                 fmt: TexelFormat | None = None) -> None:
-        import moderngl
-
+                 fmt: TexelFormat | None = None, keep_texture: bool = False) -> None:
         data = np.asarray(data)
         if data.ndim != 3 or min(data.shape) < 1:
             raise RendererError(f"iso-surface volume must be a 3-D grid, got shape {data.shape}")
@@ -300,32 +310,77 @@ class IsoVolume:
         self.ctx = ctx
         self.affine = a
         self.keep = max(int(keep), 1)
+        self.keep_texture = bool(keep_texture)
         self.shape: tuple[int, int, int] = (int(data.shape[0]), int(data.shape[1]), int(data.shape[2]))
         self.fmt: TexelFormat = fmt or choose_format(data)
         self.extractions = 0
         """How many times the passes ran for the cache (a hit leaves it alone)."""
+        self.uploads = 0
+        """How many times the volume went to the GPU (once per extraction without ``keep_texture``)."""
+        self.upload_ms: float | None = None
+        """Wall ms of the last upload (texel conversion + ``glTexImage3D``)."""
+        self._data: np.ndarray | None = data
         self._meshes: dict[tuple[float, int], GpuMesh] = {}
-        self._texture: moderngl.Texture3D | None = ctx.texture3d(
-            self.shape, 1, texel_bytes(data, self.fmt), dtype=self.fmt.moderngl_dtype)
-        self._texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self._texture: moderngl.Texture3D | None = None
         self.extractor = _extractor(ctx)
 
-    def extract_uncached(self, iso: float, stride: int = 1) -> GpuMesh:
-        """Run the passes now and hand over the mesh (the caller releases it): benchmarks."""
+    @property
+    def holds_texture(self) -> bool:
+        """Whether the volume texture is on the GPU now (between extractions only with ``keep_texture``)."""
+        return self._texture is not None
+
+    def upload(self, data: np.ndarray | None = None) -> moderngl.Texture3D:
+        """The volume texture, uploaded now if it is not on the GPU (``data``: the same content
+        as the array given at construction, which it then replaces as the one referenced)."""
+        import moderngl
+
+        if data is not None:
+            data = np.asarray(data)
+            if data.shape != self.shape:
+                raise RendererError(f"iso-surface volume is {'x'.join(map(str, self.shape))}, "
+                                    f"got {'x'.join(map(str, data.shape))}")
+            self._data = data
+        if self._texture is None:
+            if self._data is None:
+                raise RendererError("iso-surface volume was released")
+            start = time.perf_counter()
+            self._texture = self.ctx.texture3d(self.shape, 1, texel_bytes(self._data, self.fmt),
+                                               dtype=self.fmt.moderngl_dtype)
+            self._texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self.upload_ms = 1e3 * (time.perf_counter() - start)
+            self.uploads += 1
+        return self._texture
+
+    def drop_texture(self) -> None:
+        """Free the volume texture (the meshes stay); the next extraction uploads it again."""
+        if self._texture is not None:
+            self._texture.release()
+            self._texture = None
+
+    def extract_uncached(self, iso: float, stride: int = 1, data: np.ndarray | None = None) -> GpuMesh:
+        """Run the passes now and hand over the mesh (the caller releases it): benchmarks.
+        Uploads the volume if it is not on the GPU (``data``: the same content, see the class)."""
         if stride not in STRIDES:
             raise RendererError(f"iso-surface stride must be one of {STRIDES}, got {stride}")
         if not np.isfinite(iso):
             raise RendererError(f"iso-value must be finite, got {iso}")
-        if self._texture is None:
-            raise RendererError("iso-surface volume was released")
-        return self.extractor.run(self._texture, self.fmt, self.shape, self.affine, iso, stride)
+        uploads = self.uploads
+        texture = self.upload(data)
+        try:
+            mesh = self.extractor.run(texture, self.fmt, self.shape, self.affine, iso, stride)
+        finally:
+            if not self.keep_texture:
+                self.drop_texture()
+        if self.uploads > uploads:
+            mesh.upload_ms = float(self.upload_ms or 0.0)
+        return mesh
 
-    def mesh(self, iso: float, stride: int = 1) -> GpuMesh:
+    def mesh(self, iso: float, stride: int = 1, data: np.ndarray | None = None) -> GpuMesh:
         """The iso-surface at ``iso`` sampled every ``stride`` voxels (1, 2 or 4), cached."""
         key = (float(np.float32(iso)), int(stride))
         mesh = self._meshes.pop(key, None)
         if mesh is None:
-            mesh = self.extract_uncached(iso, stride)
+            mesh = self.extract_uncached(iso, stride, data)
             self.extractions += 1
             while len(self._meshes) >= self.keep:
                 self._meshes.pop(next(iter(self._meshes))).release()
@@ -334,12 +389,16 @@ class IsoVolume:
 
     @property
     def texture_bytes(self) -> int:
+        """What the volume texture takes while it is on the GPU."""
         return int(np.prod(self.shape)) * self.fmt.bytes_per_voxel
 
     def memory(self, name: str = "isosurface") -> list[MemoryEntry]:
-        """The volume texture and every cached mesh."""
-        entries = [MemoryEntry(f"{name}:volume", "texture", self.texture_bytes,
-                               f"{'x'.join(map(str, self.shape))} {self.fmt.name}: {self.fmt.why}")]
+        """What is on the GPU now: every cached mesh, and the volume texture only while held."""
+        entries = []
+        if self._texture is not None:
+            entries.append(MemoryEntry(f"{name}:volume", "texture", self.texture_bytes,
+                                       f"{'x'.join(map(str, self.shape))} {self.fmt.name}: {self.fmt.why}"
+                                       " (kept between extractions)"))
         entries += [m.memory_entry(f"{name}:mesh(iso={m.iso:g},stride={m.stride})")
                     for m in self._meshes.values()]
         return entries
@@ -358,9 +417,8 @@ class IsoVolume:
         for mesh in self._meshes.values():
             mesh.release()
         self._meshes.clear()
-        if self._texture is not None:
-            self._texture.release()
-            self._texture = None
+        self.drop_texture()
+        self._data = None
 
 
 # -- the one-call API with a per-context cache ------------------------------------------------------
@@ -409,8 +467,10 @@ def extract(ctx: moderngl.Context, volume: np.ndarray, affine: np.ndarray, iso: 
             stride: int = 1) -> GpuMesh:
     """The iso-surface of ``volume`` (voxel grid) at ``iso``, every ``stride`` voxels, in world mm
     through ``affine``; cached on ``ctx``: the same volume, affine, iso and stride return the same
-    ``GpuMesh`` without touching the GPU. Renderers that keep their own ``IsoVolume`` skip the
-    content digest this call computes."""
+    ``GpuMesh`` without touching the GPU. The volume texture lives only during an extraction
+    (``IsoVolume``): a new iso or stride uploads ``volume`` again (7-15 ms for the sample), and
+    between extractions only the meshes are held. Renderers that keep their own ``IsoVolume``
+    skip the content digest this call computes."""
     cache = _context_cache(ctx)
     key = volume_key(volume, affine)
     iso_volume = cache.volumes.pop(key, None)
@@ -419,7 +479,7 @@ def extract(ctx: moderngl.Context, volume: np.ndarray, affine: np.ndarray, iso: 
         while len(cache.volumes) >= MAX_VOLUMES:
             cache.volumes.pop(next(iter(cache.volumes))).release()
     cache.volumes[key] = iso_volume
-    return iso_volume.mesh(iso, stride)
+    return iso_volume.mesh(iso, stride, volume)
 
 
 def cached_volumes(ctx: moderngl.Context) -> list[IsoVolume]:
@@ -430,7 +490,8 @@ def cached_volumes(ctx: moderngl.Context) -> list[IsoVolume]:
 
 
 def cache_memory(ctx: moderngl.Context) -> list[MemoryEntry]:
-    """Every GPU allocation ``extract`` holds on ``ctx``: volume textures, meshes, shared tables."""
+    """Every GPU allocation ``extract`` holds on ``ctx`` now: meshes, shared tables (and a volume
+    texture only if one is kept between extractions, which ``extract``'s volumes never are)."""
     extra = ctx.extra if isinstance(ctx.extra, dict) else {}
     cache = extra.get(_CACHE_KEY)
     if cache is None:

@@ -5,8 +5,9 @@ renderers is proven by a test, not promised; and it is a quick, readable picture
 (what is where) when the illustrative style is not wanted.
 
 What it allocates, and only when the scene has it:
-- per surface, one vbo (``3f 3f`` interleaved position + normal; from the iso-surface
-  extractor for volumes, uploaded here for ``TriangleMesh``);
+- per surface, one vbo (``3f 1u`` interleaved position float32 + octahedral normal code,
+  16 B a vertex, ``renderers.mesh_normal``; from the iso-surface extractor for volumes,
+  uploaded here for ``TriangleMesh``);
 - per tractogram, a vbo of its points (12 B/point) and an indirect draw buffer
   (``renderers.fiber_draws.DrawList``) of
   (count, 1, first, 0, pad) uint32 per streamline (20 B/streamline): one
@@ -42,6 +43,7 @@ from renderers.base import (
 )
 from renderers.fiber_draws import DrawList, selection_mask
 from renderers.gl import GLContext
+from renderers.mesh_normal import LAYOUT_DESCRIPTION
 from renderers.passes import PassSpec, plan
 from renderers.shaders import DEFAULT as SHADERS
 from renderers.surfaces import surface_buffer
@@ -159,8 +161,8 @@ class ShadedRenderer:
         for m in self._meshes:
             owner = "own" if m.buffer.owned else "extractor's cache"
             entries.append(MemoryEntry(f"mesh:{m.source.name}", "buffer", m.buffer.nbytes,
-                                       f"{m.buffer.vertex_count // 3} triangles, position+normal "
-                                       f"float32 ({owner})"))
+                                       f"{m.buffer.vertex_count // 3} triangles, {LAYOUT_DESCRIPTION} "
+                                       f"({owner})"))
         for f in self._fibers:
             entries.append(MemoryEntry(f"fibers:{f.source.name}", "buffer", f.vbo.size,
                                        f"{f.source.tractogram.n_points} points float32"))

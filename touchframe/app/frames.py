@@ -149,6 +149,9 @@ class FrameMaker:
             renderer.release()
             return self.frame(snap, size, top_first)
         t1 = time.perf_counter()
+        if self._print_frame is None:
+            self._print_frame = OffscreenFrame(self.gl)
+        framebuffer, _ = self._print_frame.resolved(renderer, framebuffer, 1, size)  # one-channel ink -> RGB
         if self.painter is not None:
             self.painter.draw(view, framebuffer)
         data = bytearray(w * h * 3)  # writable: kivy's blit_buffer takes a writable buffer only

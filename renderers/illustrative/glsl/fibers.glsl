@@ -10,7 +10,8 @@
 // a surface hides a fiber fragment when it lies in front of the fiber's centre line
 // (gb_texel's view depth; SURFACES), so the context hides what is inside it while a halo still covers
 // the surface its fiber lies on.
-// Output f_fiber: rgb = the line colour, a = 1 core, 0.5 halo (0 = no fiber: the clear value).
+// Output f_fiber (fiber_texel.glsl): the core's colour or the halo's paper, covered (0 = no fiber:
+// the clear value).
 #include "camera.glsl"
 
 #ifndef SURFACES
@@ -100,6 +101,8 @@ uniform float u_total_px;
 uniform vec2 u_depth;           // (P22, P32) of the projection (tiles change only its x and y)
 uniform float u_push;           // window-depth push per px from the centre line (see below)
 uniform vec3 u_color;
+uniform vec3 u_paper;          // a halo is paper
+#include "fiber_texel.glsl"
 noperspective in vec2 v_local;
 flat in float v_len;
 out vec4 f_fiber;
@@ -122,7 +125,7 @@ void main() {
     // -P32 / 2 * dz / depth^2 = -dz t^2 / (2 P32) to first order (dz / depth < 1 %: exact enough,
     // and no division per fragment); u_push = -halo_depth_mm / (2 P32 total_px)
     gl_FragDepth = clamp(gl_FragCoord.z + u_push * r * t * t, 0.0, 1.0);
-    f_fiber = r <= u_core_px ? vec4(u_color, 1.0) : vec4(u_color, 0.5);
+    f_fiber = fiber_texel(r <= u_core_px ? u_color : u_paper);
 }
 
 #endif

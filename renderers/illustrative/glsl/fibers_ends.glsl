@@ -46,6 +46,7 @@ void main() {
 uniform float u_dot_px;
 uniform float u_lift_mm;
 uniform vec3 u_color;
+#include "fiber_texel.glsl"
 #ifndef SURFACES
 #define SURFACES 1
 #endif
@@ -70,7 +71,7 @@ void main() {
 #endif
     float ndc = -u_proj[2][2] + u_proj[3][2] / depth;
     gl_FragDepth = clamp(0.5 * ndc + 0.5, 0.0, 1.0);
-    f_fiber = vec4(u_color, 1.0);
+    f_fiber = fiber_texel(u_color);
 }
 
 #endif

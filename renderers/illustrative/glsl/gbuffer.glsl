@@ -5,14 +5,16 @@
 // view matrix of that shifted world (renderers/illustrative/renderer.py, float64 on the CPU): a
 // volume 1e5 mm away gets view coordinates, so depths, without float32's cancellation of two
 // 1e5 mm numbers (styles.py, "far away").
-// Interleaved world-mm position and normal (layout "3f 3f", no indices), as the shaded renderer.
+// Interleaved world-mm position float32 and the unit normal's octahedral code (layout "3f 1u",
+// 16 B a vertex, no indices; mesh_normal.glsl), as the shaded renderer.
 #include "camera.glsl"
 #include "gbuffer_pack.glsl"
+#include "mesh_normal.glsl"
 
 #if defined VERTEX_SHADER
 
 in vec3 in_position;
-in vec3 in_normal;
+in uint in_normal;     // mesh_normal_encode'd unit normal
 uniform vec3 u_origin;
 out vec3 v_world;
 out vec3 v_view;      // view-space position (eye at the origin, looking down -z)
@@ -22,7 +24,7 @@ void main() {
     v_world = in_position - u_origin;
     vec4 p = u_view * vec4(v_world, 1.0);    // u_view: of the world shifted by -u_origin
     v_view = p.xyz;
-    v_normal = mat3(u_view) * in_normal;   // rotation + translation: no inverse-transpose
+    v_normal = mat3(u_view) * mesh_normal_decode(in_normal);   // rotation + translation: no inverse-transpose
     gl_Position = u_proj * p;
 }
 

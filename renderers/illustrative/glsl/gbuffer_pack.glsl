@@ -31,14 +31,26 @@ uint gb_pack_normal(vec3 n, float id) {
     return q.x | (q.y << 12u) | (code << 24u);
 }
 
-// The g word -> xyz: the unit normal, w: the object id (an exact integer, so ids compare with ==).
-vec4 gb_unpack_normal(uint g) {
+// The g word -> the object id alone (an exact integer; cheaper than the whole unpack).
+float gb_id(uint g) {
+    int id = int(g >> 24u);
+    return float(id > 127 ? id - 256 : id);
+}
+
+// The g word -> xyz: the normal's direction on the octahedron (length 1/sqrt(3)..1, not
+// normalised: for tests that only compare directions), w: the object id.
+vec4 gb_octahedron(uint g) {
     vec2 e = vec2(float(g & 4095u), float((g >> 12u) & 4095u)) * (2.0 / 4095.0) - 1.0;
     vec3 n = vec3(e, 1.0 - abs(e.x) - abs(e.y));
     float fold = max(-n.z, 0.0);
     n.xy += vec2(n.x >= 0.0 ? -fold : fold, n.y >= 0.0 ? -fold : fold);
-    int id = int(g >> 24u);
-    return vec4(normalize(n), float(id > 127 ? id - 256 : id));
+    return vec4(n, gb_id(g));
+}
+
+// The g word -> xyz: the unit normal, w: the object id (an exact integer, so ids compare with ==).
+vec4 gb_unpack_normal(uint g) {
+    vec4 n = gb_octahedron(g);
+    return vec4(normalize(n.xyz), n.w);
 }
 
 // The texel a G-buffer writer stores: depth (mm), unit normal, object id.

@@ -21,6 +21,13 @@ uniform float u_px_per_mm;      // render pixels per mm at view depth 1 mm (proj
 uniform float u_max_radius_px;  // the disc never exceeds this (the renderer's tile overlap)
 uniform float u_strength;
 out float f_ao;
+#ifndef STIPPLED
+#define STIPPLED 0      // some surface has the 'stipple' style: its dots go into this target
+#endif
+#if STIPPLED
+#define MAX_OBJECTS 16
+#include "stipple_surface.glsl"
+#endif
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
@@ -28,7 +35,7 @@ void main() {
     uvec2 texel = texelFetch(u_gbuffer, p, 0).xy;
     float here = gb_depth(texel);
     if (here <= 0.0) {
-        f_ao = 1.0;
+        f_ao = STIPPLED != 0 ? 254.0 / 255.0 : 1.0;   // with stipples 1 means a dot
         return;
     }
     vec3 n = gb_unpack_normal(texel.y).xyz;
@@ -53,6 +60,10 @@ void main() {
         occlusion += range * clamp(1.0 - dot(n, ni), 0.0, 1.0);
     }
     f_ao = clamp(1.0 - u_strength * occlusion / float(SAMPLES), 0.0, 1.0);
+#if STIPPLED
+    vec4 nid = gb_unpack_normal(texel.y);
+    f_ao = stipple_dot(p, here, nid.xyz, nid.w, f_ao) ? 1.0 : min(f_ao, 254.0 / 255.0);
+#endif
 }
 
 #endif

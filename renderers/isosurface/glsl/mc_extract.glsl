@@ -1,8 +1,10 @@
 // Marching cubes, extraction pass (active cells only, from the compaction's buffer): each
-// cell's triangles, captured by transform feedback (interleaved out_position, out_normal:
-// world mm, float32; the "3f 3f" layout) into a buffer the count pass sized exactly.
+// cell's triangles, captured by transform feedback (interleaved out_position: world mm,
+// float32, and out_normal: the unit normal's octahedral code, mesh_normal.glsl; the "3f 1u"
+// layout, 16 B a vertex) into a buffer the count pass sized exactly.
 // No fragment stage: the rasterizer is off.
 #include "mc_cell.glsl"
+#include "mesh_normal.glsl"
 
 #if defined VERTEX_SHADER
 in uint in_cell;  // an active cell's index (x fastest)
@@ -44,7 +46,7 @@ uniform mat3 u_normal_matrix;  // inverse transpose of the affine's 3x3: gradien
 uniform bool u_mirror;         // det(affine) < 0: swap two vertices to keep the winding
 
 out vec3 out_position;
-out vec3 out_normal;
+flat out uint out_normal;  // mesh_normal_encode (flat: an integer output)
 
 // Central differences over one stride: at stride s the grid only sees every s-th voxel, and a
 // one-voxel difference at a coarse corner is often zero in a mask.
@@ -78,9 +80,8 @@ void main() {
         for (int k = 0; k < 3; ++k) {
             vec3 normal = -(u_normal_matrix * g[k]);  // down the gradient: out of the object
             if (dot(normal, normal) < 1e-20) normal = face;  // flat gradient: the face's normal
-            float len = length(normal);
             out_position = p[k];
-            out_normal = len > 0.0 ? normal / len : vec3(0.0);
+            out_normal = mesh_normal_encode(normal);  // normalised there; zero: +z
             EmitVertex();
         }
         EndPrimitive();

@@ -1,0 +1,80 @@
+"""A mesh vertex's unit normal in one uint32: octahedral code, 2 x 16-bit snorm (Cigolle et al.
+2014, "A Survey of Efficient Representations for Independent Unit Vectors").
+
+Why: every triangle-mesh vertex the renderers draw (iso-surfaces from transform feedback,
+uploaded ``TriangleMesh``es) was position + normal as float32, 24 B; the normal's 12 B carried
+far more precision than anything reads (the G-buffer keeps 12 bits per octahedral coordinate).
+Position float32 x 3 + this code is 16 B a vertex (-33 %): 9.9 MB less for the sample's two
+surfaces. Why octahedral: a unit vector has two degrees of freedom, and the octahedron spreads
+the codes almost evenly over the sphere (max error < 0.005 degrees at 16 bits, see the test),
+with a decode of a few ALU operations and no trigonometry. Why snorm (-32767..32767) and not
+unorm: 0 is a code, so the axes and the octahedron's folds (x = 0, y = 0, z = 0) are exact.
+
+Layout of the code: bits 0..15 = round(e.x * 32767), bits 16..31 = round(e.y * 32767), each
+two's complement, where ``e`` is the normal on the octahedron (the lower half folded out). A
+zero vector (a degenerate triangle with no gradient) encodes as e = 0, which decodes to +z:
+the decode always gives a unit vector.
+
+The GLSL twin is ``renderers/glsl/mesh_normal.glsl`` (decode in every mesh vertex shader,
+encode in the marching-cubes extraction): keep the two in step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+MESH_LAYOUT = "3f 1u"
+"""moderngl buffer format of a mesh vertex: position float32 x 3, normal code uint32."""
+POSITION_ONLY_LAYOUT = "3f 4x"
+"""The same vertices, position only (a depth-only draw skips the normal)."""
+VERTEX_BYTES = 16
+LAYOUT_DESCRIPTION = "position float32 x3 + octahedral normal 2x16-bit"
+"""What a mesh vertex holds, for memory reports."""
+SCALE = 32767.0
+
+VERTEX_DTYPE = np.dtype([("position", "<f4", (3,)), ("normal", "<u4")])
+"""One vertex as a numpy record (16 B, no padding): what the vbo holds."""
+
+
+def _octahedral(n: np.ndarray) -> np.ndarray:
+    """(N, 3) vectors -> (N, 2) points on the unfolded octahedron, in [-1, 1]^2."""
+    l1 = np.abs(n).sum(axis=1, keepdims=True)
+    p = np.divide(n, l1, out=np.zeros_like(n), where=l1 > 0)
+    e = p[:, :2].copy()
+    lower = p[:, 2] < 0
+    signs = np.where(e[lower] >= 0, 1.0, -1.0)
+    e[lower] = (1.0 - np.abs(e[lower][:, ::-1])) * signs
+    return e
+
+
+def encode_normals(normals: np.ndarray) -> np.ndarray:
+    """(N, 3) normals (any length; normalised here) -> (N,) uint32 codes."""
+    n = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    q = np.rint(np.clip(_octahedral(n), -1.0, 1.0) * SCALE).astype(np.int64)
+    return ((q[:, 0] & 0xFFFF) | ((q[:, 1] & 0xFFFF) << 16)).astype(np.uint32)
+
+
+def decode_normals(codes: np.ndarray) -> np.ndarray:
+    """(N,) uint32 codes -> (N, 3) unit normals, float64 (as the GLSL decode)."""
+    c = np.asarray(codes, dtype=np.uint32).reshape(-1).astype(np.int64)
+    lo, hi = c & 0xFFFF, c >> 16
+    e = np.stack([lo - ((lo & 0x8000) << 1), hi - ((hi & 0x8000) << 1)], axis=1) / SCALE
+    n = np.column_stack([e, 1.0 - np.abs(e).sum(axis=1)])
+    fold = np.maximum(-n[:, 2], 0.0)
+    n[:, :2] += np.where(n[:, :2] >= 0, -fold[:, None], fold[:, None])
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def pack_vertices(vertices: np.ndarray, normals: np.ndarray) -> bytes:
+    """(N, 3) positions and normals -> the vbo bytes in ``MESH_LAYOUT``."""
+    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    out = np.empty(len(v), VERTEX_DTYPE)
+    out["position"] = v
+    out["normal"] = encode_normals(normals)
+    return out.tobytes()
+
+
+def unpack_vertices(data: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """Vbo bytes in ``MESH_LAYOUT`` -> ``(positions, unit normals)``, each (N, 3) float64."""
+    records = np.frombuffer(data, VERTEX_DTYPE)
+    return records["position"].astype(np.float64), decode_normals(records["normal"])
