@@ -265,3 +265,29 @@ def test_bench_render_rejects_negative_fibers():
     args = argparse.Namespace(size="160x120", ssaa=1, renderer=None, runs=1, json=True, fibers=-5, full=False)
     with pytest.raises(UserError, match="--fibers"):
         run_bench_render(args)
+
+
+def test_fiber_target_has_the_bytes_the_scene_needs_and_its_mips_are_counted(gl):
+    """Gray fibers: ``fiber_ink`` (RG8); a coloured set: ``fiber_color`` (RGBA8); either with the
+    mip chain the thinning reads, every level in the memory report."""
+    from renderers.gl import mip_levels
+
+    lines = [line_x(0, 1.0, half=60.0)]
+    for style, coloured, name, channels in ((STYLE, False, "fiber_ink", 2),  # black ink
+                                            (replace(STYLE, bw=False), True, "fiber_color", 4)):  # red
+        gl.targets.release()
+        s = scene([plane()], [fiber(lines)])
+        image, r = render(gl, s, IllustrativeRenderer(fibers=style))
+        rows = {e.name: e.bytes for e in memory_report(gl, r)}
+        other = "fiber_color" if name == "fiber_ink" else "fiber_ink"
+        assert f"target:{name}" in rows and f"target:{other}" not in rows and name in targets_of(r.passes)
+        levels = mip_levels(SIZE, SIZE)
+        assert levels[0] == (SIZE, SIZE) and levels[-1] == (1, 1) and len(levels) == 8
+        assert rows[f"target:{name}"] == channels * sum(w * h for w, h in levels)
+        row = int(pixel([(0.0, 0.0, 1.0)])[0, 1])
+        core = image[row, 30:100].astype(int)
+        if coloured:  # the set's red, not ink
+            assert np.all(core[:, 0] > 200) and np.all(core[:, 1] < 60), core[:3]
+        else:
+            assert np.all(core < 60)
+        r.release()

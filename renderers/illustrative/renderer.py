@@ -14,12 +14,14 @@ hatch target):
 - ``slices``, ``stipple`` (only in frames with cutting planes; ``renderers.illustrative.slices``):
   the cut-away octant, the slice faces into the G-buffer (ids -1..-3) and ``slice``, the
   gray-matter dots into ``stipple``; the composition inks both.
-- ``ssao``: ``ao`` from 16 samples on a screen-space disc of world radius R (``ssao`` below).
+- ``ssao``: ``ao`` from 16 samples on a screen-space disc of world radius R (``ssao`` below);
+  where a surface has the ``stipple`` style, also its AO-guided dots (``stipple_surface.glsl``),
+  written as ao = 255, which a surface's AO never is (at most 254): the ink pass inks them.
 - ``hatching``, the ink pass (``hatching.glsl``), straight into the output: the plane-crossing
   test (a first layer on every hatched surface, a second (cross) layer where AO <
   ``cross_below``, a third where AO < ``dark_below``, strokes widened where AO is dark);
   stipples for ``stipple`` surfaces; the silhouettes (id, depth or normal jumps between
-  4-neighbours) from the same ring of 8 fetches; and the composition: fibers over slices over
+  4-neighbours) from the same 4 fetched neighbours; and the composition: fibers over slices over
   the surface's ink over paper. ``silhouettes`` is the same program for scenes where nothing is
   hatched (no AO, no strokes).
 
@@ -28,9 +30,12 @@ pass costs is its setup plus every instruction every fragment executes; a branch
 (880x720, a 16-fetch body: run always 12.4 ms, behind an ``if`` never taken 13.0, behind a loop
 of 0 iterations 12.4, against 0.7 for a constant colour). The composition as a pass of its own
 cost 4.3 ms (x5.7 the trivial pass) for what is a few instructions at the end of the ink pass;
-the hatching had stipple hashing, a second silhouette ring and 25 fiber fetches compiled in for
-scenes that used none of them. Measured on the sample (880x720, ssaa 1): hatching 32.8 +
-compose 4.3 ms before, the ink pass alone after (``touchframe bench render``).
+the hatching ran the surface stipples' hashing on every pixel (8 of its 39 ms; now in the SSAO
+pass, ``stipple_surface.glsl``), a second silhouette ring, 4 fetched diagonals and 25 fiber
+fetches (now one trilinear fetch of the fiber coverage's mipmaps). Measured on the sample
+(880x720, ssaa 1, ``touchframe bench render``): hatching 32.8 + compose 4.3 ms (x2.5 and x5.7
+their floors) before, the ink pass 17.2 ms (x1.32 of the 16-fetch pass) after; the frame
+117.7 -> 98.9 ms.
 
 Styles per surface and object, distance functions, far-away scenes: ``renderers.illustrative.styles``.
 
@@ -403,7 +408,8 @@ class IllustrativeRenderer:
         shifted = gbuffer_layout.origin_view_matrix(view, origin)  # u_view of the world minus origin
         program["u_view"].write(np.ascontiguousarray(shifted.T, np.float32).tobytes())
         program["u_proj"].write(view.uniform_bytes()["u_proj"])
-        self._set(program, u_origin=tuple(float(c) for c in origin))
+        self._set(program, u_origin=tuple(float(c) for c in origin),
+                  u_gb_ray=gbuffer_layout.world_uniforms(view, origin)["u_gb_ray"])  # the facing test
         for mesh in self._meshes:
             program["u_object_id"].value = float(mesh.object_id)
             vao_of(mesh).render(moderngl.TRIANGLES, vertices=mesh.buffer.vertex_count)

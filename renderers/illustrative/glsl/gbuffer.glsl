@@ -10,20 +10,25 @@
 #include "camera.glsl"
 #include "gbuffer_pack.glsl"
 #include "mesh_normal.glsl"
+#ifndef CUT
+#define CUT 0   // GLSL does not read an undefined name as 0 (Mesa does; others fail)
+#endif
 
 #if defined VERTEX_SHADER
 
 in vec3 in_position;
 in uint in_normal;     // mesh_normal_encode'd unit normal
 uniform vec3 u_origin;
+#if CUT
 out vec3 v_world;
-out vec3 v_view;      // view-space position (eye at the origin, looking down -z)
+#endif
 out vec3 v_normal;    // view-space normal
 
 void main() {
+    vec4 p = u_view * vec4(in_position - u_origin, 1.0);    // u_view: of the world shifted by -u_origin
+#if CUT
     v_world = in_position - u_origin;
-    vec4 p = u_view * vec4(v_world, 1.0);    // u_view: of the world shifted by -u_origin
-    v_view = p.xyz;
+#endif
     v_normal = mat3(u_view) * mesh_normal_decode(in_normal);   // rotation + translation: no inverse-transpose
     gl_Position = u_proj * p;
 }
@@ -31,13 +36,12 @@ void main() {
 #elif defined FRAGMENT_SHADER
 
 uniform float u_object_id;   // 1, 2, ...; 0 is the background (the clear value)
+uniform vec4 u_gb_ray;       // the view ray at a pixel centre c: (c * xy + zw, -1) (gbuffer_world.glsl)
+#if CUT
 in vec3 v_world;
-in vec3 v_view;
+#endif
 in vec3 v_normal;
 layout(location = 0) out uvec2 f_gbuffer;
-#ifndef CUT
-#define CUT 0   // GLSL does not read an undefined name as 0 (Mesa does; others fail)
-#endif
 #if CUT  // cutting planes (renderers/illustrative/slices.py): the octant facing the eye is cut away
 uniform vec3 u_cut_point;    // the three plane positions, minus u_origin like v_world
 uniform vec3 u_cut_side;     // +-1 per axis: the eye's side of each plane
@@ -50,13 +54,16 @@ void main() {
         discard;
     }
 #endif
-    vec3 n = normalize(v_normal);
     // Two-sided: marching-cubes normals may point in or out; SSAO and silhouettes compare
-    // normals, so every stored normal faces the eye.
-    if (dot(n, -v_view) < 0.0) {
+    // normals, so every stored normal faces the eye (the ray towards the fragment, not its
+    // position: the same sign, no varying). No normalize: the octahedral code divides by |n|_1.
+    vec3 n = v_normal;
+    if (dot(n, vec3(gl_FragCoord.xy * u_gb_ray.xy + u_gb_ray.zw, -1.0)) > 0.0) {
         n = -n;
     }
-    f_gbuffer = gb_pack(-v_view.z, n, u_object_id);
+    // The linear view depth -z: 1 / gl_FragCoord.w (clip w = -z for a perspective projection),
+    // what a perspective-correct varying of -z would give (its z / w is the constant -1).
+    f_gbuffer = gb_pack(1.0 / gl_FragCoord.w, n, u_object_id);
 }
 
 #endif

@@ -23,8 +23,8 @@
 // Diagonals: the index is locally linear (the corner argument above), so a diagonal
 // neighbour's index is D(x) + D(y) - D(p) from the two axis neighbours beside it (counted
 // when both lie on this surface), and the largest over the ring is max(max of the axis ones,
-// max_x + max_y - D(p)): 4 fetches, not 8, and no per-diagonal work (the strokes move by
-// ~2.5 % of their pixels against fetched diagonals: tests/test_illustrative.py).
+// max_x + max_y - D(p)): 4 fetches, not 8, and no per-diagonal work (on the sample at
+// 880x720, 2.5 % of the ink pixels differ from fetched diagonals, 0.09 % of all pixels).
 // w follows AO: u_width where open, + ceil(u_wide (1 - AO / u_wide_below))
 // where darker; around fibers it thins out and vanishes (FIBERS 1, fibers_near.glsl).
 //
