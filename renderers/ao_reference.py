@@ -189,9 +189,11 @@ def gbuffer_points(gl: Any, view: Any) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 
 def read_ao(gl: Any, view: Any) -> np.ndarray:
-    """The SSAO pass's ``ao`` target (h, w) in 0..1, GL row order."""
-    raw = np.frombuffer(gl.targets.get("ao").read(alignment=1), np.uint8)
-    return raw.reshape(view.height, view.width) / 255.0
+    """The SSAO pass's ``ao`` target (h, w) in 0..1, GL row order (stipple dots read as the AO
+    around them: ``renderers.illustrative.gbuffer.read_ao``)."""
+    from renderers.illustrative.gbuffer import read_ao as read_target
+
+    return read_target(gl, view.width, view.height)[0]
 
 
 def view_reference(gl: Any, view: Any, triangles: TriangleSet, radius: float, directions: int = 64

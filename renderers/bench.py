@@ -451,12 +451,17 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
         "passes": passes, "passes_vs_floor": vs_floor, "floors": floors, "targets_bytes": memory,
         "isosurface": [{k: r[k] for k in ("volume", "stride", "triangles", "bytes", "ms_median", "passes",
                                           "error", "error_mean_mm", "error_max_mm", "area_vs_finest",
-                                          "skimage_ms")} for r in iso_rows],
+                                          "skimage_ms", "upload_ms")} for r in iso_rows],
         "warnings": warnings,
         "features": {"full": full, "planes": state.planes is not None, "synthetic_streamlines": fibers,
                      "fiber_sets": [f.name for f in scene.fibers]},
         "moving_ms_median": moving_ms,
     }
+
+
+def triangle_counts(r: dict[str, Any]) -> str:
+    """"N triangles (name n, ...)" of a bench result's ``triangles`` and ``surfaces``."""
+    return f"{r['triangles']} triangles (" + ", ".join(f"{n} {t}" for n, t in r["surfaces"].items()) + ")"
 
 
 def format_report(r: dict[str, Any]) -> str:
@@ -466,9 +471,7 @@ def format_report(r: dict[str, Any]) -> str:
     lines = [
         f"bench render: {w}x{h} px, ssaa {r['ssaa']} (render {r['render_size'][0]}x{r['render_size'][1]}), "
         f"renderer {r['renderer']}, {r['runs']} runs, {r['device']}",
-        f"scene: {r['triangles']} triangles ("
-        + ", ".join(f"{n} {t}" for n, t in r["surfaces"].items())
-        + f"), {r['fiber_points']} fiber points in {r['streamlines']} streamlines",
+        f"scene: {triangle_counts(r)}, {r['fiber_points']} fiber points in {r['streamlines']} streamlines",
         f"prepare {r['prepare_ms']:.1f} ms (extraction, uploads, first compile)",
         f"frame   {r['ms_median']:8.2f} ms median ({r['fps']:.1f} fps); "
         f"with read-back {r['image_ms_median']:.2f} ms",

@@ -76,7 +76,7 @@ TARGETS: dict[str, TargetSpec] = {
                                          "among themselves; never sampled (the passes read the "
                                          "linear depth in gb_texel)", texture=False),
     "ao": TargetSpec("f1", 1, "SSAO: 1 open .. 0 occluded; the illustrative renderer's only lighting "
-                              "(with 'stipple' surfaces: 255 marks a dot, AO is then at most 254)"),
+                              "(stored at most 254: 255 marks a dot of a 'stipple' surface)"),
     # -- anaglyph (renderers/anaglyph.py) ------------------------------------------------------
     "anaglyph": TargetSpec("f1", 4, "red/cyan stereo: keeps the left eye's luminance in red while the "
                                     "right eye renders, then gets the right's in green and blue "

@@ -243,6 +243,7 @@ def trade_ssao_samples(gl: GLContext, size: tuple[int, int] = (220, 180),
                        projection: Projection | None = None, ray_directions: int = 64) -> dict[str, Any]:
     """``ray_directions`` 0: no ray-traced reference (seconds instead of a minute on the sample)."""
     from renderers.illustrative import HatchStyle, IllustrativeRenderer
+    from renderers.illustrative.gbuffer import read_ao
 
     if scene is None or projection is None:
         scene, projection = _sample_scene()
@@ -257,7 +258,7 @@ def trade_ssao_samples(gl: GLContext, size: tuple[int, int] = (220, 180),
         try:
             renderer.prepare(gl, scene)
             view, fbo, _ = _draw(gl, renderer, projection, size, 1)
-            ao = np.frombuffer(gl.targets.get("ao").read(alignment=1), np.uint8).reshape(h, w) / 255.0
+            ao = read_ao(gl, w, h)[0]  # stipple dots read as the AO around them
             if n == REFERENCE_SAMPLES:
                 from renderers.illustrative.gbuffer import read_depth
 

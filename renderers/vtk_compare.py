@@ -366,14 +366,15 @@ def bench_vtk(size: tuple[int, int], runs: int = 10, mesh_triangles: int = 0,
 
 
 def format_report(r: dict[str, Any]) -> str:
+    from renderers.bench import triangle_counts
+
     w, h = r["size"]
     verdict = "no slower" if r["ratio_vs_vtk_ssao"] <= 1.0 else "SLOWER"
     lines = [
         f"bench vtk: {w}x{h} px, 1x, {r['runs']} runs "
         f"({'interleaved' if r['interleaved'] else 'one after the other'}), started {r['started']}",
-        f"mesh: {r['mesh']}, {r['triangles']} triangles ("
-        + ", ".join(f"{n} {t}" for n, t in r["surfaces"].items())
-        + f"); VTK gets {r['vtk_points']} welded points; ours also draws {r['streamlines']} streamlines",
+        f"mesh: {r['mesh']}, {triangle_counts(r)}; VTK gets {r['vtk_points']} welded points; "
+        f"ours also draws {r['streamlines']} streamlines",
         f"ours    {r['device']}",
         f"VTK {r['vtk_version']} {r['vtk_device']} (vtkEGLRenderWindow, offscreen, no MSAA)",
         f"  illustrative (AO + hatching)  {r['ms_median']:8.2f} ms median  {r['ms_min']:8.2f} min",

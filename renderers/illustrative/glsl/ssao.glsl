@@ -24,6 +24,7 @@ out float f_ao;
 #ifndef STIPPLED
 #define STIPPLED 0      // some surface has the 'stipple' style: its dots go into this target
 #endif
+#define AO_MAX (254.0 / 255.0)  // the most AO stored: 255 marks a stipple dot (stipple_surface.glsl)
 #if STIPPLED
 #define MAX_OBJECTS 16
 #include "stipple_surface.glsl"
@@ -35,7 +36,7 @@ void main() {
     uvec2 texel = texelFetch(u_gbuffer, p, 0).xy;
     float here = gb_depth(texel);
     if (here <= 0.0) {
-        f_ao = STIPPLED != 0 ? 254.0 / 255.0 : 1.0;   // with stipples 1 means a dot
+        f_ao = AO_MAX;
         return;
     }
     vec3 n = gb_unpack_normal(texel.y).xyz;
@@ -59,10 +60,10 @@ void main() {
         vec3 ni = gb_unpack_normal(there.y).xyz;
         occlusion += range * clamp(1.0 - dot(n, ni), 0.0, 1.0);
     }
-    f_ao = clamp(1.0 - u_strength * occlusion / float(SAMPLES), 0.0, 1.0);
+    f_ao = clamp(1.0 - u_strength * occlusion / float(SAMPLES), 0.0, AO_MAX);
 #if STIPPLED
     vec4 nid = gb_unpack_normal(texel.y);
-    f_ao = stipple_dot(p, here, nid.xyz, nid.w, f_ao) ? 1.0 : min(f_ao, 254.0 / 255.0);
+    f_ao = stipple_dot(p, here, nid.xyz, nid.w, f_ao) ? 1.0 : f_ao;
 #endif
 }
 

@@ -2,7 +2,7 @@
 // the SSAO pass: it has the fragment's AO, which sets the dot density, and is the pass with time
 // to spare (the ink pass paid 8 ms of 39 at 880x720 on llvmpipe for these instructions run on
 // every pixel, since a branch skips nothing there). A dot is written as ao = 1 (255), which the
-// AO of a surface never reaches (it is stored at most 254/255): SSAO_DOT in hatching.glsl.
+// AO of a surface never reaches (it is stored at most 254/255, AO_MAX): SSAO_DOT in hatching.glsl.
 #include "gbuffer_world.glsl"
 uniform vec4 u_object[MAX_OBJECTS];   // x: style (3 = stipple), w: 1 / line spacing (mm) (hatching.glsl)
 uniform vec3 u_centre;          // scene centre minus the G-buffer origin (mm)
