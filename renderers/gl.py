@@ -95,7 +95,7 @@ TARGETS: dict[str, TargetSpec] = {
     "slice": TargetSpec("f1", 2, "slice faces: r = iso-line ink, g = slice id 1..3 (+4 on gray "
                                  "matter) per pixel, the three slices' shared gray-matter mask; "
                                  "only in frames with cutting planes"),
-    "stipple": TargetSpec("f1", 1, "gray-matter stipples (1 = ink), read by the composition; only "
+    "stipple": TargetSpec("f1", 1, "gray-matter stipples (1 = ink), read by the ink pass; only "
                                    "with a gray-matter map and cutting planes"),
 }
 """Every render target any pass may ask for. Add a row here, not a texture in a pass."""

@@ -1,8 +1,8 @@
 """The illustrative renderer, first passes: G-buffer, SSAO, screen-space hatching, B/W (thesis 3.2-3.3).
 
 Passes (``PASSES``; ``renderers.passes.plan`` keeps those the scene needs, so a scene without
-surfaces allocates no G-buffer, and one whose surfaces are all ``none``/``contour`` no AO or
-hatch target):
+surfaces allocates no G-buffer, and one whose surfaces are all ``none``/``contour`` no AO
+target):
 
 - ``gbuffer``: every surface into ``gb_texel``, one RG32UI texel (``gbuffer_pack.glsl``): the
   linear view depth (the hatching rebuilds world xyz minus ``styles.gbuffer_origin`` from the

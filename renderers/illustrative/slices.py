@@ -102,9 +102,9 @@ class SliceState:
     points_vbo: Any = None
     points_vao: Any = None
     active: bool = False
-    """This frame draws slices (compose reads the slice target)."""
+    """This frame draws slices (the ink pass reads the slice target)."""
     stippled: bool = False
-    """This frame drew stipples (compose reads the stipple target)."""
+    """This frame drew stipples (the ink pass reads the stipple target)."""
     count: int = 0
     """Stipples uploaded in the last frame."""
     walk_ms: float = 0.0
@@ -399,7 +399,7 @@ def pass_stipple(r: IllustrativeRenderer, view: View) -> None:
 
 
 def compose_define(r: IllustrativeRenderer) -> int:
-    """``SLICES`` of the composition: 0 none this frame, 1 slices, 2 slices and stipples."""
+    """``SLICES`` of the ink pass's composition: 0 none this frame, 1 slices, 2 slices and stipples."""
     st = r._slices
     if st is None or not st.active:
         return 0
@@ -407,7 +407,7 @@ def compose_define(r: IllustrativeRenderer) -> int:
 
 
 def compose_targets(r: IllustrativeRenderer) -> dict[str, str]:
-    """Sampler uniform -> target the composition reads this frame."""
+    """Sampler uniform -> target the ink pass's composition reads this frame."""
     level = compose_define(r)
     return {"u_slice": "slice", **({"u_stipple": "stipple"} if level > 1 else {})} if level else {}
 
