@@ -228,9 +228,7 @@ vec3 ring_index(Ring g, float there, vec2 s) {
 }
 #endif
 
-
 const ivec2 AXES[4] = ivec2[4](ivec2(1, 0), ivec2(-1, 0), ivec2(0, 1), ivec2(0, -1));
-const ivec2 DIAGONALS[4] = ivec2[4](ivec2(1, 1), ivec2(-1, 1), ivec2(1, -1), ivec2(-1, -1));
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
