@@ -37,9 +37,9 @@ class TargetSpec:
     at: str = "render"
     texture: bool = True
     """False: a renderbuffer (cannot be sampled; cheaper for depth nobody reads)."""
-    mipmaps: bool = False
-    """True: the full mip chain is allocated with the texture (``RenderTargets.build_mipmaps``
-    fills it each frame); the memory report counts every level."""
+    block: int = 1
+    """> 1: a coarse target, one texel per ``block`` x ``block`` image px (``block`` x supersampling
+    render px), ceil of the render size over that: a per-block summary of a full target."""
 
     @property
     def bytes_per_pixel(self) -> int:
@@ -86,11 +86,12 @@ TARGETS: dict[str, TargetSpec] = {
                                        "coverage (fiber_texel.glsl; depth-tested among fibers in gb_depth, "
                                        "which the fiber pass clears and reuses; the surfaces hide fibers by "
                                        "a test on gb_texel's depth, so a halo covers the surface behind it); "
-                                       "read by the ink pass, whose thinning reads the coverage's mipmaps "
-                                       "(only with fibers of some colour)", mipmaps=True),
+                                       "read by the ink pass (only with fibers of some colour)"),
     "fiber_ink": TargetSpec("f1", 2, "fiber_color of a monochrome scene: r = the gray of core or halo, "
-                                     "g = coverage; half the bytes (only with fibers, all gray)",
-                            mipmaps=True),
+                                     "g = coverage; half the bytes (only with fibers, all gray)"),
+    "fiber_near": TargetSpec("f1", 1, "covered fraction of each 6x6 image-px block of the fiber target, "
+                                      "sampled bilinearly by the ink pass to thin its strokes near fibers "
+                                      "(fibers_coverage.glsl; only when the strokes thin or gray)", block=6),
     # -- cutting planes (renderers/illustrative/slices.py) -------------------------------------
     "slice": TargetSpec("f1", 2, "slice faces: r = iso-line ink, g = slice id 1..3 (+4 on gray "
                                  "matter) per pixel, the three slices' shared gray-matter mask; "
@@ -102,7 +103,7 @@ TARGETS: dict[str, TargetSpec] = {
 
 SAMPLER_UNITS: dict[str, int] = {"color": 0, "ink": 14, "gb_texel": 1, "gb_texel16": 1, "ao": 3,
                                  # fibers (renderers/illustrative/fibers.py)
-                                 "fiber_color": 8, "fiber_ink": 8,
+                                 "fiber_color": 8, "fiber_ink": 8, "fiber_near": 9,
                                  # cutting planes (renderers/illustrative/slices.py); the two
                                  # volumes are 3-D textures the slices own, not targets
                                  "slice": 10, "stipple": 11, "slice_volume": 12, "gray_volume": 13}
@@ -138,15 +139,6 @@ def max_target_size(ctx: moderngl.Context) -> int:
     return min(limits)
 
 
-def mip_levels(width: int, height: int) -> list[tuple[int, int]]:
-    """Sizes of a full mip chain, level 0 first (GL: halve, round down, at least 1, to 1x1)."""
-    levels = [(width, height)]
-    while levels[-1] != (1, 1):
-        w, h = levels[-1]
-        levels.append((max(1, w // 2), max(1, h // 2)))
-    return levels
-
-
 @dataclass
 class RenderTargets:
     """The targets of one frame, created on first ``get`` and dropped on ``resize``."""
@@ -164,7 +156,16 @@ class RenderTargets:
         self.render_size, self.output_size = render_size, output_size
 
     def size_of(self, name: str) -> tuple[int, int]:
-        return self.render_size if TARGETS[name].at == "render" else self.output_size
+        spec = TARGETS[name]
+        if spec.block > 1:
+            step = spec.block * self.supersampling
+            return (-(-self.render_size[0] // step), -(-self.render_size[1] // step))
+        return self.render_size if spec.at == "render" else self.output_size
+
+    @property
+    def supersampling(self) -> int:
+        """Render px per image px (1 before a resize)."""
+        return max(1, self.render_size[0] // max(1, self.output_size[0]))
 
     def get(self, name: str):
         """The target ``name`` (a texture or renderbuffer), made now if it does not exist."""
@@ -178,9 +179,6 @@ class RenderTargets:
             else:
                 obj = self.ctx.texture(size, spec.components, dtype=spec.dtype)
                 obj.filter = (self._nearest(), self._nearest())
-                if spec.mipmaps:
-                    obj.build_mipmaps()  # allocates the levels now, so the report is true from the start
-                    obj.filter = (self._nearest(), self._nearest())
             self._made[name] = obj
         return self._made[name]
 
@@ -189,17 +187,6 @@ class RenderTargets:
         import moderngl
 
         return moderngl.NEAREST
-
-    def build_mipmaps(self, name: str) -> None:
-        """Fill the mip chain of ``name`` (a ``mipmaps`` target) from level 0, and sample it
-        trilinearly from now on (``texelFetch`` of level 0 is unaffected)."""
-        import moderngl
-
-        if not TARGETS[name].mipmaps:
-            raise RendererError(f"render target {name!r} has no mipmaps")
-        obj = self.get(name)
-        obj.build_mipmaps()  # type: ignore[attr-defined]
-        obj.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)  # type: ignore[attr-defined]
 
     def framebuffer(self, names: tuple[str, ...]) -> moderngl.Framebuffer:
         """A framebuffer over the named targets (colour ones first, then at most one depth)."""
@@ -217,11 +204,8 @@ class RenderTargets:
             w, h = self.size_of(name)
             kind = "texture" if spec.texture else "renderbuffer"
             assert (obj.width, obj.height) == (w, h)  # type: ignore[attr-defined]
-            levels = mip_levels(w, h) if spec.mipmaps else [(w, h)]
-            mips = f" + {len(levels) - 1} mip levels" if spec.mipmaps else ""
-            entries.append(MemoryEntry(f"target:{name}", kind,
-                                       sum(a * b for a, b in levels) * spec.bytes_per_pixel,
-                                       f"{w}x{h} {spec.dtype}x{spec.components}{mips}: {spec.why}"))
+            entries.append(MemoryEntry(f"target:{name}", kind, w * h * spec.bytes_per_pixel,
+                                       f"{w}x{h} {spec.dtype}x{spec.components}: {spec.why}"))
         return entries
 
     def release(self) -> None:

@@ -267,27 +267,39 @@ def test_bench_render_rejects_negative_fibers():
         run_bench_render(args)
 
 
-def test_fiber_target_has_the_bytes_the_scene_needs_and_its_mips_are_counted(gl):
-    """Gray fibers: ``fiber_ink`` (RG8); a coloured set: ``fiber_color`` (RGBA8); either with the
-    mip chain the thinning reads, every level in the memory report."""
-    from renderers.gl import mip_levels
-
-    lines = [line_x(0, 1.0, half=60.0)]
+def test_fiber_targets_have_the_bytes_the_scene_needs_and_the_block_coverage_is_exact(gl):
+    """Gray fibers: ``fiber_ink`` (RG8); a coloured set: ``fiber_color`` (RGBA8); either with
+    ``fiber_near``, one byte per 6x6 px block holding the block's covered fraction (what the
+    thinning reads), at ssaa 1 and 2; all of it in the memory report."""
+    lines = [line_x(0, 1.0, half=60.0), line_y(10.0, 1.0, half=60.0)]
     for style, coloured, name, channels in ((STYLE, False, "fiber_ink", 2),  # black ink
                                             (replace(STYLE, bw=False), True, "fiber_color", 4)):  # red
-        gl.targets.release()
-        s = scene([plane()], [fiber(lines)])
-        image, r = render(gl, s, IllustrativeRenderer(fibers=style))
-        rows = {e.name: e.bytes for e in memory_report(gl, r)}
-        other = "fiber_color" if name == "fiber_ink" else "fiber_ink"
-        assert f"target:{name}" in rows and f"target:{other}" not in rows and name in targets_of(r.passes)
-        levels = mip_levels(SIZE, SIZE)
-        assert levels[0] == (SIZE, SIZE) and levels[-1] == (1, 1) and len(levels) == 8
-        assert rows[f"target:{name}"] == channels * sum(w * h for w, h in levels)
-        row = int(pixel([(0.0, 0.0, 1.0)])[0, 1])
-        core = image[row, 30:100].astype(int)
-        if coloured:  # the set's red, not ink
-            assert np.all(core[:, 0] > 200) and np.all(core[:, 1] < 60), core[:3]
-        else:
-            assert np.all(core < 60)
-        r.release()
+        for ssaa in (1, 2):
+            gl.targets.release()
+            s = scene([plane()], [fiber(lines)])
+            image, r = render(gl, s, IllustrativeRenderer(fibers=style), ssaa=ssaa)
+            rows = {e.name: e.bytes for e in memory_report(gl, r)}
+            other = "fiber_color" if name == "fiber_ink" else "fiber_ink"
+            assert {name, "fiber_near"} <= set(targets_of(r.passes)) and f"target:{other}" not in rows
+            side = SIZE * ssaa
+            blocks = -(-SIZE // 6)
+            assert rows[f"target:{name}"] == channels * side * side
+            assert rows["target:fiber_near"] == blocks * blocks
+            raw = np.frombuffer(gl.targets.get(name).read(alignment=1), np.uint8)
+            raw = raw.reshape(side, side, channels)
+            covered = raw[..., 1 if channels == 2 else 3] > 127
+            pad = np.zeros((blocks * 6 * ssaa, blocks * 6 * ssaa), bool)
+            pad[:side, :side] = covered
+            pad[side:, :side] = covered[-1:, :]  # the edge texels repeat (clamped taps)
+            pad[:, side:] = pad[:, side - 1:side]
+            expect = pad.reshape(blocks, 6 * ssaa, blocks, 6 * ssaa).mean(axis=(1, 3))
+            near = np.frombuffer(gl.targets.get("fiber_near").read(alignment=1), np.uint8)
+            near = near.reshape(blocks, blocks) / 255.0
+            assert covered.any() and np.abs(near - expect).max() <= 1.5 / 255, np.abs(near - expect).max()
+            row = int(pixel([(0.0, 0.0, 1.0)])[0, 1])
+            core = image[row, 30:100].astype(int)
+            if coloured:  # the set's red, not ink
+                assert np.all(core[:, 0] > 200) and np.all(core[:, 1] < 60), core[:3]
+            else:
+                assert np.all(core < 60)
+            r.release()

@@ -23,8 +23,10 @@ What a frame does (``fibers.glsl``; the halo's depth rule is explained there):
 - the thinning (``fibers_near.glsl``): the stroke radius shrinks with the count of fiber pixels
   in a 5x5 window and reaches 0 at ``FiberStyle.vanish_count`` (thesis 5.2): strokes thin out
   and vanish around fibers. In ``context="gray"`` mode the strokes stay and turn gray there
-  instead. The count is one trilinear fetch of the coverage's mipmaps, which this pass builds
-  after drawing (2 ms at 880x720 on llvmpipe, against 9 ms for the 25 fetches it replaced).
+  instead. The count is one bilinear fetch of ``fiber_near``, the covered fraction of each
+  6x6 image-px block, which this pass writes after drawing (``fibers_coverage.glsl``; the 25
+  fetches it replaced cost the ink pass 9 ms at 880x720 on llvmpipe, the fiber target's
+  mipmaps tried before it 12 ms at 3510x2136).
 
 GPU memory per fiber set: the points (12 B each, float32), an indirect draw buffer of
 (count, 1, first, 0, pad) uint32 per drawn streamline (as the shaded renderer), and the same
@@ -44,7 +46,7 @@ import numpy as np
 
 from renderers.base import FiberSet, MemoryEntry, RendererError, RenderScene, reuse_uploads
 from renderers.fiber_draws import DrawList, selection_mask
-from renderers.gl import SAMPLER_UNITS
+from renderers.gl import SAMPLER_UNITS, TARGETS
 from touchframe.fibers.simplify import simplify_tractogram
 from touchframe.fibers.tractogram import Tractogram
 
@@ -218,11 +220,12 @@ def memory(r: IllustrativeRenderer) -> list[MemoryEntry]:
 # -- per frame -----------------------------------------------------------------------------------
 
 
-def program_defines(r: IllustrativeRenderer) -> dict[str, object]:
+def program_defines(r: IllustrativeRenderer, taps: int = 1) -> dict[str, object]:
     """The ``#define``s of ``fibers*.glsl``: SURFACES 1 when a G-buffer hides the fibers,
-    FIBER_RG 1 when they draw into ``fiber_ink``."""
-    return {"SURFACES": int(any(p.name == "gbuffer" for p in r.passes)),
-            "FIBER_RG": int(fiber_target(r) == "fiber_ink")}
+    FIBER_RG 1 when they draw into ``fiber_ink``; ``fibers_coverage.glsl`` its TAPS."""
+    defines: dict[str, object] = {"SURFACES": int(any(p.name == "gbuffer" for p in r.passes)),
+                                  "FIBER_RG": int(fiber_target(r) == "fiber_ink")}
+    return {**defines, "TAPS": taps} if taps > 1 else defines
 
 
 def fiber_target(r: IllustrativeRenderer) -> str:
@@ -235,7 +238,7 @@ def fiber_target(r: IllustrativeRenderer) -> str:
 
 def thinning(r: IllustrativeRenderer) -> bool:
     """The ink pass reads the fiber coverage around a pixel (``thin`` and ``gray`` modes): the
-    fiber pass then builds the target's mipmaps."""
+    fiber pass then writes ``fiber_near``."""
     return context_define(r) in (CONTEXT_MODES["thin"], CONTEXT_MODES["gray"])
 
 
@@ -255,11 +258,15 @@ def widths_px(r: IllustrativeRenderer, view: View) -> tuple[float, float]:
 
 
 def context_uniforms(r: IllustrativeRenderer, program: Any, view: View) -> None:
-    """The uniforms of ``fibers_near.glsl`` in the ink pass: the mip level whose trilinear
-    footprint spreads like the 5x5 window of image pixels (see there)."""
-    step = max(1, round(view.pixel_scale))
-    r._set(program, u_fiber_lod=float(np.log2(8.0 * step)), u_fiber_vanish=float(r.fibers.vanish_count),
-           u_fiber_gray=float(r.fibers.gray))
+    """The samplers and uniforms of ``fibers_near.glsl`` in the ink pass."""
+    assert r.gl is not None
+    r._bind(program, {"u_fiber": fiber_target(r)})
+    if thinning(r):
+        r._bind(program, {"u_fiber_near": "fiber_near"})
+        w, h = r.gl.targets.size_of("fiber_near")
+        block = TARGETS["fiber_near"].block * r.gl.targets.supersampling  # render px a texel
+        r._set(program, u_fiber_near_scale=(1.0 / (w * block), 1.0 / (h * block)))
+    r._set(program, u_fiber_vanish=float(r.fibers.vanish_count), u_fiber_gray=float(r.fibers.gray))
 
 
 def pass_fibers(r: IllustrativeRenderer, view: View) -> None:
@@ -317,7 +324,28 @@ def pass_fibers(r: IllustrativeRenderer, view: View) -> None:
                 vao.render_indirect(b.ends.draws.buffer, moderngl.POINTS, count=b.ends.draws.count)
     ctx.disable(moderngl.DEPTH_TEST)
     if thinning(r):
-        r.gl.targets.build_mipmaps(target)
+        _coverage(r, target)
+
+
+def _coverage(r: IllustrativeRenderer, target: str) -> None:
+    """``fiber_near``: the covered fraction of each block of ``target`` (fibers_coverage.glsl)."""
+    import moderngl
+
+    assert r.gl is not None
+    targets = r.gl.targets
+    fibers = targets.get(target)
+    fibers.filter = (moderngl.LINEAR, moderngl.LINEAR)  # a tap at a texel corner: the mean of 4
+    fibers.repeat_x = fibers.repeat_y = False
+    taps = TARGETS["fiber_near"].block * targets.supersampling // 2
+    program, vao = r._fullscreen("fibers_coverage.glsl", taps=taps)
+    out = targets.framebuffer(("fiber_near",))
+    out.use()
+    out.viewport = (0, 0, *targets.size_of("fiber_near"))
+    near = targets.get("fiber_near")
+    near.filter = (moderngl.LINEAR, moderngl.LINEAR)
+    near.repeat_x = near.repeat_y = False
+    r._bind(program, {"u_fiber": target})
+    vao.render(moderngl.TRIANGLES, vertices=3)
 
 
 def _color(style: FiberStyle, fiber_set: FiberSet) -> tuple[float, float, float]:

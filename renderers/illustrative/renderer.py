@@ -32,10 +32,10 @@ of 0 iterations 12.4, against 0.7 for a constant colour). The composition as a p
 cost 4.3 ms (x5.7 the trivial pass) for what is a few instructions at the end of the ink pass;
 the hatching ran the surface stipples' hashing on every pixel (8 of its 39 ms; now in the SSAO
 pass, ``stipple_surface.glsl``), a second silhouette ring, 4 fetched diagonals and 25 fiber
-fetches (now one trilinear fetch of the fiber coverage's mipmaps). Measured on the sample
-(880x720, ssaa 1, ``touchframe bench render``): hatching 32.8 + compose 4.3 ms (x2.5 and x5.7
-their floors) before, the ink pass 17.2 ms (x1.32 of the 16-fetch pass) after; the frame
-117.7 -> 98.9 ms.
+fetches (now one bilinear fetch of a 6x6-block fiber coverage, ``fibers_coverage.glsl``).
+Measured on the sample (880x720, ssaa 1, ``touchframe bench render``): hatching 32.8 + compose
+4.3 ms (x2.5 and x5.7 their floors) before, the ink pass 17.2 ms (x1.32 of the 16-fetch pass)
+after; the frame 117.7 -> 98.9 ms.
 
 Styles per surface and object, distance functions, far-away scenes: ``renderers.illustrative.styles``.
 
@@ -288,19 +288,20 @@ class IllustrativeRenderer:
     # -- building ---------------------------------------------------------------------------
 
     def _planned(self, scene: RenderScene) -> list[PassSpec]:
-        """``plan`` of ``PASSES``, with ``gb_texel16`` for ``gb_texel`` at 16 bits and
-        ``fiber_ink`` for ``fiber_color`` in a monochrome scene, so the plan and ``--memory``
-        name the targets really made."""
+        """``plan`` of ``PASSES``, with ``gb_texel16`` for ``gb_texel`` at 16 bits, ``fiber_ink``
+        for ``fiber_color`` in a monochrome scene, the output target for ``color``, and
+        ``fiber_near`` for the fibers when strokes thin or gray around them, so the plan and
+        ``--memory`` name the targets really made."""
         from dataclasses import replace
 
         kept = plan(PASSES, scene, given=())
         swap = {"gb_texel": self._position_target(), "fiber_color": fiber_passes.fiber_target(self),
                 "color": self.output_targets[0]}
-        swap = {a: b for a, b in swap.items() if a != b}
-        if not swap:
-            return kept
+        thin = fiber_passes.needed(scene) and self.fibers.context in ("thin", "gray")
+        near = ("fiber_near",) if thin else ()
         return [replace(p, reads=tuple(swap.get(t, t) for t in p.reads),
-                        writes=tuple(swap.get(t, t) for t in p.writes)) for p in kept]
+                        writes=tuple(swap.get(t, t) for t in p.writes) + (near if p.name == "fibers" else ()))
+                for p in kept]
 
     def _position_target(self) -> str:
         if self.position_bits not in (16, 32):
@@ -311,16 +312,17 @@ class IllustrativeRenderer:
         """``GB_HALF`` of ``gbuffer_pack.glsl``: 1 when the writers round the depth to float16."""
         return int(self._position_target() == "gb_texel16")
 
-    def _defines(self, name: str, hatched: int, width: int) -> dict[str, object]:
+    def _defines(self, name: str, hatched: int, taps: int) -> dict[str, object]:
         """The ``#define``s that pick a program's variant: compiled in, not uniforms, so loops
-        have constant bounds (SSAO samples) and the distance function is no run-time switch.
-        The stroke width is a uniform: the hatching tests 8 ring pixels at any width."""
+        have constant bounds (SSAO samples, the fiber coverage's ``taps``) and the distance
+        function is no run-time switch. The stroke width is a uniform: the ink pass extrapolates
+        its ring to any width."""
         if name == "gbuffer.glsl":
             return {"GB_HALF": self._gb_half()}
         if name == "ssao.glsl":
             return {"SAMPLES": self.ssao.samples, "STIPPLED": self._stippled()}
         if name.startswith("fibers"):
-            return fiber_passes.program_defines(self)  # fibers.py
+            return fiber_passes.program_defines(self, taps)  # fibers.py
         if name == "hatching.glsl":
             fibers = fiber_passes.context_define(self)
             rg = fibers > 0 and fiber_passes.fiber_target(self) == "fiber_ink"
@@ -329,18 +331,18 @@ class IllustrativeRenderer:
                     "SLICES": slice_passes.compose_define(self)}  # cutting planes (slices.py)
         return {}
 
-    def _program(self, name: str, hatched: int = 1, width: int = 1) -> Any:
+    def _program(self, name: str, hatched: int = 1, taps: int = 1) -> Any:
         """One program per (file, defines), compiled on first use and cached."""
-        defines = self._defines(name, hatched, width)
+        defines = self._defines(name, hatched, taps)
         key = (name, *sorted(defines.items()))
         if key not in self._programs:
             assert self.gl is not None
             self._programs[key] = SHADERS.program(self.gl.ctx, name, defines or None)
         return self._programs[key]
 
-    def _fullscreen(self, name: str, hatched: int = 1, width: int = 1) -> tuple[Any, Any]:
-        program = self._program(name, hatched, width)
-        key = f"{name}:{sorted(self._defines(name, hatched, width).items())}"
+    def _fullscreen(self, name: str, hatched: int = 1, taps: int = 1) -> tuple[Any, Any]:
+        program = self._program(name, hatched, taps)
+        key = f"{name}:{sorted(self._defines(name, hatched, taps).items())}"
         if key not in self._quad:
             assert self.gl is not None
             self._quad[key] = self.gl.ctx.vertex_array(program, [])
@@ -490,7 +492,6 @@ class IllustrativeRenderer:
         self._bind(program, {"u_gbuffer": self._position_target(), "u_ao": "ao"})
         self._bind(program, slice_passes.compose_targets(self))  # cutting planes (slices.py)
         if fiber_passes.context_define(self):  # fibers: covered pixels, thinning (fibers.py)
-            self._bind(program, {"u_fiber": fiber_passes.fiber_target(self)})
             fiber_passes.context_uniforms(self, program, view)
         self._write_uniforms(program, self._style_values(view))
         vao.render(moderngl.TRIANGLES, vertices=3)

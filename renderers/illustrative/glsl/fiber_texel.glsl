@@ -3,7 +3,7 @@
 //   colour, the halo's paper), a = coverage (1 core or halo, 0 none).
 // FIBER_RG 1: fiber_ink (RG8), for monochrome scenes: r = that colour's gray, g = coverage;
 //   half the bytes (renderers/illustrative/fibers.py fiber_target).
-// Coverage is 0 or 1 per pixel, so its mipmaps hold the covered fraction (fibers_near.glsl).
+// Coverage is 0 or 1 per pixel, so a mean of it is the covered fraction (fibers_coverage.glsl).
 #ifndef FIBER_RG
 #define FIBER_RG 0
 #endif
