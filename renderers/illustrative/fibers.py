@@ -236,10 +236,15 @@ def fiber_target(r: IllustrativeRenderer) -> str:
     return "fiber_ink" if r.scene is not None and monochrome(r.scene, r.fibers) else "fiber_color"
 
 
-def thinning(r: IllustrativeRenderer) -> bool:
+def thins(scene: RenderScene, style: FiberStyle) -> bool:
     """The ink pass reads the fiber coverage around a pixel (``thin`` and ``gray`` modes): the
     fiber pass then writes ``fiber_near``."""
-    return context_define(r) in (CONTEXT_MODES["thin"], CONTEXT_MODES["gray"])
+    return needed(scene) and style.context in ("thin", "gray")
+
+
+def thinning(r: IllustrativeRenderer) -> bool:
+    """``thins`` for the renderer's prepared scene and its current fiber style."""
+    return r.scene is not None and thins(r.scene, r.fibers)
 
 
 def context_define(r: IllustrativeRenderer) -> int:

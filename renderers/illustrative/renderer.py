@@ -297,8 +297,7 @@ class IllustrativeRenderer:
         kept = plan(PASSES, scene, given=())
         swap = {"gb_texel": self._position_target(), "fiber_color": fiber_passes.fiber_target(self),
                 "color": self.output_targets[0]}
-        thin = fiber_passes.needed(scene) and self.fibers.context in ("thin", "gray")
-        near = ("fiber_near",) if thin else ()
+        near = ("fiber_near",) if fiber_passes.thins(scene, self.fibers) else ()
         return [replace(p, reads=tuple(swap.get(t, t) for t in p.reads),
                         writes=tuple(swap.get(t, t) for t in p.writes) + (near if p.name == "fibers" else ()))
                 for p in kept]

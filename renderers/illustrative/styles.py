@@ -203,9 +203,10 @@ def layer_uniforms(values: dict[str, Any], view: Any, center: Any) -> dict[str, 
     renumbers the planes (a stroke is where floor(D) changes), so it is dropped here and the
     shader's index stays below the view depth over the spacing, wherever the scene is.
     """
+    from renderers.illustrative.gbuffer import eye_minus_origin
+
     rotation = np.asarray(view.view_matrix, np.float64)[:3, :3]
-    eye = np.linalg.inv(np.asarray(view.view_matrix, np.float64))[:3, 3]
-    to_eye = eye - np.asarray(center, np.float64)
+    to_eye = eye_minus_origin(view, center)  # eye - centre, float64
     planes = np.asarray(values["u_plane"], np.float64)
     inv = np.repeat(np.asarray(values["u_inv_spacing"], np.float64), LAYERS)
     layer = np.empty((MAX_OBJECTS * LAYERS, 4))

@@ -9,6 +9,7 @@
 // 16 B a vertex, no indices; mesh_normal.glsl), as the shaded renderer.
 #include "camera.glsl"
 #include "gbuffer_pack.glsl"
+#include "gbuffer_world.glsl"
 #include "mesh_normal.glsl"
 #ifndef CUT
 #define CUT 0   // GLSL does not read an undefined name as 0 (Mesa does; others fail)
@@ -36,7 +37,6 @@ void main() {
 #elif defined FRAGMENT_SHADER
 
 uniform float u_object_id;   // 1, 2, ...; 0 is the background (the clear value)
-uniform vec4 u_gb_ray;       // the view ray at a pixel centre c: (c * xy + zw, -1) (gbuffer_world.glsl)
 #if CUT
 in vec3 v_world;
 #endif
@@ -58,7 +58,7 @@ void main() {
     // normals, so every stored normal faces the eye (the ray towards the fragment, not its
     // position: the same sign, no varying). No normalize: the octahedral code divides by |n|_1.
     vec3 n = v_normal;
-    if (dot(n, vec3(gl_FragCoord.xy * u_gb_ray.xy + u_gb_ray.zw, -1.0)) > 0.0) {
+    if (dot(n, gb_view(1.0, ivec2(gl_FragCoord.xy))) > 0.0) {
         n = -n;
     }
     // The linear view depth -z: 1 / gl_FragCoord.w (clip w = -z for a perspective projection),

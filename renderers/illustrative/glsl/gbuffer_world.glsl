@@ -12,9 +12,13 @@ uniform vec4 u_gb_ray;
 uniform vec3 u_gb_eye;
 uniform mat3 u_view_to_world;   // rotation: view -> world (R^T)
 
+// The view position v of pixel p at view depth d (mm); d = 1: the ray through p.
+vec3 gb_view(float d, ivec2 p) {
+    return vec3((vec2(p) + 0.5) * u_gb_ray.xy + u_gb_ray.zw, -1.0) * d;
+}
+
 // xyz: world position minus the G-buffer origin (mm), w: view depth d (mm; 0: background) of
 // pixel p (gb_depth of its texel: the caller fetches the texel once for depth, normal and id)
 vec4 gb_world(float d, ivec2 p) {
-    vec3 v = vec3((vec2(p) + 0.5) * u_gb_ray.xy + u_gb_ray.zw, -1.0) * d;
-    return vec4(u_view_to_world * v + u_gb_eye, d);
+    return vec4(u_view_to_world * gb_view(d, p) + u_gb_eye, d);
 }

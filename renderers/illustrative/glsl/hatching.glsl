@@ -112,11 +112,6 @@ uniform sampler2D u_stipple;    // gray-matter dots (1 = ink)
 #endif
 #endif
 
-// The view position of pixel q at view depth d (mm): d * (ray(q), -1), gbuffer_world.glsl's v.
-vec3 view_position(float d, ivec2 q) {
-    return vec3((vec2(q) + 0.5) * u_gb_ray.xy + u_gb_ray.zw, -1.0) * d;
-}
-
 // Silhouette between this fragment and a neighbour (depth there, octahedral normal xyz and id w
 // of the normal word; nh2 = |nh|^2): an object boundary is inked on the nearer side only
 // (background is infinitely far); within an object a depth step or a crease. The normals come
@@ -181,9 +176,9 @@ float distance_mm(vec3 c, vec3 n, vec3 ax) {
 // The three layers' distance indices D_k of pixel q at view depth d.
 vec3 index3(float d, ivec2 q, Layers l) {
 #if DISTANCE == 0
-    return view_position(d, q) * l.m + l.w;   // row vector: (L_k . v)_k
+    return gb_view(d, q) * l.m + l.w;   // row vector: (L_k . v)_k
 #else
-    vec3 c = (u_view_to_world * view_position(d, q) + u_gb_eye) - u_centre;
+    vec3 c = gb_world(d, q).xyz - u_centre;
     return vec3(distance_mm(c, l.n[0], l.axis[0]), distance_mm(c, l.n[1], l.axis[1]),
                 distance_mm(c, l.n[2], l.axis[2])) * l.inv_spacing + l.offset;
 #endif
@@ -206,7 +201,7 @@ Ring ring_of(float here, ivec2 p, Layers l) {
     Ring g;
     g.d = index3(here, p, l);
 #if DISTANCE == 0
-    g.a = vec3((vec2(p) + 0.5) * u_gb_ray.xy + u_gb_ray.zw, -1.0) * l.m;
+    g.a = gb_view(1.0, p) * l.m;
     float e = float(u_edge_px);
     g.bx = e * u_gb_ray.x * vec3(l.m[0].x, l.m[1].x, l.m[2].x);
     g.by = e * u_gb_ray.y * vec3(l.m[0].y, l.m[1].y, l.m[2].y);

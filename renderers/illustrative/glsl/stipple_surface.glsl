@@ -39,7 +39,6 @@ bool stipple(vec3 c, vec3 n_world, float ao, float inv_cell) {
 // Whether pixel p (view depth here, view normal n, object id) is a dot of a stipple surface.
 bool stipple_dot(ivec2 p, float here, vec3 n, float id, float ao) {
     vec4 look = u_object[clamp(int(id + 0.5), 0, MAX_OBJECTS - 1)];
-    vec3 v = vec3((vec2(p) + 0.5) * u_gb_ray.xy + u_gb_ray.zw, -1.0) * here;
     return all(bvec2(int(look.x) == 3,
-                     stipple((u_view_to_world * v + u_gb_eye) - u_centre, u_view_to_world * n, ao, look.w)));
+                     stipple(gb_world(here, p).xyz - u_centre, u_view_to_world * n, ao, look.w)));
 }
