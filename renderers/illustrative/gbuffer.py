@@ -77,14 +77,17 @@ def read_ao(gl: Any, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
     pixel's, so the AO reads as the SSAO pass computed it around the dots."""
     raw = np.frombuffer(gl.targets.get("ao").read(alignment=1), np.uint8).reshape(height, width)
     dots = raw == SSAO_DOT
-    ao, unknown = raw.astype(np.float64), dots.copy()
-    while unknown.any() and not unknown.all():  # grow the known AO into the dots, a ring a step
+    # grow the known AO into the dots, a ring a step; a border of unknowns that is never filled
+    # keeps np.roll from wrapping one image edge into the other
+    ao, unknown = np.pad(raw.astype(np.float64), 1), np.pad(dots, 1, constant_values=True)
+    inside = np.pad(np.ones_like(dots), 1, constant_values=False)
+    while (unknown & inside).any() and not unknown[inside].all():
         for axis, step in ((0, 1), (0, -1), (1, 1), (1, -1)):
             src, known = np.roll(ao, step, axis), ~np.roll(unknown, step, axis)
-            take = unknown & known
+            take = unknown & known & inside
             ao[take] = src[take]
             unknown &= ~take
-    return ao / 255.0, dots
+    return ao[1:-1, 1:-1] / 255.0, dots
 
 
 def read_normals(gl: Any, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
