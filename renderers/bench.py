@@ -46,23 +46,18 @@ import statistics
 import time
 from collections import defaultdict
 from collections.abc import Callable, Iterator
-from contextlib import AbstractContextManager, contextmanager, nullcontext
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from renderers.render_cli import _error, parse_size
+from renderers.timing import pass_scope as pass_scope  # the old path, until illustrative switches
 
 FLOOR_TRIVIAL = "trivial"
 FLOOR_FETCH16 = "fetch16"
 FLOOR_DEPTH = "depth"
-
-
-def pass_scope(renderer: Any, name: str) -> AbstractContextManager[Any]:
-    """``with pass_scope(self, "ssao"):`` around a pass: timed while benchmarking, free otherwise."""
-    timer = getattr(renderer, "pass_timer", None)
-    return timer(name) if timer is not None else nullcontext()
 
 
 def fenced_ms(ctx: Any, fn: Callable[[], Any], runs: int, warmup: int = 1) -> float:

@@ -11,7 +11,8 @@ from contextlib import nullcontext
 import pytest
 from render_rig import gl_context
 
-from renderers.bench import pass_scope, run_bench_render
+from renderers.bench import run_bench_render
+from renderers.timing import pass_scope
 from touchframe.cli import UserError
 
 pytestmark = pytest.mark.gl
