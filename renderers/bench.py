@@ -23,19 +23,18 @@ around a full-screen clear reports ~0.6 us while the fenced clear takes ~0.3 ms 
 rasterises at the flush, after the query has ended), and the first query reads 2^32-1 (not
 available). Measured on llvmpipe (LLVM 15), 2 cores.
 
-Pass timings: a renderer opts in with an attribute ``pass_timer`` (``None`` by default). While
-benchmarking it is set to a callable; the renderer wraps each pass in
-``with self.pass_timer(name):`` when it is not ``None`` (``renderers.bench.pass_scope`` does
-the ``None`` check). An optional ``pass_floors`` attribute (pass name -> floor name, e.g.
-``{"gbuffer": "depth", "ssao": "fetch16"}``) says which floor a pass stands on; without it a
-pass is compared to ``trivial``. Passes and floors are timed interleaved, round by round (one
-frame's passes, then each floor once), and a pass's ``ratio`` is the median over the rounds of
-its time over its floor's in the same round: the load of a shared machine moves absolute times
-by 1.5x within seconds, a ratio taken in one round much less. The shaded renderer has no hook:
-its passes are timed here by wrapping its draw methods on the instance (``surfaces`` /
-``translucent``: each mesh drawn, floor: the depth-only draw of the same meshes; ``fibers``:
-floor ``trivial``). The per-pass rounds are separate from the whole-frame runs, since the
-fences inside a frame cost time.
+Pass timings: through the one hook of ``renderers.timing``: a renderer with a ``pass_timer``
+attribute draws each pass inside ``pass_scope(self, name)``; here it is set to a ``PassClock``.
+Which floor a pass stands on is this module's knowledge, ``PASS_FLOORS`` (keyed by renderer and
+pass name; without an entry a pass is compared to ``trivial``): illustrative ``gbuffer`` ->
+``depth``, ``ssao`` / ``hatching`` / ``silhouettes`` -> ``fetch16``, ``fibers`` -> ``lines`` (the
+same streamlines as plain line strips); shaded ``surfaces`` / ``translucent`` -> the depth-only
+draw of the surfaces that pass draws (``depth:surfaces``, ``depth:translucent``), ``fibers`` ->
+``trivial``. Passes and floors are timed interleaved, round by round (one frame's passes, then
+each floor once), and a pass's ``ratio`` is the median over the rounds of its time over its
+floor's in the same round: the load of a shared machine moves absolute times by 1.5x within
+seconds, a ratio taken in one round much less. The per-pass rounds are separate from the
+whole-frame runs, since the fences inside a frame cost time.
 """
 
 from __future__ import annotations
@@ -45,86 +44,41 @@ import json
 import statistics
 import time
 from collections import defaultdict
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from renderers.render_cli import _error, parse_size
+from renderers.timing import PassClock, fenced_ms
 from renderers.timing import pass_scope as pass_scope  # the old path, until illustrative switches
 
 FLOOR_TRIVIAL = "trivial"
 FLOOR_FETCH16 = "fetch16"
 FLOOR_DEPTH = "depth"
+FLOOR_LINES = "lines"
 
+PASS_FLOORS: dict[tuple[str, str], str] = {
+    ("illustrative", "gbuffer"): FLOOR_DEPTH,
+    ("illustrative", "ssao"): FLOOR_FETCH16,
+    ("illustrative", "hatching"): FLOOR_FETCH16,
+    ("illustrative", "silhouettes"): FLOOR_FETCH16,
+    ("illustrative", "fibers"): FLOOR_LINES,
+    ("shaded", "surfaces"): f"{FLOOR_DEPTH}:surfaces",
+    ("shaded", "translucent"): f"{FLOOR_DEPTH}:translucent",
+}
+"""(renderer name, pass name) -> the floor that pass stands on; any other pass (and
+``downsample``) -> ``trivial``. Geometry -> a depth-only draw of the same meshes; screen-space
+passes with ~16 fetches per pixel -> the 16-fetch pass; the illustrative fibers -> the same
+streamlines as plain line strips. The shaded renderer's fibers are compared to ``trivial``."""
 
-def fenced_ms(ctx: Any, fn: Callable[[], Any], runs: int, warmup: int = 1) -> float:
-    """Median wall ms of ``fn`` between two ``ctx.finish()``; ``warmup`` runs first (llvmpipe
-    compiles a shader variant at its first draw)."""
-    for _ in range(warmup):
-        fn()
-    ctx.finish()
-    times = []
-    for _ in range(runs):
-        ctx.finish()
-        start = time.perf_counter()
-        fn()
-        ctx.finish()
-        times.append(1e3 * (time.perf_counter() - start))
-    return statistics.median(times)
-
-
-@dataclass
-class PassClock:
-    """What ``renderer.pass_timer`` is set to: fenced wall ms per pass name, summed per frame."""
-
-    ctx: Any
-    frames: list[dict[str, float]] = field(default_factory=list)
-    drawn: dict[str, set[str]] = field(default_factory=lambda: defaultdict(set))
-    """Pass name -> names of the surfaces drawn in it (filled by the shaded wrapper)."""
-
-    def new_frame(self) -> None:
-        self.frames.append(defaultdict(float))
-
-    @contextmanager
-    def __call__(self, name: str) -> Iterator[None]:
-        self.ctx.finish()
-        start = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.ctx.finish()
-            self.frames[-1][name] += 1e3 * (time.perf_counter() - start)
-
-    def medians(self, skip: int = 1) -> dict[str, float]:
-        frames = self.frames[skip:] or self.frames
-        names = list(dict.fromkeys(n for f in frames for n in f))
-        return {n: statistics.median(f.get(n, 0.0) for f in frames) for n in names}
-
-
-def _wrap_shaded(renderer: Any, clock: PassClock) -> Callable[[], None]:
-    """Time the shaded renderer's passes by wrapping its draw methods on the instance; returns
-    the undo. Pass names are those of ``renderers.shaded.renderer.PASSES``."""
-    draw_mesh, draw_fibers = renderer._draw_mesh, renderer._draw_fibers
-
-    def timed_mesh(mesh: Any, view: Any) -> None:
-        name = "surfaces" if mesh.source.color[3] >= 1.0 else "translucent"
-        clock.drawn[name].add(mesh.source.name)
-        with clock(name):
-            draw_mesh(mesh, view)
-
-    def timed_fibers(view: Any) -> None:
-        with clock("fibers"):
-            draw_fibers(view)
-
-    renderer._draw_mesh, renderer._draw_fibers = timed_mesh, timed_fibers
-
-    def undo() -> None:
-        del renderer._draw_mesh, renderer._draw_fibers
-
-    return undo
+DEPTH_SUBSETS: dict[str, Callable[[Any], bool]] = {
+    f"{FLOOR_DEPTH}:surfaces": lambda surface: surface.color[3] >= 1.0,
+    f"{FLOOR_DEPTH}:translucent": lambda surface: surface.color[3] < 1.0,
+}
+"""Floors that are a depth-only draw of some of the scene's surfaces: which ones (the shaded
+renderer's ``surfaces`` pass draws the opaque ones, ``translucent`` the others)."""
 
 
 @dataclass
@@ -357,12 +311,9 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
         # times one frame's passes and then every floor once, and a pass's ratio is the median
         # of its rounds' ratios
         clock = PassClock(ctx)
-        undo: Callable[[], None] | None = None
-        if hasattr(renderer, "pass_timer"):
+        hooked = hasattr(renderer, "pass_timer")  # renderers.timing's hook
+        if hooked:
             renderer.pass_timer = clock
-        elif hasattr(renderer, "_draw_mesh") and hasattr(renderer, "_draw_fibers"):
-            undo = _wrap_shaded(renderer, clock)
-        hooked = hasattr(renderer, "pass_timer") or undo is not None
 
         def timed_frame() -> None:
             clock.new_frame()
@@ -372,7 +323,7 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
                     resolve()
 
         if hooked:
-            timed_frame()  # warm-up (skipped by medians); names the meshes the shaded passes draw
+            timed_frame()  # warm-up (skipped by medians); names the passes this scene runs
         meshes = _scene_meshes(gl, scene)
         floors_gl = Floors(gl, meshes)
         draws: dict[str, Callable[[], None]] = {
@@ -384,14 +335,13 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
         if scene.fibers:  # fibers: the same streamlines as plain line strips (fiber_trade.lines_floor)
             from renderers.illustrative.fiber_trade import lines_floor
 
-            draws["lines"], release_lines = lines_floor(gl, view, scene.fibers)
-        pass_floor = dict(getattr(renderer, "pass_floors", None) or {})
-        for pass_name, drawn in clock.drawn.items():
-            key = f"depth:{pass_name}"
-            draws[key] = floors_gl.depth(view, drawn)
-            pass_floor.setdefault(pass_name, key)
-        if resolve is not None:
-            pass_floor.setdefault("downsample", FLOOR_TRIVIAL)
+            draws[FLOOR_LINES], release_lines = lines_floor(gl, view, scene.fibers)
+        ran = clock.frames[0] if hooked else {}
+        pass_floor = {p: PASS_FLOORS.get((name, p), FLOOR_TRIVIAL) for p in ran}
+        for floor in dict.fromkeys(pass_floor.values()):
+            if floor in DEPTH_SUBSETS:  # the surfaces that pass draws, depth only
+                chosen = {s.name for s in scene.surfaces if DEPTH_SUBSETS[floor](s)}
+                draws[floor] = floors_gl.depth(view, chosen)
         floor_runs: dict[str, list[float]] = defaultdict(list)
         for draw in draws.values():
             draw()  # warm-up: llvmpipe compiles a variant at its first draw
@@ -400,9 +350,7 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
                 timed_frame()
             for key, draw in draws.items():
                 floor_runs[key].append(fenced_ms(ctx, draw, 1, warmup=0))
-        if undo is not None:
-            undo()
-        elif hooked:
+        if hooked:
             renderer.pass_timer = None
         if release_lines is not None:
             release_lines()

@@ -21,7 +21,8 @@ What it allocates, and only when the scene has it:
 
 Order: opaque surfaces and fibers with depth writes, then translucent surfaces back to front
 (by the distance of their bounds' centre) with blending and without depth writes, so fibers
-inside a translucent brain stay visible.
+inside a translucent brain stay visible. Each of the three is one pass of ``PASSES``, drawn
+inside ``renderers.timing.pass_scope`` (timed by ``touchframe bench render``, free otherwise).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ from renderers.mesh_normal import LAYOUT_DESCRIPTION
 from renderers.passes import PassSpec, plan
 from renderers.shaders import DEFAULT as SHADERS
 from renderers.surfaces import surface_buffer
+from renderers.timing import pass_scope
 from renderers.view import View
 
 
@@ -110,6 +112,9 @@ class ShadedRenderer:
     size: tuple[int, int] = (0, 0)
     passes: list[PassSpec] = field(default_factory=list)
     """The passes this scene needs (``PASSES`` filtered by ``renderers.passes.plan``)."""
+    pass_timer: Any = None
+    """Set while measuring (``renderers.timing``): each of ``PASSES`` is drawn inside
+    ``pass_timer(name)``."""
 
     # -- contract ---------------------------------------------------------------------------
 
@@ -140,10 +145,13 @@ class ShadedRenderer:
         ctx.depth_mask = True
         opaque = [m for m in self._meshes if m.source.color[3] >= 1.0]
         translucent = [m for m in self._meshes if m.source.color[3] < 1.0]
-        for mesh in opaque:
-            self._draw_mesh(mesh, view)
+        if opaque:
+            with pass_scope(self, "surfaces"):
+                for mesh in opaque:
+                    self._draw_mesh(mesh, view)
         if self._fibers:
-            self._draw_fibers(view)
+            with pass_scope(self, "fibers"):
+                self._draw_fibers(view)
         if translucent:
             eye = np.linalg.inv(view.view_matrix)[:3, 3]
             translucent.sort(key=lambda m: -float(np.linalg.norm(0.5 * (m.buffer.bounds[0]
@@ -151,8 +159,9 @@ class ShadedRenderer:
             ctx.enable(moderngl.BLEND)
             ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
             ctx.depth_mask = False
-            for mesh in translucent:
-                self._draw_mesh(mesh, view)
+            with pass_scope(self, "translucent"):
+                for mesh in translucent:
+                    self._draw_mesh(mesh, view)
             ctx.depth_mask = True
             ctx.disable(moderngl.BLEND)
 
