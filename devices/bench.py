@@ -23,6 +23,8 @@ from collections.abc import Callable
 from importlib.resources import files
 from typing import Any
 
+from touchframe.console import UserError, print_json
+
 HID_CASES = (
     # key, fixture, fingers, what
     ("smart", "smart_0b8c_0092.rdesc.hex", 2, "SMART 0b8c:0092, 2 fingers"),
@@ -92,8 +94,6 @@ def describe(result: dict[str, Any]) -> list[str]:
 
 
 def run_bench_devices(args: argparse.Namespace) -> int:
-    from touchframe.cli import UserError, print_json
-
     if args.reports < 100 or args.runs < 1:
         raise UserError("bench devices needs --reports >= 100 and --runs >= 1")
     result = run_benchmarks(args.reports, args.runs)

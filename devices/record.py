@@ -19,6 +19,7 @@ from typing import Any
 
 from devices.base import DeviceError
 from devices.open import open_device
+from touchframe.console import UserError
 from touchframe.live import LiveResult, is_status, pump, status_line
 from touchframe.surface import Surface
 from touchframe.touchlog import LogRecorder, TouchLogWriter, make_header
@@ -31,8 +32,6 @@ EXIT_LOST = 1
 def _seconds(args: argparse.Namespace) -> float | None:
     seconds = getattr(args, "seconds", None)
     if seconds is not None and not (math.isfinite(seconds) and seconds > 0):
-        from touchframe.cli import UserError
-
         raise UserError(f"--seconds must be a positive number of seconds, got {seconds}")
     return seconds
 
@@ -63,8 +62,6 @@ def _open_log(out: Path, header: dict[str, Any]) -> LogRecorder:
     try:
         writer.open()
     except OSError as exc:
-        from touchframe.cli import UserError
-
         raise UserError(f"cannot write {out}: {exc.strerror or exc}") from None
     return LogRecorder(writer)
 

@@ -22,6 +22,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from touchframe.console import UserError
+
 DEFAULT_SIZE = (880, 720)
 """The thesis's window."""
 DEFAULT_SSAA = 2
@@ -54,8 +56,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _error(message: str) -> Exception:
-    from touchframe.cli import UserError
-
     return UserError(message)
 
 

@@ -53,6 +53,7 @@ from typing import Any
 import numpy as np
 
 from renderers.render_cli import _error, parse_size
+from touchframe.console import EXIT_USAGE
 
 VTK_MISSING = "touchframe bench vtk needs VTK: pip install -e '.[vtk]'"
 SSAO_KERNEL = 16
@@ -392,8 +393,6 @@ def format_report(r: dict[str, Any]) -> str:
 
 
 def run_bench_vtk(args: argparse.Namespace) -> int:
-    from touchframe.cli import EXIT_USAGE
-
     try:
         vtk = import_vtk()
     except VtkMissing as exc:

@@ -13,7 +13,7 @@ from render_rig import gl_context
 
 from renderers.bench import run_bench_render
 from renderers.timing import pass_scope
-from touchframe.cli import UserError
+from touchframe.console import UserError
 
 pytestmark = pytest.mark.gl
 gl = pytest.fixture(scope="module", name="gl")(gl_context)

@@ -16,7 +16,7 @@ from conftest import ROOT
 
 from renderers.png import read_png
 from renderers.vtk_compare import VTK_MISSING, weld
-from touchframe.cli import UserError
+from touchframe.console import UserError
 
 
 def test_without_vtk_one_line_and_exit_2():

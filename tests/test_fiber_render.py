@@ -18,6 +18,7 @@ from renderers.illustrative import IllustrativeRenderer
 from renderers.illustrative.fibers import FiberStyle
 from renderers.passes import targets_of
 from renderers.view import View
+from touchframe.console import UserError
 
 pytestmark = pytest.mark.gl
 gl = pytest.fixture(scope="module", name="gl")(gl_context)
@@ -260,7 +261,6 @@ def test_bench_render_rejects_negative_fibers():
     import argparse
 
     from renderers.bench import run_bench_render
-    from touchframe.cli import UserError
 
     args = argparse.Namespace(size="160x120", ssaa=1, renderer=None, runs=1, json=True, fibers=-5, full=False)
     with pytest.raises(UserError, match="--fibers"):

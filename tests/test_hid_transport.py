@@ -22,6 +22,7 @@ from devices.hid import transport as transport_module
 from devices.hid.digitizer import DigitizerDecoder
 from devices.hid.recorder import HidRecording, decode_recording, record_hid
 from devices.hid.transport import HidTransport, enumerate_digitizers, hid_module, run_list
+from touchframe.console import UserError
 from touchframe.events import Contact
 from touchframe.replay import Session, trace_json
 from touchframe.scene import Scene
@@ -277,7 +278,6 @@ def test_record_hid_stops_at_a_lost_device(tmp_path, capsys):
 
 def test_record_hid_says_when_the_disk_is_full(tmp_path, monkeypatch):
     from devices.hid.recorder import HidRecordingWriter
-    from touchframe.cli import UserError
 
     def full(self, t, data):
         raise OSError(28, "No space left on device")

@@ -11,7 +11,7 @@ from conftest import RECORDINGS
 
 from renderers import png
 from renderers.render_cli import add_arguments, camera_from_json, parse_size, run_render
-from touchframe.cli import UserError
+from touchframe.console import UserError
 
 pytestmark = pytest.mark.gl
 

@@ -8,19 +8,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import sys
 from collections.abc import Sequence
 
 from devices.base import DeviceError
+from touchframe.console import EXIT_USAGE, UserError
 from touchframe.data.errors import DataError
 from touchframe.touchlog import TouchLogError
-
-EXIT_USAGE = 2
-
-
-class UserError(Exception):
-    """A problem with what the user gave us; printed as one line, exit code 2."""
 
 
 def _bounds(text: str):
@@ -67,7 +61,6 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_render_arguments(sub.add_parser("render", help="render a scene offscreen (EGL) into a PNG"))
 
-    # -- explorer app (touchframe/app) --
     from touchframe.app.cli import add_arguments as add_explore_arguments  # stdlib-only module
 
     add_explore_arguments(sub.add_parser("explore", help="the explorer: a window, or offscreen PNGs "
@@ -79,13 +72,10 @@ def build_parser() -> argparse.ArgumentParser:
     ba.add_argument("--moving-scale", type=float, default=0.5,
                     help="render size during a gesture, fraction of the window (default 0.5)")
     ba.add_argument("--json", action="store_true", help="print one JSON object")
-    # -- end explorer app --
 
-    # -- bench tradeoffs (touchframe/bench/tradeoffs.py) --
     bt = bsub.add_parser("tradeoffs", help="every speed/accuracy knob: report.md, tradeoffs.json, plots")
     bt.add_argument("--quick", action="store_true", help="small sizes (under 2 minutes on 2 cores)")
     bt.add_argument("--out", default="tradeoffs", help="folder for the report (default ./tradeoffs)")
-    # -- end bench tradeoffs --
 
     br = bsub.add_parser("render", help="ms per frame and per pass, next to same-run floors")
     br.add_argument("--size", default="880x720", help="image size in px, WxH (default 880x720)")
@@ -99,7 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
     br.add_argument("--mesh-triangles", type=int, default=0,
                     help="replace the sample's surfaces by a gyroid of about N triangles (e.g. 1000000)")
 
-    # -- bench vtk (renderers/vtk_compare.py; needs the optional extra: pip install -e '.[vtk]') --
+    # needs the optional extra (pip install -e '.[vtk]'); without it, one line and exit code 2
     bv = bsub.add_parser("vtk", help="our illustrative frame vs VTK's SSAO frame, same mesh, same run")
     bv.add_argument("--size", default="880x720", help="image size in px, WxH (default 880x720)")
     bv.add_argument("--runs", type=int, default=10, help="frames per measurement (median)")
@@ -107,7 +97,6 @@ def build_parser() -> argparse.ArgumentParser:
                     help="replace the sample's surfaces by a gyroid of about N triangles (e.g. 1000000)")
     bv.add_argument("--out", default=None, help="write one VTK SSAO frame to this PNG")
     bv.add_argument("--json", action="store_true", help="print one JSON object")
-    # -- end bench vtk --
 
     sp = sub.add_parser("scene", help="scene files")
     ssub = sp.add_subparsers(dest="scene", required=True)
@@ -147,7 +136,7 @@ COMMANDS = {
     ("explore",): "touchframe.app.cli:run_explore",
     ("bench", "app"): "touchframe.app.bench:run_bench_app",
     ("bench", "tradeoffs"): "touchframe.bench.tradeoffs:run_bench_tradeoffs",
-    ("bench", "vtk"): "renderers.vtk_compare:run_bench_vtk",  # bench vtk
+    ("bench", "vtk"): "renderers.vtk_compare:run_bench_vtk",
 }
 
 
@@ -171,10 +160,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("touchframe: interrupted", file=sys.stderr)
         return 130
-
-
-def print_json(obj: object) -> None:
-    sys.stdout.write(json.dumps(obj) + "\n")
 
 
 if __name__ == "__main__":

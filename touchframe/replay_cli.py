@@ -8,12 +8,11 @@ import sys
 from typing import Any
 
 from devices.logreplay import LogReplay
+from touchframe.console import print_json
 from touchframe.replay import replay
 
 
 def run_replay(args: argparse.Namespace) -> int:
-    from touchframe.cli import print_json
-
     source = LogReplay.from_path(args.log)
     for warning in source.log.warnings:
         print(f"touchframe: warning: {warning}", file=sys.stderr)

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any, NamedTuple
 
+from touchframe.console import UserError
 from touchframe.events import Contact
 from touchframe.surface import Surface
 from touchframe.textlines import utf8_lines
@@ -433,8 +434,6 @@ def decode_recording(recording: HidRecording, surface_px: tuple[int, int] = DEFA
 
 def parse_surface(text: str) -> tuple[int, int]:
     """``WxH`` in pixels -> (W, H); raises ``UserError`` in one line."""
-    from touchframe.cli import UserError
-
     match = re.fullmatch(r"\s*(\d{1,6})\s*[xX×]\s*(\d{1,6})\s*", text or "")
     if match is None or int(match.group(1)) == 0 or int(match.group(2)) == 0:
         raise UserError(f"--surface must be WIDTHxHEIGHT in pixels, e.g. 1920x1080, got {text!r}")
@@ -445,7 +444,6 @@ def choose_device(recordings: list[HidRecording]) -> tuple[HidRecording, Any]:
     """The device to decode, with its decoder: the only one, or the first digitizer."""
     from devices.hid.descriptor import DescriptorError
     from devices.hid.digitizer import DigitizerDecoder
-    from touchframe.cli import UserError
 
     errors = []
     for recording in recordings:
@@ -474,8 +472,6 @@ def _print_warnings(decoded: Decoded, source: str, stream: IO[str]) -> None:
 def run_decode(args: argparse.Namespace) -> int:
     """``touchframe devices decode FILE.hid [--surface WxH]``: the touch log v1 on stdout."""
     import json
-
-    from touchframe.cli import UserError
 
     surface_px = parse_surface(args.surface)
     try:
@@ -509,7 +505,6 @@ def record_hid(transport: Any, out: Path, until: float | None,
     """
     import time
 
-    from touchframe.cli import UserError
     from touchframe.live import status_line
 
     clock = clock or time.monotonic

@@ -34,6 +34,8 @@ import os
 import statistics
 from typing import Any
 
+from touchframe.console import UserError, print_json
+
 
 def _median_ms(values: list[float]) -> float | None:
     return round(1000 * statistics.median(values), 2) if values else None
@@ -93,7 +95,6 @@ def measure(replay: str | None = None, size: tuple[int, int] = (880, 720), secon
 
 def run_bench_app(args: argparse.Namespace) -> int:
     from renderers.render_cli import parse_size
-    from touchframe.cli import UserError, print_json
 
     if not (args.seconds > 0 and 0.1 <= args.moving_scale <= 1):
         raise UserError(f"--seconds must be > 0 and --moving-scale in 0.1..1, got {args.seconds}, "

@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 from touchframe.app.options import DEFAULT_OUT
+from touchframe.console import UserError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -42,8 +43,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _error(message: str) -> Exception:
-    from touchframe.cli import UserError
-
     return UserError(message)
 
 

@@ -27,6 +27,7 @@ from devices.logreplay import LogReplay
 from touchframe.app.frames import DEFAULT_RENDERER, FrameMaker
 from touchframe.app.loop import Driver, Snapshot, key_moments
 from touchframe.app.options import DEFAULT_OUT
+from touchframe.console import UserError
 from touchframe.gestures import Transition
 from touchframe.replay import Session
 from touchframe.scene import Scene
@@ -80,8 +81,6 @@ def run_headless(scene_name: str = "sample", log_path: str | None = None, out_di
     log = Path(log_path) if log_path else bundled_tour()
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        from touchframe.cli import UserError
-
         raise UserError(f"--out {out}: exists and is not a folder")
     settings = Settings()
     spec = load_scene(scene_name)

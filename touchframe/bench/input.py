@@ -22,6 +22,7 @@ from dataclasses import replace
 from typing import Any
 
 from touchframe.bench.synth import labelled_lifts, long_session
+from touchframe.console import UserError, print_json
 from touchframe.events import UP, Contact
 from touchframe.pipeline import Pipeline
 from touchframe.replay import Session
@@ -110,8 +111,6 @@ def retain_trade(episodes: int = 400) -> list[dict[str, Any]]:
 
 
 def run_bench_input(args: argparse.Namespace) -> int:
-    from touchframe.cli import UserError, print_json
-
     if args.events < 1000 or args.runs < 1:
         raise UserError("bench input needs --events >= 1000 and --runs >= 1")
     result = throughput(args.events, args.runs)

@@ -34,6 +34,8 @@ from typing import Any
 
 import numpy as np
 
+from touchframe.console import UserError
+
 MODES = ("tiny", "quick", "full")
 
 
@@ -552,7 +554,6 @@ def run(mode: str = "quick", progress: Callable[[str], None] | None = None) -> d
 def run_bench_tradeoffs(args: argparse.Namespace) -> int:
     from touchframe.atomic import check_out_dir
     from touchframe.bench.report import write
-    from touchframe.cli import UserError
 
     out = Path(args.out)
     problem = check_out_dir(out)

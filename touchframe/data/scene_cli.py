@@ -13,6 +13,7 @@ import argparse
 
 import numpy as np
 
+from touchframe.console import UserError
 from touchframe.data.errors import DataError
 from touchframe.data.scene_file import SceneSpec, load_scene
 
@@ -68,8 +69,6 @@ def report(scene: SceneSpec) -> tuple[list[str], list[str]]:
 
 
 def run_check(args: argparse.Namespace) -> int:
-    from touchframe.cli import UserError
-
     try:
         lines, warnings = report(load_scene(args.scene_file))
     except DataError as exc:

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from touchframe.console import UserError, print_json
 from touchframe.fibers.index import FiberIndex
 from touchframe.fibers.select import select_bruteforce
 from touchframe.fibers.synth import decimate, synthetic_tractogram
@@ -127,8 +128,6 @@ def _pct(part: int, whole: int) -> str:
 
 
 def run_bench_select(args: argparse.Namespace) -> int:
-    from touchframe.cli import UserError, print_json
-
     if not 100 <= args.streamlines <= 5_000_000 or args.runs < 1:
         raise UserError("bench select needs 100 <= --streamlines <= 5000000 and --runs >= 1")
     r = measure(args.streamlines, args.runs)
