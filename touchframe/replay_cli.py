@@ -1,4 +1,9 @@
-"""``touchframe replay``: JSON trace / final scene for tests, a readable account for people."""
+"""``touchframe replay``: JSON trace / final scene for tests, a readable account for people.
+
+It reads the log with the core's own reader (``touchframe.touchlog``), not through the
+``devices.logreplay`` transport: a replay of a whole file needs no transport (that one paces a
+log in real time for the explorer), and the core never imports a device (DESIGN).
+"""
 
 from __future__ import annotations
 
@@ -7,25 +12,24 @@ import math
 import sys
 from typing import Any
 
-from devices.logreplay import LogReplay
 from touchframe.console import print_json
 from touchframe.replay import replay
+from touchframe.touchlog import TouchLog, read_touchlog
 
 
 def run_replay(args: argparse.Namespace) -> int:
-    source = LogReplay.from_path(args.log)
-    for warning in source.log.warnings:
+    log = read_touchlog(args.log)
+    for warning in log.warnings:
         print(f"touchframe: warning: {warning}", file=sys.stderr)
-    source.start()
-    trace, final, stats = replay(source.poll(), source.surface, bounds=args.bounds,
-                                 max_contacts=source.max_contacts)
+    trace, final, stats = replay(log.contacts, log.surface, bounds=args.bounds,
+                                 max_contacts=log.max_contacts)
     if args.trace:
         for item in trace:
             print_json(item)
     if args.final:
         print_json(final)
     if not (args.trace or args.final):
-        print(describe(args.log, source, trace, final, stats))
+        print(describe(args.log, log, trace, final, stats))
     return 0
 
 
@@ -76,13 +80,14 @@ def _amounts(sums: dict[str, float]) -> str:
     return "; ".join(parts)
 
 
-def describe(path: str, source: LogReplay, trace: list[dict[str, Any]], final: dict[str, Any],
+def describe(path: str, log: TouchLog, trace: list[dict[str, Any]], final: dict[str, Any],
              stats) -> str:
-    surface = source.surface
+    surface = log.surface
     w, h = surface.size_mm()
     size = f"{w:.0f}x{h:.0f} mm" if surface.has_mm else f"{surface.width_px}x{surface.height_px} px"
-    lines = [f"Replayed {path}: {len(source.log.contacts)} touch samples over "
-             f"{source.duration:.2f} s on a {size} surface.",
+    duration = log.contacts[-1].t if log.contacts else 0.0
+    lines = [f"Replayed {path}: {len(log.contacts)} touch samples over "
+             f"{duration:.2f} s on a {size} surface.",
              f"Debounce: {stats.id_swaps} contact-id swaps repaired, {stats.ghosts} ghost contacts "
              f"dropped, {stats.retained_lifts} accidental lifts bridged, {stats.jitter_moves} "
              f"jitter moves suppressed, {stats.dropped_samples} bad samples dropped.",
