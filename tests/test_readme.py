@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import subprocess
@@ -12,6 +13,7 @@ import pytest
 from conftest import ROOT
 
 from renderers.png import read_png
+from touchframe.cli import COMMANDS
 
 
 def _setup_commands() -> list[str]:
@@ -36,6 +38,48 @@ def test_readme_opens_with_exactly_two_setup_commands():
 def test_ci_runs_the_readme_test_command_verbatim():
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     assert _setup_commands()[1] in ci
+
+
+SMOKE = ("python3 -m venv .venv-runtime && .venv-runtime/bin/pip install -q -e . "
+         "&& .venv-runtime/bin/python tools/smoke_commands.py")
+
+
+def test_ci_first_runs_every_command_with_what_the_first_command_installs():
+    """The test extras would hide a runtime import that only they bring in: before them, CI
+    runs each command in a venv with exactly what the README's first command installs."""
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    main, tests = _setup_commands()
+    assert "pip install -q -e . && " in main
+    assert SMOKE in ci and ci.index(SMOKE) < ci.index(tests)
+
+
+def _smoke_module():
+    """tools/smoke_commands.py (a script, not a package module), imported once."""
+    if "smoke_commands" not in sys.modules:
+        spec = importlib.util.spec_from_file_location("smoke_commands", ROOT / "tools" / "smoke_commands.py")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["smoke_commands"] = module  # its dataclasses look their module up there
+        spec.loader.exec_module(module)
+    return sys.modules["smoke_commands"]
+
+
+def test_the_smoke_has_a_case_for_every_command(tmp_path):
+    cases = _smoke_module()._cases(tmp_path)
+    assert {case.command for case in cases} == set(COMMANDS)
+
+
+def test_the_smoke_fails_a_traceback_a_wrong_exit_code_and_a_long_error():
+    problem = _smoke_module()._problem
+
+    def done(code: int, out: str = "", err: str = "") -> subprocess.CompletedProcess:
+        return subprocess.CompletedProcess([], code, out, err)
+
+    assert problem(done(0, "fine\n"), 0, "") is None
+    assert problem(done(2, "", "touchframe: error: no such file\n"), 2, "no such") is None
+    assert "traceback" in problem(done(0, "Traceback (most recent call last):\n  x\n"), 0, "")
+    assert "exit code 1" in problem(done(1), 0, "")
+    assert "one line" in problem(done(2, "", "touchframe: error: a\nand more\n"), 2, "a")
+    assert "one line" in problem(done(2, "", "touchframe: error: other\n"), 2, "no such")
 
 
 @pytest.mark.gl
