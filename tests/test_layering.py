@@ -28,9 +28,12 @@ from __future__ import annotations
 
 import ast
 import re
+import sys
 import textwrap
+import tomllib
 from collections.abc import Iterator
 from dataclasses import dataclass
+from importlib.metadata import packages_distributions
 from pathlib import Path
 
 from conftest import ROOT
@@ -48,6 +51,12 @@ COMPOSITION_ROOTS: dict[str, str] = {
     "touchframe.bench.tradeoffs": "the trade-off report runs every package's speed/accuracy trades",
 }
 """touchframe modules allowed to reach ``renderers``/``devices`` (a name covers its submodules)."""
+
+OPTIONAL_IMPORTS: dict[str, str] = {
+    "vtkmodules": "the vtk extra, for `touchframe bench vtk` only (one line without it)",
+    "trx": "trx-python, for .trx tractograms only (a one-line DataError without it)",
+}
+"""Third-party modules the code may import that are no runtime dependency, and why."""
 
 _LAZY_REFERENCE = re.compile(r"([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)+):[A-Za-z_]\w*")
 _DOTTED = re.compile(r"([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)+)")
@@ -311,3 +320,29 @@ def test_the_reader_sees_every_kind_of_import():
         "renderers.png", "touchframe.scene", "touchframe.console", "touchframe.settings",
         "devices.base", "renderers.registry", "renderers.shaded", "devices.hid"}
     assert ("touchframe.cli", "renderers.render_cli") in {(e.source, e.target) for e in EDGES}
+
+
+def _distribution(name: str) -> str:
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def test_every_third_party_import_is_a_runtime_dependency():
+    """``pip install -e .`` must bring what the code imports (a test extra would hide the gap:
+    this suite runs with them installed); an optional import is named in OPTIONAL_IMPORTS."""
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    declared = {_distribution(re.split(r"[\s<>=!~;\[]", spec, maxsplit=1)[0])
+                for spec in project["dependencies"]}
+    owners = packages_distributions()
+    missing = []
+    for module, path in MODULES.items():
+        for node in _walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.level:
+                continue
+            for name in _imported(module, node) if isinstance(node, ast.Import | ast.ImportFrom) else ():
+                top = name.split(".")[0]
+                if top in sys.stdlib_module_names or top in PACKAGES or top in OPTIONAL_IMPORTS:
+                    continue
+                if not {_distribution(d) for d in owners.get(top, [top])} & declared:
+                    missing.append(f"{_path(module)}:{node.lineno} imports {top} "
+                                   f"(from {', '.join(owners.get(top, ['an unknown distribution']))})")
+    assert not missing, "not in [project] dependencies:\n" + "\n".join(missing)
