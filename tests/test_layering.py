@@ -217,6 +217,15 @@ def test_each_composition_root_exists_and_needs_its_place():
         assert any(_path_to_outer(graph, m) for m in members), f"{root} no longer needs the exception"
 
 
+def test_only_the_entry_point_imports_the_command_line_module():
+    """touchframe.cli imports every layer; a handler that imported it back (for UserError, say)
+    would hang a device's or a renderer's import chain on all of them: touchframe.console is
+    the leaf for that."""
+    importers = sorted({e.where() for e in EDGES if e.target == "touchframe.cli"
+                        and e.source != "touchframe.__main__"})
+    assert not importers, importers
+
+
 def _strongly_connected(graph: dict[str, dict[str, Edge]]) -> list[list[str]]:
     """Tarjan's components with more than one module, each sorted (iterative: no recursion limit)."""
     index: dict[str, int] = {}
