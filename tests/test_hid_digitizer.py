@@ -285,7 +285,7 @@ def test_bad_reports(smart):
 
 def test_declared_reports_without_fingers_decode_to_nothing(smart):
     assert smart.decode(bytes([1, 1, 0, 8, 0, 8]), 0.0) == []  # the mouse report
-    assert smart.decode(bytes([6]) + bytes(9), 0.0) == []  # the id-less finger report 6
+    assert smart.decode(bytes([6]) + bytes(9), 0.0) == []  # single-touch report 6, Tip Switch 0
 
 
 def test_windows_padding_up_to_the_longest_input_report_is_accepted(smart):

@@ -19,7 +19,7 @@ from devices.hid.digitizer import DigitizerDecoder, ReportError
 from touchframe.events import CONTACT_TYPES
 
 FUZZ = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-REAL = ("smart", "parallel10", "hybrid", "ntrig")
+REAL = ("smart", "parallel10", "hybrid", "ntrig", "3m_0596_0500", "actionstar_2101_1011")
 REAL_BYTES = {name: fixture(name) for name in REAL}
 
 # prefixes of real items (size bits cleared) weighted toward what digitizers use
@@ -152,6 +152,20 @@ def test_decoder_on_random_reports(name):
         feed(DigitizerDecoder.from_descriptor(REAL_BYTES[name]), reports)
 
     run()
+
+
+@FUZZ
+@given(st.lists(st.tuples(st.sampled_from([3, 6]), st.binary(min_size=49, max_size=49)), max_size=40))
+def test_smart_multitouch_and_single_touch_reports_interleaved(frames):
+    """Random bodies for the SMART board's multitouch report 3 and single-touch report 6 (10
+    bytes), interleaved: the two streams never share an id and every finger still ends once."""
+    decoder = DigitizerDecoder.from_descriptor(REAL_BYTES["smart"])
+    single = decoder.plan.single_touch_id
+    reports = [bytes([rid]) + body[: decoder.plan.reports[rid].length - 1] for rid, body in frames]
+    for report in reports:
+        for c in decoder.decode(report, 0.0):
+            assert (c.id == single) == (report[0] == 6)
+    feed(DigitizerDecoder.from_descriptor(REAL_BYTES["smart"]), reports)
 
 
 # ------------------------------------------------------------------ random finger layouts

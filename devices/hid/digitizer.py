@@ -5,13 +5,22 @@ and ``decode(report, t)`` turns one raw input report into contacts.  Frames foll
 Windows/Linux rules for the Contact Count usage:
 
 * parallel mode — every finger of a scan in one report; the report's Contact Count says how
-  many slots are valid (slots past it are padding);
+  many slots are valid (slots past it are padding, the kernel's ``CONTACT_CNT_ACCURATE``);
 * hybrid mode — a scan with more fingers than the report has slots spans several reports:
   the first carries the Contact Count of the whole frame, the followers carry 0; nothing is
-  emitted until the announced number of fingers has arrived (``hid-multitouch`` does the
-  same with ``num_expected``/``num_received``), and the frame's contacts carry the time of
-  the report that completed it;
-* a report with Contact Count 0 outside a pending frame is an empty frame (all fingers up);
+  emitted until the announced number of fingers has arrived, and the frame's contacts carry
+  the time of the report that completed it.  This is ``mt_touch_report``: "a non 0 contact
+  count always indicates a first packet" (it sets ``num_expected``), a 0 leaves the frame
+  open, and the frame is synced once ``num_received >= num_expected``;
+* the announced count is trusted up to 250 contacts (``MT_MAX_MAXCONTACT``), not only up to
+  the descriptor's Contact Count Maximum or the Contact Count field's logical maximum: real
+  devices exceed both (the 3M 0596:0500 declares ``25 0a`` for both and sends 60-finger
+  frames in six 10-slot reports; the kernel takes its maximum from the device class, and
+  hid-tools writes Contact Count and Contact Max values past their logical range on purpose);
+* a report with Contact Count 0 outside a pending frame is an empty frame (all fingers up).
+  The kernel keeps ``num_expected`` from the last frame instead and reads such a report as
+  the start of a frame of that size; ending the touches is the safer reading of a report
+  that announces nobody;
 * without a Contact Count usage every report is a whole frame.
 
 When a frame is complete, a finger whose Tip Switch is 1 (and Confidence, if declared, is 1)
@@ -19,15 +28,22 @@ is ``down`` if its id is new and ``move`` otherwise; every finger that was down 
 touching in this frame — tip 0, confidence 0, or simply missing — goes ``up`` at its last
 position (the release report's own X/Y are often zeros).  Ups come first in a frame, so a
 lift and a new touch in the same scan never look like one finger too many.  A later
-duplicate of a contact id in one frame is ignored (kernel ``IGNORE_DUPLICATES``).
+duplicate of a contact id in one frame is ignored (kernel ``IGNORE_DUPLICATES``).  Contact
+ids are taken as sent, also outside the Contact ID field's logical range (the kernel keys
+its slots on the raw value, ``input_mt_get_slot_by_key``).
+
+An id-less finger report beside the multitouch ones (``ReportPlan.single_touch``, e.g. the
+SMART board's report 6) is the kernel's separate single-touch node: it is its own stream,
+one frame per report, with the contact id ``plan.single_touch_id``; its reports neither end
+nor extend the multitouch fingers or a pending hybrid frame, and vice versa.
 
 Bad reports raise ``ReportError`` (one line; the transport warns and skips): an empty report,
 an input report id the descriptor does not declare, a report shorter than declared, or one
 longer than the device's longest input report.  Reports up to that longest length are
 accepted, because hidapi on Windows pads every input report to it.  Declared input reports
-that carry no fingers (a mouse or vendor report) decode to ``[]``.  Values outside the logical
-range are clamped and counted in ``warnings``; so is time going backwards (the sample keeps
-the last time instead).
+that carry no fingers (a mouse or vendor report) decode to ``[]``.  X/Y outside the logical
+range are clamped and counted in ``warnings``; so are a Contact Count above 250 and time
+going backwards (the sample keeps the last time instead).
 """
 
 from __future__ import annotations
@@ -59,20 +75,24 @@ class DigitizerDecoder:
         self.surface_mm: tuple[float, float] | None = plan.surface_mm
         self.max_contacts: int | None = plan.max_contacts
         self.input_mode: tuple[int, bytes] | None = plan.input_mode
-        self.report_ids: frozenset[int] = frozenset(plan.reports)
+        self.report_ids: frozenset[int] = frozenset(r for r, p in plan.reports.items() if not p.single_touch)
+        """The multitouch finger reports (with Contact Identifiers)."""
+        self.single_touch_ids: frozenset[int] = frozenset(plan.reports) - self.report_ids
+        """Id-less finger reports beside them, decoded as a single-touch stream."""
         self.warnings: Counter[str] = Counter()
         self._numbered = plan.numbered
         self._declared = plan.declared
         self._max_length = plan.max_length
         self._reports: dict[int, ReportPlan] = plan.reports
         self._down: dict[int, Contact] = {}
+        self._single: dict[int, Contact] = {}  # the single-touch stream's fingers
         self._buffer: list[tuple] = []
         self._expected = 0
         self._t = -math.inf
-        # a frame never waits for more fingers than the device can have (the kernel caps
-        # Contact Count Maximum at 250), so a garbage count cannot grow the buffer forever
-        slots = max(len(r.slots) for r in plan.reports.values())
-        self._cap = max(slots, min(plan.max_contacts or slots, MAX_CONTACTS))
+        # a frame waits for at most 250 fingers (the kernel's MT_MAX_MAXCONTACT), so a garbage
+        # count cannot grow the buffer forever; not the descriptor's Contact Count Maximum,
+        # which real devices exceed (see the module docstring)
+        self._cap = max(MAX_CONTACTS, max(len(r.slots) for r in plan.reports.values()))
 
     def apply_contact_max(self, feature: bytes) -> int | None:
         """Read the device's Contact Count Maximum from its feature report (as the transport
@@ -119,6 +139,8 @@ class DigitizerDecoder:
         self._t = t
         read_count = plan.read_count
         if read_count is None:
+            if plan.single_touch:
+                return self._single_touch(plan, report, t)
             return self._frame(plan.extract(report, len(plan.slots), self._warn), t, True)
         count = read_count(report)
         if count > 0:
@@ -127,7 +149,7 @@ class DigitizerDecoder:
                 contacts = self._frame(plan.extract(report, count, self._warn), t, True)
                 return out + contacts if out else contacts
             if count > self._cap:
-                self._warn("contact count above Contact Count Maximum")
+                self._warn(f"contact count above {self._cap}")
                 count = self._cap
             self._expected = count
             self._buffer = plan.extract(report, len(plan.slots), self._warn)
@@ -145,6 +167,13 @@ class DigitizerDecoder:
             raise ReportError(f"input report {rid} truncated: {n} bytes, the descriptor says {length}")
         if n > self._max_length:
             raise ReportError(f"input report {rid} too long: {n} bytes, the descriptor says {length}")
+
+    def _single_touch(self, plan: ReportPlan, report: bytes, t: float) -> list[Contact]:
+        """One frame of the single-touch stream, against that stream's own fingers."""
+        self._down, self._single = self._single, self._down
+        out = self._frame(plan.extract(report, len(plan.slots), self._warn), t, True)
+        self._down, self._single = self._single, self._down
+        return out
 
     def _flush(self, t: float) -> list[Contact]:
         """A new frame began before the last one was complete: keep what came, end nobody."""
@@ -175,8 +204,9 @@ class DigitizerDecoder:
     def finish(self, t: float) -> list[Contact]:
         """Up for every finger still down (unplug, end of a recording); forgets a partial frame."""
         t = max(t, self._t)
-        out = [_new(Contact, (t, cid, UP, c.x, c.y)) for cid, c in self._down.items()]
-        self._down, self._buffer, self._expected = {}, [], 0
+        out = [_new(Contact, (t, cid, UP, c.x, c.y)) for down in (self._down, self._single)
+               for cid, c in down.items()]
+        self._down, self._single, self._buffer, self._expected = {}, {}, [], 0
         return out
 
 
@@ -224,7 +254,7 @@ def make_stream(rdesc: bytes, n: int = 10_000, fingers: int = 2) -> list[bytes]:
     fingers than the report has slots gives a hybrid stream (several reports per frame).
     """
     plan = compile_plan(bytes(rdesc))
-    rplan = max(plan.reports.values(), key=lambda r: len(r.slots))
+    rplan = max((r for r in plan.reports.values() if not r.single_touch), key=lambda r: len(r.slots))
     id_field = rplan.slots[0].contact_id
     id_span = (id_field.logical_max - id_field.logical_min + 1) if id_field else fingers
     reports: list[bytes] = []

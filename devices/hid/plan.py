@@ -17,9 +17,31 @@ Contact Identifier, X, Y, Width, Height) are assigned to slots in order, and a u
 repeats opens the next slot (``mt_store_field``) — so finger collections that forgot their
 ``Usage (Finger)`` still decode, and Stylus/Puck collections inside a touch application are
 left to the pen path.  A second X right after an X in the same main item is the kernel's
-``ABS_MT_TOOL_X`` and is skipped.  Reports whose slots have Contact Identifiers are the
-finger reports; only when no report has one are id-less finger reports used (slot number as
-id).  Input Mode is written as 2 for a Touch Screen and 3 for a Touch Pad: the kernel's
+``ABS_MT_TOOL_X`` and is skipped.
+
+Which reports are multitouch follows ``mt_allocate_report_data``: a report is an MT collection
+when one of its variable fields carries a Contact Identifier.  Its ids are used as the device
+sends them, even outside the field's logical range (cheap panels declare ``25 01`` before the
+Contact ID and then send ids 2, 3, …; the kernel keys its slots on the raw value through
+``input_mt_get_slot_by_key`` and hid-tools' ``fill_values`` exempts Contact Id, Contact Max and
+Contact Count from its range check for that reason), so an id is never clamped.
+
+An id-less finger report *beside* multitouch reports (the SMART board's input report 6: Tip,
+Confidence, Width, Height, X, Y in a Touch Screen application of its own — the single-input
+collection that Input Mode 1 selects, and where a board left out of multi-input mode, e.g.
+after a failed Input Mode write, sends its touches) is no MT collection for the kernel:
+``mt_input_mapping`` hands its usages to hid-input's generic mapping, which makes a
+single-touch pointer (Tip Switch -> ``BTN_TOUCH``, X/Y -> ``ABS_X``/``ABS_Y`` clamped to the
+logical range; Confidence is no touch state there) on an input node apart from the
+multitouch one (the kernel's SMART test, ``SmartTechDigitizer.match_evdev_rule``, has to pick
+the multitouch node among several Touch Screen nodes).  Such a report is kept here as a
+``single_touch`` plan: touching is Tip Switch alone (In Range when there is no tip), any
+Contact Count in it is ignored, and its contact id is ``single_touch_id`` (one past the
+largest value any multitouch Contact ID field can carry, so the two never collide).
+Only when no report has a Contact Identifier are id-less finger reports read as multitouch
+(slot number as id): the kernel would not bind hid-multitouch to such a device at all.
+
+Input Mode is written as 2 for a Touch Screen and 3 for a Touch Pad: the kernel's
 ``MT_INPUTMODE_TOUCHSCREEN``/``MT_INPUTMODE_TOUCHPAD`` (Windows' "multi-input" device mode;
 3 is the precision-touchpad value, and the SMART board's Input Mode field has Logical
 Maximum 2).
@@ -27,9 +49,10 @@ Maximum 2).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 from devices.hid.descriptor import DescriptorError, Field, ReportDescriptor
@@ -167,6 +190,9 @@ class ReportPlan:
     source: str = field(repr=False)
     extract: Extract = field(repr=False, compare=False)
     read_count: Callable[[bytes], int] | None = field(repr=False, compare=False)
+    single_touch: bool = False
+    """An id-less finger report beside multitouch reports: the kernel's generic single-touch
+    node (see the module docstring); decoded as its own stream, one frame per report."""
 
 
 @dataclass(frozen=True)
@@ -182,6 +208,8 @@ class DigitizerPlan:
     contact_max_feature: tuple[int, int, FieldPlan] | None = None
     """(report id, feature report length incl. id, field) of Contact Count Maximum: the
     descriptor only bounds it (SMART: 0..10), the device says the real value (SMART: 2)."""
+    single_touch_id: int | None = None
+    """Contact id of the first slot of the ``single_touch`` reports (None when there are none)."""
 
 
 # ------------------------------------------------------------------------- finding the fingers
@@ -347,8 +375,12 @@ def _norm(var: str, p: FieldPlan) -> str:
     return f"{var} * {p.scale!r}" if p.logical_min == 0 else f"({var} - {p.logical_min}) * {p.scale!r}"
 
 
-def generate(slots: tuple[SlotPlan, ...], contact_count: FieldPlan | None) -> tuple[str, str]:
-    """Source of ``extract(report, n, warn)`` (and ``read_count(report)``), and its struct format."""
+def generate(slots: tuple[SlotPlan, ...], contact_count: FieldPlan | None,
+             id_base: int = 0) -> tuple[str, str]:
+    """Source of ``extract(report, n, warn)`` (and ``read_count(report)``), and its struct format.
+
+    A slot without a Contact Identifier gets ``id_base`` + its slot number as id.
+    """
     plans: list[FieldPlan] = []
     for s in slots:
         touch = [s.tip, s.confidence] if s.tip else [s.in_range, s.confidence]
@@ -361,7 +393,7 @@ def generate(slots: tuple[SlotPlan, ...], contact_count: FieldPlan | None) -> tu
     for k, s in enumerate(slots):
         touch = [p for p in ((s.tip, s.confidence) if s.tip else (s.in_range, s.confidence)) if p]
         touching = gen.all_nonzero(touch)
-        cid = gen.value(s.contact_id) if s.contact_id else str(k)
+        cid = gen.value(s.contact_id) if s.contact_id else str(id_base + k)
         assert s.x is not None and s.y is not None
         lines += _clamped(gen, s.x, f"x{k}", "X") + _clamped(gen, s.y, f"y{k}", "Y")
         lines.append(f"    out.append(({touching}, {cid}, {_norm(f'x{k}', s.x)}, "
@@ -379,8 +411,8 @@ def generate(slots: tuple[SlotPlan, ...], contact_count: FieldPlan | None) -> tu
     return "\n".join(lines) + "\n", gen.fmt
 
 
-def _compile(rid: int, slots: tuple[SlotPlan, ...], count: FieldPlan | None):
-    source, fmt = generate(slots, count)
+def _compile(rid: int, slots: tuple[SlotPlan, ...], count: FieldPlan | None, id_base: int = 0):
+    source, fmt = generate(slots, count, id_base)
     namespace: dict[str, object] = {
         "_unpack": struct.Struct(fmt).unpack_from,
         "_from": int.from_bytes,
@@ -460,31 +492,53 @@ def compile_plan(rdesc: bytes) -> DigitizerPlan:
             first = next(f for f in report.fields if _eligible(f))
             apps[rid] = first.application.offset  # type: ignore[union-attr]
     with_ids = {rid: v for rid, v in found.items() if any(s.contact_id for s in v[0])}
-    chosen = with_ids or found
-    if not chosen:
+    multi = with_ids or found
+    if not multi:
         touch = [c for c in desc.collections if c.usage in TOUCH_APPLICATIONS]
         raise DescriptorError(touch[0].offset if touch else len(rdesc),
                               "Collection" if touch else "descriptor",
                               "no finger with X and Y in a Touch Screen or Touch Pad application")
     reports = {}
-    for rid, (slots, count, app) in chosen.items():
+    for rid, (slots, count, app) in multi.items():
         source, extract, read_count = _compile(rid, slots, count)
         length = desc.report("input", rid).length  # type: ignore[union-attr]
         reports[rid] = ReportPlan(rid, length, app, slots, count, source, extract, read_count)
-    first = reports[min(reports)]
+    single = {rid: v for rid, v in found.items() if rid not in multi}
+    single_id = _single_touch_id(reports.values()) if single else None
+    for rid, (slots, _, app) in single.items():
+        reports[rid] = _single_touch_plan(rid, desc.report("input", rid).length,  # type: ignore[union-attr]
+                                          app, slots, single_id)  # type: ignore[arg-type]
+    first = reports[min(multi)]
     x, y = first.slots[0].x, first.slots[0].y
     assert x is not None and y is not None
     wx, hy = x.extent_mm, y.extent_mm
     declared = {rid: r.length for rid, r in desc.reports_of("input").items()}
-    contact_max = _contact_max_field(desc, {apps[r] for r in reports})
+    contact_max = _contact_max_field(desc, {apps[r] for r in multi})
     return DigitizerPlan(
         reports=reports,
         declared=declared,
         numbered=desc.numbered,
         max_length=max(declared.values()),
         surface_mm=(wx, hy) if wx and hy else None,
-        max_contacts=_max_contacts(contact_max, max(len(r.slots) for r in reports.values())),
+        max_contacts=_max_contacts(contact_max, max(len(reports[r].slots) for r in multi)),
         input_mode=_input_mode(desc, first.application),
         warnings=tuple(warnings),
         contact_max_feature=_contact_max_feature(desc, contact_max),
+        single_touch_id=single_id,
     )
+
+
+def _single_touch_id(multi: Iterable[ReportPlan]) -> int:
+    """One past the largest raw value of any multitouch Contact ID field (2^bits: an unsigned
+    field reads below it, a signed one below half of it), so no device id can equal it."""
+    bits = max((s.contact_id.bit_size for r in multi for s in r.slots if s.contact_id), default=0)
+    return 1 << bits
+
+
+def _single_touch_plan(rid: int, length: int, app: int, slots: tuple[SlotPlan, ...],
+                       id_base: int) -> ReportPlan:
+    """The kernel's generic single-touch reading of an id-less finger report: Tip Switch is
+    the touch (hid-input maps Confidence to no touch state), no Contact Count, fixed ids."""
+    slots = tuple(dataclasses.replace(s, confidence=None) for s in slots)
+    source, extract, _ = _compile(rid, slots, None, id_base)
+    return ReportPlan(rid, length, app, slots, None, source, extract, None, single_touch=True)
