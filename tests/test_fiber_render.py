@@ -141,10 +141,10 @@ def test_selection_mode_draws_only_the_selected_streamlines(gl):
         drawn = [bool(ink(image)[row, 40:88].all()) for row in rows]
         empty = [not ink(image)[row, 40:88].any() for row in rows]
         assert drawn == mask and empty == [not m for m in mask], mask
-    vbo = r._fiber_sets[0].full.vbo
+    vbo = r.fiber_layer.sets[0].full.vbo
     image = frame.render(r, projection(), (SIZE, SIZE), 1)  # not in selection mode: all
     assert all(ink(image)[row, 40:88].all() for row in rows)
-    assert r._fiber_sets[0].full.vbo is vbo                # points uploaded once
+    assert r.fiber_layer.sets[0].full.vbo is vbo                # points uploaded once
     with pytest.raises(Exception, match="2 entries"):
         frame.render(r, projection(), (SIZE, SIZE), 1,
                      state=FrameState(selection_mode=True, selected={"cst": np.ones(2, bool)}))
@@ -172,11 +172,11 @@ def test_widths_are_live_uniforms(gl):
     image, r = render(gl, s)
     (cx, _), = pixel([(0, 0, 0)])
     thin = int(ink(image)[:, cx].sum())
-    vbo = r._fiber_sets[0].full.vbo
+    vbo = r.fiber_layer.sets[0].full.vbo
     r.fibers = replace(STYLE, line_px=6.0)
     thick = int(ink(OffscreenFrame(gl).render(r, projection(), (SIZE, SIZE), 1))[:, cx].sum())
     assert thin in (2, 3) and thick in (6, 7), (thin, thick)
-    assert r._fiber_sets[0].full.vbo is vbo
+    assert r.fiber_layer.sets[0].full.vbo is vbo
     r.release()
 
 
@@ -185,7 +185,7 @@ def test_moving_draws_the_simplified_level(gl):
     arc = np.stack([40 * np.cos(t), 40 * np.sin(t) - 20, 0 * t], axis=1)
     style = replace(STYLE, moving_tolerance_mm=0.5)
     image, r = render(gl, scene(fibers=[fiber([arc])]), IllustrativeRenderer(fibers=style))
-    b = r._fiber_sets[0]
+    b = r.fiber_layer.sets[0]
     assert b.moving is not None and b.moving.tractogram.n_points < 40 < b.full.tractogram.n_points
     moving = OffscreenFrame(gl).render(r, projection(), (SIZE, SIZE), 1, state=FrameState(moving=True))
     assert b.moving.draws.count == 1
@@ -214,7 +214,7 @@ def test_nothing_for_fibers_without_fibers(gl):
     names = [e.name for e in memory_report(gl, r)]
     assert not any("fiber" in n for n in names)
     assert "fibers" not in [p.name for p in r.passes] and "fiber_color" not in targets_of(r.passes)
-    assert not any("fibers" in str(k[0]) for k in r._programs)
+    assert not any("fibers" in str(k[0]) for k in r.pass_context.compiled())
     r.release()
 
 

@@ -116,13 +116,13 @@ def test_stipple_size_and_density_are_live(gl):
     scene = sphere_scene((10.0, 29.0))
     renderer = IllustrativeRenderer(stipple=StippleStyle(size_px=2.0))
     _, r = render(gl, scene, size, TURNED, renderer=renderer)
-    count1, pixels1 = r._slices.count, int((read(gl, "stipple", size, 1) > 127).sum())
+    count1, pixels1 = r.slice_layer.count, int((read(gl, "stipple", size, 1) > 127).sum())
     r.stipple = StippleStyle(size_px=4.0)
     _, r = render(gl, scene, size, TURNED, renderer=r)
     pixels2 = int((read(gl, "stipple", size, 1) > 127).sum())
     r.stipple = StippleStyle(size_px=2.0, density=2.0)
     _, r = render(gl, scene, size, TURNED, renderer=r)
-    assert r._slices.count == pytest.approx(2 * count1, rel=0.15)
+    assert r.slice_layer.count == pytest.approx(2 * count1, rel=0.15)
     assert 2.5 < pixels2 / pixels1 < 5.0, (pixels1, pixels2)
     r.release()
 
@@ -167,7 +167,7 @@ def test_whole_sample_renders_with_planes_and_stipples(gl):
                                                            size[0] / size[1], 30.0), size, 1, state=state)
     names = {e.name for e in memory_report(gl, renderer)}
     assert {"volume:brain", "volume:gray_matter", "target:slice", "target:stipple"} <= names
-    assert renderer._slices.count > 20
+    assert renderer.slice_layer.count > 20
     dots = np.frombuffer(gl.targets.get("stipple").read(), np.uint8).reshape(size[1], size[0])
     assert (dots > 127).sum() > 20
     assert set(np.unique(image)) <= {0, 255} and 0.01 < (image == 0).mean() < 0.6

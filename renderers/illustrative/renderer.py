@@ -39,6 +39,13 @@ after; the frame 117.7 -> 98.9 ms.
 
 Styles per surface and object, distance functions, far-away scenes: ``renderers.illustrative.styles``.
 
+Inner boundaries: every pass draws through one ``PassContext`` (``context.py``: the program
+cache, samplers, uniforms, targets); the fibers and the cutting planes are objects of their own
+(``fiber_layer``, ``slice_layer``) that own their GPU state and passes and get what they need as
+arguments. Each row of ``PASSES`` names its programs, the ``#define`` values it may be compiled
+with and the uniforms those variants declare; tests/test_pass_uniforms.py checks the rows against
+the GLSL without a GPU, and under test the context refuses an undeclared uniform or variant.
+
 SSAO (``ssao``), per fragment p with view depth z, normal n, over samples q_i, i = 1..16, on
 a disc of radius r = R * f_px / z pixels (a world radius R, so AO does not change with zoom):
 
@@ -61,7 +68,7 @@ spacing at every zoom and on every tile. Widths are in image pixels, times the s
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -76,13 +83,14 @@ from renderers.base import (
     VolumeSurface,
     reuse_uploads,
 )
-from renderers.bench import pass_scope
-from renderers.gl import SAMPLER_UNITS, GLContext
-from renderers.illustrative import fibers as fiber_passes
+from renderers.gl import GLContext
+from renderers.illustrative import fibers, slices
 from renderers.illustrative import gbuffer as gbuffer_layout
-from renderers.illustrative import slices as slice_passes
-from renderers.illustrative.fibers import FiberStyle
-from renderers.illustrative.slices import StippleStyle
+from renderers.illustrative.context import PassContext
+from renderers.illustrative.fiber_style import CONTEXT_MODES, FiberStyle
+from renderers.illustrative.fibers import FiberLayer, fiber_target
+from renderers.illustrative.output import output_targets
+from renderers.illustrative.slices import COMPOSE_LEVELS, SliceLayer, StippleStyle
 from renderers.illustrative.styles import (
     DISTANCES,
     INKED,
@@ -90,21 +98,21 @@ from renderers.illustrative.styles import (
     MAX_WIDTH_PX,
     STYLE_CODES,
     HatchStyle,
+    frame_uniforms,
     gbuffer_origin,
-    hatch_uniforms,
-    layer_uniforms,
     stroke_radii,
     surface_styles,
 )
 from renderers.mesh_normal import LAYOUT_DESCRIPTION
-from renderers.passes import PassSpec, plan
+from renderers.passes import ANY_COUNT, PassSpec, plan
 from renderers.shaders import GLSL_DIR, ShaderSource
 from renderers.surfaces import surface_buffer
+from renderers.timing import pass_scope
 from renderers.view import View
 
 SHADERS = ShaderSource((Path(__file__).resolve().parent / "glsl", GLSL_DIR))
-__all__ = ["MAX_OBJECTS", "MAX_WIDTH_PX", "PASSES", "STYLE_CODES", "HatchStyle", "IllustrativeRenderer",
-           "SsaoStyle"]
+__all__ = ["MAX_OBJECTS", "MAX_WIDTH_PX", "PASSES", "SHADERS", "STYLE_CODES", "HatchStyle",
+           "IllustrativeRenderer", "SsaoStyle"]
 
 
 def _hatched(scene: RenderScene) -> bool:
@@ -118,38 +126,58 @@ def _unhatched_only(scene: RenderScene) -> bool:
 
 
 G = ("gb_texel",)
+BITS = (0, 1)
+"""An on/off ``#define``."""
+INK_VARIANTS = {"MAX_OBJECTS": (MAX_OBJECTS,), "FIBERS": (0, *CONTEXT_MODES.values()), "FIBER_RG": BITS,
+                "SLICES": COMPOSE_LEVELS}
+"""What the ink pass compiles in for the fibers and the slices, with or without strokes."""
+INK_UNIFORMS = ("u_gbuffer", "u_paper", "u_edge_px", "u_depth_jump", "u_crease_cos", "u_gb_ray", "u_gb_eye",
+                "u_view_to_world", "u_fiber", "u_fiber_near", "u_fiber_near_scale", "u_fiber_vanish",
+                "u_fiber_gray", "u_slice", "u_stipple")
+"""The ink pass's uniforms with or without strokes: silhouettes, G-buffer rays, fibers, slices."""
 PASSES = (
-    PassSpec("paper", "", lambda scene: not scene.surfaces and not fiber_passes.needed(scene),
+    PassSpec("paper", "", lambda scene: not scene.surfaces and not fibers.needed(scene),
              writes=("color",),
              why="nothing to draw: clear to paper"),
     PassSpec("gbuffer", "gbuffer.glsl", lambda scene: bool(scene.surfaces),
-             writes=(*G, "gb_depth"), uniforms=("u_view", "u_proj", "u_object_id"),
+             writes=(*G, "gb_depth"), variants={"GB_HALF": BITS, "CUT": BITS},
+             uniforms=("u_view", "u_proj", "u_origin", "u_object_id", "u_gb_ray", "u_gb_eye",
+                       "u_view_to_world", "u_cut_point", "u_cut_side", "u_cut"),
              why="deferred shading: position, normal, id of the nearest surface"),
-    # -- cutting planes (renderers/illustrative/slices.py): run only in frames with planes ------
-    PassSpec("slices", "slices.glsl", slice_passes.needed, reads=G, writes=(*G, "slice", "gb_depth"),
-             uniforms=("u_view", "u_proj", "u_volume", "u_volume_tex", "u_side", "u_line_px"),
+    PassSpec("slices", "slices.glsl", slices.needed, reads=G, writes=(*G, "slice", "gb_depth"),
+             variants={"GB_HALF": BITS, "GRAY": BITS},
+             uniforms=("u_view", "u_proj", "u_volume", "u_volume_tex", "u_gray", "u_gray_tex", "u_side",
+                       "u_line_px"),
              why="slice faces of the cut from the context volume: inside white, iso-line black"),
-    PassSpec("stipple", "stipple.glsl", slice_passes.stipples_needed, reads=("slice",), writes=("stipple",),
+    PassSpec("stipple", "stipple.glsl", slices.stipples_needed, reads=("slice",), writes=("stipple",),
+             variants={"GB_HALF": BITS},
              uniforms=("u_view", "u_proj", "u_slice", "u_viewport", "u_radius_px"),
              why="gray-matter stipples from recursive Wang tiles (CPU walk, instanced dots)"),
-    # -- end cutting planes ----------------------------------------------------------------------
-    # -- fibers (renderers/illustrative/fibers.py): strips with depth-dependent halos --------
-    PassSpec("fibers", "fibers.glsl", fiber_passes.needed, writes=("fiber_color", "gb_depth"),
-             uniforms=("u_view", "u_proj", "u_viewport", "u_core_px", "u_total_px", "u_depth", "u_push",
-                       "u_color"),
+    PassSpec("fibers", "fibers.glsl", fibers.needed, writes=("fiber_color", "gb_depth"),
+             programs=("fibers_ends.glsl", "fibers_coverage.glsl"),
+             variants={"SURFACES": BITS, "FIBER_RG": BITS, "TAPS": ANY_COUNT},
+             uniforms=("u_view", "u_proj", "u_gbuffer", "u_viewport", "u_core_px", "u_total_px", "u_depth",
+                       "u_push", "u_color", "u_paper", "u_dot_px", "u_lift_mm", "u_fiber"),
              why="streamlines as view-facing strips: core + halo pushed back with distance from the line"),
-    # -- end fibers ------------------------------------------------------------------------------
     PassSpec("ssao", "ssao.glsl", _hatched, reads=G, writes=("ao",),
-             uniforms=("u_radius_mm", "u_px_per_mm", "u_max_radius_px", "u_strength"),
+             variants={"SAMPLES": ANY_COUNT, "STIPPLED": BITS, "MAX_OBJECTS": (MAX_OBJECTS,)},
+             uniforms=("u_gbuffer", "u_radius_mm", "u_px_per_mm", "u_max_radius_px", "u_strength", "u_object",
+                       "u_centre", "u_dot_mm", "u_stipple_base", "u_stipple_gain", "u_gb_ray", "u_gb_eye",
+                       "u_view_to_world"),
              why="ambient occlusion, the only lighting (guides cross-hatching)"),
     PassSpec("hatching", "hatching.glsl", _hatched, reads=(*G, "ao"), writes=("color",),
-             uniforms=("u_layer", "u_cross_below", "u_style", "u_width", "u_gb_ray", "u_paper"),
+             variants={"DISTANCE": tuple(DISTANCES.values()), "HATCHED": (1,), "STIPPLED": BITS,
+                       **INK_VARIANTS},
+             uniforms=(*INK_UNIFORMS, "u_ao", "u_object", "u_width", "u_wide", "u_wide_below", "u_layer",
+                       "u_plane", "u_axis", "u_offset", "u_bend_mm", "u_inv_spacing", "u_centre"),
              why="the ink pass: plane-crossing strokes, stipples, silhouettes, fibers and slices on paper"),
     PassSpec("silhouettes", "hatching.glsl", _unhatched_only, reads=G, writes=("color",),
-             uniforms=("u_paper", "u_edge_px", "u_depth_jump", "u_crease_cos"),
+             variants={"DISTANCE": (0,), "HATCHED": (0,), "STIPPLED": (0,), **INK_VARIANTS},
+             uniforms=INK_UNIFORMS,
              why="the ink pass without strokes: no surface is hatched"),
-    PassSpec("fibers_paper", "fibers_paper.glsl", fiber_passes.fibers_only, reads=("fiber_color",),
-             writes=("color",), uniforms=("u_paper",),
+    PassSpec("fibers_paper", "fibers_paper.glsl", fibers.fibers_only, reads=("fiber_color",),
+             writes=("color",), variants={"SURFACES": (0,), "FIBER_RG": BITS},
+             uniforms=("u_fiber", "u_paper"),
              why="fibers without surfaces: cores and halos on paper"),
 )
 
@@ -184,9 +212,8 @@ class IllustrativeRenderer:
 
     @property
     def output_targets(self) -> tuple[str, ...]:
-        from renderers.illustrative.output import output_targets  # read live: the fiber style may change
-
-        return output_targets(self)
+        """Read live: the fiber style may change between frames."""
+        return output_targets(self.scene, self.fibers, self.output, self.gl)
 
     overlap_px: int = SsaoStyle.max_radius_px + 2 * MAX_WIDTH_PX
     hatch: HatchStyle | None = None
@@ -197,31 +224,28 @@ class IllustrativeRenderer:
     """``hatch`` or the scene's, set by ``prepare``."""
     ssao: SsaoStyle = field(default_factory=SsaoStyle)
     fibers: FiberStyle = field(default_factory=FiberStyle)
+    """Fiber lines, halos, end points and their effect on the context (read every frame; ``fibers.py``)."""
     stipple: StippleStyle = field(default_factory=StippleStyle)
     """Gray-matter stipple size and density (read every frame; ``slices.py``)."""
-    """Fiber lines, halos, end points and their effect on the context (read every frame)."""
     position_bits: int = 32
     """32: the ``gb_texel``'s view depth is float32; 16: ``gb_texel16`` (the depth rounded to float16,
-    the same bytes), only to measure
-    the misplaced, broken strokes that 32 bits avoid (``renderers.trades``)."""
+    the same bytes), only to measure the misplaced, broken strokes that 32 bits avoid
+    (``renderers.trades``). Read by ``prepare``."""
     pass_timer: Any = None
-    """Set by ``touchframe bench render``: each pass runs inside ``pass_timer(name)``."""
-    pass_floors: dict[str, str] = field(default_factory=lambda: {
-        "gbuffer": "depth", "ssao": "fetch16", "hatching": "fetch16", "silhouettes": "fetch16"})
-    """The bench's floor each pass stands on: geometry -> a depth-only draw of the same mesh;
-    screen-space passes with ~16 fetches per pixel -> the 16-fetch pass."""
+    """Set by ``touchframe bench render``: each pass runs inside ``pass_timer(name)``
+    (``renderers.timing``)."""
     warnings: list[str] = field(default_factory=list)
     gl: GLContext | None = None
     scene: RenderScene | None = None
     passes: list[PassSpec] = field(default_factory=list)
     size: tuple[int, int] = (0, 0)
+    fiber_layer: FiberLayer | None = None
+    """The fiber sets on the GPU and the fiber passes (``fibers.py``); made by ``prepare``."""
+    slice_layer: SliceLayer | None = None
+    """The cutting planes: volumes, the cut, faces, stipples (``slices.py``); made by ``prepare``."""
+    pass_context: PassContext | None = None
+    """Programs, samplers, uniforms and targets of every pass (``context.py``); made by ``prepare``."""
     _meshes: list[_Mesh] = field(default_factory=list)
-    _programs: dict[tuple[Any, ...], Any] = field(default_factory=dict)
-    _quad: dict[str, Any] = field(default_factory=dict)
-    _fiber_sets: list[Any] = field(default_factory=list)
-    _slices: Any = None
-    """``renderers.illustrative.slices.SliceState``: volumes, cut variants, stipple buffers."""
-    """``renderers.illustrative.fibers.FiberBuffers`` per drawn fiber set."""
 
     # -- contract ---------------------------------------------------------------------------
 
@@ -238,7 +262,13 @@ class IllustrativeRenderer:
             raise RendererError(f"hatching distance {self.base_style.distance!r} is not one of "
                                 f"{', '.join(DISTANCES)}")
         self.passes = self._planned(scene)
-        fiber_passes.prepare(self)  # fiber buffers, kept for the same sets (fibers.py)
+        if self.pass_context is None:
+            self.pass_context = PassContext(gl, SHADERS, PASSES)
+            self.fiber_layer, self.slice_layer = FiberLayer(self.pass_context), SliceLayer(self.pass_context)
+        assert self.fiber_layer is not None and self.slice_layer is not None
+        self.pass_context.position = self._position_target()
+        self.fiber_layer.prepare(scene, self.fibers)  # fiber buffers, kept for the same sets
+        self.slice_layer.prepare(scene)
         for s in scene.surfaces:
             if s.hatching not in STYLE_CODES:
                 self.warnings.append(f"surface {s.name!r}: hatching {s.hatching!r} is not one of "
@@ -252,8 +282,9 @@ class IllustrativeRenderer:
         self.size = (width, height)  # targets are the frame's table's, dropped by its resize
 
     def render(self, view: View, framebuffer: Any) -> None:
-        if self.gl is None or self.scene is None:
+        if self.gl is None or self.scene is None or self.slice_layer is None:
             raise RendererError("render() before prepare()")
+        self.slice_layer.begin(view)  # the frame's cut, decided once from this view
         for spec in self.passes:
             with pass_scope(self, spec.name):
                 getattr(self, f"_pass_{spec.name}")(view, framebuffer)
@@ -269,20 +300,19 @@ class IllustrativeRenderer:
             from renderers.isosurface import cache_memory
 
             entries += [e for e in cache_memory(self.gl.ctx) if ":mesh(" not in e.name]
-        entries += fiber_passes.memory(self)
-        entries += slice_passes.memory(self)
+        for layer in (self.fiber_layer, self.slice_layer):
+            entries += layer.memory() if layer is not None else []
         return entries
 
     def release(self) -> None:
-        fiber_passes.release(self)
-        slice_passes.release(self)
+        for layer in (self.fiber_layer, self.slice_layer):
+            if layer is not None:
+                layer.release()
         for mesh in self._meshes:
             self._release_mesh(mesh)
-        for vao in self._quad.values():
-            vao.release()
-        for program in self._programs.values():
-            program.release()
-        self._meshes, self._programs, self._quad = [], {}, {}
+        if self.pass_context is not None:
+            self.pass_context.release()
+        self._meshes, self.pass_context, self.fiber_layer, self.slice_layer = [], None, None, None
         self.gl = self.scene = None
 
     # -- building ---------------------------------------------------------------------------
@@ -292,12 +322,10 @@ class IllustrativeRenderer:
         for ``fiber_color`` in a monochrome scene, the output target for ``color``, and
         ``fiber_near`` for the fibers when strokes thin or gray around them, so the plan and
         ``--memory`` name the targets really made."""
-        from dataclasses import replace
-
         kept = plan(PASSES, scene, given=())
-        swap = {"gb_texel": self._position_target(), "fiber_color": fiber_passes.fiber_target(self),
+        swap = {"gb_texel": self._position_target(), "fiber_color": fiber_target(scene, self.fibers),
                 "color": self.output_targets[0]}
-        near = ("fiber_near",) if fiber_passes.thins(scene, self.fibers) else ()
+        near = ("fiber_near",) if fibers.thins(scene, self.fibers) else ()
         return [replace(p, reads=tuple(swap.get(t, t) for t in p.reads),
                         writes=tuple(swap.get(t, t) for t in p.writes) + (near if p.name == "fibers" else ()))
                 for p in kept]
@@ -307,52 +335,32 @@ class IllustrativeRenderer:
             raise RendererError(f"position_bits must be 16 or 32, got {self.position_bits}")
         return "gb_texel" if self.position_bits == 32 else "gb_texel16"
 
-    def _gb_half(self) -> int:
-        """``GB_HALF`` of ``gbuffer_pack.glsl``: 1 when the writers round the depth to float16."""
-        return int(self._position_target() == "gb_texel16")
+    # The ``#define``s that pick a program's variant: compiled in, not uniforms, so loops have
+    # constant bounds (SSAO samples, the fiber coverage's taps) and the distance function is no
+    # run-time switch. The stroke width is a uniform: the ink pass extrapolates its ring to any
+    # width. Each set of defines is one the pass's row of ``PASSES`` admits (``variants``).
 
-    def _defines(self, name: str, hatched: int, taps: int) -> dict[str, object]:
-        """The ``#define``s that pick a program's variant: compiled in, not uniforms, so loops
-        have constant bounds (SSAO samples, the fiber coverage's ``taps``) and the distance
-        function is no run-time switch. The stroke width is a uniform: the ink pass extrapolates
-        its ring to any width."""
-        if name == "gbuffer.glsl":
-            return {"GB_HALF": self._gb_half()}
-        if name == "ssao.glsl":
-            return {"SAMPLES": self.ssao.samples, "STIPPLED": self._stippled()}
-        if name.startswith("fibers"):
-            return fiber_passes.program_defines(self, taps)  # fibers.py
-        if name == "hatching.glsl":
-            fibers = fiber_passes.context_define(self)
-            rg = fibers > 0 and fiber_passes.fiber_target(self) == "fiber_ink"
-            return {"DISTANCE": DISTANCES[self.base_style.distance] if hatched else 0, "HATCHED": hatched,
-                    "STIPPLED": hatched and self._stippled(), "FIBERS": fibers, "FIBER_RG": int(rg),
-                    "SLICES": slice_passes.compose_define(self)}  # cutting planes (slices.py)
-        return {}
+    def _gbuffer_program(self) -> Any:
+        assert self.pass_context is not None
+        return self.pass_context.program("gbuffer.glsl", {"GB_HALF": self.pass_context.gb_half})
 
-    def _program(self, name: str, hatched: int = 1, taps: int = 1) -> Any:
-        """One program per (file, defines), compiled on first use and cached."""
-        defines = self._defines(name, hatched, taps)
-        key = (name, *sorted(defines.items()))
-        if key not in self._programs:
-            assert self.gl is not None
-            self._programs[key] = SHADERS.program(self.gl.ctx, name, defines or None)
-        return self._programs[key]
+    def _ssao_defines(self) -> dict[str, object]:
+        return {"SAMPLES": self.ssao.samples, "STIPPLED": self._stippled(), "MAX_OBJECTS": MAX_OBJECTS}
 
-    def _fullscreen(self, name: str, hatched: int = 1, taps: int = 1) -> tuple[Any, Any]:
-        program = self._program(name, hatched, taps)
-        key = f"{name}:{sorted(self._defines(name, hatched, taps).items())}"
-        if key not in self._quad:
-            assert self.gl is not None
-            self._quad[key] = self.gl.ctx.vertex_array(program, [])
-        return program, self._quad[key]
+    def _ink_defines(self, hatched: int) -> dict[str, object]:
+        assert self.fiber_layer is not None and self.slice_layer is not None
+        fiber_mode = self.fiber_layer.context_define(self.fibers)
+        rg = fiber_mode > 0 and self.fiber_layer.target(self.fibers) == "fiber_ink"
+        return {"DISTANCE": DISTANCES[self.base_style.distance] if hatched else 0, "HATCHED": hatched,
+                "STIPPLED": hatched and self._stippled(), "FIBERS": fiber_mode, "FIBER_RG": int(rg),
+                "SLICES": self.slice_layer.compose_define(), "MAX_OBJECTS": MAX_OBJECTS}
 
     def _make_mesh(self, surface: VolumeSurface | TriangleMesh) -> _Mesh | None:
         assert self.gl is not None
         buffer = surface_buffer(self.gl, surface, self.warnings)
         if buffer is None:
             return None
-        vao = self.gl.ctx.vertex_array(self._program("gbuffer.glsl"),
+        vao = self.gl.ctx.vertex_array(self._gbuffer_program(),
                                        [(buffer.vbo, buffer.layout, "in_position", "in_normal")])
         return _Mesh(surface, buffer, vao, 0)
 
@@ -364,30 +372,6 @@ class IllustrativeRenderer:
 
     # -- passes -----------------------------------------------------------------------------
 
-    def _bind(self, program: Any, uniform_target: dict[str, str]) -> None:
-        assert self.gl is not None
-        for uniform, target in uniform_target.items():
-            if uniform in program:
-                unit = SAMPLER_UNITS[target]
-                self.gl.targets.get(target).use(location=unit)
-                program[uniform].value = unit
-
-    @staticmethod
-    def _set(program: Any, **values: Any) -> None:
-        for key, value in values.items():
-            if key in program:
-                program[key].value = value
-
-    def _target_fbo(self, names: tuple[str, ...], view: View) -> Any:
-        import moderngl
-
-        assert self.gl is not None
-        fbo = self.gl.targets.framebuffer(names)
-        fbo.use()
-        fbo.viewport = view.gl_viewport
-        self.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-        return fbo
-
     def _pass_paper(self, view: View, framebuffer: Any) -> None:
         assert self.scene is not None
         framebuffer.use()
@@ -397,22 +381,22 @@ class IllustrativeRenderer:
     def _pass_gbuffer(self, view: View, framebuffer: Any) -> None:
         import moderngl
 
-        assert self.gl is not None
-        fbo = self._target_fbo((self._position_target(), "gb_depth"), view)
+        assert self.pass_context is not None and self.slice_layer is not None and self.scene is not None
+        passes = self.pass_context
+        fbo = passes.target_fbo((passes.position, "gb_depth"), view)
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        ctx = self.gl.ctx
+        ctx = passes.ctx
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_mask = True
-        program, vao_of = slice_passes.gbuffer_program(self, view)  # the CUT variant with planes
-        assert self.scene is not None
+        # the CUT variant in frames with planes (slices.py)
+        program, vao_of = self.slice_layer.gbuffer_program(self._meshes, self._gbuffer_program())
         origin = gbuffer_origin(self.scene.bounds.center)
         shifted = gbuffer_layout.origin_view_matrix(view, origin)  # u_view of the world minus origin
-        program["u_view"].write(np.ascontiguousarray(shifted.T, np.float32).tobytes())
-        program["u_proj"].write(view.uniform_bytes()["u_proj"])
-        self._set(program, u_origin=tuple(float(c) for c in origin),
-                  u_gb_ray=gbuffer_layout.world_uniforms(view, origin)["u_gb_ray"])  # the facing test
+        passes.set(program, u_view=np.ascontiguousarray(shifted.T, np.float32).tobytes(),
+                   u_proj=view.uniform_bytes()["u_proj"], u_origin=tuple(float(c) for c in origin),
+                   u_gb_ray=gbuffer_layout.world_uniforms(view, origin)["u_gb_ray"])  # the facing test
         for mesh in self._meshes:
-            program["u_object_id"].value = float(mesh.object_id)
+            passes.set(program, u_object_id=float(mesh.object_id))
             vao_of(mesh).render(moderngl.TRIANGLES, vertices=mesh.buffer.vertex_count)
         ctx.disable(moderngl.DEPTH_TEST)
 
@@ -423,16 +407,17 @@ class IllustrativeRenderer:
     def _pass_ssao(self, view: View, framebuffer: Any) -> None:
         import moderngl
 
-        assert self.scene is not None
-        self._target_fbo(("ao",), view)
-        program, vao = self._fullscreen("ssao.glsl")
-        self._bind(program, {"u_gbuffer": self._position_target()})
+        assert self.scene is not None and self.pass_context is not None
+        passes = self.pass_context
+        passes.target_fbo(("ao",), view)
+        program, vao = passes.fullscreen("ssao.glsl", self._ssao_defines())
+        passes.bind(program, {"u_gbuffer": passes.position})
         s = self.ssao
-        self._set(program, u_radius_mm=s.radius * self.scene.bounds.radius,
-                  u_px_per_mm=self._px_per_mm_at_unit_depth(view),
-                  u_max_radius_px=float(s.max_radius_px), u_strength=s.strength)
+        passes.set(program, u_radius_mm=s.radius * self.scene.bounds.radius,
+                   u_px_per_mm=self._px_per_mm_at_unit_depth(view),
+                   u_max_radius_px=float(s.max_radius_px), u_strength=s.strength)
         if self._stippled():  # the dots of 'stipple' surfaces (stipple_surface.glsl)
-            self._write_uniforms(program, self._style_values(view))
+            passes.offer(program, self._style_values(view))
         vao.render(moderngl.TRIANGLES, vertices=3)
 
     def _stippled(self) -> int:
@@ -440,36 +425,14 @@ class IllustrativeRenderer:
         return int(any(m.source.hatching == "stipple" for m in self._meshes))
 
     def _style_values(self, view: View) -> dict[str, Any]:
-        """The uniforms the SSAO and ink passes take from the styles (``styles.py``) this frame."""
+        """The uniforms the SSAO and ink passes take from the styles this frame
+        (``styles.frame_uniforms``)."""
         assert self.scene is not None
         chosen = surface_styles(self.base_style, [m.source for m in self._meshes], self.styles)
         styles = {m.object_id: (m.source.hatching, st) for m, st in zip(self._meshes, chosen, strict=True)}
         b = self.scene.bounds
-        values = hatch_uniforms(self.base_style, styles, b.center, b.radius, self._mm_per_image_px(view),
-                                view.pixel_scale)
-        values.update(gbuffer_layout.world_uniforms(view, gbuffer_origin(b.center)))  # gbuffer_world.glsl
-        values.update(layer_uniforms(values, view, b.center))  # DISTANCE 0: the layers in view space
-        values.update(u_edge_px=max(1, round(view.pixel_scale)),
-                      u_paper=tuple(float(c) for c in self.scene.background[:3]))
-        # view -> world is R^T: R's rows written row-major are R^T's columns, as GLSL reads a mat3
-        values["u_view_to_world"] = np.ascontiguousarray(view.view_matrix[:3, :3], np.float32).tobytes()
-        return values
-
-    @staticmethod
-    def _write_uniforms(program: Any, values: dict[str, Any]) -> None:
-        """Set those of ``values`` the program has (arrays cut to the program's length, bytes
-        written as they are)."""
-        for key, value in values.items():
-            if key not in program:
-                continue
-            if isinstance(value, bytes):
-                program[key].write(value)
-            elif isinstance(value, np.ndarray):
-                uniform = program[key]
-                dtype = np.int32 if value.dtype.kind == "i" else np.float32
-                uniform.write(np.ascontiguousarray(value[:uniform.array_length], dtype).tobytes())
-            else:
-                program[key].value = value
+        return frame_uniforms(self.base_style, styles, b.center, b.radius, self.scene.background, view,
+                              self._mm_per_image_px(view))
 
     def line_spacing_mm(self, view: View) -> float:
         """Plane spacing in mm: ``spacing_px`` image pixels in the plane through the centre."""
@@ -481,35 +444,35 @@ class IllustrativeRenderer:
     def _pass_hatching(self, view: View, framebuffer: Any, hatched: int = 1) -> None:
         import moderngl
 
-        assert self.gl is not None and self.scene is not None
+        assert self.pass_context is not None and self.fiber_layer is not None and self.slice_layer is not None
+        passes = self.pass_context
         framebuffer.use()
         framebuffer.viewport = view.gl_viewport
-        self.gl.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-        base = self.base_style
-        stroke_radii(base, view.pixel_scale)  # a one-line error before any GL work
-        program, vao = self._fullscreen("hatching.glsl", hatched)
-        self._bind(program, {"u_gbuffer": self._position_target(), "u_ao": "ao"})
-        self._bind(program, slice_passes.compose_targets(self))  # cutting planes (slices.py)
-        if fiber_passes.context_define(self):  # fibers: covered pixels, thinning (fibers.py)
-            fiber_passes.context_uniforms(self, program, view)
-        self._write_uniforms(program, self._style_values(view))
+        passes.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+        stroke_radii(self.base_style, view.pixel_scale)  # a one-line error before any GL work
+        program, vao = passes.fullscreen("hatching.glsl", self._ink_defines(hatched))
+        passes.bind(program, {"u_gbuffer": passes.position, **({"u_ao": "ao"} if hatched else {})})
+        passes.bind(program, self.slice_layer.compose_targets())  # cutting planes (slices.py)
+        if self.fiber_layer.context_define(self.fibers):  # fibers: covered pixels, thinning (fibers.py)
+            self.fiber_layer.context_uniforms(program, self.fibers)
+        passes.offer(program, self._style_values(view))
         vao.render(moderngl.TRIANGLES, vertices=3)
 
     def _pass_silhouettes(self, view: View, framebuffer: Any) -> None:
         self._pass_hatching(view, framebuffer, hatched=0)
 
-    # -- cutting planes (renderers/illustrative/slices.py) ---------------------------------------
-
     def _pass_slices(self, view: View, framebuffer: Any) -> None:
-        slice_passes.pass_slices(self, view)
+        assert self.slice_layer is not None
+        self.slice_layer.draw_slices(view, self.base_style.width_px)
 
     def _pass_stipple(self, view: View, framebuffer: Any) -> None:
-        slice_passes.pass_stipple(self, view)
-
-    # -- fibers (renderers/illustrative/fibers.py) ---------------------------------------------
+        assert self.slice_layer is not None
+        self.slice_layer.draw_stipples(view, self.stipple)
 
     def _pass_fibers(self, view: View, framebuffer: Any) -> None:
-        fiber_passes.pass_fibers(self, view)
+        assert self.fiber_layer is not None
+        self.fiber_layer.draw(view, self.fibers)
 
     def _pass_fibers_paper(self, view: View, framebuffer: Any) -> None:
-        fiber_passes.pass_fibers_paper(self, view, framebuffer)
+        assert self.fiber_layer is not None
+        self.fiber_layer.draw_on_paper(view, framebuffer, self.fibers)

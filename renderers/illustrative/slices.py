@@ -28,27 +28,38 @@ Volumes go to the GPU on the first frame that has planes, as normalised 8-bit te
 ``0.5 + (value - iso) / 2 s`` with ``s`` the larger distance of iso to the data's min or max,
 so the iso-value is 0.5 for masks and scans alike and linear filtering keeps it (a mask is
 exact; a T1's iso-line moves by at most 1/255 of its range). ``memory()`` lists them.
+
+``SliceLayer`` owns all of it (volume textures, the cut variants' vertex arrays, the face and
+stipple buffers) and draws the ``slices`` and ``stipple`` passes; the renderer holds one
+(``IllustrativeRenderer.slice_layer``) and gives it, explicitly, the shared ``PassContext``,
+the scene, the meshes, the stroke width and the stipple style. The cut is decided once per
+frame, by ``begin(view)``, from the view it is given, and every pass of the frame (the
+G-buffer's ``CUT`` variant, the faces, the stipples) uses that decision: a stereo frame can then
+decide it once from a camera between the eyes and draw both eyes with it.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from renderers.base import MemoryEntry, RenderScene, TissueMap, VolumeSurface
-from renderers.gl import SAMPLER_UNITS
+from renderers.base import MemoryEntry, RendererError, RenderScene, TissueMap, VolumeSurface
+from renderers.illustrative.context import PassContext
+from renderers.illustrative.styles import gbuffer_origin
 from renderers.stipple.tiles import TileSet, default_tiles
 from renderers.stipple.walk import DEFAULT_DEPTH, Face, WalkStats, walk
 
 if TYPE_CHECKING:
-    from renderers.illustrative.renderer import IllustrativeRenderer
     from renderers.view import View
 
 SLICE_IDS = (-1.0, -2.0, -3.0)
 """G-buffer object ids of the x, y, z slice faces (negative: never hatched)."""
+COMPOSE_LEVELS = (0, 1, 2)
+"""``SLICES`` of the ink pass: 0 no slices this frame, 1 slices, 2 slices and stipples."""
 
 
 @dataclass(frozen=True)
@@ -91,34 +102,6 @@ class _Volume:
     name: str
 
 
-@dataclass
-class SliceState:
-    """What the slices own on the GPU, per renderer (``IllustrativeRenderer._slices``)."""
-
-    volumes: dict[str, _Volume] = field(default_factory=dict)
-    cut_vaos: dict[int, tuple[Any, Any]] = field(default_factory=dict)
-    faces_vbo: Any = None
-    faces_vao: Any = None
-    points_vbo: Any = None
-    points_vao: Any = None
-    active: bool = False
-    """This frame draws slices (the ink pass reads the slice target)."""
-    stippled: bool = False
-    """This frame drew stipples (the ink pass reads the stipple target)."""
-    count: int = 0
-    """Stipples uploaded in the last frame."""
-    walk_ms: float = 0.0
-    stats: WalkStats = field(default_factory=WalkStats)
-    tiles: TileSet | None = None
-    programs: dict[tuple[Any, ...], Any] = field(default_factory=dict)
-
-
-def state(r: IllustrativeRenderer) -> SliceState:
-    if r._slices is None:
-        r._slices = SliceState()
-    return r._slices
-
-
 # -- the cut ---------------------------------------------------------------------------------------
 
 
@@ -126,61 +109,14 @@ def eye_world(view: View) -> np.ndarray:
     return np.linalg.inv(view.view_matrix)[:3, 3]
 
 
-def cut_of(r: IllustrativeRenderer, view: View) -> tuple[np.ndarray, np.ndarray] | None:
-    """(plane point, eye side per axis) of this frame's cut; None: no planes or no volume."""
+def cut_of(scene: RenderScene | None, view: View) -> tuple[np.ndarray, np.ndarray] | None:
+    """(plane point, eye side per axis) of the cut seen from ``view``; None: no planes or no volume."""
     planes = view.state.planes
-    if planes is None or r.scene is None or slice_volume(r.scene) is None:
+    if planes is None or scene is None or slice_volume(scene) is None:
         return None
     p = np.asarray(planes, np.float64)
     side = np.where(eye_world(view) - p >= 0.0, 1.0, -1.0)
     return p, side
-
-
-def program(r: IllustrativeRenderer, name: str, defines: dict[str, object]) -> Any:
-    """One program per (file, defines) of this module, compiled on first use."""
-    from renderers.illustrative.renderer import SHADERS
-
-    st = state(r)
-    defines = {**defines, "GB_HALF": r._gb_half()}  # the G-buffer writers round 16-bit depths
-    key = (name, *sorted(defines.items()))
-    if key not in st.programs:
-        assert r.gl is not None
-        st.programs[key] = SHADERS.program(r.gl.ctx, name, defines or None)
-    return st.programs[key]
-
-
-def _origin(r: IllustrativeRenderer) -> tuple[float, float, float]:
-    from renderers.illustrative.styles import gbuffer_origin
-
-    assert r.scene is not None
-    return tuple(float(c) for c in gbuffer_origin(r.scene.bounds.center))
-
-
-def gbuffer_program(r: IllustrativeRenderer, view: View) -> tuple[Any, Any]:
-    """(program, vao_of(mesh)) for the G-buffer pass: the ``CUT`` variant with its uniforms set
-    when this frame cuts, else the plain program and the meshes' own vertex arrays."""
-    cut = cut_of(r, view)
-    st = state(r)
-    live = {id(m) for m in r._meshes}
-    for key in [k for k in st.cut_vaos if k not in live]:
-        st.cut_vaos.pop(key)[1].release()
-    if cut is None:
-        return r._program("gbuffer.glsl"), lambda mesh: mesh.vao
-    prog = program(r, "gbuffer.glsl", {"CUT": 1})
-    point, side = cut
-    prog["u_cut_point"].value = tuple(float(c) for c in point - np.asarray(_origin(r)))
-    prog["u_cut_side"].value = tuple(float(c) for c in side)
-
-    def vao_of(mesh: Any) -> Any:
-        if id(mesh) not in st.cut_vaos:
-            assert r.gl is not None
-            vao = r.gl.ctx.vertex_array(prog, [(mesh.buffer.vbo, mesh.buffer.layout, "in_position",
-                                                   "in_normal")])
-            st.cut_vaos[id(mesh)] = (mesh, vao)
-        prog["u_cut"].value = 1.0 if mesh.source.role == "context" else 0.0
-        return st.cut_vaos[id(mesh)][1]
-
-    return prog, vao_of
 
 
 # -- volumes ---------------------------------------------------------------------------------------
@@ -199,49 +135,6 @@ def normalised(data: np.ndarray, iso: float) -> bytes:
     np.clip(n, 0.0, 255.0, out=n)
     np.rint(n, out=n)
     return n.astype(np.uint8).tobytes(order="F")
-
-
-def _upload(r: IllustrativeRenderer, name: str, src: VolumeSurface | TissueMap) -> _Volume:
-    import moderngl
-
-    assert r.gl is not None
-    data, affine = src.data, src.affine
-    iso = src.iso if isinstance(src, VolumeSurface) else src.threshold
-    if data.ndim != 3 or min(data.shape) < 2:
-        from renderers.base import RendererError
-
-        raise RendererError(f"{name}: a slice volume must be 3-D with at least 2 voxels a side, "
-                            f"got shape {data.shape}")
-    voxels = normalised(data, iso)
-    shape = np.array(data.shape, np.float64)
-    texture = r.gl.ctx.texture3d(tuple(int(s) for s in data.shape), 1, voxels, dtype="f1")
-    texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
-    texture.repeat_x = texture.repeat_y = texture.repeat_z = False
-    a = np.asarray(affine, np.float64)
-    to_tex = np.diag([*(1.0 / shape), 1.0])
-    to_tex[:3, 3] = 0.5 / shape
-    corners = np.array([[i, j, k, 1.0] for i in (0, shape[0] - 1) for j in (0, shape[1] - 1)
-                        for k in (0, shape[2] - 1)]) @ a.T
-    lo, hi = corners[:, :3].min(axis=0), corners[:, :3].max(axis=0)
-    return _Volume(src, texture, to_tex @ np.linalg.inv(a), lo, hi, len(voxels), name)
-
-
-def volumes(r: IllustrativeRenderer) -> tuple[_Volume, _Volume | None]:
-    """The context (and gray-matter) textures, uploaded on first use, kept for the same inputs."""
-    assert r.scene is not None
-    st = state(r)
-    surface = slice_volume(r.scene)
-    assert surface is not None
-    wanted: dict[str, VolumeSurface | TissueMap] = {"context": surface}
-    if r.scene.gray_matter is not None:
-        wanted["gray"] = r.scene.gray_matter
-    for key in list(st.volumes):
-        if st.volumes[key].source is not wanted.get(key):
-            st.volumes.pop(key).texture.release()
-    for key, src in wanted.items():
-        if key not in st.volumes:
-            st.volumes[key] = _upload(r, f"volume:{src.name}", src)
-    return st.volumes["context"], st.volumes.get("gray")
 
 
 def _gl_mat(m: np.ndarray) -> bytes:
@@ -282,163 +175,253 @@ def _corners(fs: list[Face]) -> np.ndarray:
     return np.asarray(rows, np.float32).reshape(-1, 4)
 
 
-def _write(r: IllustrativeRenderer, attr_vbo: str, attr_vao: str, data: np.ndarray, program: Any,
-           layout: str, name: str) -> Any:
-    """A vbo holding ``data`` (grown by doubling, never shrunk) and its vertex array."""
-    assert r.gl is not None
-    st = state(r)
-    vbo = getattr(st, attr_vbo)
-    if vbo is None or vbo.size < data.nbytes:
-        if vbo is not None:
-            getattr(st, attr_vao).release()
-            vbo.release()
-        size = max(256, 1 << int(np.ceil(np.log2(max(data.nbytes, 1)))))
-        vbo = r.gl.ctx.buffer(reserve=size, dynamic=True)
-        setattr(st, attr_vbo, vbo)
-        setattr(st, attr_vao, None)
-    vao = getattr(st, attr_vao)
-    if vao is None or vao.program is not program:  # another variant (e.g. GRAY) since last frame
-        if vao is not None:
-            vao.release()
-        setattr(st, attr_vao, r.gl.ctx.vertex_array(program, [(vbo, layout, name)]))
-    if data.nbytes:
-        vbo.write(data.tobytes())
-    return getattr(st, attr_vao)
-
-
-def pass_slices(r: IllustrativeRenderer, view: View) -> None:
-    """The slice faces into the G-buffer and the ``slice`` target (nothing without planes)."""
-    import moderngl
-
-    st = state(r)
-    cut = cut_of(r, view)
-    st.active = st.stippled = False
-    if cut is None:
-        return
-    assert r.gl is not None and r.scene is not None
-    context, gray = volumes(r)
-    fs = faces(cut, context.lo, context.hi)
-    if not fs:
-        return
-    st.active = True
-    targets = r.gl.targets
-    targets.framebuffer(("slice",)).use()
-    targets.framebuffer(("slice",)).clear(0.0, 0.0, 0.0, 0.0)
-    r._target_fbo((r._position_target(), "slice", "gb_depth"), view)
-    ctx = r.gl.ctx
-    ctx.enable(moderngl.DEPTH_TEST)
-    ctx.depth_mask = True
-    prog = program(r, "slices.glsl", {"GRAY": int(gray is not None)})
-    matrices = view.uniform_bytes()
-    for key in ("u_view", "u_proj"):
-        prog[key].write(matrices[key])
-    r._set(prog, u_origin=_origin(r), u_side=tuple(float(c) for c in cut[1]),
-           u_line_px=float(max(1.0, round(r.base_style.width_px * view.pixel_scale))))
-    context.texture.use(location=SAMPLER_UNITS["slice_volume"])
-    prog["u_volume"].value = SAMPLER_UNITS["slice_volume"]
-    prog["u_volume_tex"].write(_gl_mat(context.world_to_tex))
-    if gray is not None:
-        gray.texture.use(location=SAMPLER_UNITS["gray_volume"])
-        prog["u_gray"].value = SAMPLER_UNITS["gray_volume"]
-        prog["u_gray_tex"].write(_gl_mat(gray.world_to_tex))
-    vao = _write(r, "faces_vbo", "faces_vao", _corners(fs), prog, "4f", "in_corner")
-    vao.render(moderngl.TRIANGLES, vertices=6 * len(fs))
-    ctx.disable(moderngl.DEPTH_TEST)
-
-
-# -- stipples --------------------------------------------------------------------------------------
-
-
-def stipple_density(r: IllustrativeRenderer, view: View) -> float:
+def stipple_density(style: StippleStyle, scene: RenderScene, view: View) -> float:
     """Dots per render px^2 this frame."""
-    assert r.scene is not None
-    s = r.stipple
-    relative = s.density if s.density is not None else r.scene.style.stipple_density
-    return max(0.0, float(relative)) * s.per_px2 / view.pixel_scale ** 2
+    relative = style.density if style.density is not None else scene.style.stipple_density
+    return max(0.0, float(relative)) * style.per_px2 / view.pixel_scale ** 2
 
 
-def pass_stipple(r: IllustrativeRenderer, view: View) -> None:
-    """Walk the tiles, upload the dots, draw them into the ``stipple`` target."""
-    import moderngl
+@dataclass
+class _Stream:
+    """A vbo grown by doubling (never shrunk) and its vertex array for the last program."""
 
-    st = state(r)
-    st.stippled = False
-    if not st.active:
-        return
-    assert r.gl is not None
-    cut = cut_of(r, view)
-    context, _ = volumes(r)
-    assert cut is not None
-    if st.tiles is None:
-        st.tiles = default_tiles()
-    t0 = time.perf_counter()
-    stats = WalkStats()
-    points = walk(st.tiles, faces(cut, context.lo, context.hi), view.mvp, (view.width, view.height),
-                  stipple_density(r, view), r.stipple.depth, stats)
-    st.walk_ms, st.stats, st.count = 1000.0 * (time.perf_counter() - t0), stats, len(points)
-    targets = r.gl.targets
-    fbo = r._target_fbo(("stipple",), view)
-    fbo.clear(0.0, 0.0, 0.0, 0.0)
-    st.stippled = True
-    if not len(points):
-        return
-    prog = program(r, "stipple.glsl", {})
-    matrices = view.uniform_bytes()
-    for key in ("u_view", "u_proj"):
-        prog[key].write(matrices[key])
-    unit = SAMPLER_UNITS["slice"]
-    targets.get("slice").use(location=unit)
-    prog["u_slice"].value = unit
-    r._set(prog, u_viewport=(float(view.width), float(view.height)),
-           u_radius_px=max(0.5, 0.5 * r.stipple.size_px * view.pixel_scale))
-    vao = _write(r, "points_vbo", "points_vao", points, prog, "4f/i", "in_point")
-    vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=len(points))
+    vbo: Any = None
+    vao: Any = None
+
+    def release(self) -> None:
+        for obj in (self.vao, self.vbo):
+            if obj is not None:
+                obj.release()
+        self.vbo = self.vao = None
 
 
-# -- composition, memory, release ------------------------------------------------------------------
+class SliceLayer:
+    """The cutting planes of one renderer: the cut, the slice faces, the stipples (see the module)."""
 
+    def __init__(self, passes: PassContext) -> None:
+        self.passes = passes
+        self.scene: RenderScene | None = None
+        self.cut: tuple[np.ndarray, np.ndarray] | None = None
+        """This frame's cut (``begin``): (plane point, eye side per axis); None: nothing is cut."""
+        self.active = False
+        """This frame draws slices (the ink pass reads the slice target)."""
+        self.stippled = False
+        """This frame drew stipples (the ink pass reads the stipple target)."""
+        self.count = 0
+        """Stipples uploaded in the last frame."""
+        self.walk_ms = 0.0
+        self.stats = WalkStats()
+        self.tiles: TileSet | None = None
+        self._volumes: dict[str, _Volume] = {}
+        self._cut_vaos: dict[int, tuple[Any, Any]] = {}
+        self._faces = _Stream()
+        self._points = _Stream()
 
-def compose_define(r: IllustrativeRenderer) -> int:
-    """``SLICES`` of the ink pass's composition: 0 none this frame, 1 slices, 2 slices and stipples."""
-    st = r._slices
-    if st is None or not st.active:
-        return 0
-    return 2 if st.stippled else 1
+    def prepare(self, scene: RenderScene) -> None:
+        """Nothing is uploaded here: volumes go to the GPU on the first frame with planes."""
+        self.scene = scene
 
+    def begin(self, view: View) -> None:
+        """Decide this frame's cut from ``view`` (the eye's side of each plane)."""
+        self.cut = cut_of(self.scene, view)
 
-def compose_targets(r: IllustrativeRenderer) -> dict[str, str]:
-    """Sampler uniform -> target the ink pass's composition reads this frame."""
-    level = compose_define(r)
-    return {"u_slice": "slice", **({"u_stipple": "stipple"} if level > 1 else {})} if level else {}
+    def _program(self, name: str, defines: dict[str, object]) -> Any:
+        """``name`` with ``defines`` and the G-buffer writers' ``GB_HALF`` (16-bit depths rounded)."""
+        return self.passes.program(name, {**defines, "GB_HALF": self.passes.gb_half})
 
+    def _origin(self) -> tuple[float, float, float]:
+        assert self.scene is not None
+        return tuple(float(c) for c in gbuffer_origin(self.scene.bounds.center))  # type: ignore[return-value]
 
-def memory(r: IllustrativeRenderer) -> list[MemoryEntry]:
-    st = r._slices
-    if st is None:
-        return []
-    entries = [MemoryEntry(v.name, "texture", v.nbytes,
-                           f"{v.texture.width}x{v.texture.height}x{v.texture.depth} R8: volume sampled on "
-                           f"the cutting planes (only once a frame has planes)") for v in st.volumes.values()]
-    if st.faces_vbo is not None:
-        entries.append(MemoryEntry("slice:faces", "buffer", st.faces_vbo.size, "the slice face quads"))
-    if st.points_vbo is not None:
-        entries.append(MemoryEntry("stipple:points", "buffer", st.points_vbo.size,
-                                   f"stipple instances (xyz + slice id float32; {st.count} last frame)"))
-    return entries
+    # -- the G-buffer pass's variant -----------------------------------------------------------
 
+    def gbuffer_program(self, meshes: Sequence[Any], plain: Any) -> tuple[Any, Any]:
+        """(program, vao_of(mesh)) for the G-buffer pass: the ``CUT`` variant with its uniforms set
+        when this frame cuts, else ``plain`` and the meshes' own vertex arrays. ``meshes``: the
+        renderer's uploaded meshes (``vao``, ``buffer``, ``source``); vertex arrays of meshes no
+        longer among them are released."""
+        live = {id(m) for m in meshes}
+        for key in [k for k in self._cut_vaos if k not in live]:
+            self._cut_vaos.pop(key)[1].release()
+        if self.cut is None:
+            return plain, lambda mesh: mesh.vao
+        prog = self._program("gbuffer.glsl", {"CUT": 1})
+        point, side = self.cut
+        self.passes.set(prog, u_cut_point=tuple(float(c) for c in point - np.asarray(self._origin())),
+                        u_cut_side=tuple(float(c) for c in side))
 
-def release(r: IllustrativeRenderer) -> None:
-    st = r._slices
-    if st is None:
-        return
-    for v in st.volumes.values():
-        v.texture.release()
-    for _, vao in st.cut_vaos.values():
-        vao.release()
-    for name in ("faces_vao", "faces_vbo", "points_vao", "points_vbo"):
-        obj = getattr(st, name)
-        if obj is not None:
-            obj.release()
-    for prog in st.programs.values():
-        prog.release()
-    r._slices = None
+        def vao_of(mesh: Any) -> Any:
+            if id(mesh) not in self._cut_vaos:
+                vao = self.passes.ctx.vertex_array(prog, [(mesh.buffer.vbo, mesh.buffer.layout, "in_position",
+                                                           "in_normal")])
+                self._cut_vaos[id(mesh)] = (mesh, vao)
+            self.passes.set(prog, u_cut=1.0 if mesh.source.role == "context" else 0.0)
+            return self._cut_vaos[id(mesh)][1]
+
+        return prog, vao_of
+
+    # -- volumes -------------------------------------------------------------------------------
+
+    def _upload(self, name: str, src: VolumeSurface | TissueMap) -> _Volume:
+        import moderngl
+
+        data, affine = src.data, src.affine
+        iso = src.iso if isinstance(src, VolumeSurface) else src.threshold
+        if data.ndim != 3 or min(data.shape) < 2:
+            raise RendererError(f"{name}: a slice volume must be 3-D with at least 2 voxels a side, "
+                                f"got shape {data.shape}")
+        voxels = normalised(data, iso)
+        shape = np.array(data.shape, np.float64)
+        texture = self.passes.ctx.texture3d(tuple(int(s) for s in data.shape), 1, voxels, dtype="f1")
+        texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        texture.repeat_x = texture.repeat_y = texture.repeat_z = False
+        a = np.asarray(affine, np.float64)
+        to_tex = np.diag([*(1.0 / shape), 1.0])
+        to_tex[:3, 3] = 0.5 / shape
+        corners = np.array([[i, j, k, 1.0] for i in (0, shape[0] - 1) for j in (0, shape[1] - 1)
+                            for k in (0, shape[2] - 1)]) @ a.T
+        lo, hi = corners[:, :3].min(axis=0), corners[:, :3].max(axis=0)
+        return _Volume(src, texture, to_tex @ np.linalg.inv(a), lo, hi, len(voxels), name)
+
+    def volumes(self) -> tuple[_Volume, _Volume | None]:
+        """The context (and gray-matter) textures, uploaded on first use, kept for the same inputs."""
+        assert self.scene is not None
+        surface = slice_volume(self.scene)
+        assert surface is not None
+        wanted: dict[str, VolumeSurface | TissueMap] = {"context": surface}
+        if self.scene.gray_matter is not None:
+            wanted["gray"] = self.scene.gray_matter
+        for key in list(self._volumes):
+            if self._volumes[key].source is not wanted.get(key):
+                self._volumes.pop(key).texture.release()
+        for key, src in wanted.items():
+            if key not in self._volumes:
+                self._volumes[key] = self._upload(f"volume:{src.name}", src)
+        return self._volumes["context"], self._volumes.get("gray")
+
+    def _write(self, stream: _Stream, data: np.ndarray, program: Any, layout: str, name: str) -> Any:
+        """``stream``'s vbo holding ``data`` (grown by doubling, never shrunk) and its vertex array."""
+        ctx = self.passes.ctx
+        if stream.vbo is None or stream.vbo.size < data.nbytes:
+            if stream.vbo is not None:
+                stream.vao.release()
+                stream.vbo.release()
+            size = max(256, 1 << int(np.ceil(np.log2(max(data.nbytes, 1)))))
+            stream.vbo = ctx.buffer(reserve=size, dynamic=True)
+            stream.vao = None
+        if stream.vao is None or stream.vao.program is not program:  # another variant (e.g. GRAY)
+            if stream.vao is not None:
+                stream.vao.release()
+            stream.vao = ctx.vertex_array(program, [(stream.vbo, layout, name)])
+        if data.nbytes:
+            stream.vbo.write(data.tobytes())
+        return stream.vao
+
+    # -- passes --------------------------------------------------------------------------------
+
+    def draw_slices(self, view: View, width_px: float) -> None:
+        """The ``slices`` pass: the faces into the G-buffer and the ``slice`` target (nothing
+        without a cut); ``width_px``: the base style's stroke width (image px), the iso-line's."""
+        import moderngl
+
+        cut = self.cut
+        self.active = self.stippled = False
+        if cut is None:
+            return
+        passes = self.passes
+        context, gray = self.volumes()
+        fs = faces(cut, context.lo, context.hi)
+        if not fs:
+            return
+        self.active = True
+        targets = passes.gl.targets
+        targets.framebuffer(("slice",)).use()
+        targets.framebuffer(("slice",)).clear(0.0, 0.0, 0.0, 0.0)
+        passes.target_fbo((passes.position, "slice", "gb_depth"), view)
+        ctx = passes.ctx
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.depth_mask = True
+        prog = self._program("slices.glsl", {"GRAY": int(gray is not None)})
+        matrices = view.uniform_bytes()
+        passes.set(prog, u_view=matrices["u_view"], u_proj=matrices["u_proj"])
+        passes.set(prog, u_side=tuple(float(c) for c in cut[1]),
+                   u_line_px=float(max(1.0, round(width_px * view.pixel_scale))))
+        passes.texture_unit(prog, "u_volume", context.texture, "slice_volume")
+        passes.set(prog, u_volume_tex=_gl_mat(context.world_to_tex))
+        if gray is not None:
+            passes.texture_unit(prog, "u_gray", gray.texture, "gray_volume")
+            passes.set(prog, u_gray_tex=_gl_mat(gray.world_to_tex))
+        vao = self._write(self._faces, _corners(fs), prog, "4f", "in_corner")
+        vao.render(moderngl.TRIANGLES, vertices=6 * len(fs))
+        ctx.disable(moderngl.DEPTH_TEST)
+
+    def draw_stipples(self, view: View, style: StippleStyle) -> None:
+        """The ``stipple`` pass: walk the tiles, upload the dots, draw them into ``stipple``."""
+        import moderngl
+
+        self.stippled = False
+        if not self.active:
+            return
+        assert self.scene is not None
+        cut = self.cut
+        context, _ = self.volumes()
+        assert cut is not None
+        if self.tiles is None:
+            self.tiles = default_tiles()
+        t0 = time.perf_counter()
+        stats = WalkStats()
+        points = walk(self.tiles, faces(cut, context.lo, context.hi), view.mvp, (view.width, view.height),
+                      stipple_density(style, self.scene, view), style.depth, stats)
+        self.walk_ms, self.stats, self.count = 1000.0 * (time.perf_counter() - t0), stats, len(points)
+        passes = self.passes
+        fbo = passes.target_fbo(("stipple",), view)
+        fbo.clear(0.0, 0.0, 0.0, 0.0)
+        self.stippled = True
+        if not len(points):
+            return
+        prog = self._program("stipple.glsl", {})
+        matrices = view.uniform_bytes()
+        passes.set(prog, u_view=matrices["u_view"], u_proj=matrices["u_proj"])
+        passes.bind(prog, {"u_slice": "slice"})
+        passes.set(prog, u_viewport=(float(view.width), float(view.height)),
+                   u_radius_px=max(0.5, 0.5 * style.size_px * view.pixel_scale))
+        vao = self._write(self._points, points, prog, "4f/i", "in_point")
+        vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=len(points))
+
+    # -- composition, memory, release ----------------------------------------------------------
+
+    def compose_define(self) -> int:
+        """``SLICES`` of the ink pass's composition (``COMPOSE_LEVELS``) this frame."""
+        if not self.active:
+            return 0
+        return 2 if self.stippled else 1
+
+    def compose_targets(self) -> dict[str, str]:
+        """Sampler uniform -> target the ink pass's composition reads this frame."""
+        level = self.compose_define()
+        return {"u_slice": "slice", **({"u_stipple": "stipple"} if level > 1 else {})} if level else {}
+
+    def memory(self) -> list[MemoryEntry]:
+        entries = [MemoryEntry(v.name, "texture", v.nbytes,
+                               f"{v.texture.width}x{v.texture.height}x{v.texture.depth} R8: volume sampled "
+                               f"on the cutting planes (only once a frame has planes)")
+                   for v in self._volumes.values()]
+        if self._faces.vbo is not None:
+            entries.append(MemoryEntry("slice:faces", "buffer", self._faces.vbo.size, "the slice face quads"))
+        if self._points.vbo is not None:
+            entries.append(MemoryEntry("stipple:points", "buffer", self._points.vbo.size,
+                                       f"stipple instances (xyz + slice id float32; {self.count} last "
+                                       f"frame)"))
+        return entries
+
+    def release(self) -> None:
+        for v in self._volumes.values():
+            v.texture.release()
+        for _, vao in self._cut_vaos.values():
+            vao.release()
+        self._faces.release()
+        self._points.release()
+        self._volumes, self._cut_vaos = {}, {}
+        self.scene, self.cut = None, None
+        self.active = self.stippled = False
+        self.count = 0

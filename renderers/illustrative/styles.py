@@ -41,13 +41,15 @@ import numpy as np
 from renderers.base import RendererError, RenderStyle
 
 MAX_OBJECTS = 16
-"""Object ids the hatching style table holds (``hatching.glsl``); more surfaces: an error."""
+"""Object ids the hatching style table holds; more surfaces: an error. The one source: the
+renderer passes it to ``hatching.glsl`` and ``ssao.glsl`` (``stipple_surface.glsl``) as
+``#define MAX_OBJECTS``, which they do not define themselves (tests/test_pass_uniforms.py)."""
 LAYERS = 3
 MAX_WIDTH_PX = 4
 """Widest stroke radius in render px (AO-widened included): the tile overlap counts on it."""
 ORIGIN_SNAP = 1024.0
 STYLE_CODES = {"none": 0, "contour": 0, "parallel": 1, "cross": 2, "stipple": 3}
-"""Hatching styles this renderer draws (the shader's ``u_style``); others fall back to cross."""
+"""Hatching styles this renderer draws (the x of the shaders' ``u_object``); others fall back to cross."""
 INKED = ("parallel", "cross", "stipple")
 """Styles that need AO and the hatching pass."""
 DISTANCES = {"plane": 0, "bent": 1, "cylinder": 2, "sphere": 3}
@@ -156,7 +158,9 @@ def stroke_radii(base: HatchStyle, pixel_scale: float) -> tuple[int, int]:
 
 def hatch_uniforms(base: HatchStyle, styles: dict[int, tuple[str, HatchStyle]], center: Any,
                    radius: float, mm_per_image_px: float, pixel_scale: float) -> dict[str, Any]:
-    """Uniform values of ``hatching.glsl``; ``styles``: object id -> (hatching name, style)."""
+    """Uniform values of ``hatching.glsl`` (and the SSAO pass's surface stipples); ``styles``:
+    object id -> (hatching name, style). ``u_object``: per object (style code, cross_below,
+    dark_below, 1 / spacing). Every key is a uniform some variant declares (tests/test_pass_uniforms.py)."""
     if base.distance not in DISTANCES:
         raise RendererError(f"hatching distance {base.distance!r} is not one of {', '.join(DISTANCES)}")
     center = np.asarray(center, np.float64)
@@ -181,8 +185,10 @@ def hatch_uniforms(base: HatchStyle, styles: dict[int, tuple[str, HatchStyle]], 
             offsets[oid * LAYERS + k] = 0.0 if curved else math.fmod(float(center @ n) / spacing, 1.0) % 1.0
     width, wide = stroke_radii(base, pixel_scale)
     origin = gbuffer_origin(center)
+    objects = np.zeros((MAX_OBJECTS, 4))  # per object, one vec4 for the ink and SSAO passes
+    objects[:, 0], objects[:, 1], objects[:, 2], objects[:, 3] = codes, cross_below, dark_below, inv_spacing
     return {"u_plane": planes, "u_axis": axes, "u_offset": offsets, "u_inv_spacing": inv_spacing,
-            "u_style": codes, "u_cross_below": cross_below, "u_dark_below": dark_below,
+            "u_object": objects,
             "u_centre": tuple(float(c) for c in center - origin),
             "u_bend_mm": float(base.bend * radius), "u_width": width, "u_wide": wide,
             "u_wide_below": float(base.wide_below), "u_dot_mm": float(base.dot_px * mm_per_image_px),
@@ -194,8 +200,7 @@ def hatch_uniforms(base: HatchStyle, styles: dict[int, tuple[str, HatchStyle]], 
 def layer_uniforms(values: dict[str, Any], view: Any, center: Any) -> dict[str, Any]:
     """``u_layer`` of ``hatching.glsl`` (DISTANCE 0) from ``hatch_uniforms``'s ``values``: per
     object and layer, xyz = R n / spacing (R the view rotation) and w = the index's bracket
-    fract(n . (eye - centre) / spacing + offset), float64 here; and ``u_object``, per object
-    (style code, cross_below, dark_below, 1 / spacing), one vec4 for the ink and SSAO passes.
+    fract(n . (eye - centre) / spacing + offset), float64 here.
 
     Why: with the view position v of a pixel (depth times its ray), the plane index is
     D = (R n / spacing) . v + w, one 3x3 product per neighbour for all layers and no world
@@ -212,9 +217,20 @@ def layer_uniforms(values: dict[str, Any], view: Any, center: Any) -> dict[str, 
     layer = np.empty((MAX_OBJECTS * LAYERS, 4))
     layer[:, :3] = (planes @ rotation.T) * inv[:, None]
     layer[:, 3] = np.mod(planes @ to_eye * inv + np.asarray(values["u_offset"], np.float64), 1.0)
-    objects = np.zeros((MAX_OBJECTS, 4))
-    objects[:, 0] = values["u_style"]
-    objects[:, 1] = values["u_cross_below"]
-    objects[:, 2] = values["u_dark_below"]
-    objects[:, 3] = values["u_inv_spacing"]
-    return {"u_layer": layer, "u_object": objects}
+    return {"u_layer": layer}
+
+
+def frame_uniforms(base: HatchStyle, styles: dict[int, tuple[str, HatchStyle]], center: Any, radius: float,
+                   background: Any, view: Any, mm_per_image_px: float) -> dict[str, Any]:
+    """Everything the SSAO and ink passes take from the styles this frame, one bag for both (each
+    program takes the uniforms its variant declares): ``hatch_uniforms``, ``layer_uniforms``, the
+    G-buffer's ``gbuffer_world.glsl`` uniforms, the silhouettes' ring and the paper."""
+    from renderers.illustrative.gbuffer import world_uniforms
+
+    values = hatch_uniforms(base, styles, center, radius, mm_per_image_px, view.pixel_scale)
+    values.update(world_uniforms(view, gbuffer_origin(center)))  # gbuffer_world.glsl
+    values.update(layer_uniforms(values, view, center))  # DISTANCE 0: the layers in view space
+    values.update(u_edge_px=max(1, round(view.pixel_scale)), u_paper=tuple(float(c) for c in background[:3]))
+    # view -> world is R^T: R's rows written row-major are R^T's columns, as GLSL reads a mat3
+    values["u_view_to_world"] = np.ascontiguousarray(view.view_matrix[:3, :3], np.float32).tobytes()
+    return values

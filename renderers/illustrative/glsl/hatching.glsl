@@ -70,7 +70,9 @@ void main() {
 #endif
 #include "gbuffer_pack.glsl"
 #include "gbuffer_world.glsl"
-#define MAX_OBJECTS 16
+#ifndef MAX_OBJECTS
+#error MAX_OBJECTS comes from Python (renderers/illustrative/styles.py), passed as a #define
+#endif
 #define LAYERS 3
 uniform usampler2D u_gbuffer;   // depth + packed view normal + object id (gbuffer_pack.glsl)
 uniform vec3 u_paper;

@@ -26,7 +26,6 @@ out float f_ao;
 #endif
 #define AO_MAX (254.0 / 255.0)  // the most AO stored: 255 marks a stipple dot (stipple_surface.glsl)
 #if STIPPLED
-#define MAX_OBJECTS 16
 #include "stipple_surface.glsl"
 #endif
 

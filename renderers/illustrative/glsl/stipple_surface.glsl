@@ -4,6 +4,9 @@
 // every pixel, since a branch skips nothing there). A dot is written as ao = 1 (255), which the
 // AO of a surface never reaches (it is stored at most 254/255, AO_MAX): SSAO_DOT in hatching.glsl.
 #include "gbuffer_world.glsl"
+#ifndef MAX_OBJECTS
+#error MAX_OBJECTS comes from Python (renderers/illustrative/styles.py), passed as a #define
+#endif
 uniform vec4 u_object[MAX_OBJECTS];   // x: style (3 = stipple), w: 1 / line spacing (mm) (hatching.glsl)
 uniform vec3 u_centre;          // scene centre minus the G-buffer origin (mm)
 uniform float u_dot_mm;         // stipple dot radius (mm at the scene centre)
