@@ -41,6 +41,8 @@ from typing import Any
 
 import numpy as np
 
+from renderers.geometry import point_triangle_distance
+
 GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
 
 
@@ -106,8 +108,6 @@ def occlusion(points: np.ndarray, normals: np.ndarray, triangles: TriangleSet, r
 
     The ray test per point is plane distance + three edge sides, each a (K, 3) x (3, L) matrix
     product over its K directions and the L triangles within reach."""
-    from renderers.isosurface.bench import point_triangle_distance
-
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
     if not radius > 0.0:

@@ -199,33 +199,6 @@ class _Resolve:
         self.downsample.release()
 
 
-GYROID_TRIANGLES_PER_CELL = 9.58
-"""Marching-cubes triangles of the gyroid per n^2 k (n voxels a side, k periods), measured with
-scikit-image at n = 128..192, 32 voxels a period: within 0.3 % over that range."""
-
-
-def gyroid_surface(triangles: int, center: tuple[float, float, float], side_mm: float = 150.0):
-    """A ``VolumeSurface``: the gyroid sin x cos y + sin y cos z + sin z cos x = 0 on a cube of
-    ``side_mm`` around ``center``, sampled so marching cubes gives about ``triangles``.
-
-    Why a gyroid: a closed-form surface that fills the view evenly at any triangle count (the
-    sample brain only comes at 0.39 M), with creases for the SSAO and curvature for the strokes.
-    """
-    from renderers.base import VolumeSurface
-
-    if triangles < 1000:
-        raise _error(f"--mesh-triangles must be at least 1000, got {triangles}")
-    n = max(16, round((32.0 * triangles / GYROID_TRIANGLES_PER_CELL) ** (1.0 / 3.0)))
-    k = n / 32.0
-    x = np.linspace(0.0, 2.0 * np.pi * k, n)
-    gx, gy, gz = np.meshgrid(x, x, x, indexing="ij")
-    field = np.sin(gx) * np.cos(gy) + np.sin(gy) * np.cos(gz) + np.sin(gz) * np.cos(gx)
-    step = side_mm / (n - 1)
-    affine = np.diag([step, step, step, 1.0])
-    affine[:3, 3] = np.asarray(center, dtype=np.float64) - side_mm / 2.0
-    return VolumeSurface("gyroid", field.astype(np.float32), affine, 0.0)
-
-
 def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None = None, runs: int = 10,
                  strides: tuple[int, ...] = (1, 2, 4), fibers: int = 0, full: bool = False,
                  mesh_triangles: int = 0) -> dict[str, Any]:
@@ -236,13 +209,15 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
     planes through the centre, the sample's fibers, stipples, halos, thinning); with fibers, the
     frame while the view moves (the simplified level) is timed too (``moving_ms_median``);
     ``mesh_triangles``: the sample's surfaces replaced by a gyroid of about that many triangles
-    (``gyroid_surface``), to compare with anchors quoted per triangle count (VTK's SSAO frame).
+    (``renderers.phantoms.gyroid_surface``), to compare with anchors quoted per triangle count
+    (VTK's SSAO frame).
     """
     from renderers import registry
     from renderers.base import VolumeSurface
     from renderers.frame import OffscreenFrame
     from renderers.gl import GLContext
-    from renderers.isosurface.bench import BenchCase, bench_isosurface
+    from renderers.isosurface.bench import bench_isosurface
+    from renderers.phantoms import IsoCase, gyroid_surface
     from renderers.scene_inputs import render_scene
     from renderers.view import View
     from touchframe.camera import Camera, Projection
@@ -370,7 +345,7 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
         offscreen.release()
 
         triangles = sum(m.vertex_count // 3 for _, m in meshes)
-        cases = [BenchCase(s.name, s.data, s.affine, s.iso) for s in scene.surfaces
+        cases = [IsoCase(s.name, s.data, s.affine, s.iso) for s in scene.surfaces
                  if isinstance(s, VolumeSurface)]
         iso_rows = bench_isosurface(ctx, cases, strides, repeats=max(1, min(runs, 5)))
         memory = sum(e.bytes for e in gl.targets.memory())
@@ -440,6 +415,7 @@ def format_report(r: dict[str, Any]) -> str:
 def run_bench_render(args: argparse.Namespace) -> int:
     from renderers.base import RendererError
     from renderers.frame import MAX_SSAA
+    from renderers.phantoms import GYROID_MIN_TRIANGLES
 
     size = parse_size(getattr(args, "size", "880x720"))
     ssaa = getattr(args, "ssaa", 1)
@@ -450,10 +426,13 @@ def run_bench_render(args: argparse.Namespace) -> int:
         raise _error(f"--runs must be at least 1, got {runs}")
     if (getattr(args, "fibers", 0) or 0) < 0:
         raise _error(f"--fibers must be >= 0, got {args.fibers}")
+    mesh_triangles = getattr(args, "mesh_triangles", 0) or 0
+    if mesh_triangles and mesh_triangles < GYROID_MIN_TRIANGLES:
+        raise _error(f"--mesh-triangles must be at least {GYROID_MIN_TRIANGLES}, got {mesh_triangles}")
     try:
         result = bench_render(size, ssaa, getattr(args, "renderer", None), runs,
                               fibers=getattr(args, "fibers", 0) or 0, full=getattr(args, "full", False),
-                              mesh_triangles=getattr(args, "mesh_triangles", 0) or 0)
+                              mesh_triangles=mesh_triangles)
     except RendererError as exc:
         raise _error(str(exc)) from None
     print(json.dumps(result) if getattr(args, "json", False) else format_report(result))

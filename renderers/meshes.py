@@ -1,4 +1,5 @@
-"""Small analytic meshes (icosphere): test scenes and bench floors, no data files needed."""
+"""Small analytic meshes (icosphere), no data files needed; the scenes built from them are in
+``renderers.phantoms``."""
 
 from __future__ import annotations
 

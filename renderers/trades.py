@@ -1,9 +1,8 @@
-"""Trade-off tables of issue 5: each renderer knob against its error, its ms and its memory.
+"""Renderer trade-offs: each knob against its error, its ms and its memory.
 
-    python -m renderers.trades [--quick] [--json]
-
-Each function returns a dict (``rows`` plus what the error is measured against) and
-``format_*`` prints it as a table. Every table says its error measure and its reference:
+Each function returns a dict (``rows`` plus what the error is measured against); ``touchframe
+bench tradeoffs`` (``touchframe.bench.tradeoffs``, the one runner) turns them into the report.
+Every table says its error measure and its reference:
 
 - ``trade_supersampling``: factor 1/2/3/4 of the shaded renderer on the sample. Reference:
   the same view drawn at 8x the size (``pixel_scale`` 8) and box-averaged in float64 to the
@@ -27,22 +26,24 @@ Each function returns a dict (``rows`` plus what the error is measured against) 
   range-limited AO of the same mesh and view (``renderers.ao_reference``, same radius R):
   mean |AO - AO_ray| and the correlation, i.e. bias + sampling; screen-space AO does not
   converge to it, so this error levels off where the sampling error stops mattering.
+- ``trade_hatching``: each distance function with and without AO-widened strokes: the hatching
+  pass's ms and the ink it lays (no error: a style choice).
 
-Timing: ``renderers.bench.fenced_ms`` (wall ms between ``ctx.finish()`` fences, median).
+Scenes: the embedded sample (``sample_scene``) unless one is given; position precision on
+``renderers.phantoms.far_sphere_scene``. Timing: ``renderers.timing`` (wall ms between
+``ctx.finish()`` fences, median; per pass through the renderers' ``pass_timer`` hook).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
-from renderers.bench import PassClock, _Resolve, fenced_ms
+from renderers.bench import _Resolve
 from renderers.gl import GLContext
+from renderers.timing import fenced_ms, pass_medians
 from renderers.view import View
 from touchframe.camera import Camera, Projection
 
@@ -68,24 +69,17 @@ def _draw(gl: GLContext, renderer: Any, projection: Projection, size: tuple[int,
     return view, fbo, (_Resolve(gl, ssaa, renderer) if ssaa > 1 else None)  # from its output target
 
 
-def pass_medians(gl: GLContext, renderer: Any, view: Any, fbo: Any, runs: int) -> dict[str, float]:
-    """Median ms of each pass over ``runs`` frames (one warm-up), through the bench's pass hook."""
-    clock = PassClock(gl.ctx)
-    renderer.pass_timer = clock
-    try:
-        for _ in range(runs + 1):
-            clock.new_frame()
-            renderer.render(view, fbo)
-    finally:
-        renderer.pass_timer = None
-    return clock.medians()
+def _pass_ms(gl: GLContext, renderer: Any, view: Any, fbo: Any, runs: int) -> dict[str, float]:
+    """Median ms of each pass over ``runs`` frames (one warm-up), through the renderer's hook."""
+    return pass_medians(gl.ctx, renderer, lambda: renderer.render(view, fbo), runs)
 
 
 def _targets_mb(gl: GLContext) -> float:
     return sum(e.bytes for e in gl.targets.memory()) / 1e6
 
 
-def _sample_scene() -> tuple[Any, Projection]:
+def sample_scene() -> tuple[Any, Projection]:
+    """The embedded sample (its surfaces and fibers) and the default view of it, aspect 1."""
     from renderers.scene_inputs import render_scene
     from touchframe.data.scene_file import load_scene
     from touchframe.settings import Settings
@@ -105,7 +99,7 @@ def trade_supersampling(gl: GLContext, size: tuple[int, int] = (220, 180),
     from renderers import registry
 
     if scene is None or projection is None:
-        scene, projection = _sample_scene()
+        scene, projection = sample_scene()
     w, h = size
     projection = replace(projection, aspect=w / h)
     renderer = registry.create(renderer_name)
@@ -147,28 +141,7 @@ def trade_supersampling(gl: GLContext, size: tuple[int, int] = (220, 180),
             "rows": rows}
 
 
-def format_supersampling(r: dict[str, Any]) -> str:
-    lines = [f"supersampling, {r['renderer']} renderer, sample, {r['size'][0]}x{r['size'][1]}",
-             f"  reference: {r['reference']}", f"  error: {r['error']}",
-             f"  {'ssaa':>4}  {'err all':>8}  {'err edges':>9}  {'ms':>8}  {'targets MB':>10}"]
-    lines += [f"  {x['ssaa']:>4}  {x['error_all']:>8.3f}  {x['error_edges']:>9.2f}  {x['ms']:>8.1f}  "
-              f"{x['targets_mb']:>10.2f}" for x in r["rows"]]
-    return "\n".join(lines)
-
-
 # -- 2. G-buffer position precision ----------------------------------------------------------
-
-def far_sphere_scene(center: tuple[float, float, float] = (100.0, 90.0, 80.0), radius: float = 30.0) -> Any:
-    """A smooth sphere at brain-like world coordinates (float16 steps 0.0625 mm at 64..128; its
-    view depths, a few hundred mm, step by 0.125-0.25 mm in float16)."""
-    from renderers.base import RenderScene, TriangleMesh
-    from renderers.meshes import icosphere
-    from touchframe.scene import Bounds
-
-    v, n = icosphere(radius, center, subdivisions=5)
-    b = Bounds(tuple((c - 1.5 * radius, c + 1.5 * radius) for c in center))  # type: ignore[arg-type]
-    return RenderScene(b, (TriangleMesh("sphere", v, n, (0.8, 0.8, 0.8, 1.0)),), ())
-
 
 def jaggedness(ink: np.ndarray) -> float:
     """Coefficient of variation (std / mean) of the lengths of the ink runs along rows and along
@@ -188,6 +161,7 @@ def jaggedness(ink: np.ndarray) -> float:
 def trade_position_bits(gl: GLContext, size: tuple[int, int] = (256, 256), zoom: float = 16.0,
                         runs: int = 5, scene: Any = None) -> dict[str, Any]:
     from renderers.illustrative import IllustrativeRenderer
+    from renderers.phantoms import far_sphere_scene
 
     scene = scene if scene is not None else far_sphere_scene()
     b = scene.bounds
@@ -226,16 +200,6 @@ def trade_position_bits(gl: GLContext, size: tuple[int, int] = (256, 256), zoom:
             "rows": rows}
 
 
-def format_position_bits(r: dict[str, Any]) -> str:
-    lines = [f"G-buffer position precision, illustrative renderer, {r['scene']}, zoom {r['zoom']:g}, "
-             f"{r['size'][0]}x{r['size'][1]}", f"  reference: {r['reference']}", f"  error: {r['error']}",
-             f"  {'bits':>10}  {'ink px':>7}  {'differ':>7}  {'jagged':>7}  {'ms':>7}  {'pos MB':>7}  "
-             f"{'all MB':>7}"]
-    lines += [f"  {x['bits']:>10}  {x['ink_px']:>7}  {x['differ_fraction']:>7.4f}  {x['jaggedness']:>7.3f}  "
-              f"{x['ms']:>7.1f}  {x['position_mb']:>7.2f}  {x['targets_mb']:>7.2f}" for x in r["rows"]]
-    return "\n".join(lines)
-
-
 # -- 3. SSAO samples --------------------------------------------------------------------------
 
 def trade_ssao_samples(gl: GLContext, size: tuple[int, int] = (220, 180),
@@ -246,7 +210,7 @@ def trade_ssao_samples(gl: GLContext, size: tuple[int, int] = (220, 180),
     from renderers.illustrative.gbuffer import read_ao
 
     if scene is None or projection is None:
-        scene, projection = _sample_scene()
+        scene, projection = sample_scene()
     w, h = size
     projection = replace(projection, aspect=w / h)
     results: dict[int, tuple[np.ndarray, float, float]] = {}
@@ -264,7 +228,7 @@ def trade_ssao_samples(gl: GLContext, size: tuple[int, int] = (220, 180),
 
                 surface = read_depth(gl, w, h) > 0
             ms = fenced_ms(gl.ctx, lambda r=renderer, v=view, f=fbo: r.render(v, f), runs)
-            results[n] = (ao, ms, pass_medians(gl, renderer, view, fbo, runs)["ssao"])
+            results[n] = (ao, ms, _pass_ms(gl, renderer, view, fbo, runs)["ssao"])
         finally:
             renderer.release()
             gl.targets.release()
@@ -296,18 +260,6 @@ def trade_ssao_samples(gl: GLContext, size: tuple[int, int] = (220, 180),
             "rows": rows}
 
 
-def format_ssao_samples(r: dict[str, Any]) -> str:
-    lines = [f"SSAO samples, illustrative renderer, sample, {r['size'][0]}x{r['size'][1]} "
-             f"({r['surface_px']} surface px)", f"  reference: {r['reference']}", f"  error: {r['error']}",
-             f"  ray reference: {r['ray_reference']}",
-             f"  {'samples':>7}  {'err mean':>8}  {'cross':>7}  {'ray err':>7}  {'ray corr':>8}  "
-             f"{'frame ms':>8}  {'ssao ms':>7}"]
-    lines += [f"  {x['samples']:>7}  {x['error_mean']:>8.4f}  {x['cross_differ']:>7.4f}  "
-              f"{x.get('ray_mae', float('nan')):>7.4f}  {x.get('ray_correlation', float('nan')):>8.3f}  "
-              f"{x['ms']:>8.1f}  {x['ssao_ms']:>7.1f}" for x in r["rows"]]
-    return "\n".join(lines)
-
-
 # -- 4. hatching: distance functions and AO-widened strokes ------------------------------------
 
 def trade_hatching(gl: GLContext, size: tuple[int, int] = (220, 180), runs: int = 5, scene: Any = None,
@@ -319,7 +271,7 @@ def trade_hatching(gl: GLContext, size: tuple[int, int] = (220, 180), runs: int 
     from renderers.illustrative.styles import DISTANCES
 
     if scene is None or projection is None:
-        scene, projection = _sample_scene()
+        scene, projection = sample_scene()
     w, h = size
     projection = replace(projection, aspect=w / h)
     rows = []
@@ -331,54 +283,9 @@ def trade_hatching(gl: GLContext, size: tuple[int, int] = (220, 180), runs: int 
                 view, fbo, _ = _draw(gl, renderer, projection, size, 1)
                 ink = float(np.all(_read_color(fbo, size) == 0, axis=2).mean())
                 rows.append({"distance": distance, "wide_px": wide, "ink": ink,
-                             "hatching_ms": pass_medians(gl, renderer, view, fbo, runs)["hatching"]})
+                             "hatching_ms": _pass_ms(gl, renderer, view, fbo, runs)["hatching"]})
             finally:
                 renderer.release()
                 gl.targets.release()
     return {"table": "hatching", "size": [w, h], "rows": rows,
             "error": "none (a style choice); ink = fraction of black pixels"}
-
-
-def format_hatching(r: dict[str, Any]) -> str:
-    lines = [f"hatching distance functions, illustrative renderer, sample, {r['size'][0]}x{r['size'][1]}",
-             f"  {'distance':>9}  {'wide px':>7}  {'ink':>6}  {'hatch ms':>8}"]
-    lines += [f"  {x['distance']:>9}  {x['wide_px']:>7.1f}  {x['ink']:>6.3f}  {x['hatching_ms']:>8.1f}"
-              for x in r["rows"]]
-    return "\n".join(lines)
-
-
-def run_trades(quick: bool = False) -> list[tuple[dict[str, Any], str]]:
-    gl = GLContext.create()
-    try:
-        runs = 2 if quick else 7
-        ss_size = (110, 90) if quick else (220, 180)
-        ss = trade_supersampling(gl, ss_size, runs=runs)
-        pb = trade_position_bits(gl, (128, 128) if quick else (256, 256), runs=runs)
-        ao = trade_ssao_samples(gl, ss_size, runs=runs, ray_directions=16 if quick else 64)
-        hatching = trade_hatching(gl, ss_size, runs=runs)
-        device = f"{gl.ctx.info['GL_RENDERER']}"
-    finally:
-        gl.release()
-    out = [(ss, format_supersampling(ss)), (pb, format_position_bits(pb)), (ao, format_ssao_samples(ao)),
-           (hatching, format_hatching(hatching))]
-    for r, _ in out:
-        r["device"] = device
-    return out
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m renderers.trades", description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="small sizes, 2 runs (seconds, not minutes)")
-    parser.add_argument("--json", action="store_true", help="the dicts as JSON instead of tables")
-    args = parser.parse_args(argv)
-    results = run_trades(args.quick)
-    if args.json:
-        print(json.dumps([r for r, _ in results], indent=1))
-    else:
-        print(f"device: {results[0][0]['device']}; ms: wall between ctx.finish() fences, median\n")
-        print("\n\n".join(text for _, text in results))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -13,7 +13,7 @@ What is compared, on three EGL contexts alive together:
 
 - ours: the scene ``touchframe bench render`` draws (the embedded sample: brain and ventricles
   iso-surfaces, its 750 streamlines; or, with ``--mesh-triangles``, the same gyroid
-  ``renderers.bench.gyroid_surface`` makes, plus those streamlines), the illustrative renderer at
+  ``renderers.phantoms.gyroid_surface`` makes, plus those streamlines), the illustrative renderer at
   1x, wall ms of ``renderer.render`` between ``ctx.finish()`` fences (as ``bench render``'s
   ``ms_median``). The triangles VTK gets are read back from the very GPU buffers our renderer
   draws (the extractor's cache, ``renderers.bench._scene_meshes``): the same count, exactly.
@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from renderers.phantoms import GYROID_MIN_TRIANGLES
 from renderers.render_cli import _error, parse_size
 from touchframe.console import EXIT_USAGE
 
@@ -233,8 +234,8 @@ class OurView:
         from dataclasses import replace
 
         from renderers import registry
-        from renderers.bench import gyroid_surface
         from renderers.gl import GLContext
+        from renderers.phantoms import gyroid_surface
         from renderers.scene_inputs import render_scene
         from renderers.view import View
         from touchframe.camera import Camera, Projection
@@ -403,8 +404,9 @@ def run_bench_vtk(args: argparse.Namespace) -> int:
     mesh_triangles = getattr(args, "mesh_triangles", 0) or 0
     if runs < 1:
         raise _error(f"--runs must be at least 1, got {runs}")
-    if mesh_triangles and mesh_triangles < 1000:  # gyroid_surface's floor, said before any loading
-        raise _error(f"--mesh-triangles must be 0 (the sample) or at least 1000, got {mesh_triangles}")
+    if mesh_triangles and mesh_triangles < GYROID_MIN_TRIANGLES:  # said before any loading
+        raise _error(f"--mesh-triangles must be 0 (the sample) or at least {GYROID_MIN_TRIANGLES}, "
+                     f"got {mesh_triangles}")
     out = getattr(args, "out", None)
     if out and not out.lower().endswith(".png"):
         raise _error(f"--out must name a .png file, got {out!r}")

@@ -52,6 +52,7 @@ def test_json_keys_and_floors():
 @pytest.mark.parametrize("kw, message", [
     ({"size": "0x120"}, "--size"), ({"size": "big"}, "--size"), ({"ssaa": 5}, "--ssaa"),
     ({"runs": 0}, "--runs"), ({"size": "20000x100"}, "largest target"),
+    ({"mesh_triangles": 10}, "--mesh-triangles must be at least 1000"),
 ])
 def test_bad_arguments_are_one_line_user_errors(kw, message):
     with pytest.raises(UserError, match=message) as info:
@@ -84,8 +85,8 @@ def test_pass_scope_is_free_without_a_timer():
 
 def test_gyroid_mesh_has_about_the_asked_triangle_count(gl):
     """``--mesh-triangles`` compares with anchors quoted per triangle count: the count must hold."""
-    from renderers.bench import gyroid_surface
     from renderers.isosurface import IsoVolume
+    from renderers.phantoms import gyroid_surface
 
     for target in (20_000, 60_000):
         surface = gyroid_surface(target, (0.0, 0.0, 0.0))
@@ -93,5 +94,5 @@ def test_gyroid_mesh_has_about_the_asked_triangle_count(gl):
         assert mesh.triangle_count == pytest.approx(target, rel=0.1)
         lo, hi = mesh.bounds
         assert lo.min() >= -75.01 and hi.max() <= 75.01
-    with pytest.raises(UserError, match="mesh-triangles"):
+    with pytest.raises(ValueError, match="at least 1000"):
         gyroid_surface(10, (0.0, 0.0, 0.0))

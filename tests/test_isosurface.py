@@ -433,7 +433,7 @@ def test_gpu_mesh_is_a_mesh_buffer_for_the_renderers(gl):
 
 
 def test_point_triangle_distance():
-    from renderers.isosurface.bench import point_triangle_distance
+    from renderers.geometry import point_triangle_distance
 
     a, b, c = np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
     points = np.array([[0.2, 0.2, 0.5], [2, 0, 0], [-1, -1, 0], [0.5, 0.5, 0], [1, 1, 0]], float)
@@ -443,7 +443,8 @@ def test_point_triangle_distance():
 
 @pytest.mark.gl
 def test_bench_rows(gl):
-    from renderers.isosurface.bench import bench_isosurface, format_table, sphere_case
+    from renderers.isosurface.bench import bench_isosurface, format_table
+    from renderers.phantoms import sphere_case
 
     rows = bench_isosurface(gl.ctx, [sphere_case(32, 12.0)], strides=(1, 2, 4), repeats=1)
     assert [r["stride"] for r in rows] == [1, 2, 4]

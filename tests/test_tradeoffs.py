@@ -3,19 +3,18 @@
 from __future__ import annotations
 
 import json
-import sys
-import types
 
 import pytest
 
 from touchframe.atomic import check_out_dir
 from touchframe.bench import tradeoffs
 from touchframe.bench.report import write
+from touchframe.bench.trade import Trade, TradeSpec, num
 
 pytestmark = pytest.mark.gl
 
 KEYS = ["iso_stride", "ssao_samples", "supersampling", "position_bits", "selection", "simplification",
-        "retain", "stipples"]
+        "retain", "stipples", "hatching"]
 
 
 @pytest.fixture(scope="module")
@@ -36,10 +35,10 @@ def test_every_trade_is_there_in_order_with_progress(report):
     assert [t["key"] for t in result["trades"]] == KEYS
     assert sum(line.startswith("[") for line in lines) == 2 * len(KEYS)
     for t in result["trades"]:
-        assert t["status"] == "ok" or t["status"].startswith("not available: ")
-        if t["status"] == "ok":
-            assert t["rows"] and t["reference"] and t["error"] and t["why_default"]
-            assert any(str(r[t["setting"]]) == str(t["default"]) for r in t["rows"]), t["key"]
+        assert t["status"] == "ok", (t["key"], t["status"])  # every piece installed with the tests
+        assert t["rows"] and t["reference"] and t["error"] and t["why_default"]
+        assert any(str(r[t["setting"]]) == str(t["default"]) for r in t["rows"]), t["key"]
+        assert "n/a" not in t["why_default"], t["key"]  # every number measured
 
 
 def test_files_json_markdown_and_one_png_per_available_trade(report):
@@ -104,32 +103,50 @@ def test_supersampling_retain_and_selection_go_the_right_way(report):
     assert bits["16"]["jaggedness"] > bits["32"]["jaggedness"]
 
 
-def test_a_helper_trade_that_raises_is_reported_not_fatal(monkeypatch):
-    broken = types.ModuleType("renderers.stipple.trade")
-
-    def trade_rows(quick=True):
+def test_a_trade_that_raises_is_reported_not_fatal():
+    def broken(gl, sizes, say):
         raise RuntimeError("half built")
 
-    broken.trade_rows = trade_rows  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "renderers.stipple.trade", broken)
-    t = tradeoffs.stipples(None, tradeoffs.SIZES["tiny"], True)
-    assert t["status"] == "not available: renderers.stipple.trade.trade_rows raised RuntimeError: half built"
+    specs = (TradeSpec("broken", "Broken", broken), next(s for s in tradeoffs.REGISTRY if s.key == "retain"))
+    result = tradeoffs.run("tiny", trades=specs)
+    first, second = result["trades"]
+    assert first == {"key": "broken", "title": "Broken", "status": "failed: RuntimeError: half built",
+                     "rows": [], "seconds": first["seconds"]}
+    assert second["key"] == "retain" and second["status"] == "ok"
 
 
-def test_a_helper_trade_with_rows_is_plotted(monkeypatch, tmp_path):
-    fake = types.ModuleType("renderers.illustrative.fiber_trade")
-    fake.DEFAULT_TOLERANCE_MM = 0.1  # type: ignore[attr-defined]
-    fake.trade_rows = lambda gl, tolerances, quick, n_streamlines=None: [  # type: ignore[attr-defined]
-        {"tolerance_mm": tol, "vertices": int(1000 / (1 + 10 * tol)), "max_error_mm": tol,
-         "mean_error_mm": tol / 3, "ms_per_frame": 10.0 / (1 + tol)} for tol in tolerances]
-    monkeypatch.setitem(sys.modules, "renderers.illustrative.fiber_trade", fake)
-    t = tradeoffs.simplification(None, tradeoffs.SIZES["tiny"], True)
+def test_a_trade_with_rows_is_plotted(tmp_path):
+    rows = [{"tolerance_mm": tol, "vertices": int(1000 / (1 + 10 * tol)), "max_error_mm": tol,
+             "mean_error_mm": tol / 3, "ms_per_frame": 10.0 / (1 + tol)} for tol in (0.0, 0.1, 0.5, 1.0)]
+    trade = tradeoffs.simplification_trade(rows, 0.1, "the unsimplified streamlines")
+    t = trade.to_json("simplification", "Streamline simplification tolerance")
     assert t["status"] == "ok" and t["default"] == 0.1 and t["default_ok"] is True
     assert "Default 0.1 mm: 500 of 1,000 vertices" in t["why_default"]
     result = {"mode": "tiny", "device": "test", "seconds": 0.0, "trades": [{**t, "seconds": 0.0}]}
     write(result, tmp_path)
     assert (tmp_path / "simplification.png").stat().st_size > 5000
     assert "| **0.100** |" in (tmp_path / "report.md").read_text()
+
+
+def test_a_number_an_optional_piece_could_not_give_reads_n_a(tmp_path):
+    """Without SciPy the brain's stride-2 distance is None (renderers.isosurface.bench): the why,
+    the table and the plot say n/a or '-' instead of crashing on a format string."""
+    rows = [{"volume": "brain_mask", "stride": s, "triangles": 1000 // s, "ms": 10.0 / s,
+             "error_mean_mm": 0.0 if s == 1 else None, "error_max_mm": 0.0 if s == 1 else None,
+             "error_kind": "needs scipy", "area_error_pct": -2.5 * (s - 1), "skimage_ms": None}
+            for s in (1, 2)]
+    why, ok = tradeoffs._why_stride(rows, 1, brain=True)
+    assert "vertices n/a mm (max n/a mm)" in why and ok is True
+    assert num(None) == num(float("nan")) == "n/a" and num(1.234, ".1f") == "1.2"
+    trade = Trade(knob="k", setting="stride", default=1, time_key="ms", time_label="ms",
+                  error_key="error_mean_mm", error_label="mm", reference="r", error="e",
+                  columns=[("stride", "stride"), ("error_mean_mm", "mean mm")], rows=rows,
+                  why_default=why, default_ok=ok)
+    result = {"mode": "tiny", "device": "test", "seconds": 0.0,
+              "trades": [{**trade.to_json("iso_stride", "Iso"), "seconds": 0.0}]}
+    write(result, tmp_path)
+    assert "| 2 | - |" in (tmp_path / "report.md").read_text()
+    assert (tmp_path / "iso_stride.png").stat().st_size > 5000
 
 
 def test_out_that_is_a_file_is_one_line_error(tmp_path, cli):

@@ -21,7 +21,6 @@ def test_supersampling_error_does_not_grow_with_the_factor(gl):
     assert errors[-1] < errors[0]
     mb = [x["targets_mb"] for x in r["rows"]]
     assert mb == sorted(mb) and mb[0] > 0
-    assert "ssaa" in trades.format_supersampling(r)
 
 
 def test_16_bit_positions_differ_from_the_32_bit_reference(gl):
@@ -33,7 +32,6 @@ def test_16_bit_positions_differ_from_the_32_bit_reference(gl):
     assert rows["16"]["jaggedness"] > rows["32"]["jaggedness"]
     # one RG32UI G-buffer either way (the 16-bit one only rounds the depth): precision, not memory
     assert rows["16"]["position_mb"] == rows["32"]["position_mb"] == pytest.approx(96 * 96 * 8 / 1e6)
-    assert "jagged" in trades.format_position_bits(r)
 
 
 def test_ssao_error_against_the_high_sample_estimator(gl):
@@ -42,7 +40,6 @@ def test_ssao_error_against_the_high_sample_estimator(gl):
     errors = [x["error_mean"] for x in r["rows"]]
     assert errors[-1] == 0.0 and errors[0] > errors[2]
     assert "NOT ray-traced" in r["reference"]
-    assert "samples" in trades.format_ssao_samples(r)
     # against the ray-traced AO: an error that does not vanish (bias), and SSAO follows it
     ray = [x["ray_mae"] for x in r["rows"]]
     assert all(0.0 < e < 0.5 for e in ray), ray
@@ -62,7 +59,6 @@ def test_hatching_trade_has_every_distance_function(gl):
     widened = {x["distance"]: x["ink"] for x in r["rows"] if x["wide_px"] == 1.0}
     thin = {x["distance"]: x["ink"] for x in r["rows"] if x["wide_px"] == 0.0}
     assert all(widened[d] >= thin[d] for d in DISTANCES), (widened, thin)
-    assert "distance" in trades.format_hatching(r)
 
 
 def test_a_16_bit_renderer_uses_the_half_precision_target(gl):

@@ -33,8 +33,8 @@ def trade_rows(gl: Any, tolerances: tuple[float, ...] = (0.0, 0.1, 0.5, 1.0),
     streamlines at 220x180, 2 runs (seconds); otherwise 100 000 at 880x720, 5 runs (minutes).
     """
     from renderers.base import FiberSet, RenderScene
-    from renderers.bench import fenced_ms
     from renderers.illustrative.renderer import IllustrativeRenderer
+    from renderers.timing import fenced_ms
     from renderers.view import View
     from touchframe.camera import Camera, Projection
     from touchframe.fibers.simplify import max_error_mm, mean_error_mm, simplify_tractogram
@@ -71,14 +71,6 @@ def trade_rows(gl: Any, tolerances: tuple[float, ...] = (0.0, 0.1, 0.5, 1.0),
             "streamlines": n, "size": [width, height],
         })
     return rows
-
-
-def format_rows(rows: list[dict[str, Any]]) -> str:
-    lines = [f"{'tol mm':>7} {'vertices':>10} {'max err':>8} {'mean err':>8} {'ms/frame':>9} {'simplify':>9}"]
-    lines += [f"{r['tolerance_mm']:>7.2f} {r['vertices']:>10,} {r['max_error_mm']:>8.3f} "
-              f"{r['mean_error_mm']:>8.3f} {r['ms_per_frame']:>9.1f} {r['simplify_ms']:>8.0f}ms"
-              for r in rows]
-    return "\n".join(lines)
 
 
 def with_synthetic_fibers(scene: Any, n_streamlines: int, seed: int = 0) -> Any:

@@ -1,11 +1,12 @@
 """Stipple trade-offs: density and tile depth vs density stability under zoom, blue-noise quality,
-walk time (for ``touchframe bench tradeoffs``; ``python -m renderers.stipple.trade`` prints it).
+walk time (``touchframe bench tradeoffs`` reports them, with ``random_row`` as the baseline).
 
 Per (density, depth): ``count_dev_pct`` — the largest deviation of dots per screen px^2 from
 the asked density over an 8x zoom (1..8) of a slice seen face-on; ``nn_ratio`` and ``nn_cv`` —
 nearest-neighbour statistics at zoom 2 (``renderers.stipple.measure``; random points: 1.0 and
 0.52); ``cpu_ms`` — median CPU time of one frame's walk over three 100 mm slice faces at
-880x720, zoom 4; ``gpu_ms`` — the stipple pass (walk, upload, draw; finish-fenced) on a sphere phantom;
+880x720, zoom 4; ``gpu_ms`` — the stipple pass (walk, upload, draw; finish-fenced, through the renderer's
+``pass_timer`` hook, ``renderers.timing``) on a sphere phantom;
 ``lost_dots`` — dots that vanish from one zoom step to the next over a sweep 1..8 (25 steps, two
 subdivision switches) in a 20 mm square well inside the view: 0 when zooming only adds dots.
 A depth too small for the zoom saturates: the tiles run out of points and the count falls.
@@ -13,7 +14,6 @@ A depth too small for the zoom saturates: the tiles run out of points and the co
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import numpy as np
@@ -34,8 +34,9 @@ def gpu_ms(densities: tuple[float, ...], size: tuple[int, int], repeat: int = 5,
     from renderers.base import FrameState, RendererError, RenderScene, TissueMap, VolumeSurface
     from renderers.frame import OffscreenFrame
     from renderers.gl import GLContext
-    from renderers.illustrative import IllustrativeRenderer, slices
+    from renderers.illustrative import IllustrativeRenderer
     from renderers.illustrative.slices import StippleStyle
+    from renderers.timing import pass_medians
     from renderers.view import View
     from touchframe import quaternion as qt
     from touchframe.camera import Camera, Projection
@@ -70,14 +71,10 @@ def gpu_ms(densities: tuple[float, ...], size: tuple[int, int], repeat: int = 5,
         for density in densities:
             renderer.stipple = StippleStyle(density=density / StippleStyle().per_px2)
             frame.render(renderer, projection, size, 1, state=state)  # targets, slice texture
-            times = []
-            for _ in range(repeat):
-                gl.ctx.finish()
-                t0 = time.perf_counter()
-                slices.pass_stipple(renderer, view)
-                gl.ctx.finish()
-                times.append(time.perf_counter() - t0)
-            out[density] = 1000.0 * float(np.median(times))
+            fbo = gl.targets.framebuffer(renderer.output_targets)
+            # the stipple pass of whole frames, through the renderer's timing hook
+            passes = pass_medians(gl.ctx, renderer, lambda f=fbo: renderer.render(view, f), repeat)
+            out[density] = passes["stipple"]
         frame.release()
         renderer.release()
         return out
@@ -114,21 +111,3 @@ def random_row(density: float = DENSITIES[1], size: tuple[int, int] = (320, 240)
     """The baseline: uniform random points at the same density."""
     nn = random_nn(density, size)
     return {"density": density, "nn_ratio": round(nn.nn_ratio, 3), "nn_cv": round(nn.nn_cv, 3)}
-
-
-def format_rows(rows: list[dict], baseline: dict) -> str:
-    lines = [f"{'density/px2':>11} {'depth':>5} {'count dev %':>11} {'nn ratio':>8} {'nn cv':>6} "
-             f"{'walk ms':>8} {'tiles':>6} {'pass ms':>8} {'lost':>5}"]
-    for r in rows:
-        lines.append(f"{r['density']:>11.3f} {r['depth']:>5} {r['count_dev_pct']:>11.2f} "
-                     f"{r['nn_ratio']:>8.3f} {r['nn_cv']:>6.3f} {r['cpu_ms']:>8.3f} {r['tiles']:>6} "
-                     f"{'-' if r['gpu_ms'] is None else format(r['gpu_ms'], '.3f'):>8} {r['lost_dots']:>5}")
-    lines.append(f"random points at {baseline['density']:.3f}/px2: nn ratio {baseline['nn_ratio']:.3f}, "
-                 f"nn cv {baseline['nn_cv']:.3f}")
-    return "\n".join(lines)
-
-
-if __name__ == "__main__":
-    import sys
-
-    print(format_rows(trade_rows(quick="--full" not in sys.argv), random_row()))
