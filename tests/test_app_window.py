@@ -40,7 +40,7 @@ def drag_the_mouse(app):  # a replay (like a HID device) is the input: the windo
     steps += [("on_mouse_up", 700, 300, "left", {{}})]
 
     def drag(dt):  # one event per tick while the replay runs (held at its first snapshot)
-        if steps and app.clock is not None and app._hold is not None:
+        if steps and app.explorer.clock is not None and app.explorer.hold.held is not None:
             Window.dispatch(*steps.pop(0))
             app.mouse_events = getattr(app, "mouse_events", 0) + 1
     Clock.schedule_interval(drag, 0)
@@ -148,14 +148,15 @@ def on_start(app):
     from kivy.core.window import Window
 
     def shown(app):  # the newest state is on screen, at full detail
-        return app.worker.maker.done and app._shown_seq == app.driver.snapshot(app._now()).seq
+        ex = app.explorer
+        return ex.worker.maker.done and app.shown_seq == ex.driver.snapshot(app.now()).seq
 
     def step(dt):
         if not plan or not shown(app):
             app._wait = 0
             return
         kind, arg = plan[0]
-        if kind == "until" and app.driver.session.machine.state.value != arg:
+        if kind == "until" and app.explorer.driver.session.machine.state.value != arg:
             return  # e.g. the lift is held for retain_s before the machine sees it
         if kind == "shot":
             if getattr(app, "_wait", 0) < 3:  # kivy draws the canvas after the tick: 3 steps shown
@@ -163,7 +164,7 @@ def on_start(app):
                 return
             app._wait = 0
             app.options.snapshot_dir = out
-            app._save_snapshot({"before": 1.0, "drag": 2.0, "after": 3.0}[arg])
+            app.save_snapshot({"before": 1.0, "drag": 2.0, "after": 3.0}[arg])
         elif kind == "down":
             Window.dispatch("on_mouse_down", arg, 360, "left", {})
         elif kind == "move":
@@ -172,16 +173,16 @@ def on_start(app):
             Window.dispatch("on_mouse_up", arg, 360, "left", {})
         elif kind == "key":
             Window.dispatch("on_key_down", ord(arg), 0, arg, [])
-            scene = app.driver.session.scene
+            scene = app.explorer.driver.session.scene
             keys_seen[arg] = {"help": app.help.opacity, "selection": scene.selection_mode,
-                              "pan": list(scene.camera.pan), "recording": app.recording is not None}
+                              "pan": list(scene.camera.pan), "recording": app.explorer.recorder.active}
         elif kind == "wait_print":
             import glob
             if not glob.glob(out + "/explore-*.png"):
                 return
         elif kind == "quit":
             app.stop()
-        seen.append(app.driver.session.machine.state.value)
+        seen.append(app.explorer.driver.session.machine.state.value)
         plan.pop(0)
 
     Clock.schedule_interval(step, 1 / 30)

@@ -4,11 +4,14 @@ Why the samples and not the events: a log holds raw contacts *before* debounce (
 so a recording made in the app replays through the same pipeline into the same gestures.
 Times are shifted to start at 0 at the moment recording starts; touches still down when it
 stops get their ``up`` (a log that ends with a finger down would replay into a gesture that
-never ends). Every line is flushed as it is written (``TouchLogWriter``).
+never ends). Every line is flushed as it is written (``TouchLogWriter``). ``Recorder`` is the
+window's switch (the record key, ``--record``), kivy-free so it is tested without a window.
 """
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -39,3 +42,51 @@ class Recording:
         end = max(self.recorder.close_touches(t), 0.0)
         self.recorder.writer.close()
         return f"recorded {self.samples} samples over {end:.1f} s to {self.path}"
+
+
+class Recorder:
+    """The window's record switch: at most one ``Recording`` at a time, every outcome one line.
+
+    ``write`` is the ``Driver``'s ``on_contact`` (it sees every sample that reaches the session);
+    ``say`` shows a line in the window (and on stderr). A folder or file that cannot be written
+    is said, not raised: the explorer keeps running without the recording."""
+
+    def __init__(self, device: str, say: Callable[[str], None]) -> None:
+        self.device = device
+        """The device spec the header names (``--device``, or ``replay:LOG``)."""
+        self.say = say
+        self.recording: Recording | None = None
+
+    @property
+    def active(self) -> bool:
+        return self.recording is not None
+
+    def write(self, c: Contact) -> None:
+        if self.recording is not None:
+            self.recording.write(c)
+
+    def start(self, path: Path, surface: Surface, t: float) -> None:
+        try:
+            self.recording = Recording(path, surface, t, {"spec": self.device})
+        except OSError as exc:
+            self.say(f"touchframe: cannot record to {path}: {exc.strerror or exc}")
+            return
+        self.say(f"touchframe: recording to {path}")
+
+    def stop(self, t: float) -> None:
+        if self.recording is not None:
+            self.say("touchframe: " + self.recording.close(t))
+            self.recording = None
+
+    def toggle(self, out_dir: Path, surface: Surface, t: float) -> None:
+        """The record key: stop a running recording, else start one in ``out_dir`` named by the
+        wall-clock time."""
+        if self.recording is not None:
+            self.stop(t)
+            return
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            self.say(f"touchframe: cannot record into {out_dir}: {exc.strerror or exc}")
+            return
+        self.start(out_dir / time.strftime("recording-%Y%m%d-%H%M%S.jsonl"), surface, t)
