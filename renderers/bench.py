@@ -52,7 +52,6 @@ import numpy as np
 
 from renderers.render_cli import _error, parse_size
 from renderers.timing import PassClock, fenced_ms
-from renderers.timing import pass_scope as pass_scope  # the old path, until illustrative switches
 
 FLOOR_TRIVIAL = "trivial"
 FLOOR_FETCH16 = "fetch16"

@@ -284,7 +284,7 @@ class OurView:
         return float(self.renderer.ssao.radius) * self.bounds.radius
 
     def frame_ms(self) -> float:
-        """One frame between ``ctx.finish()`` fences (as ``renderers.bench.fenced_ms``)."""
+        """One frame between ``ctx.finish()`` fences (as ``renderers.timing.fenced_ms``)."""
         with self.ctx:
             self.ctx.finish()
             start = time.perf_counter()
