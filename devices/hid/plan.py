@@ -21,10 +21,11 @@ left to the pen path.  A second X right after an X in the same main item is the 
 
 Which reports are multitouch follows ``mt_allocate_report_data``: a report is an MT collection
 when one of its variable fields carries a Contact Identifier.  Its ids are used as the device
-sends them, even outside the field's logical range (cheap panels declare ``25 01`` before the
-Contact ID and then send ids 2, 3, …; the kernel keys its slots on the raw value through
-``input_mt_get_slot_by_key`` and hid-tools' ``fill_values`` exempts Contact Id, Contact Max and
-Contact Count from its range check for that reason), so an id is never clamped.
+sends them, even outside the field's logical range (cheap panels leave a ``25 01`` in force
+before the Contact ID and then send ids past 1: the ActionStar 2101:1011 sends 2, the 3M
+0596:0500 up to 59); the kernel keys its slots on the raw value through
+``input_mt_get_slot_by_key``, and hid-tools' ``fill_values`` exempts Contact Id, Contact Max
+and Contact Count from its range check for that reason.  An id is never clamped.
 
 An id-less finger report *beside* multitouch reports (the SMART board's input report 6: Tip,
 Confidence, Width, Height, X, Y in a Touch Screen application of its own — the single-input
@@ -33,18 +34,27 @@ after a failed Input Mode write, sends its touches) is no MT collection for the 
 ``mt_input_mapping`` hands its usages to hid-input's generic mapping, which makes a
 single-touch pointer (Tip Switch -> ``BTN_TOUCH``, X/Y -> ``ABS_X``/``ABS_Y`` clamped to the
 logical range; Confidence is no touch state there) on an input node apart from the
-multitouch one (the kernel's SMART test, ``SmartTechDigitizer.match_evdev_rule``, has to pick
-the multitouch node among several Touch Screen nodes).  Such a report is kept here as a
-``single_touch`` plan: touching is Tip Switch alone (In Range when there is no tip), any
-Contact Count in it is ignored, and its contact id is ``single_touch_id`` (one past the
-largest value any multitouch Contact ID field can carry, so the two never collide).
-Only when no report has a Contact Identifier are id-less finger reports read as multitouch
-(slot number as id): the kernel would not bind hid-multitouch to such a device at all.
+multitouch one: 0b8c:0092 is ``MT_CLS_SMART_TECH`` in ``HID_GROUP_MULTITOUCH``, so
+``mt_probe`` sets ``HID_QUIRK_MULTI_INPUT`` (one node per report), and the kernel's SMART test
+(``SmartTechDigitizer.match_evdev_rule``) has to pick the multitouch node among several Touch
+Screen nodes.  Such a report is kept here as a ``single_touch`` plan: touching is Tip Switch
+alone (In Range when there is no tip), any Contact Count in it is ignored, and its contact id
+is ``single_touch_id`` (one past the largest value any multitouch Contact ID field can carry,
+so the two never collide).  Only when no report has a Contact Identifier are id-less finger
+reports read as multitouch, slot number as id (hid-core puts a device in
+``HID_GROUP_MULTITOUCH`` only for a Contact Identifier, so the kernel leaves such a device to
+hid-generic).
 
 Input Mode is written as 2 for a Touch Screen and 3 for a Touch Pad: the kernel's
 ``MT_INPUTMODE_TOUCHSCREEN``/``MT_INPUTMODE_TOUCHPAD`` (Windows' "multi-input" device mode;
 3 is the precision-touchpad value, and the SMART board's Input Mode field has Logical
-Maximum 2).
+Maximum 2).  The kernel does it in ``mt_set_modes`` (at probe, open and resume): for every
+feature report ``mt_need_to_apply_feature`` sets the *first* Input Mode field only ("some elan
+panels wrongly declare 2 input mode features"), writes Contact Count Maximum only for a class
+with a fixed maximum (the smaller of it and the logical maximum: 10 for the 3M 0596:0500,
+whose class says 60), and sends the report with a SET_REPORT whose failure nobody sees — a
+board that did not take it keeps reporting on its single-input collection, which is why that
+collection is decoded too.
 """
 
 from __future__ import annotations
