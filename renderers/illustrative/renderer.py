@@ -210,11 +210,6 @@ class IllustrativeRenderer:
     """``auto``: the one-channel ``ink`` target for a gray picture, else ``color``; ``ink`` or
     ``color`` force one (``renderers.illustrative.output``; the frame expands ``ink`` to RGB)."""
 
-    @property
-    def output_targets(self) -> tuple[str, ...]:
-        """Read live: the fiber style may change between frames."""
-        return output_targets(self.scene, self.fibers, self.output, self.gl)
-
     overlap_px: int = SsaoStyle.max_radius_px + 2 * MAX_WIDTH_PX
     hatch: HatchStyle | None = None
     """The base style; None: from the scene file's ``[style]`` (``HatchStyle.from_scene``)."""
@@ -248,6 +243,12 @@ class IllustrativeRenderer:
     _meshes: list[_Mesh] = field(default_factory=list)
 
     # -- contract ---------------------------------------------------------------------------
+
+    @property
+    def output_targets(self) -> tuple[str, ...]:
+        """The target the final pass draws into, read live: the fiber style may change between
+        frames (``renderers.illustrative.output``)."""
+        return output_targets(self.scene, self.fibers, self.output, self.gl)
 
     def prepare(self, gl: GLContext, scene: RenderScene) -> None:
         """Upload the scene's surfaces; those already uploaded for the same input are kept."""
