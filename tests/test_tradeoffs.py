@@ -103,6 +103,18 @@ def test_supersampling_retain_and_selection_go_the_right_way(report):
     assert bits["16"]["jaggedness"] > bits["32"]["jaggedness"]
 
 
+def test_hatching_last_draws_its_strokes(report):
+    """The last trade, after the stipples timed their pass on the shared context: AO-widened
+    strokes lay at least the ink of thin ones for every distance function (a second context made
+    and released by a trade once left the shared one drawing without its hatching)."""
+    rows = _trade(report[0], "hatching")["rows"]
+    thin = {r["distance"]: r["ink"] for r in rows if r["wide_px"] == 0.0}
+    wide = {r["distance"]: r["ink"] for r in rows if r["wide_px"] > 0.0}
+    assert set(thin) == set(wide) and len(thin) >= 4
+    assert all(wide[d] >= thin[d] > 0.0 for d in thin), (thin, wide)
+    assert len(set(thin.values())) > 1, thin  # the distance functions draw different strokes
+
+
 def test_a_trade_that_raises_is_reported_not_fatal():
     def broken(gl, sizes, say):
         raise RuntimeError("half built")

@@ -83,14 +83,16 @@ def gpu_ms(densities: tuple[float, ...], size: tuple[int, int], repeat: int = 5,
             gl.release()
 
 
-def trade_rows(quick: bool = True, gpu: bool = True) -> list[dict]:
+def trade_rows(quick: bool = True, gpu: bool = True, gl: Any = None) -> list[dict]:
     """One row per (density, depth); ``quick``: a smaller window and fewer zoom steps;
     ``gpu``: time the stipple pass too (``gpu_ms``, the same for every depth of a density;
-    None without a GL context)."""
+    None without a GL context); ``gl``: the ``GLContext`` to time it on (else its own, made and
+    released here: a caller that goes on drawing on another context should pass its own, since
+    releasing a second EGL context was seen to leave the first drawing without its hatching)."""
     tiles = default_tiles()
     size = (320, 240) if quick else (880, 720)
     zooms = (1.0, 2.0, 4.0, 8.0) if quick else (1.0, 1.4, 2.0, 2.8, 4.0, 5.7, 8.0)
-    timed = gpu_ms(DENSITIES, size) if gpu else None
+    timed = gpu_ms(DENSITIES, size, gl=gl) if gpu else None
     rows = []
     for density in DENSITIES:
         for depth in DEPTHS:

@@ -62,10 +62,13 @@ class Sizes:
     ``spheres`` (two overlapping spheres: a crease, no files to load, no extraction)."""
     quick: bool = True
     """The simplification and stipple trades' own quick sizes (else their full ones)."""
+    hatch_size: tuple[int, int] | None = None
+    """The hatching trade's image (None: ``ss_size``); at 48x40 the spheres show no strokes."""
 
 
 SIZES = {
-    "tiny": Sizes(1, 32, False, (48, 40), 32, (48, 40), (64, 64), (10_000,), 60, 300, "spheres"),
+    "tiny": Sizes(1, 32, False, (48, 40), 32, (48, 40), (64, 64), (10_000,), 60, 300, "spheres",
+                  hatch_size=(96, 80)),
     "quick": Sizes(2, 64, True, (110, 90), 64, (110, 90), (128, 128), (100_000,), 400),
     "full": Sizes(7, 128, True, (220, 180), 128, (220, 180), (256, 256), (100_000, 1_000_000), 400,
                   quick=False),
@@ -432,7 +435,7 @@ def stipples(gl: Any, sizes: Sizes, say: Callable[[str], None]) -> Trade:
     from renderers.illustrative.slices import StippleStyle
     from renderers.stipple import trade as stipple_trade
 
-    rows = [dict(r) for r in stipple_trade.trade_rows(quick=sizes.quick)]
+    rows = [dict(r) for r in stipple_trade.trade_rows(quick=sizes.quick, gl=gl)]
     return stipples_trade(rows, StippleStyle.per_px2, StippleStyle.depth, stipple_trade.random_row())
 
 
@@ -486,7 +489,8 @@ def hatching(gl: Any, sizes: Sizes, say: Callable[[str], None]) -> Trade:
     from renderers.illustrative import HatchStyle
 
     scene, projection = _ao_scene(sizes)
-    r = trades.trade_hatching(gl, sizes.ss_size, runs=sizes.runs, scene=scene, projection=projection)
+    r = trades.trade_hatching(gl, sizes.hatch_size or sizes.ss_size, runs=sizes.runs, scene=scene,
+                              projection=projection)
     rows = [{"setting": f"{x['distance']} w{x['wide_px']:g}", **x} for x in r["rows"]]
     style = HatchStyle()
     default = f"{style.distance} w{style.wide_px:g}"
