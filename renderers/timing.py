@@ -1,5 +1,5 @@
 """Timing: the one hook a renderer offers to measurement (``pass_timer`` / ``pass_scope``) and
-the fenced clocks the benches and trades read it with (``fenced_ms``, ``PassClock``).
+the fenced clocks the benches and trades read it with (``fenced_ms``, ``PassClock``, ``pass_medians``).
 
 Contract (both renderers follow it; ``touchframe bench render`` and the trades rely on it):
 
