@@ -2,17 +2,50 @@
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import subprocess
 import sys
+import weakref
 
+import numpy as np
 import pytest
 from conftest import ROOT
 
-pytestmark = [pytest.mark.display, pytest.mark.gl]
+from touchframe.app.bench import FrameNumbers
+from touchframe.app.loop import Snapshot
+from touchframe.app.worker import Rendered
+from touchframe.gestures.overlay import Overlay
+from touchframe.scene import Scene
 
 
+def _rendered(seq: int, input_t: float | None) -> Rendered:
+    snap = Snapshot(0.0, seq, Scene(), Overlay("Idle", (0.05, 0.05)), "Idle", input_t)
+    return Rendered(snap, np.zeros((720, 880, 3), np.uint8), (880, 720), "full detail", 0.0, 0.2,
+                    {"select": 0.0, "render": 0.15, "hints+read": 0.05})
+
+
+def test_frame_numbers_keep_the_numbers_not_the_frames():
+    numbers, images = FrameNumbers(), []
+    # (seq, newest input behind it, time on screen): a gesture (new states in a row), a still frame
+    for seq, input_t, shown in ((1, None, 1.0), (2, 1.05, 1.2), (3, 1.25, 1.45), (3, 1.25, 1.6),
+                                (4, 1.7, 1.9)):
+        rendered = _rendered(seq, input_t)
+        images.append(weakref.ref(rendered.image))
+        numbers.add(rendered, shown, 0.001)
+    del rendered
+    gc.collect()
+    assert all(ref() is None for ref in images)  # no image outlives its frame
+    assert numbers.frames == 5
+    assert numbers.latencies == pytest.approx([0.15, 0.2, 0.2])  # new states after the first
+    assert numbers.intervals == pytest.approx([0.2, 0.25])  # a new state right after a new one
+    assert numbers.frame_s == [0.2] * 5 and numbers.blit_s == [0.001] * 5
+    assert numbers.parts["render"] == [0.15] * 5 and numbers.parts["hints+read"] == [0.05] * 5
+
+
+@pytest.mark.display
+@pytest.mark.gl
 def test_bench_app_json_has_latency_fps_and_where_the_time_goes():
     env = dict(os.environ, SDL_VIDEODRIVER="offscreen")
     result = subprocess.run([sys.executable, "-m", "touchframe", "bench", "app", "--json", "--seconds", "2.5",

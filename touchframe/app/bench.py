@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+from dataclasses import dataclass, field
 from typing import Any
 
 from touchframe.console import UserError, print_json
@@ -39,6 +40,49 @@ from touchframe.console import UserError, print_json
 
 def _median_ms(values: list[float]) -> float | None:
     return round(1000 * statistics.median(values), 2) if values else None
+
+
+PARTS = ("select", "render", "hints+read")
+"""``worker.Rendered.parts``: the render thread's frame, part by part."""
+
+
+@dataclass
+class FrameNumbers:
+    """The numbers ``measure`` reports of the frames put on screen, taken as each frame comes.
+
+    Why not keep the frames and count at the end: each ``worker.Rendered`` holds its image
+    (1.9 MB at 880x720, a quarter of it at ``--moving-scale 0.5``), so memory grew with every
+    frame shown: measured, a 70 s replay at 880x720 ended holding 91.5 MB of images after 112
+    frames (0.8 MB a frame; 2-core llvmpipe machine under load, 1.9 fps). Here a frame leaves
+    five floats."""
+
+    frames: int = 0
+    latencies: list[float] = field(default_factory=list)
+    """Source seconds from the newest sample behind a new scene state to its frame on screen."""
+    intervals: list[float] = field(default_factory=list)
+    """Seconds between frames on screen while the scene changes from frame to frame."""
+    frame_s: list[float] = field(default_factory=list)
+    blit_s: list[float] = field(default_factory=list)
+    parts: dict[str, list[float]] = field(default_factory=lambda: {key: [] for key in PARTS})
+    _last_seq: int | None = None
+    _last_t: float | None = None
+    _changing: bool = False
+
+    def add(self, rendered: Any, shown_t: float, blit_s: float) -> None:
+        """One frame on screen (``ExploreOptions.on_frame``): ``rendered`` is not kept."""
+        self.frames += 1
+        snap = rendered.snapshot
+        new = snap.seq != self._last_seq
+        if new and snap.input_t is not None and self._last_seq is not None:
+            self.latencies.append(shown_t - snap.input_t)
+        if new and self._changing and self._last_t is not None:
+            self.intervals.append(shown_t - self._last_t)
+        self._changing, self._last_seq, self._last_t = new, snap.seq, shown_t
+        self.frame_s.append(rendered.render_s)
+        self.blit_s.append(blit_s)
+        for key in PARTS:
+            if key in rendered.parts:
+                self.parts[key].append(rendered.parts[key])
 
 
 def measure(replay: str | None = None, size: tuple[int, int] = (880, 720), seconds: float = 14.0,
@@ -49,47 +93,36 @@ def measure(replay: str | None = None, size: tuple[int, int] = (880, 720), secon
 
     if not any(os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")):
         os.environ["SDL_VIDEODRIVER"] = "offscreen"
-    frames: list[tuple[Any, float, float]] = []
+    numbers = FrameNumbers()
     ticks: list[float] = []
     apps: list[Any] = []
     options = ExploreOptions(replay=str(replay or bundled_tour()), size=size, renderer=renderer,
                              seconds=seconds, quit_after_replay=True, wait_full_detail=True,
-                             moving_scale=moving_scale,
-                             on_frame=lambda r, t, blit: frames.append((r, t, blit)),
-                             on_tick=ticks.append, on_start=apps.append)
+                             moving_scale=moving_scale, on_frame=numbers.add, on_tick=ticks.append,
+                             on_start=apps.append)
     rc = run_window(options)
     app = apps[0] if apps else None
-    latencies, intervals, last_seq, last_t, changing = [], [], None, None, False
-    for rendered, shown_t, _ in frames:
-        snap = rendered.snapshot
-        new = snap.seq != last_seq
-        if new and snap.input_t is not None and last_seq is not None:
-            latencies.append(shown_t - snap.input_t)
-        if new and changing and last_t is not None:
-            intervals.append(shown_t - last_t)
-        changing, last_seq, last_t = new, snap.seq, shown_t
-    parts = {key: [r.parts[key] for r, _, _ in frames if key in r.parts]
-             for key in ("select", "render", "hints+read")}
-    median_interval = statistics.median(intervals) if intervals else None
+    latencies = numbers.latencies
+    median_interval = statistics.median(numbers.intervals) if numbers.intervals else None
     return {
         "rc": rc,
         "size": list(size),
         "moving_scale": moving_scale,
         "seconds": seconds,
-        "frames": len(frames),
+        "frames": numbers.frames,
         "latency_ms_median": _median_ms(latencies),
         "latency_ms_p90": round(1000 * sorted(latencies)[int(0.9 * (len(latencies) - 1))], 2)
         if latencies else None,
         "fps_median": round(1.0 / median_interval, 2) if median_interval else None,
-        "frame_ms_median": _median_ms([r.render_s for r, _, _ in frames]),
+        "frame_ms_median": _median_ms(numbers.frame_s),
         "pipeline_ms_median": _median_ms(ticks),
-        "select_ms_median": _median_ms(parts["select"]),
-        "render_ms_median": _median_ms(parts["render"]),
-        "hints_read_ms_median": _median_ms(parts["hints+read"]),
-        "blit_ms_median": _median_ms([b for _, _, b in frames]),
+        "select_ms_median": _median_ms(numbers.parts["select"]),
+        "render_ms_median": _median_ms(numbers.parts["render"]),
+        "hints_read_ms_median": _median_ms(numbers.parts["hints+read"]),
+        "blit_ms_median": _median_ms(numbers.blit_s),
         "first_frame_s": round(app.first_frame_s, 2) if app and app.first_frame_s else None,
         "full_detail_s": round(app.full_detail_s, 2) if app and app.full_detail_s else None,
-        "samples": {"latency": len(latencies), "fps_intervals": len(intervals), "ticks": len(ticks)},
+        "samples": {"latency": len(latencies), "fps_intervals": len(numbers.intervals), "ticks": len(ticks)},
     }
 
 
