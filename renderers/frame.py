@@ -23,6 +23,9 @@ a tile's edge sees the same neighbours it sees in an untiled frame; the overlap 
 Anaglyph (``anaglyph=``, ``renderers.anaglyph``): per tile the renderer draws the left eye,
 whose finished (resolved) image goes into the red channel of the ``anaglyph`` target, then the
 right eye, into its green and blue: twice the renderer's work, plus two cheap full-screen passes.
+Each eye's ``View`` carries the mono view of the same pixels (``View.cyclopean``, cropped with the
+tile), from which the renderer takes every camera-dependent choice, so the eyes differ only by
+disparity (``renderers.view``); the tiles of an anaglyph thus choose as the mono frame's tiles do.
 
 Overlays (``renderers.overlay``): when ``state`` carries the gesture machine's hints, or boxes
 are to be shown, they are drawn last, at image resolution (after the resolve and the anaglyph,

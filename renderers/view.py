@@ -23,6 +23,17 @@ eye distance D through the scene centre has zero parallax and vertical parallax 
 so a point behind the centre (depth > D) lies further right for the right eye (e > 0): it is
 seen behind the screen; one in front, in front of it (``stereo_parallax_px``).
 
+The cyclopean view (``cyclopean``): an eye view carries the mono view of the same image (the
+camera between the eyes, ``center``), and every decision a renderer takes from the camera —
+which octant the cut removes, how deep the stipple walk goes and which dots it keeps, the
+hatching planes' spacing — reads that one, never the eye's own matrices, which only draw. Why:
+the brain fuses two images only if they show one object; a choice made per eye (the cut's
+octant flips where an eye crosses a plane, which the default view's centred planes do) shows
+each eye another object. The eye views then differ by the horizontal disparity of the same
+geometry alone; what is per eye by nature (silhouettes, the screen-space AO) stays per eye.
+For a mono view (no ``center``) the cyclopean view is the view itself, so mono frames are
+unchanged.
+
 Tiles (``crop``): a pixel rectangle of the image gets its own projection C . P, where C maps
 that rectangle's NDC to [-1, 1]^2; rasterising each tile and pasting gives the whole image.
 float32 rounding moves a vertex by ~1e-4 px between the tiled and the untiled frame, which
@@ -93,6 +104,9 @@ class View:
     whole-image pixels are shifted by it)."""
     image_px: tuple[int, int] | None = None
     """Size of the whole image this view is a crop of; None: this view is the whole image."""
+    center: View | None = None
+    """Stereo: the mono (centre-eye) view of the same image, or of the same crop
+    (``from_projection``, ``crop``); None: this view is mono, its own cyclopean view."""
 
     @classmethod
     def from_projection(cls, projection: Projection, width: int, height: int,
@@ -119,8 +133,10 @@ class View:
         far = d + DEPTH_MARGIN * projection.radius
         proj = perspective(f / aspect, f, near, far)
         proj[0, 2] = -(f / aspect) * eye_offset_mm / d  # off-axis: zero parallax at depth d
+        state = state if state is not None else FrameState()
+        center = cls.from_projection(projection, width, height, pixel_scale, state) if eye_offset_mm else None
         return cls(projection, width, height, view, proj, near, far,
-                   pixel_scale, state if state is not None else FrameState(), float(eye_offset_mm))
+                   pixel_scale, state, float(eye_offset_mm), center=center)
 
     # -- tiles --------------------------------------------------------------------------------
 
@@ -130,9 +146,16 @@ class View:
         crop = np.eye(4)
         crop[0, 0], crop[0, 3] = sx, (self.width - 2.0 * x0) / width - 1.0
         crop[1, 1], crop[1, 3] = sy, 1.0 - sy + 2.0 * y0 / height
+        center = self.center.crop(x0, y0, width, height) if self.center is not None else None
         return View(self.projection, width, height, self.view_matrix, crop @ self.proj_matrix,
                     self.near, self.far, self.pixel_scale, self.state, self.eye_offset_mm,
-                    (self.origin_px[0] + x0, self.origin_px[1] + y0), self.image_size)
+                    (self.origin_px[0] + x0, self.origin_px[1] + y0), self.image_size, center)
+
+    @property
+    def cyclopean(self) -> View:
+        """The view every camera-dependent decision is taken from (see the module docstring):
+        the centre eye's of the same pixels for a stereo eye, else this view itself."""
+        return self.center if self.center is not None else self
 
     @property
     def image_size(self) -> tuple[int, int]:

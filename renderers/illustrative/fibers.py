@@ -253,7 +253,11 @@ class FiberLayer:
     # -- passes -----------------------------------------------------------------------------
 
     def draw(self, view: View, style: FiberStyle) -> None:
-        """The ``fibers`` pass: strips (and end points) into the fiber target, then its coverage."""
+        """The ``fibers`` pass: strips (and end points) into the fiber target, then its coverage.
+
+        Which streamlines (``selection_mask``) and which level (``FrameState.moving``) are read
+        from ``view.state``, the frame's: in stereo both eyes share one state object (and the
+        cyclopean view's), so they draw the same subset at the same simplification."""
         import moderngl
 
         assert self.scene is not None

@@ -64,6 +64,14 @@ Line spacing tied to zoom: the plane spacing in mm is ``spacing_px`` times the s
 pixel in the plane through the scene centre, 2 D / (P[1][1] H) (D eye distance, P the
 projection, H the image height in render px; tiles share it), so strokes keep their pixel
 spacing at every zoom and on every tile. Widths are in image pixels, times the supersampling.
+
+Stereo (``touchframe render --anaglyph``): the frame renders each eye with a ``View`` that
+carries its cyclopean (centre-eye) view, and every camera-dependent choice reads that one: the
+cut and its stipples (``slices.py``), the plane spacing (``_mm_per_image_px``). The hatching
+planes are fixed in the world (``styles.layer_uniforms``), so the strokes of both eyes lie on the
+same surface points and fuse at the surface's depth; the fiber level and subset come from the
+frame's ``FrameState``, one for both eyes. Per eye by nature: the silhouettes and the
+screen-space AO (so the cross layer's edge where AO meets ``cross_below`` may move a little).
 """
 
 from __future__ import annotations
@@ -440,7 +448,12 @@ class IllustrativeRenderer:
         return self.base_style.spacing_px * self._mm_per_image_px(view)
 
     def _mm_per_image_px(self, view: View) -> float:
-        return view.pixel_scale * view.projection.distance / self._px_per_mm_at_unit_depth(view)
+        """The size of an image pixel in the plane through the centre: the hatching's plane spacing
+        and the stipple dots' size scale with it. Taken from the cyclopean view (``View.cyclopean``)
+        so that both eyes of a stereo frame hatch with the same planes (the eyes' projections
+        share this scale; reading the centre's says so, whatever an eye's matrix holds)."""
+        center = view.cyclopean
+        return center.pixel_scale * center.projection.distance / self._px_per_mm_at_unit_depth(center)
 
     def _pass_hatching(self, view: View, framebuffer: Any, hatched: int = 1) -> None:
         import moderngl

@@ -33,9 +33,10 @@ exact; a T1's iso-line moves by at most 1/255 of its range). ``memory()`` lists 
 stipple buffers) and draws the ``slices`` and ``stipple`` passes; the renderer holds one
 (``IllustrativeRenderer.slice_layer``) and gives it, explicitly, the shared ``PassContext``,
 the scene, the meshes, the stroke width and the stipple style. The cut is decided once per
-frame, by ``begin(view)``, from the view it is given, and every pass of the frame (the
-G-buffer's ``CUT`` variant, the faces, the stipples) uses that decision: a stereo frame can then
-decide it once from a camera between the eyes and draw both eyes with it.
+frame, by ``begin(view)``, from the view's cyclopean (centre-eye) camera, and every pass of the
+frame (the G-buffer's ``CUT`` variant, the faces, the stipples) uses that decision: both eyes of
+a stereo frame draw the same cut. The stipple walk likewise picks each tile's level and dots
+from the cyclopean view and culls with the eye's own frustum (``draw_stipples``).
 """
 
 from __future__ import annotations
@@ -78,7 +79,10 @@ class StippleStyle:
 
 
 def slice_volume(scene: RenderScene) -> VolumeSurface | None:
-    """The volume the planes cut: the first context ``VolumeSurface``; None: nothing is cut."""
+    """The volume the planes cut: the scene's ``slice_surface``, else the first context
+    ``VolumeSurface``; None: nothing is cut."""
+    if scene.slice_surface is not None:
+        return scene.slice_surface
     return next((s for s in scene.surfaces if isinstance(s, VolumeSurface) and s.role == "context"), None)
 
 
@@ -110,12 +114,18 @@ def eye_world(view: View) -> np.ndarray:
 
 
 def cut_of(scene: RenderScene | None, view: View) -> tuple[np.ndarray, np.ndarray] | None:
-    """(plane point, eye side per axis) of the cut seen from ``view``; None: no planes or no volume."""
+    """(plane point, eye side per axis) of the cut seen from ``view``; None: no planes or no volume.
+
+    The side is the cyclopean eye's (``View.cyclopean``), not this eye's: in stereo both eyes
+    must see one object, and each eye's own side flips wherever the eyes straddle a plane (the
+    default view looks straight down the centred x and y planes: the left eye would open the
+    upper left quadrant, the right eye the upper right). Every pass of the frame reads it:
+    the G-buffer's ``CUT`` variant, the faces, their ``u_side``, the stipples."""
     planes = view.state.planes
     if planes is None or scene is None or slice_volume(scene) is None:
         return None
     p = np.asarray(planes, np.float64)
-    side = np.where(eye_world(view) - p >= 0.0, 1.0, -1.0)
+    side = np.where(eye_world(view.cyclopean) - p >= 0.0, 1.0, -1.0)
     return p, side
 
 
@@ -222,7 +232,7 @@ class SliceLayer:
         self.scene = scene
 
     def begin(self, view: View) -> None:
-        """Decide this frame's cut from ``view`` (the eye's side of each plane)."""
+        """Decide this frame's cut from ``view``'s cyclopean eye (its side of each plane, ``cut_of``)."""
         self.cut = cut_of(self.scene, view)
 
     def _program(self, name: str, defines: dict[str, object]) -> Any:
@@ -356,7 +366,13 @@ class SliceLayer:
         ctx.disable(moderngl.DEPTH_TEST)
 
     def draw_stipples(self, view: View, style: StippleStyle) -> None:
-        """The ``stipple`` pass: walk the tiles, upload the dots, draw them into ``stipple``."""
+        """The ``stipple`` pass: walk the tiles, upload the dots, draw them into ``stipple``.
+
+        The walk's levels and dot counts come from the cyclopean view (``View.cyclopean``): a
+        tile's screen area differs a little between the eyes, and a count or a subdivision taken
+        per eye would give the two eyes other dots, which do not fuse. Culling uses the eye's own
+        frustum: it only drops tiles wholly outside the eye's image, so it changes no dot the
+        eye shows."""
         import moderngl
 
         self.stippled = False
@@ -370,8 +386,10 @@ class SliceLayer:
             self.tiles = default_tiles()
         t0 = time.perf_counter()
         stats = WalkStats()
-        points = walk(self.tiles, faces(cut, context.lo, context.hi), view.mvp, (view.width, view.height),
-                      stipple_density(style, self.scene, view), style.depth, stats)
+        center = view.cyclopean
+        points = walk(self.tiles, faces(cut, context.lo, context.hi), center.mvp, (view.width, view.height),
+                      stipple_density(style, self.scene, center), style.depth, stats,
+                      cull=None if center is view else view.mvp)
         self.walk_ms, self.stats, self.count = 1000.0 * (time.perf_counter() - t0), stats, len(points)
         passes = self.passes
         fbo = passes.target_fbo(("stipple",), view)

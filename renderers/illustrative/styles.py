@@ -207,6 +207,11 @@ def layer_uniforms(values: dict[str, Any], view: Any, center: Any) -> dict[str, 
     position; the bracket carries the eye's distance from the centre, whose integer part only
     renumbers the planes (a stroke is where floor(D) changes), so it is dropped here and the
     shader's index stays below the view depth over the spacing, wherever the scene is.
+
+    Stereo: this is the one hatching input taken from the eye's own view, and rightly so: R and
+    the eye are the frame the shader's v is measured in, while the planes themselves
+    (n . (x - centre) / spacing + offset over world points x) depend on neither, so both eyes
+    ink the same surface points (the spacing comes from the cyclopean view, ``frame_uniforms``).
     """
     from renderers.illustrative.gbuffer import eye_minus_origin
 

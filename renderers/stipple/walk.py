@@ -18,6 +18,10 @@ The plane is covered by root tiles of ``ROOT_MM`` a side on a lattice fixed in w
 coordinates (u, v are the slice's two in-plane world axes), so dots stay where they are on the
 paper of the slice while it moves along its axis; the root lattice's edge colours come from an
 integer hash of the edge's lattice position and the slice axis (aperiodic, deterministic).
+
+Stereo: the projected areas, hence every level and count, come from one view (``mvp``: the
+renderer passes the cyclopean one), and each eye only culls with its own frustum (``cull``), so
+the two eyes of an anaglyph show the same dots at the same surface points.
 """
 
 from __future__ import annotations
@@ -85,9 +89,13 @@ class WalkStats:
 
 
 def walk_face(tiles: TileSet, face: Face, mvp: np.ndarray, size: tuple[int, int], density: float,
-              depth: int = DEFAULT_DEPTH, stats: WalkStats | None = None) -> np.ndarray:
+              depth: int = DEFAULT_DEPTH, stats: WalkStats | None = None,
+              cull: np.ndarray | None = None) -> np.ndarray:
     """(M, 3) world positions (float64) of the stipples of ``face`` in the view ``mvp`` at
-    ``size`` render px, ``density`` dots per render px^2."""
+    ``size`` render px, ``density`` dots per render px^2. ``cull``: the frustum (an mvp of the
+    same size) that drops tiles, when it is not ``mvp``'s: a stereo eye's, while ``mvp`` is
+    the cyclopean view that decides every tile's level and dots, so both eyes keep the same
+    dots (a tile outside one eye's frustum shows that eye none of them anyway)."""
     stats = stats if stats is not None else WalkStats()
     (u0, u1), (v0, v1) = face.u_range, face.v_range
     if u1 <= u0 or v1 <= v0 or density <= 0:
@@ -112,10 +120,13 @@ def walk_face(tiles: TileSet, face: Face, mvp: np.ndarray, size: tuple[int, int]
         cv = tv[:, None] + corner[None, :, 1] * side
         inside = (cu.max(axis=1) > u0) & (cu.min(axis=1) < u1) & (cv.max(axis=1) > v0) & (cv.min(axis=1) < v1)
         world = origin + cu[..., None] * uu + cv[..., None] * vv                    # (T, 4, 3)
-        clip = np.concatenate([world, np.ones((*world.shape[:2], 1))], axis=2) @ mvp.T  # (T, 4, 4)
+        homogeneous = np.concatenate([world, np.ones((*world.shape[:2], 1))], axis=2)
+        clip = homogeneous @ mvp.T                                                  # (T, 4, 4)
         cw = clip[..., 3]
+        seen = clip if cull is None else homogeneous @ np.asarray(cull, np.float64).T
+        sw = seen[..., 3]
         for c in range(3):
-            inside &= ~np.all(clip[..., c] > cw, axis=1) & ~np.all(clip[..., c] < -cw, axis=1)
+            inside &= ~np.all(seen[..., c] > sw, axis=1) & ~np.all(seen[..., c] < -sw, axis=1)
         stats.culled += int(np.count_nonzero(~inside))
         kind, tu, tv, clip, cw = kind[inside], tu[inside], tv[inside], clip[inside], cw[inside]
         px = (clip[..., 0] / cw + 1.0) * 0.5 * w
@@ -148,10 +159,12 @@ def walk_face(tiles: TileSet, face: Face, mvp: np.ndarray, size: tuple[int, int]
 
 
 def walk(tiles: TileSet, faces: list[Face], mvp: np.ndarray, size: tuple[int, int], density: float,
-         depth: int = DEFAULT_DEPTH, stats: WalkStats | None = None) -> np.ndarray:
-    """(M, 4) float32 instances for the GPU: world xyz and the slice id of each stipple."""
+         depth: int = DEFAULT_DEPTH, stats: WalkStats | None = None,
+         cull: np.ndarray | None = None) -> np.ndarray:
+    """(M, 4) float32 instances for the GPU: world xyz and the slice id of each stipple
+    (``cull``: see ``walk_face``)."""
     parts = []
     for face in faces:
-        p = walk_face(tiles, face, mvp, size, density, depth, stats)
+        p = walk_face(tiles, face, mvp, size, density, depth, stats, cull)
         parts.append(np.hstack([p, np.full((len(p), 1), float(face.slice_id))]))
     return np.concatenate(parts).astype(np.float32) if parts else np.zeros((0, 4), np.float32)
