@@ -28,7 +28,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 TIMEOUT_S = 300.0
-"""Per command; the slowest (bench tradeoffs --quick) takes ~1-2 minutes on 2 cores."""
+"""Per command; the slowest (bench render, bench app) take ~20 s on 2 cores."""
 
 
 @dataclass(frozen=True)
@@ -55,7 +55,7 @@ def _cases(out: Path) -> list[Case]:
         Case(("bench", "select"), ("bench", "select", "--streamlines", "2000", "--runs", "1")),
         Case(("bench", "render"), ("bench", "render", "--size", "96x72", "--runs", "1")),
         Case(("bench", "app"), ("bench", "app", "--size", "160x120", "--seconds", "2")),
-        Case(("bench", "tradeoffs"), ("bench", "tradeoffs", "--quick", "--out", str(out / "tradeoffs"))),
+        Case(("bench", "tradeoffs"), ("bench", "tradeoffs", "--tiny", "--out", str(out / "tradeoffs"))),
         # vtk is an optional extra: without it, one line and exit code 2
         Case(("bench", "vtk"), ("bench", "vtk", "--size", "96x72", "--runs", "1"),
              *((0, "") if vtk else (2, "needs VTK"))),

@@ -80,7 +80,10 @@ def build_parser() -> argparse.ArgumentParser:
     ba.add_argument("--json", action="store_true", help="print one JSON object")
 
     bt = bsub.add_parser("tradeoffs", help="every speed/accuracy knob: report.md, tradeoffs.json, plots")
-    bt.add_argument("--quick", action="store_true", help="small sizes (under 2 minutes on 2 cores)")
+    size = bt.add_mutually_exclusive_group()
+    size.add_argument("--quick", action="store_true", help="small sizes (under 2 minutes on 2 cores)")
+    size.add_argument("--tiny", action="store_true",
+                      help="the test suite's sizes (seconds): checks that every trade runs, numbers are rough")
     bt.add_argument("--out", default="tradeoffs", help="folder for the report (default ./tradeoffs)")
 
     br = bsub.add_parser("render", help="ms per frame and per pass, next to same-run floors")

@@ -578,8 +578,8 @@ def run_bench_tradeoffs(args: argparse.Namespace) -> int:
     problem = check_out_dir(out)
     if problem:
         raise UserError(problem)
-    mode = "quick" if args.quick else "full"
-    progress = None if args.quick else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    mode = "tiny" if getattr(args, "tiny", False) else "quick" if args.quick else "full"
+    progress = None if mode != "full" else (lambda msg: print(msg, file=sys.stderr, flush=True))
     result = run(mode, progress)
     paths = write(result, out)
     print(f"touchframe bench tradeoffs ({mode}, {result['seconds']:.0f} s on {result['device']}): "
