@@ -143,6 +143,9 @@ class RenderScene:
     warnings: list[str] = field(default_factory=list)
     gray_matter: TissueMap | None = None
     style: RenderStyle = field(default_factory=RenderStyle)
+    slice_surface: VolumeSurface | None = None
+    """The volume the planes cut when it is not drawn itself (a scene of surface files with a
+    hidden T1 or segmentation); None: the first context ``VolumeSurface``."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,14 +1,21 @@
 """``touchframe render``: a scene, offscreen through EGL, into a PNG (atomic, with DPI).
 
-    touchframe render [SCENE] --out FILE.png [--size WxH] [--ssaa N] [--dpi N] [--bw]
-                      [--renderer NAME] [--camera FILE.json | --replay LOG.jsonl] [--memory]
-                      [--tile PX] [--anaglyph]
+    touchframe render [SCENE | FILE…] [--labels FILE] --out FILE.png [--size WxH] [--ssaa N]
+                      [--dpi N] [--bw] [--renderer NAME] [--view NAME]
+                      [--camera FILE.json | --replay LOG.jsonl] [--memory] [--tile PX] [--anaglyph]
+
+The scene: ``sample``, a ``SCENE.toml``, or data files and folders
+(``touchframe.data.scene_files``: ``touchframe render lh.pial rh.pial bundle.trk --out fig.png``).
+The renderer: the illustrative one (the product) unless ``--renderer`` names another.
 
 The camera: ``--camera`` takes the JSON ``touchframe replay --final`` prints (the whole object
 or just its ``camera``); ``--replay`` replays a touch log first (with the scene's bounds, so the
-gestures framed the same box the image shows) and renders its final camera. Without either,
-the start view (from above, zoom 1). The bounds are the anatomy's (the scene's volumes,
-header only), so fibers never change the framing.
+gestures framed the same box the image shows) and renders its final camera. Otherwise
+``--view NAME`` (``touchframe.framing.VIEWS``) frames what is shown so it fills 90 % of the
+frame's shorter side; data files without ``--view`` are framed from the ``oblique`` view. A
+TOML scene or the sample without ``--view`` keeps the start view (from above, zoom 1: the
+golden images' view, and the explorer's start). The bounds (planes, camera centre) are the
+anatomy's (the scene's volumes and surfaces, headers and vertices only).
 """
 
 from __future__ import annotations
@@ -28,19 +35,27 @@ DEFAULT_SIZE = (880, 720)
 """The thesis's window."""
 DEFAULT_SSAA = 2
 DEFAULT_DPI = 300.0
+DEFAULT_RENDERER = "illustrative"
+"""What ``render`` draws with unless ``--renderer`` says otherwise: the pen-and-ink product."""
+FILES_VIEW = "oblique"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``render`` flags (the same lines as in ``touchframe.cli.build_parser``)."""
-    parser.add_argument("scene", nargs="?", default="sample",
-                        help="scene (.toml), or 'sample' for the embedded sample (default)")
+    from touchframe.data.scene_args import add_scene_arguments  # stdlib only
+    from touchframe.framing_names import VIEWS
+
+    add_scene_arguments(parser)
     parser.add_argument("--out", required=True, help="PNG file to write (atomically)")
     parser.add_argument("--size", default="880x720", help="image size in px, WxH (default 880x720)")
     parser.add_argument("--ssaa", type=int, default=2, help="supersampling factor 1-4 (default 2)")
     parser.add_argument("--dpi", type=float, default=300.0, help="DPI written to the PNG (default 300)")
     parser.add_argument("--bw", action="store_true", help="write a 1-bit black-and-white PNG")
     parser.add_argument("--renderer", default=None,
-                        help="renderer name (entry point group touchframe.renderers; default shaded)")
+                        help="renderer name (entry point group touchframe.renderers; default illustrative)")
+    parser.add_argument("--view", choices=VIEWS, default=None,
+                        help="named view, framed to fit (default: oblique for data files, "
+                             "the start view for a scene)")
     cam = parser.add_mutually_exclusive_group()
     cam.add_argument("--camera", default=None,
                      help="camera JSON: the output of 'touchframe replay --final' or its 'camera'")
@@ -91,8 +106,9 @@ def camera_from_json(obj: Any, source: str):
                   float(zoom))
 
 
-def _camera(args: argparse.Namespace, bounds):
-    """(camera, final scene JSON or None): the JSON carries planes and boxes when given."""
+def _camera(args: argparse.Namespace, bounds, framed=None):
+    """(camera, final scene JSON or None): the JSON carries planes and boxes when given;
+    ``framed()`` makes the fitted camera of a named view (None: the start view)."""
     from touchframe.camera import Camera
 
     if args.camera:
@@ -116,7 +132,7 @@ def _camera(args: argparse.Namespace, bounds):
         source.start()
         _, final, _ = replay(source.poll(), source.surface, bounds=bounds, max_contacts=source.max_contacts)
         return camera_from_json(final, args.replay), final
-    return Camera(), None
+    return (framed() if framed is not None else Camera()), None
 
 
 def frame_state(final: dict | None, bounds, source: str = "camera"):
@@ -147,9 +163,10 @@ def run_render(args: argparse.Namespace) -> int:
     from renderers.frame import MAX_SSAA, OffscreenFrame
     from renderers.gl import GLContext, format_memory, memory_report
     from renderers.png import to_bw, write_png
-    from renderers.scene_inputs import render_scene
+    from renderers.scene_inputs import iso_notes, render_scene, shown_points
     from touchframe.camera import Projection
     from touchframe.data.scene_file import load_scene
+    from touchframe.framing import frame as fit_camera
     from touchframe.settings import Settings
 
     width, height = parse_size(args.size)
@@ -167,12 +184,21 @@ def run_render(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     spec = load_scene(args.scene)
     bounds = spec.bounds(include_tractograms=False)
-    camera, final = _camera(args, bounds)
-    state = frame_state(final, bounds, args.camera or args.replay or "camera")
-    projection = Projection(camera, bounds.center, bounds.radius, width / height, Settings().fov_deg)
     scene = render_scene(spec, bounds)
+    settings = Settings()
+    view = getattr(args, "view", None) or (FILES_VIEW if spec.from_files else None)
+
+    def framed():
+        return fit_camera(shown_points(scene), bounds.center, bounds.radius, width / height, settings.fov_deg,
+                          view, zoom_range=(settings.zoom_min, settings.zoom_max))
+
+    camera, final = _camera(args, bounds, framed if view else None)
+    state = frame_state(final, bounds, args.camera or args.replay or "camera")
+    projection = Projection(camera, bounds.center, bounds.radius, width / height, settings.fov_deg)
+    for note in iso_notes(spec):
+        print(f"touchframe: {note}", file=sys.stderr)
     try:
-        renderer = registry.create(args.renderer or registry.DEFAULT)
+        renderer = registry.create(args.renderer or DEFAULT_RENDERER)
         gl = GLContext.create()
         try:
             renderer.prepare(gl, scene)

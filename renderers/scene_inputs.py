@@ -1,21 +1,26 @@
 """``SceneSpec`` (files, TOML) -> ``RenderScene`` (arrays, colours): what a renderer gets.
 
 Why here and not in a renderer: every renderer needs the same thing from a scene file (the
-voxels of each shown surface with its iso-value, the streamlines of each shown tractogram),
-so reading data stays in one place and a renderer never opens a file. A label mask becomes a
-smoothed 0..255 float32 volume with iso 127.5 (``MASK_SMOOTH_VOXELS``), so one extraction path
-serves T1 iso-values and masks, and masks give smooth surfaces.
-Hidden entries (``show = false``) are not loaded at all.
+voxels of each shown surface with its iso-value, the triangles of each surface file, the
+streamlines of each shown tractogram), so reading data stays in one place and a renderer
+never opens a file. A label mask becomes a smoothed 0..255 float32 volume with iso 127.5
+(``MASK_SMOOTH_VOXELS``), so one extraction path serves T1 iso-values and masks, and masks
+give smooth surfaces. A surface file (``lh.pial``, ``.gii``) becomes a ``TriangleMesh`` as it
+is. A continuous volume without ``iso`` gets Otsu's threshold (``SceneSpec.iso_of``), which
+``iso_notes`` lists for the render log.
+Hidden entries (``show = false``) are not loaded at all, but for one: where the shown contexts
+are all surface files, the first context volume is loaded as the ``slice_surface`` the
+cutting planes cut (its iso-surface is not drawn).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from renderers.base import Color, FiberSet, RenderScene, RenderStyle, TissueMap, VolumeSurface
-from touchframe.data.scene_file import SceneSpec
+from renderers.base import Color, FiberSet, RenderScene, RenderStyle, TissueMap, TriangleMesh, VolumeSurface
 from touchframe.data.smooth import ISO as SMOOTH_ISO
 from touchframe.data.smooth import smooth_mask
+from touchframe.data.spec import ContextSpec, SceneSpec
 from touchframe.scene import Bounds
 
 MASK_SMOOTH_VOXELS = 1.0
@@ -31,32 +36,100 @@ FIBER_COLORS: tuple[Color, ...] = ((0.85, 0.15, 0.1, 1.0), (0.1, 0.45, 0.85, 1.0
                                    (0.8, 0.5, 0.05, 1.0), (0.55, 0.2, 0.7, 1.0))
 
 
+def label_mask(data: np.ndarray, labels: tuple[int, ...]) -> np.ndarray:
+    """Voxels whose value is one of ``labels``, as runs of consecutive labels (a group such as
+    FreeSurfer's ``cortex``, 3, 42, 1000..2999, is three comparisons, not 2002)."""
+    values = np.unique(np.asarray(labels, dtype=np.int64))
+    mask = np.zeros(data.shape, dtype=bool)
+    if values.size == 0:
+        return mask
+    breaks = np.flatnonzero(np.diff(values) != 1)
+    starts = np.concatenate(([values[0]], values[breaks + 1]))
+    ends = np.concatenate((values[breaks], [values[-1]]))
+    for lo, hi in zip(starts, ends, strict=True):
+        mask |= (data >= lo - 0.5) & (data <= hi + 0.5)
+    return mask
+
+
+def _context_volume(spec: SceneSpec, c: ContextSpec, stride: int) -> VolumeSurface:
+    volume = spec.volume(c.path)
+    if c.label is None:
+        data, iso = volume.data, spec.iso_of(c)[0]
+    else:
+        data, iso = smooth_mask(label_mask(volume.data, c.label), MASK_SMOOTH_VOXELS), SMOOTH_ISO
+    return VolumeSurface(c.name, data, volume.affine, iso, CONTEXT_COLOR, stride, "context", c.hatching)
+
+
+def iso_notes(spec: SceneSpec) -> list[str]:
+    """One line per shown context volume whose iso-value the scene did not give (for the log)."""
+    return [f"context {c.name}: iso {spec.iso_of(c)[0]:.4g} ({spec.iso_of(c)[1]})"
+            for c in spec.contexts if c.show and not c.surface and c.label is None and c.iso is None]
+
+
 def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1) -> RenderScene:
     """Load the shown surfaces and tractograms of ``spec``; ``bounds`` default: the anatomy's."""
-    surfaces: list[VolumeSurface] = []
+    surfaces: list[VolumeSurface | TriangleMesh] = []
     for c in spec.contexts:
         if not c.show:
             continue
-        volume = spec.volume(c.path)
-        if c.iso is not None:
-            data, iso = volume.data, float(c.iso)
+        if c.surface:
+            vertices, normals = spec.surface_file(c.path).corners
+            surfaces.append(TriangleMesh(c.name, vertices, normals, CONTEXT_COLOR, "context", c.hatching))
         else:
-            data, iso = smooth_mask(volume.data == c.label, MASK_SMOOTH_VOXELS), SMOOTH_ISO
-        surfaces.append(VolumeSurface(c.name, data, volume.affine, iso, CONTEXT_COLOR, stride,
-                                      "context", c.hatching))
+            surfaces.append(_context_volume(spec, c, stride))
     for i, o in enumerate(o for o in spec.objects if o.show):
+        color = OBJECT_COLORS[i % len(OBJECT_COLORS)]
+        if o.surface:
+            vertices, normals = spec.surface_file(o.path).corners
+            surfaces.append(TriangleMesh(o.name, vertices, normals, color, "object", o.hatching))
+            continue
         volume = spec.volume(o.path)
-        mask = smooth_mask(np.isin(volume.data, np.asarray(o.labels, dtype=np.float32)), MASK_SMOOTH_VOXELS)
-        surfaces.append(VolumeSurface(o.name, mask, volume.affine, SMOOTH_ISO,
-                                      OBJECT_COLORS[i % len(OBJECT_COLORS)], stride, "object", o.hatching))
+        mask = smooth_mask(label_mask(volume.data, o.labels), MASK_SMOOTH_VOXELS)
+        surfaces.append(VolumeSurface(o.name, mask, volume.affine, SMOOTH_ISO, color, stride, "object",
+                                      o.hatching))
+    slice_surface = None
+    if not any(isinstance(s, VolumeSurface) and s.role == "context" for s in surfaces):
+        hidden = next((c for c in spec.contexts if not c.surface), None)
+        if hidden is not None:
+            slice_surface = _context_volume(spec, hidden, stride)
     fibers = [FiberSet(t.name, spec.tractogram_file(t.path).tractogram, FIBER_COLORS[i % len(FIBER_COLORS)])
               for i, t in enumerate(t for t in spec.tractograms if t.show)]
     gray = None
     if spec.gray_matter is not None:
         volume = spec.volume(spec.gray_matter.path)
-        gray = TissueMap("gray_matter", volume.data, volume.affine, float(spec.gray_matter.threshold))
+        data = volume.data
+        if spec.gray_matter.labels:
+            data = label_mask(data, spec.gray_matter.labels).astype(np.float32)
+        gray = TissueMap("gray_matter", data, volume.affine, float(spec.gray_matter.threshold))
     st = spec.style
     style = RenderStyle(float(st.line_spacing_px), float(st.stroke_width_px), float(st.fiber_halo_px),
                         float(st.stipple_density), bool(st.anaglyph))
     return RenderScene(bounds or spec.bounds(include_tractograms=False), tuple(surfaces), tuple(fibers),
-                       gray_matter=gray, style=style)
+                       gray_matter=gray, style=style, slice_surface=slice_surface)
+
+
+SILHOUETTE_POINTS = 200_000
+"""Points handed to the framing hull at most (a random subset of more is as good to < 1 px)."""
+
+
+def shown_points(scene: RenderScene) -> np.ndarray:
+    """Points on or inside what ``scene`` draws, in world mm, for ``touchframe.framing``: mesh
+    vertices, the centres of the voxels at or above an iso-value (on a grid of every other
+    voxel) and fiber points. Empty when nothing is drawn."""
+    parts: list[np.ndarray] = []
+    for s in scene.surfaces:
+        if isinstance(s, TriangleMesh):
+            parts.append(np.asarray(s.vertices, dtype=np.float64))
+            continue
+        inside = np.argwhere(np.asarray(s.data)[::2, ::2, ::2] >= s.iso) * 2.0
+        if len(inside):
+            parts.append(inside @ np.asarray(s.affine, np.float64)[:3, :3].T + np.asarray(s.affine)[:3, 3])
+    for f in scene.fibers:
+        if f.tractogram.n_points:
+            parts.append(np.asarray(f.tractogram.points, dtype=np.float64))
+    if not parts:
+        return np.zeros((0, 3))
+    points = np.concatenate(parts)
+    if len(points) > SILHOUETTE_POINTS:
+        points = points[np.random.default_rng(0).choice(len(points), SILHOUETTE_POINTS, replace=False)]
+    return points

@@ -133,8 +133,20 @@ def test_every_bad_file_is_one_line_with_the_path(tmp_path):
         assert "\n" not in message
 
 
-def test_not_nifti_format_is_refused(tmp_path):
-    image = nib.MGHImage(_data(), np.eye(4))
-    nib.save(image, tmp_path / "v.mgz")
-    with pytest.raises(DataError, match="not a NIfTI-1/2 file"):
-        Volume.from_path(tmp_path / "v.mgz")
+def test_mgz_is_read_with_its_vox2ras(tmp_path):
+    """FreeSurfer's MGH/MGZ (issue 13: it was refused although nibabel reads it)."""
+    affine = np.array([[-1.0, 0, 0, 90], [0, 0, 1, -120], [0, -1, 0, 110], [0, 0, 0, 1]])
+    for suffix in (".mgz", ".mgh"):
+        nib.save(nib.MGHImage(_data(), affine), tmp_path / f"v{suffix}")
+        volume = Volume.from_path(tmp_path / f"v{suffix}")
+        want = nib.load(tmp_path / f"v{suffix}")
+        assert volume.format == suffix[1:].upper() and volume.shape == (6, 7, 8)
+        assert np.array_equal(volume.affine, want.affine) and volume.axcodes == "LIA"  # FreeSurfer conformed
+        assert np.array_equal(volume.data, np.asarray(want.dataobj, np.float32))
+
+
+def test_not_a_volume_format_is_refused(tmp_path):
+    """A file nibabel reads, but not as a volume (a GIfTI surface), is one line."""
+    nib.save(nib.GiftiImage(), tmp_path / "s.gii")
+    with pytest.raises(DataError, match="not a NIfTI-1/2 or MGH/MGZ volume"):
+        Volume.from_path(tmp_path / "s.gii")

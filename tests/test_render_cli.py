@@ -22,6 +22,12 @@ def args(*argv: str) -> argparse.Namespace:
     return parser.parse_args(list(argv))
 
 
+def shaded(*argv: str) -> argparse.Namespace:
+    """``args`` with ``--renderer shaded``: these tests were written against the shaded renderer,
+    the default until issue 13 made the illustrative one the default."""
+    return args(*argv, "--renderer", "shaded")
+
+
 @pytest.fixture
 def fibers_scene(tmp_path):
     """The sample's three tractograms without its volumes: no iso-surface extraction needed."""
@@ -45,8 +51,8 @@ def test_whole_sample(tmp_path):
 
 def test_png_with_dpi_and_memory(tmp_path, capsys, fibers_scene):
     out = tmp_path / "sample.png"
-    assert run_render(args(fibers_scene, "--out", str(out), "--size", "96x72", "--ssaa", "2", "--dpi", "150",
-                           "--memory")) == 0
+    assert run_render(shaded(fibers_scene, "--out", str(out), "--size", "96x72", "--ssaa", "2",
+                             "--dpi", "150", "--memory")) == 0
     image, dpi = png.read_png(out.read_bytes())
     assert image.shape == (72, 96, 3) and dpi == pytest.approx(150, abs=0.02)
     assert np.any(image != 255)  # the fibers at least
@@ -60,7 +66,7 @@ def test_png_with_dpi_and_memory(tmp_path, capsys, fibers_scene):
 
 def test_bw_is_one_bit(tmp_path, fibers_scene):
     out = tmp_path / "bw.png"
-    run_render(args(fibers_scene, "--out", str(out), "--size", "64x48", "--ssaa", "1", "--bw"))
+    run_render(shaded(fibers_scene, "--out", str(out), "--size", "64x48", "--ssaa", "1", "--bw"))
     image, _ = png.read_png(out.read_bytes())
     assert image.dtype == bool and image.shape == (48, 64)
 
@@ -70,22 +76,22 @@ def test_camera_file_and_replay(tmp_path, fibers_scene):
     cam = tmp_path / "cam.json"
     cam.write_text(json.dumps(final))
     zoomed, plain = tmp_path / "z.png", tmp_path / "p.png"
-    run_render(args(fibers_scene, "--out", str(zoomed), "--size", "64x48", "--ssaa", "1",
+    run_render(shaded(fibers_scene, "--out", str(zoomed), "--size", "64x48", "--ssaa", "1",
                     "--camera", str(cam)))
-    run_render(args(fibers_scene, "--out", str(plain), "--size", "64x48", "--ssaa", "1"))
+    run_render(shaded(fibers_scene, "--out", str(plain), "--size", "64x48", "--ssaa", "1"))
     ink = [(~np.all(png.read_png(p.read_bytes())[0] == 255, axis=2)).sum() for p in (zoomed, plain)]
     assert ink[0] > 3 * ink[1]  # zoom 3 magnifies the fibers
     log = sorted(RECORDINGS.glob("*.jsonl"))[0]
     out = tmp_path / "r.png"
-    assert run_render(args(fibers_scene, "--out", str(out), "--size", "64x48", "--ssaa", "1",
+    assert run_render(shaded(fibers_scene, "--out", str(out), "--size", "64x48", "--ssaa", "1",
                            "--replay", str(log))) == 0
     assert out.exists()
 
 
 def test_forced_tiles_match(tmp_path, fibers_scene):
     whole, tiled = tmp_path / "w.png", tmp_path / "t.png"
-    run_render(args(fibers_scene, "--out", str(whole), "--size", "80x60", "--ssaa", "2"))
-    run_render(args(fibers_scene, "--out", str(tiled), "--size", "80x60", "--ssaa", "2", "--tile", "40"))
+    run_render(shaded(fibers_scene, "--out", str(whole), "--size", "80x60", "--ssaa", "2"))
+    run_render(shaded(fibers_scene, "--out", str(tiled), "--size", "80x60", "--ssaa", "2", "--tile", "40"))
     a, b = (png.read_png(p.read_bytes())[0].astype(int) for p in (whole, tiled))
     diff = np.abs(a - b).max(axis=2)
     assert (diff > 0).mean() < 0.005  # edge pixels only (renderers/view.py: tiles and rounding)

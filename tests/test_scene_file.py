@@ -88,7 +88,9 @@ def _write(tmp_path, text):
 @pytest.mark.parametrize(("text", "expected"), [
     ('[[context]]\nname = "a"\nfile = "x.nii"\nlable = 1\n', "context[1]: unknown key 'lable'"),
     ('[colour]\nx = 1\n', "colour: unknown section"),
-    ('[[context]]\nname = "a"\nfile = "x.nii"\n', "context[1]: needs exactly one of 'iso'"),
+    ('[[context]]\nname = "a"\nfile = "x.nii"\nlabel = "Left-Lateral-Ventrikel"\n',
+     "context[1].label: unknown label name 'Left-Lateral-Ventrikel'"),
+    ('[[object]]\nname = "a"\nfile = "x.nii"\n', "object[1]: missing key 'label'"),
     ('[[context]]\nname = "a"\nfile = "x.nii"\niso = 1\nlabel = 2\n', "needs exactly one of"),
     ('[[context]]\nname = "a"\nfile = "x.nii"\niso = "high"\n', "context[1].iso: must be a number, got str"),
     ('[[object]]\nname = "a"\nfile = "x.nii"\nlabel = [1, 2.5]\n', "object[1].label: must be an integer or"),

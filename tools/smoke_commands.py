@@ -48,6 +48,8 @@ def _cases(out: Path) -> list[Case]:
     return [
         Case(("replay",), ("replay", log, "--final")),
         Case(("scene", "check"), ("scene", "check", "sample")),
+        Case(("scene", "new"), ("scene", "new", str(ROOT / "touchframe" / "sample" / "ventricles.nii.gz"),
+                                "--out", str(out / "new.toml"))),
         Case(("render",), ("render", "sample", "--size", "96x72", "--out", str(out / "render.png"))),
         Case(("explore",), ("explore", "--headless", "--out", str(out / "explore"))),
         Case(("bench", "input"), ("bench", "input", "--events", "20000", "--runs", "1")),

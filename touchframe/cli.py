@@ -109,8 +109,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("scene", help="scene files")
     ssub = sp.add_subparsers(dest="scene", required=True)
-    sc = ssub.add_parser("check", help="validate a scene and print what would be loaded")
-    sc.add_argument("scene_file", help="scene (.toml), or 'sample' for the embedded sample")
+    from touchframe.data.scene_args import add_scene_arguments  # stdlib-only module
+
+    sc = ssub.add_parser("check", help="validate a scene (or data files) and print what would be loaded")
+    add_scene_arguments(sc, dest="scene_file", nargs="+")
+    sn = ssub.add_parser("new", help="write the scene TOML that data files make, for editing")
+    add_scene_arguments(sn, dest="scene_file", nargs="+")
+    sn.add_argument("--out", default=None, help="TOML file to write (default: print it)")
 
     dp = sub.add_parser("devices", help="list digitizers, decode hid-recorder files")
     dsub = dp.add_subparsers(dest="devices", required=True)
@@ -138,6 +143,7 @@ COMMANDS = {
     ("bench", "select"): "touchframe.fibers.bench:run_bench_select",
     ("bench", "render"): "renderers.bench:run_bench_render",
     ("scene", "check"): "touchframe.data.scene_cli:run_check",
+    ("scene", "new"): "touchframe.data.scene_cli:run_new",
     ("devices", "list"): "devices.hid.transport:run_list",
     ("devices", "decode"): "devices.hid.recorder:run_decode",
     ("record",): "devices.record:run_record",

@@ -1,4 +1,8 @@
-"""``touchframe scene check SCENE.toml|sample``: validate a scene, print what would be loaded.
+"""``touchframe scene check SCENE.toml|sample|FILE…`` and ``touchframe scene new FILE… [--out]``.
+
+``check`` validates a scene, from TOML or from data files (one ``SceneSpec`` either way, so
+one report), and prints what would be loaded; ``new`` writes the TOML the files make
+(``touchframe.data.scene_toml``), for the user to edit.
 
 Why it reads the data and not only the headers: the check exists to catch, before a session
 on the wall, what would go wrong during it: truncated voxels, NaN maps, fibers in voxel
@@ -15,7 +19,9 @@ import numpy as np
 
 from touchframe.console import UserError
 from touchframe.data.errors import DataError
-from touchframe.data.scene_file import SceneSpec, load_scene
+from touchframe.data.scene_file import load_scene
+from touchframe.data.scene_toml import scene_toml
+from touchframe.data.spec import SceneSpec
 
 
 def _num(value: float) -> str:
@@ -49,6 +55,17 @@ def report(scene: SceneSpec) -> tuple[list[str], list[str]]:
                      f"{volume.axcodes}  {oblique}  values {_num(lo)}..{_num(hi)}")
         lines.append(f"  affine {_affine(volume.affine)}")
         lines.append(f"  bounds {_range(volume.world_bounds())} mm")
+        context = next((c for c in scene.contexts if c.path == path and c.name == name), None)
+        if role == "context" and context is not None and context.label is None:
+            iso, how = scene.iso_of(context)
+            lines.append(f"  iso {_num(round(iso, 3))} ({how})")
+    for role, name, path in scene.surface_entries():
+        surface = scene.surface_file(path)
+        shift = "" if not surface.offset.any() else (
+            "  c_ras " + ", ".join(f"{_num(round(float(v), 2))}" for v in surface.offset) + " mm added")
+        lines.append(f"{role} {name}: {path.name}  {surface.format} surface  "
+                     f"{len(surface.vertices)} vertices  {len(surface.faces)} triangles{shift}")
+        lines.append(f"  bounds {_range(surface.world_bounds())} mm")
     tractogram_warnings = scene.tractogram_warnings()
     for spec in scene.tractograms:
         opened = scene.tractogram_file(spec.path)
@@ -57,12 +74,13 @@ def report(scene: SceneSpec) -> tuple[list[str], list[str]]:
         where = f"bounds {_range(box)} mm" if box is not None else "no points"
         lines.append(f"tractogram {spec.name}: {spec.path.name}  {opened.format}  "
                      f"{tractogram.n_streamlines} streamlines  {tractogram.n_points} points  {where}")
-    for volume in scene.volumes():
-        warnings.extend(volume.warnings)
+    for opened in [*scene.volumes(), *scene.surfaces()]:
+        warnings.extend(opened.warnings)
     warnings.extend(tractogram_warnings)
     total = sum(scene.tractogram_file(s.path).tractogram.n_streamlines for s in scene.tractograms)
-    lines.append(f"total: {len(scene.volume_entries())} volumes, {len(scene.tractograms)} tractograms, "
-                 f"{total} streamlines")
+    surfaces = f"{len(scene.surface_entries())} surfaces, " if scene.surface_entries() else ""
+    lines.append(f"total: {len(scene.volume_entries())} volumes, {surfaces}"
+                 f"{len(scene.tractograms)} tractograms, {total} streamlines")
     lines.append(f"scene bounds {_range(scene.bounds().ranges)} mm")
     lines.append(f"warnings: {len(warnings)}")
     return lines, warnings
@@ -75,4 +93,29 @@ def run_check(args: argparse.Namespace) -> int:
         raise UserError(str(exc)) from None
     for line in lines + warnings:
         print(line)
+    return 0
+
+
+def run_new(args: argparse.Namespace) -> int:
+    """Write (or print, without ``--out``) the TOML scene that the named files make."""
+    from pathlib import Path
+
+    from touchframe.atomic import atomic_write
+
+    out = Path(args.out) if args.out else None
+    if out is not None and not out.parent.is_dir():
+        raise UserError(f"{out}: folder {out.parent} does not exist")
+    try:
+        spec = load_scene(args.scene_file)
+        if not spec.from_files:
+            raise UserError(f"{args.scene_file}: scene new takes data files and folders, not a scene")
+        text = scene_toml(spec, out.resolve().parent if out else Path.cwd())
+    except DataError as exc:
+        raise UserError(str(exc)) from None
+    if out is None:
+        print(text, end="")
+    else:
+        atomic_write(out, text.encode("utf-8"))
+        print(f"wrote {out}: {len(spec.contexts)} contexts, {len(spec.objects)} objects, "
+              f"{len(spec.tractograms)} tractograms; edit it, then: touchframe scene check {out}")
     return 0

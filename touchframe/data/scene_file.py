@@ -1,5 +1,9 @@
 """Scene files (TOML): what a session shows, and the embedded ``sample``.
 
+A scene is a ``SceneSpec``. It comes from a TOML file (this module), from data files named on
+the command line (``touchframe.data.scene_files``, which builds the same ``SceneSpec``; ``scene
+new`` writes it back as TOML with ``touchframe.data.scene_toml``), or is the sample.
+
 A scene names files; it loads none of them. ``load_scene`` parses and validates the TOML
 (strictly: an unknown key or a wrong type is a one-line ``DataError`` naming the key and the
 file, because a misspelt ``lable`` silently ignored would show the wrong object); the volumes
@@ -19,20 +23,24 @@ read when first used. Paths are relative to the scene file, so a scene folder ca
 
     [[context]]                  # iso-surfaces for context: a T1 with `iso`, a mask with `label`
     name = "brain"
-    file = "brain_mask.nii.gz"
-    label = 1                    # exactly one of iso = <number> / label = <int>
+    file = "brain_mask.nii.gz"   # NIfTI-1/2 or MGH/MGZ; or a surface (lh.pial, .gii): drawn as it is
+    label = 1                    # at most one of iso = <number> / label = <int, name or list>;
+                                 # neither: a surface file, or iso from the histogram (Otsu)
     hatching = "contour"         # optional, else style.hatching
     show = true                  # optional: false = listed, loaded only when switched on
 
     [[object]]                   # presegmented objects: label maps, each its own hatching style
     name = "ventricles"
     file = "ventricles.nii.gz"
-    label = [1, 2]               # one label value or a list
+    label = [1, 2]               # label values or FreeSurfer names ("Left-Lateral-Ventricle",
+                                 # group "lateral-ventricles"); none for a surface file
     hatching = "stipple"
 
     [gray_matter]                # the map stippled on the cutting planes (probability 0..1)
     file = "gm.nii.gz"
     threshold = 0.5              # optional
+    label = "cortex"             # optional: the file is a label map (aseg, aparc+aseg) and these
+                                 # labels are the gray matter (touchframe.data.freesurfer_lut)
 
     [white_matter]               # optional, same keys
     file = "wm.nii.gz"
@@ -43,24 +51,34 @@ read when first used. Paths are relative to the scene file, so a scene folder ca
 
 The name ``sample`` (``load_scene("sample")``) is the embedded MNI sample,
 ``touchframe/sample/sample.toml``.
+
+Which volume the cutting planes cut: the first shown context volume; in a scene whose shown
+contexts are all surface files, the first context volume even if hidden (``show = false``:
+its iso-surface is not drawn, its voxels give the slice faces). A scene of surfaces and no
+volume is not cut: a cut without slice faces would show the surfaces' inside as holes.
 """
 
 from __future__ import annotations
 
 import math
-import os
 import tomllib
-from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import IO, Any
 
+from touchframe.data import freesurfer_lut
 from touchframe.data.errors import DataError
-from touchframe.data.tractograms import TractogramFile, check_inside_volumes
-from touchframe.data.volumes import Volume
-
-SAMPLE = "sample"
-"""The scene name that stands for the embedded sample wherever a scene is expected."""
+from touchframe.data.spec import (
+    SAMPLE,
+    ContextSpec,
+    ObjectSpec,
+    SceneSpec,
+    StyleSpec,
+    TissueSpec,
+    TractogramSpec,
+    is_scene_path,
+    is_surface_path,
+)
 
 HATCHING_STYLES = ("cross", "parallel", "contour", "stipple", "none")
 """Hatching style names a context or object may ask for (the renderer's registry keys)."""
@@ -69,7 +87,7 @@ _NUMBER = "a number"
 _INT = "an integer"
 _STR = "a string"
 _BOOL = "true or false"
-_INTS = "an integer or a list of integers"
+_INTS = "an integer or a label name, or a list of them"
 
 _STYLE_KEYS = {"hatching": _STR, "line_spacing_px": _NUMBER, "stroke_width_px": _NUMBER,
                "fiber_halo_px": _NUMBER, "stipple_density": _NUMBER, "anaglyph": _BOOL}
@@ -78,152 +96,15 @@ _SECTIONS = {"scene": "table", "style": "table", "context": "array", "object": "
 _KEYS = {
     "scene": {"name": _STR, "description": _STR},
     "style": _STYLE_KEYS,
-    "context": {"name": _STR, "file": _STR, "iso": _NUMBER, "label": _INT, "hatching": _STR,
+    "context": {"name": _STR, "file": _STR, "iso": _NUMBER, "label": _INTS, "hatching": _STR,
                 "show": _BOOL},
     "object": {"name": _STR, "file": _STR, "label": _INTS, "hatching": _STR, "show": _BOOL},
-    "gray_matter": {"file": _STR, "threshold": _NUMBER},
+    "gray_matter": {"file": _STR, "threshold": _NUMBER, "label": _INTS},
     "white_matter": {"file": _STR, "threshold": _NUMBER},
     "tractogram": {"name": _STR, "file": _STR, "show": _BOOL},
 }
-_REQUIRED = {"context": ("name", "file"), "object": ("name", "file", "label"),
+_REQUIRED = {"context": ("name", "file"), "object": ("name", "file"),
              "gray_matter": ("file",), "white_matter": ("file",), "tractogram": ("file",)}
-
-
-@dataclass(frozen=True)
-class StyleSpec:
-    """Style defaults; every field has the renderer's default, a scene overrides some."""
-
-    hatching: str = "cross"
-    line_spacing_px: float = 6.0
-    stroke_width_px: float = 1.0
-    fiber_halo_px: float = 3.0
-    stipple_density: float = 1.0
-    anaglyph: bool = False
-
-
-@dataclass(frozen=True)
-class ContextSpec:
-    """A context iso-surface: ``iso`` for a continuous volume (T1), ``label`` for a mask."""
-
-    name: str
-    path: Path
-    iso: float | None
-    label: int | None
-    hatching: str
-    show: bool = True
-
-
-@dataclass(frozen=True)
-class ObjectSpec:
-    """A presegmented object: the voxels of ``path`` whose value is one of ``labels``."""
-
-    name: str
-    path: Path
-    labels: tuple[int, ...]
-    hatching: str
-    show: bool = True
-
-
-@dataclass(frozen=True)
-class TissueSpec:
-    """A tissue probability map (gray or white matter) for the cutting planes."""
-
-    path: Path
-    threshold: float = 0.5
-
-
-@dataclass(frozen=True)
-class TractogramSpec:
-    name: str
-    path: Path
-    show: bool = True
-
-
-@dataclass(frozen=True)
-class SceneSpec:
-    """A validated scene: what to load, where from; files are opened on first use.
-
-    The cache (opened ``Volume`` / ``TractogramFile`` objects, keyed by path) is the only
-    mutable part: a volume named twice (a T1 as context and as something else) is opened once.
-    """
-
-    source: str
-    name: str
-    contexts: tuple[ContextSpec, ...] = ()
-    objects: tuple[ObjectSpec, ...] = ()
-    gray_matter: TissueSpec | None = None
-    white_matter: TissueSpec | None = None
-    tractograms: tuple[TractogramSpec, ...] = ()
-    style: StyleSpec = field(default_factory=StyleSpec)
-    _cache: dict[Path, Any] = field(default_factory=dict, compare=False, repr=False)
-
-    # -- what the scene names --------------------------------------------------------------
-
-    def volume_entries(self) -> list[tuple[str, str, Path]]:
-        """(role, name, path) of every volume, in file order: contexts, objects, tissue maps."""
-        entries = [("context", c.name, c.path) for c in self.contexts]
-        entries += [("object", o.name, o.path) for o in self.objects]
-        for role, tissue in (("gray_matter", self.gray_matter), ("white_matter", self.white_matter)):
-            if tissue is not None:
-                entries.append((role, role, tissue.path))
-        return entries
-
-    # -- lazy opening ------------------------------------------------------------------------
-
-    def volume(self, path: Path) -> Volume:
-        """The volume at ``path`` (one of this scene's), opened on first use (header only)."""
-        if path not in self._cache:
-            self._cache[path] = Volume.from_path(path)
-        return self._cache[path]
-
-    def tractogram_file(self, path: Path) -> TractogramFile:
-        """The tractogram file at ``path``, opened on first use (header only)."""
-        if path not in self._cache:
-            self._cache[path] = TractogramFile.from_path(path)
-        return self._cache[path]
-
-    def volumes(self) -> list[Volume]:
-        """Every volume of the scene, opened (headers), each file once."""
-        seen: dict[Path, Volume] = {}
-        for _, _, path in self.volume_entries():
-            if path not in seen:
-                seen[path] = self.volume(path)
-        return list(seen.values())
-
-    def bounds(self, include_tractograms: bool = True):
-        """World box (RAS+ mm) around everything in the scene, as ``touchframe.scene.Bounds``.
-
-        Volumes need their headers only; tractograms need their points (skip them with
-        ``include_tractograms=False`` when only the anatomy should frame the view). A scene
-        with nothing in it gets the default MNI brain bounds.
-        """
-        from touchframe.scene import Bounds
-
-        boxes = [v.world_bounds() for v in self.volumes()]
-        if include_tractograms:
-            for spec in self.tractograms:
-                box = self.tractogram_file(spec.path).tractogram.bounds
-                if box is not None:
-                    boxes.append(box)
-        if not boxes:
-            return Bounds()
-        ranges = tuple((min(b[a][0] for b in boxes), max(b[a][1] for b in boxes)) for a in range(3))
-        # A flat box (one slice, one straight fiber) would be rejected by Bounds: give it 1 mm.
-        ranges = tuple((lo, hi) if hi > lo else (lo - 0.5, hi + 0.5) for lo, hi in ranges)
-        return Bounds(ranges)  # type: ignore[arg-type]
-
-    def tractogram_warnings(self) -> list[str]:
-        """Read every tractogram and return its warnings plus the outside-the-volumes check."""
-        volumes = self.volumes()
-        lines: list[str] = []
-        for spec in self.tractograms:
-            opened = self.tractogram_file(spec.path)
-            tractogram = opened.tractogram
-            lines.extend(opened.warnings)
-            outside = check_inside_volumes(str(spec.path), tractogram, volumes)
-            if outside:
-                lines.append(outside)
-        return lines
 
 
 # -- reading ---------------------------------------------------------------------------------
@@ -234,18 +115,29 @@ def sample_path() -> Path:
     return Path(str(resources.files("touchframe.sample").joinpath("sample.toml")))
 
 
-def load_scene(path_or_name: str | os.PathLike[str]) -> SceneSpec:
-    """Read and validate a scene file; ``"sample"`` is the embedded sample. Opens no data."""
-    if str(path_or_name) == SAMPLE:
-        return scene_from_path(sample_path(), name_default="sample")
-    return scene_from_path(Path(path_or_name))
+def load_scene(what: Any) -> SceneSpec:
+    """The scene a command line names: ``"sample"``, a scene file (``.toml``: read and
+    validated, no data opened), or data files and folders (one path, a list of paths, or a
+    ``touchframe.data.scene_args.SceneRequest`` with ``--labels``): ``scene_files.scene_from_files``."""
+    from touchframe.data.scene_args import SceneRequest
+
+    request = what if isinstance(what, SceneRequest) else SceneRequest.of(what)
+    if len(request.items) == 1 and not request.labels:
+        only = request.items[0]
+        if only == SAMPLE:
+            return scene_from_path(sample_path(), name_default="sample")
+        if is_scene_path(only):
+            return scene_from_path(Path(only))
+    from touchframe.data.scene_files import scene_from_files
+
+    return scene_from_files(request.items, request.labels)
 
 
 def scene_from_path(path: Path, name_default: str | None = None) -> SceneSpec:
     if not path.exists():
         raise DataError(path, "no such scene file")
     if path.is_dir():
-        raise DataError(path, "is a directory, not a scene file (.toml)")
+        raise DataError(path, "is a directory, not a scene file (.toml)")  # folders: scene_files
     try:
         with open(path, "rb") as stream:
             return scene_from_stream(stream, str(path), path.resolve().parent, name_default)
@@ -332,7 +224,8 @@ class _Parser:
             return value
         if expected == _INTS:
             values = value if isinstance(value, list) else [value]
-            if values and all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+            if values and all((isinstance(v, int) and not isinstance(v, bool)) or isinstance(v, str)
+                              for v in values):
                 return tuple(values)
         raise self.fail(where, f"must be {expected}, got {type(value).__name__} {value!r}"[:200])
 
@@ -349,17 +242,44 @@ class _Parser:
                                                  f"(known: {', '.join(HATCHING_STYLES)})")
         return hatching
 
+    def labels(self, entry: dict[str, Any], where: str) -> tuple[int, ...] | None:
+        """``label`` as label values: integers as they are, names through FreeSurfer's table."""
+        if "label" not in entry:
+            return None
+        out: list[int] = []
+        for item in entry["label"]:
+            if isinstance(item, str):
+                try:
+                    out.extend(freesurfer_lut.resolve(item))
+                except freesurfer_lut.UnknownLabel as exc:
+                    raise self.fail(f"{where}.label", str(exc)) from None
+            else:
+                out.append(item)
+        return tuple(dict.fromkeys(out))
+
     def context(self, raw: dict[str, Any], where: str, style: StyleSpec) -> ContextSpec:
         entry = self.table(raw, "context", where)
-        if ("iso" in entry) == ("label" in entry):
-            raise self.fail(where, "needs exactly one of 'iso' (a T1) or 'label' (a mask)")
-        return ContextSpec(entry["name"], self.path(entry["file"], f"{where}.file"), entry.get("iso"),
-                           entry.get("label"), self.hatching(entry, where, style), entry.get("show", True))
+        path = self.path(entry["file"], f"{where}.file")
+        surface = is_surface_path(path)
+        if "iso" in entry and "label" in entry:
+            raise self.fail(where, "needs exactly one of 'iso' (a T1) or "
+                                   "'label' (a mask), not both (neither: iso from the histogram)")
+        if surface and ("iso" in entry or "label" in entry):
+            raise self.fail(where, f"{path.name} is a surface file, drawn as it is: no 'iso' or 'label'")
+        return ContextSpec(entry["name"], path, entry.get("iso"), self.labels(entry, where),
+                           self.hatching(entry, where, style), entry.get("show", True), surface)
 
     def object(self, raw: dict[str, Any], where: str, style: StyleSpec) -> ObjectSpec:
         entry = self.table(raw, "object", where)
-        return ObjectSpec(entry["name"], self.path(entry["file"], f"{where}.file"), entry["label"],
-                          self.hatching(entry, where, style), entry.get("show", True))
+        path = self.path(entry["file"], f"{where}.file")
+        surface = is_surface_path(path)
+        labels = self.labels(entry, where)
+        if surface and labels is not None:
+            raise self.fail(where, f"{path.name} is a surface file, drawn as it is: no 'label'")
+        if not surface and labels is None:
+            raise self.fail(where, "missing key 'label'")
+        return ObjectSpec(entry["name"], path, labels or (), self.hatching(entry, where, style),
+                          entry.get("show", True), surface)
 
     def tractogram(self, raw: dict[str, Any], where: str) -> TractogramSpec:
         entry = self.table(raw, "tractogram", where)
@@ -373,4 +293,5 @@ class _Parser:
         threshold = entry.get("threshold", 0.5)
         if not 0.0 <= threshold <= 1.0:
             raise self.fail(f"{kind}.threshold", f"must be a probability in 0..1, got {threshold}")
-        return TissueSpec(self.path(entry["file"], f"{kind}.file"), threshold)
+        return TissueSpec(self.path(entry["file"], f"{kind}.file"), threshold,
+                          self.labels(entry, kind) or ())

@@ -1,4 +1,8 @@
-"""NIfTI-1 and NIfTI-2 volumes (``.nii``, ``.nii.gz``) with their place in world space.
+"""NIfTI-1/2 (``.nii``, ``.nii.gz``) and MGH/MGZ volumes with their place in world space.
+
+MGH/MGZ (FreeSurfer's ``T1.mgz``, ``aseg.mgz``…): nibabel's ``MGHImage``, whose ``affine`` is the
+header's vox2ras (scanner RAS, the space of the subject's NIfTIs and tractograms), not the
+"tkregister" vox2ras of FreeSurfer's surfaces (``touchframe.data.surfaces`` adds the offset).
 
 Why nibabel decides the affine: FSL, SPM, MRtrix and ANTs write the sform and the qform with
 different codes and sometimes disagree; nibabel's ``img.affine`` (the sform when its code is
@@ -48,18 +52,29 @@ OBLIQUE_DEG = 0.01
 _GZIP_MAGIC = b"\x1f\x8b"
 
 
-def _format_name(image: nib.Nifti1Pair) -> str:
+VOLUME_IMAGES = (nib.Nifti1Pair, nib.MGHImage)
+"""nibabel image classes we read as volumes (NIfTI-1/2 single files and pairs, MGH/MGZ)."""
+
+
+def _format_name(image: nib.Nifti1Pair | nib.MGHImage, source: str = "") -> str:
+    if isinstance(image, nib.MGHImage):
+        return "MGZ" if source.lower().endswith(".mgz") else "MGH"
     return "NIfTI-2" if isinstance(image.header, nib.Nifti2Header) else "NIfTI-1"
 
 
+def _kind(path: Path) -> str:
+    """What to call the file in a read error: its format by extension."""
+    return "MGH/MGZ" if path.name.lower().endswith((".mgz", ".mgh")) else "NIfTI"
+
+
 class Volume:
-    """One 3-D NIfTI volume: header facts at once, voxels on first use.
+    """One 3-D volume (NIfTI or MGH/MGZ): header facts at once, voxels on first use.
 
     ``Volume.from_path`` for files, ``Volume.from_stream`` for bytes (tests, archives). The
     constructor takes an already opened nibabel image and checks it.
     """
 
-    def __init__(self, image: nib.Nifti1Pair, source: str, file_size: int | None = None,
+    def __init__(self, image: nib.Nifti1Pair | nib.MGHImage, source: str, file_size: int | None = None,
                  warnings: list[str] | None = None) -> None:
         self.source = source
         self.image = image
@@ -71,20 +86,21 @@ class Volume:
 
     @classmethod
     def from_path(cls, path: str | os.PathLike[str]) -> Volume:
-        """Open a ``.nii`` / ``.nii.gz`` file; reads the header only."""
+        """Open a ``.nii`` / ``.nii.gz`` / ``.mgh`` / ``.mgz`` file; reads the header only."""
         path = Path(path)
         if not path.exists():
             raise DataError(path, "no such file")
         if path.is_dir():
-            raise DataError(path, "is a directory, not a NIfTI file")
+            raise DataError(path, "is a directory, not a volume file (NIfTI, MGH/MGZ)")
         said: list[str] = []
         try:
             with library_warnings(path, said):
                 image = nib.load(path)
         except READ_ERRORS as exc:
-            raise DataError(path, f"cannot read as NIfTI: {_describe(exc)}") from None
-        if not isinstance(image, nib.Nifti1Pair):
-            raise DataError(path, f"not a NIfTI-1/2 file (nibabel reads it as {type(image).__name__})")
+            raise DataError(path, f"cannot read as {_kind(path)}: {_describe(exc)}") from None
+        if not isinstance(image, VOLUME_IMAGES):
+            raise DataError(path, f"not a NIfTI-1/2 or MGH/MGZ volume (nibabel reads it as "
+                                  f"{type(image).__name__})")
         size = None if _is_gzip(path) else path.stat().st_size
         return cls(image, str(path), size, said)
 
@@ -139,7 +155,7 @@ class Volume:
 
     @property
     def format(self) -> str:
-        return _format_name(self.image)
+        return _format_name(self.image, self.source)
 
     @property
     def voxel_sizes(self) -> tuple[float, float, float]:

@@ -1,0 +1,70 @@
+"""What the command line names as a scene, and the argparse lines that read it (stdlib only).
+
+Wherever a scene is expected (``explore``, ``render``, ``scene check``, ``scene new``) the user
+may give ``sample``, one ``SCENE.toml``, or data files and folders, plus ``--labels FILE`` for a
+label map that its name does not give away. Both land in one ``SceneRequest`` on the
+namespace (``dest``), which ``touchframe.data.scene_file.load_scene`` takes as it is, so the
+command handlers pass it on unchanged. This module imports nothing but the standard library:
+``touchframe.cli`` builds its parser from it without loading numpy or nibabel.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+SCENE_HELP = ("scene: 'sample' (default), a SCENE.toml, or data files and folders: volumes (NIfTI, "
+              "MGH/MGZ), surfaces (lh.pial, .gii), tractograms (.trk, .tck, .trx), a FreeSurfer subject")
+LABELS_HELP = "a label map (e.g. aparc+aseg.mgz): its cortex labels become the stippled gray matter"
+
+
+@dataclass(frozen=True)
+class SceneRequest:
+    """The scene items of a command line, in order, and the files given with ``--labels``."""
+
+    items: tuple[str, ...] = ("sample",)
+    labels: tuple[str, ...] = ()
+
+    @classmethod
+    def of(cls, what: Any) -> SceneRequest:
+        """A request from one name or path, or a sequence of them."""
+        if isinstance(what, str | os.PathLike):
+            return cls((os.fspath(what),))
+        items = tuple(os.fspath(item) for item in what)
+        return cls(items or ("sample",))
+
+    def __str__(self) -> str:
+        return " ".join([*self.items, *(f"--labels {path}" for path in self.labels)])
+
+
+class _SceneItems(argparse.Action):
+    """The positional scene items (``nargs='*'``), merged with ``--labels`` given before them."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: Any, option_string: str | None = None) -> None:
+        old = getattr(namespace, self.dest, None)
+        labels = old.labels if isinstance(old, SceneRequest) else ()
+        items = tuple(values) if isinstance(values, list) and values else ("sample",)
+        if isinstance(values, SceneRequest):
+            items = values.items
+        setattr(namespace, self.dest, SceneRequest(items, labels))
+
+
+class _Labels(argparse.Action):
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: Any, option_string: str | None = None) -> None:
+        old = getattr(namespace, self.dest, None)
+        request = old if isinstance(old, SceneRequest) else SceneRequest()
+        setattr(namespace, self.dest, SceneRequest(request.items, (*request.labels, str(values))))
+
+
+def add_scene_arguments(parser: argparse.ArgumentParser, dest: str = "scene",
+                        default: Sequence[str] = ("sample",), nargs: str = "*") -> None:
+    """The scene positional and ``--labels`` on one sub-command's parser."""
+    parser.add_argument(dest, nargs=nargs, default=SceneRequest(tuple(default)), action=_SceneItems,
+                        metavar="SCENE", help=SCENE_HELP)
+    parser.add_argument("--labels", dest=dest, action=_Labels, metavar="FILE", default=argparse.SUPPRESS,
+                        help=LABELS_HELP)

@@ -1,0 +1,202 @@
+"""What a scene is, once read: ``SceneSpec`` and its entries, however the scene was given.
+
+A TOML file (``scene_file``) and data files on the command line (``scene_files``) both end
+here; the spec names files and opens them lazily (headers first, voxels, triangles and
+points on first use), each once, through its cache.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from touchframe.data.iso import otsu_threshold
+from touchframe.data.surfaces import SurfaceFile, is_freesurfer_geometry, is_gifti_name
+from touchframe.data.tractograms import TractogramFile, check_inside_volumes
+from touchframe.data.volumes import Volume
+
+SAMPLE = "sample"
+"""The scene name that stands for the embedded sample wherever a scene is expected."""
+
+
+def is_scene_path(item: str) -> bool:
+    """A TOML scene file, by its extension (anything else is data, or ``sample``)."""
+    return item.lower().endswith(".toml")
+
+
+@dataclass(frozen=True)
+class StyleSpec:
+    """Style defaults; every field has the renderer's default, a scene overrides some."""
+
+    hatching: str = "cross"
+    line_spacing_px: float = 6.0
+    stroke_width_px: float = 1.0
+    fiber_halo_px: float = 3.0
+    stipple_density: float = 1.0
+    anaglyph: bool = False
+
+
+def is_surface_path(path: Path) -> bool:
+    """A surface file (drawn as it is), by name (GIfTI) or content (FreeSurfer's magic)."""
+    return is_gifti_name(path) or is_freesurfer_geometry(path)
+
+
+@dataclass(frozen=True)
+class ContextSpec:
+    """A context surface: ``iso`` for a continuous volume (T1; None with no ``label``: Otsu's
+    threshold), ``label`` (label values) for a mask, neither for a surface file."""
+
+    name: str
+    path: Path
+    iso: float | None
+    label: tuple[int, ...] | None
+    hatching: str
+    show: bool = True
+    surface: bool = False
+    """``path`` is a surface file (FreeSurfer geometry, GIfTI): drawn as it is."""
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """A presegmented object: the voxels of ``path`` whose value is one of ``labels``, or the
+    surface file ``path`` (``surface``, no labels)."""
+
+    name: str
+    path: Path
+    labels: tuple[int, ...]
+    hatching: str
+    show: bool = True
+    surface: bool = False
+
+
+@dataclass(frozen=True)
+class TissueSpec:
+    """A tissue map (gray or white matter) for the cutting planes: a probability map, or with
+    ``labels`` a label map (aseg) whose voxels with those labels are the tissue."""
+
+    path: Path
+    threshold: float = 0.5
+    labels: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True)
+class TractogramSpec:
+    name: str
+    path: Path
+    show: bool = True
+
+
+@dataclass(frozen=True)
+class SceneSpec:
+    """A validated scene: what to load, where from; files are opened on first use.
+
+    The cache (opened ``Volume`` / ``TractogramFile`` objects, keyed by path) is the only
+    mutable part: a volume named twice (a T1 as context and as something else) is opened once.
+    """
+
+    source: str
+    name: str
+    contexts: tuple[ContextSpec, ...] = ()
+    objects: tuple[ObjectSpec, ...] = ()
+    gray_matter: TissueSpec | None = None
+    white_matter: TissueSpec | None = None
+    tractograms: tuple[TractogramSpec, ...] = ()
+    style: StyleSpec = field(default_factory=StyleSpec)
+    from_files: bool = False
+    """Built from data files named on the command line (``scene_files``), not read from TOML:
+    ``render`` frames such a scene to fit (``touchframe.framing``)."""
+    _cache: dict[Any, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    # -- what the scene names --------------------------------------------------------------
+
+    def volume_entries(self) -> list[tuple[str, str, Path]]:
+        """(role, name, path) of every volume, in file order: contexts, objects, tissue maps."""
+        entries = [("context", c.name, c.path) for c in self.contexts if not c.surface]
+        entries += [("object", o.name, o.path) for o in self.objects if not o.surface]
+        for role, tissue in (("gray_matter", self.gray_matter), ("white_matter", self.white_matter)):
+            if tissue is not None:
+                entries.append((role, role, tissue.path))
+        return entries
+
+    def surface_entries(self) -> list[tuple[str, str, Path]]:
+        """(role, name, path) of every surface file, in file order: contexts, then objects."""
+        entries = [("context", c.name, c.path) for c in self.contexts if c.surface]
+        return entries + [("object", o.name, o.path) for o in self.objects if o.surface]
+
+    def iso_of(self, context: ContextSpec) -> tuple[float, str]:
+        """(iso-value, how it was chosen) of a continuous context volume: the scene's ``iso``,
+        else Otsu's threshold of its histogram (reads the voxels; cached)."""
+        if context.iso is not None:
+            return float(context.iso), "from the scene"
+        key = ("iso", context.path)
+        if key not in self._cache:
+            self._cache[key] = otsu_threshold(self.volume(context.path).data)
+        return self._cache[key], "Otsu's threshold of its histogram"
+
+    # -- lazy opening ------------------------------------------------------------------------
+
+    def volume(self, path: Path) -> Volume:
+        """The volume at ``path`` (one of this scene's), opened on first use (header only)."""
+        if path not in self._cache:
+            self._cache[path] = Volume.from_path(path)
+        return self._cache[path]
+
+    def surface_file(self, path: Path) -> SurfaceFile:
+        """The surface file at ``path``, opened on first use (its triangles read when used)."""
+        if path not in self._cache:
+            self._cache[path] = SurfaceFile.from_path(path)
+        return self._cache[path]
+
+    def surfaces(self) -> list[SurfaceFile]:
+        """Every surface file of the scene, each once."""
+        return list({path: self.surface_file(path) for _, _, path in self.surface_entries()}.values())
+
+    def tractogram_file(self, path: Path) -> TractogramFile:
+        """The tractogram file at ``path``, opened on first use (header only)."""
+        if path not in self._cache:
+            self._cache[path] = TractogramFile.from_path(path)
+        return self._cache[path]
+
+    def volumes(self) -> list[Volume]:
+        """Every volume of the scene, opened (headers), each file once."""
+        seen: dict[Path, Volume] = {}
+        for _, _, path in self.volume_entries():
+            if path not in seen:
+                seen[path] = self.volume(path)
+        return list(seen.values())
+
+    def bounds(self, include_tractograms: bool = True):
+        """World box (RAS+ mm) around everything in the scene, as ``touchframe.scene.Bounds``.
+
+        Volumes need their headers only; tractograms need their points (skip them with
+        ``include_tractograms=False`` when only the anatomy should frame the view). A scene
+        with nothing in it gets the default MNI brain bounds.
+        """
+        from touchframe.scene import Bounds
+
+        boxes = [v.world_bounds() for v in self.volumes()] + [s.world_bounds() for s in self.surfaces()]
+        if include_tractograms:
+            for spec in self.tractograms:
+                box = self.tractogram_file(spec.path).tractogram.bounds
+                if box is not None:
+                    boxes.append(box)
+        if not boxes:
+            return Bounds()
+        ranges = tuple((min(b[a][0] for b in boxes), max(b[a][1] for b in boxes)) for a in range(3))
+        # A flat box (one slice, one straight fiber) would be rejected by Bounds: give it 1 mm.
+        ranges = tuple((lo, hi) if hi > lo else (lo - 0.5, hi + 0.5) for lo, hi in ranges)
+        return Bounds(ranges)  # type: ignore[arg-type]
+
+    def tractogram_warnings(self) -> list[str]:
+        """Read every tractogram and return its warnings plus the outside-the-volumes check."""
+        volumes = [*self.volumes(), *self.surfaces()]
+        lines: list[str] = []
+        for spec in self.tractograms:
+            opened = self.tractogram_file(spec.path)
+            tractogram = opened.tractogram
+            lines.extend(opened.warnings)
+            outside = check_inside_volumes(str(spec.path), tractogram, volumes)
+            if outside:
+                lines.append(outside)
+        return lines

@@ -1,0 +1,7 @@
+"""The named views' names, stdlib only, for the command lines' ``--view`` choices.
+
+``touchframe.framing`` (numpy, scipy) defines what each view is; its ``VIEWS`` is this tuple
+(a test checks), so ``touchframe --help`` builds without importing numpy.
+"""
+
+VIEWS = ("top", "bottom", "left", "right", "front", "back", "oblique")
