@@ -1,6 +1,6 @@
 """``touchframe explore``: the window where there is a display, the offscreen replay where not.
 
-    touchframe explore [SCENE.toml|sample] [--device auto|mouse|hid:VID:PID|serial://…]
+    touchframe explore [SCENE.toml|sample|FILE…] [--labels FILE] [--device auto|mouse|hid:VID:PID|serial://…]
                        [--renderer NAME] [--fullscreen] [--record LOG.jsonl] [--replay LOG.jsonl]
                        [--headless] [--speed X] [--out DIR] [--size WxH]
 
@@ -22,8 +22,9 @@ from touchframe.console import UserError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scene", nargs="?", default="sample",
-                        help="scene (.toml), or 'sample' for the embedded sample (default)")
+    from touchframe.data.scene_args import add_scene_arguments  # stdlib only: SCENE.toml|sample|FILE…
+
+    add_scene_arguments(parser)
     parser.add_argument("--device", default="auto",
                         help="auto (an attached HID digitizer, else the mouse) | mouse | hid:VID:PID | "
                              "hid:PATH | serial:///dev/ttyUSB0?protocol=…")
