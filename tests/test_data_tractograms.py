@@ -103,8 +103,7 @@ def test_bad_tractogram_files_are_one_line(tmp_path):
         "garbage.trk": (b"hello world" * 200, "cannot read as TRK"),
         "garbage.tck": (b"hello world" * 20, "cannot read as TCK"),
     }
-    if not trx_available():
-        cases["bundle.trx"] = (b"x", "needs the optional trx-python")
+    cases["garbage.trx"] = (b"x", "cannot read as TRX" if trx_available() else "needs the trx-python")
     for name, (blob, expected) in cases.items():
         path = tmp_path / name
         if blob is not None:
@@ -113,3 +112,24 @@ def test_bad_tractogram_files_are_one_line(tmp_path):
             TractogramFile.from_path(path).tractogram  # noqa: B018
         message = str(info.value)
         assert message.startswith(f"{path}: ") and expected in message and "\n" not in message, message
+
+
+def test_trx_written_by_trx_python_reads_as_its_streamlines(tmp_path):
+    """.trx is a tested format (issue 13): a file trx-python writes reads back point for point
+    (RAS+ mm), as a scene entry too, and leaves no temporary folder of trx-python's open."""
+    pytest.importorskip("trx")
+    import trx.trx_file_memmap as tmm
+
+    affine = np.array([[2.0, 0, 0, -20], [0, 2.0, 0, -40], [0, 0, 2.0, -10], [0, 0, 0, 1]])
+    nib.save(nib.Nifti1Image(np.zeros((20, 30, 10), np.float32), affine), tmp_path / "ref.nii.gz")
+    lines = [np.array([[0, 0, 0], [1, 2, 3], [4, 5, 6.5]], np.float32),
+             np.array([[-5, -6, -7], [8, 9, 10]], np.float32)]
+    written = tmm.TrxFile.from_tractogram(NibTractogram(lines, affine_to_rasmm=np.eye(4)),
+                                          reference=str(tmp_path / "ref.nii.gz"))
+    tmm.save(written, str(tmp_path / "b.trx"))
+    written.close()
+    opened = TractogramFile.from_path(tmp_path / "b.trx")
+    tractogram = opened.tractogram
+    assert opened.format == "TRX" and tractogram.n_streamlines == 2 and tractogram.n_points == 5
+    assert np.array_equal(tractogram.points, np.concatenate(lines))
+    assert tractogram.bounds == ((-5.0, 8.0), (-6.0, 9.0), (-7.0, 10.0)) and opened.warnings == []

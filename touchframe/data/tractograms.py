@@ -1,4 +1,4 @@
-"""Tractogram files (.trk, .tck, and .trx when trx-python is installed) as ``Tractogram``.
+"""Tractogram files (.trk, .tck, .trx) as ``Tractogram``.
 
 Coordinates: every format ends in RAS+ millimetres, the world of the NIfTI volumes.
 - ``.trk`` (TrackVis, DSI Studio, DIPY) stores points in "voxmm" (voxel indices times voxel
@@ -6,8 +6,10 @@ Coordinates: every format ends in RAS+ millimetres, the world of the NIfTI volum
   ``vox_to_ras`` (and the half-voxel shift) and returns RAS+ mm. We rely on that and never
   re-apply an affine here.
 - ``.tck`` (MRtrix) stores RAS+ mm ("scanner" space) already; nibabel passes it through.
-- ``.trx`` stores RAS+ mm; read with trx-python only if it is installed (an optional extra:
-  the runtime needs only numpy and nibabel), otherwise a one-line ``DataError`` says so.
+- ``.trx`` stores RAS+ mm; read with trx-python (a runtime dependency since issue 13; an
+  install without it still gets a one-line ``DataError`` naming the package). trx-python
+  unzips into a temporary folder and memory-maps it: we copy the points out and close it,
+  so no temporary folder outlives the read.
 
 Why lazy: ``TractogramFile.from_path`` reads the header (format, streamline count where the
 header has one); the points are read once, on first use of ``tractogram``. nibabel's eager
@@ -24,6 +26,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import struct
+import zipfile
 import zlib
 from collections.abc import Sequence
 from functools import cached_property
@@ -52,7 +55,7 @@ OUTSIDE_WARN_FRACTION = 0.05
 
 
 def trx_available() -> bool:
-    """trx-python is an optional extra; .trx files are refused (one line) without it."""
+    """trx-python is installed (a dependency; a broken install refuses .trx in one line)."""
     return importlib.util.find_spec("trx") is not None
 
 
@@ -81,8 +84,8 @@ class TractogramFile:
     def _read_header(self) -> dict[str, Any]:
         if self.format == "TRX":
             if not trx_available():
-                raise DataError(self.path, ".trx needs the optional trx-python package "
-                                           "(pip install trx-python); it is not installed")
+                raise DataError(self.path, ".trx needs the trx-python package, a dependency of touchframe "
+                                           "that is not installed (pip install trx-python)")
             return {}
         try:
             with library_warnings(self.source, self.warnings):
@@ -126,13 +129,18 @@ class TractogramFile:
         return tractogram
 
     def _read_streamlines(self) -> ArraySequence:
-        if self.format == "TRX":  # pragma: no cover - needs the optional trx-python
+        if self.format == "TRX":
             from trx.trx_file_memmap import load as load_trx
 
             try:
-                return load_trx(str(self.path)).streamlines
-            except READ_ERRORS as exc:
+                with library_warnings(self.source, self.warnings):
+                    trx = load_trx(str(self.path))
+            except (*READ_ERRORS, RuntimeError, zipfile.BadZipFile) as exc:
                 raise DataError(self.path, f"cannot read as TRX: {_describe(exc)}") from None
+            try:
+                return ArraySequence(trx.streamlines).copy()  # out of the memory map
+            finally:
+                trx.close()
         try:
             with library_warnings(self.source, self.warnings):
                 loaded = nib.streamlines.load(self.path, lazy_load=False)
