@@ -10,9 +10,10 @@ Each file is recognized by extension, and by content where the extension says no
 - surfaces: GIfTI (``.gii``, ``.gii.gz``, ``.surf.gii``) and FreeSurfer geometry (``lh.pial``,
   ``rh.white``… recognized by their magic number whatever the name);
 - volumes: NIfTI-1/2 (``.nii``, ``.nii.gz``, ``.img``/``.hdr``) and MGH/MGZ; a volume is a
-  *label map* when ``--labels`` names it, when its name says so (aseg, aparc, parc, seg, label,
-  mask, atlas), or when its voxels are integers with few distinct values (at most 64) or
-  FreeSurfer's segmentation numbers; otherwise it is *continuous* (a T1) and gets Otsu's iso;
+  *label map* when ``--labels`` names it, or when its voxels are integers, piecewise constant
+  (most voxels inside equal their neighbour: a scan's noise never is) and either few (at most
+  64; 4096 when the name says aseg, aparc, parc, seg, label, mask or atlas) or FreeSurfer's
+  segmentation numbers; otherwise it is *continuous* (a T1) and gets Otsu's iso;
 - a folder: a FreeSurfer subject (``mri/``, ``surf/``) opens as its T1 (``T1.mgz``), its
   segmentation (``aparc+aseg.mgz``, else ``aseg.mgz``) and its pial surfaces.
 
@@ -65,6 +66,10 @@ MAX_MASK_LABELS = 64
 """An integer volume with at most this many distinct values is a label map."""
 MAX_NAMED_LABELS = 4096
 """... and with at most this many when its name says it is one (an atlas of many regions)."""
+MIN_PIECEWISE = 0.6
+"""A label map: at least this share of its non-zero voxels equal their next voxel along i
+(measured: 0.82 for the sample's ventricles, 0.98 for its brain mask, 0.91 for an aseg made
+from its tissue maps, 0.77 for the tests' 4 mm aseg; 0.09 for the sample's uint8 T1)."""
 SUBJECT_T1 = ("T1.mgz", "brain.mgz", "orig.mgz", "norm.mgz")
 SUBJECT_SEGMENTATION = ("aparc+aseg.mgz", "aseg.mgz")
 SUBJECT_SURFACES = ("lh.pial", "rh.pial")
@@ -140,6 +145,10 @@ def label_values(volume: Volume, limit: int = MAX_MASK_LABELS) -> set[int] | Non
         return None
     lo, hi = float(data.min()), float(data.max())
     if lo < 0 or hi > freesurfer_lut.MAX_LABEL:
+        return None
+    inside = data[:-1] != 0
+    if np.count_nonzero(inside) and np.count_nonzero((data[:-1] == data[1:]) & inside) < \
+            MIN_PIECEWISE * np.count_nonzero(inside):
         return None
     counts = np.bincount(data.astype(np.int64).ravel())
     values = {int(v) for v in np.flatnonzero(counts)}

@@ -24,12 +24,16 @@ import os
 import warnings
 from functools import cached_property
 from pathlib import Path
+from xml.parsers.expat import ExpatError
 
 import nibabel as nib
 import numpy as np
 
 from touchframe.data.errors import DataError, library_warnings, warning
-from touchframe.data.volumes import READ_ERRORS
+from touchframe.data.volumes import READ_ERRORS as VOLUME_READ_ERRORS
+
+READ_ERRORS: tuple[type[BaseException], ...] = (*VOLUME_READ_ERRORS, ExpatError, IndexError, KeyError)
+"""What nibabel raises on a bad surface file (a GIfTI's XML, a short FreeSurfer file)."""
 
 GIFTI_SUFFIXES = (".gii", ".gii.gz")
 FREESURFER_TRIANGLE_MAGIC = b"\xff\xff\xfe"
