@@ -25,9 +25,9 @@ What the files become (what a researcher would draw, written out by ``scene new`
   shown only where no surface is given), the object ``ventricles`` (lateral ventricles,
   stippled, where present) and the gray matter for the stipples (group ``cortex``: aseg 3/42
   and the aparc cortical labels 1000-2999);
-- another label map: an object of its labels (a 0/1 mask with no other context: the context);
-- continuous volumes: the first is the shown context (unless a surface or a segmentation
-  is), the others hidden;
+- another label map: an object of its labels; but the first mask of a single label (a brain
+  mask) is the shown context where no surface or segmentation is (as in the sample);
+- continuous volumes: the first is the shown context where nothing above is, the others hidden;
 - tractograms: one entry each.
 
 Errors are one line naming the file (``DataError``): an unknown kind of file, a folder that
@@ -241,7 +241,7 @@ class _Builder:
                                       "apart): another subject, or another space?")
 
     def spec(self) -> SceneSpec:
-        names = _Names()
+        names, object_names, tractogram_names = _Names(), _Names(), _Names()  # unique per kind
         surfaces = [p for p, k in self.kinds if k == "surface"]
         continuous = [p for p, k in self.kinds if k == "volume"]
         label_maps = [(p, label_values(self.volumes[p], MAX_NAMED_LABELS) or set())
@@ -259,21 +259,22 @@ class _Builder:
             shown = True
             ventricles = freesurfer_lut.GROUPS["lateral-ventricles"]
             if any(v in values for v in ventricles):
-                objects.append(ObjectSpec(names("ventricles"), path, ventricles, "stipple"))
+                objects.append(ObjectSpec(object_names("ventricles"), path, ventricles, "stipple"))
             if any(v in values for v in freesurfer_lut.GROUPS["cortex"][:2]) or any(
                     1000 <= v < 3000 for v in values):
                 gray = TissueSpec(path, 0.5, freesurfer_lut.GROUPS["cortex"])
-        for path in continuous:
-            contexts.append(ContextSpec(names(_stem(path)), path, None, None, self.hatching, not shown))
-            shown = True
         for path, values in others:
             found = tuple(sorted(v for v in values if v != 0))
-            if not shown and len(found) == 1:
+            if not shown and len(found) == 1:  # a brain mask: the context, as in the sample
                 contexts.append(ContextSpec(names(_stem(path)), path, None, found, self.hatching))
                 shown = True
             elif found:
-                objects.append(ObjectSpec(names(_stem(path)), path, found, "stipple"))
-        tractograms = tuple(TractogramSpec(names(_stem(p)), p) for p, k in self.kinds if k == "tractogram")
+                objects.append(ObjectSpec(object_names(_stem(path)), path, found, "stipple"))
+        for path in continuous:
+            contexts.append(ContextSpec(names(_stem(path)), path, None, None, self.hatching, not shown))
+            shown = True
+        tractograms = tuple(TractogramSpec(tractogram_names(_stem(p)), p)
+                            for p, k in self.kinds if k == "tractogram")
         spec = SceneSpec(source=self.source, name=self.name, contexts=tuple(contexts), objects=tuple(objects),
                          gray_matter=gray, tractograms=tractograms, from_files=True)
         for path, volume in self.volumes.items():

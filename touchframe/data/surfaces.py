@@ -75,8 +75,7 @@ class SurfaceFile:
         else:
             raise DataError(path, "not a surface file (FreeSurfer geometry such as lh.pial, or GIfTI "
                                   ".gii / .gii.gz expected)")
-        self.offset = np.zeros(3)
-        """What was added to the file's vertices: FreeSurfer's c_ras (tkregister -> scanner)."""
+        self._offset = np.zeros(3)
 
     @classmethod
     def from_path(cls, path: str | os.PathLike[str]) -> SurfaceFile:
@@ -90,7 +89,7 @@ class SurfaceFile:
         except READ_ERRORS as exc:
             raise DataError(self.path, f"cannot read as a {self.format} surface: "
                                        f"{' '.join(str(exc).split()) or type(exc).__name__}") from None
-        coords = np.asarray(coords, dtype=np.float64).reshape(-1, 3) + self.offset
+        coords = np.asarray(coords, dtype=np.float64).reshape(-1, 3) + self._offset
         faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
         if len(faces) == 0 or len(coords) < 3:
             raise DataError(self.path, f"the surface has no triangles ({len(coords)} vertices, "
@@ -112,7 +111,7 @@ class SurfaceFile:
                 coords, faces, info = nib.freesurfer.read_geometry(str(self.path), read_metadata=True)[:3]
             cras = info.get("cras") if info else None
             if cras is not None and np.all(np.isfinite(cras)):
-                self.offset = np.asarray(cras, dtype=np.float64)
+                self._offset = np.asarray(cras, dtype=np.float64)
             else:
                 self.warnings.append(warning(self.source, "no volume info (c_ras) in the file: "
                                                           "vertices taken as scanner RAS"))
@@ -128,10 +127,16 @@ class SurfaceFile:
         meta = dict(points[0].meta)
         cras = [meta.get(f"VolGeomC_{axis}") for axis in "RAS"]
         if all(c is not None for c in cras):
-            self.offset = np.array([float(c) for c in cras])
+            self._offset = np.array([float(c) for c in cras])
         return points[0].data, triangles[0].data
 
     # -- facts -------------------------------------------------------------------------------
+
+    @property
+    def offset(self) -> np.ndarray:
+        """What was added to the file's vertices: FreeSurfer's c_ras (tkregister -> scanner RAS)."""
+        self._mesh  # noqa: B018 - the file says it
+        return self._offset
 
     @property
     def vertices(self) -> np.ndarray:
