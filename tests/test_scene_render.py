@@ -1,0 +1,184 @@
+"""Data files through ``touchframe render``: every file kind draws, surfaces as meshes (with the
+cut and the slices from the hidden segmentation), the framing fills 90 % of the shorter side
+(measured on the image's silhouette), named views, and the illustrative renderer by default."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from data_files import NIBABEL_GIFTI, bundle, write_fibers, write_subject
+from render_rig import gl_context
+
+from renderers import png
+from renderers.base import TriangleMesh, VolumeSurface
+from renderers.render_cli import add_arguments, run_render
+from renderers.scene_inputs import render_scene, shown_points
+from touchframe import quaternion as qt
+from touchframe.camera import Projection
+from touchframe.data.scene_file import load_scene
+from touchframe.framing import FILL, VIEWS, extent, frame, view_rotation
+from touchframe.framing_names import VIEWS as VIEW_NAMES
+
+nilearn = pytest.importorskip("nilearn")
+FSAVERAGE5 = Path(nilearn.__file__).parent / "datasets" / "data" / "fsaverage5"
+gl = pytest.fixture(scope="module", name="gl")(gl_context)
+
+
+def _args(*argv: str) -> argparse.Namespace:
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    return parser.parse_args(list(argv))
+
+
+def _ink(path: Path) -> np.ndarray:
+    image, _ = png.read_png(path.read_bytes())
+    return np.any(image < 200, axis=2) if image.ndim == 3 else ~image
+
+
+def _silhouette(ink: np.ndarray) -> tuple[float, float]:
+    """Height and width of the inked region, as shares of the image's height and width."""
+    rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
+    return (rows[-1] - rows[0] + 1) / ink.shape[0], (cols[-1] - cols[0] + 1) / ink.shape[1]
+
+
+@pytest.fixture(scope="module")
+def subject(tmp_path_factory):
+    root = write_subject(tmp_path_factory.mktemp("subjects") / "bert")
+    write_fibers(root / "af.tck", bundle())
+    return root
+
+
+def test_view_names_and_directions():
+    assert VIEWS == VIEW_NAMES
+    assert view_rotation("top") == pytest.approx(qt.IDENTITY)  # the start view: Camera()
+    eye = {"top": (0, 0, 1), "bottom": (0, 0, -1), "left": (-1, 0, 0), "right": (1, 0, 0),
+           "front": (0, 1, 0), "back": (0, -1, 0)}
+    for name, want in eye.items():
+        inverse = qt.conjugate(view_rotation(name))
+        assert qt.rotate(inverse, (0.0, 0.0, 1.0)) == pytest.approx(want, abs=1e-12)  # towards the eye
+        up = qt.rotate(inverse, (0.0, 1.0, 0.0))
+        assert up == pytest.approx((0, 1, 0) if name in ("top", "bottom") else (0, 0, 1), abs=1e-12)
+    with pytest.raises(ValueError, match="unknown view"):
+        view_rotation("sideways")
+
+
+@pytest.mark.parametrize("view", VIEWS)
+def test_frame_fits_any_size_and_origin(view):
+    """The fitted extent is FILL of the limiting side, centred, for data far from the origin
+    and of any size (a 2 cm blob 300 mm away and a 40 cm one at the centre)."""
+    rng = np.random.default_rng(1)
+    for centre, size in (((300.0, -200.0, 150.0), 20.0), ((0.0, 0.0, 0.0), 400.0)):
+        points = np.asarray(centre) + rng.normal(size=(2000, 3)) * size * np.array([1.0, 1.4, 0.8])
+        aspect = 4 / 3
+        camera = frame(points, centre, size * 3, aspect, 30.0, view)
+        u0, u1, v0, v1 = extent(Projection(camera, centre, size * 3, aspect, 30.0), points)
+        fill = max((u1 - u0) / (2 * aspect), (v1 - v0) / 2)
+        assert fill == pytest.approx(FILL, abs=0.005)
+        assert abs(u0 + u1) < 0.01 and abs(v0 + v1) < 0.01
+
+
+@pytest.mark.gl
+def test_surface_files_render_as_meshes_and_fill_the_frame(tmp_path):
+    """nilearn's fsaverage5 pial GIfTIs as they are: two meshes, no volume, no cut; the
+    silhouette fills 90 % of the shorter side (the height at 96x72)."""
+    files = [str(FSAVERAGE5 / "pial_left.gii.gz"), str(FSAVERAGE5 / "pial_right.gii.gz")]
+    scene = render_scene(load_scene(files))
+    assert [type(s) for s in scene.surfaces] == [TriangleMesh, TriangleMesh] and scene.slice_surface is None
+    assert len(scene.surfaces[0].vertices) == 3 * 20480
+    for view in ("left", "top", "oblique"):
+        out = tmp_path / f"{view}.png"
+        assert run_render(_args(*files, "--out", str(out), "--size", "96x72", "--ssaa", "1",
+                                "--view", view)) == 0
+        height, width = _silhouette(_ink(out))
+        assert height == pytest.approx(FILL, abs=0.04), view
+        assert width <= FILL + 0.04
+
+
+@pytest.mark.gl
+def test_freesurfer_subject_renders_cut_with_slices(tmp_path, subject, capsys):
+    """The subject folder + a tractogram, one command, illustrative by default: the pial meshes
+    are cut open and the hidden aseg gives the slice faces (their stipples)."""
+    spec = load_scene([str(subject), str(subject / "af.tck")])
+    scene = render_scene(spec)
+    assert [s.name for s in scene.surfaces] == ["lh.pial", "rh.pial", "ventricles"]
+    assert isinstance(scene.slice_surface, VolumeSurface) and scene.slice_surface.name == "brain"
+    assert scene.gray_matter is not None and set(np.unique(scene.gray_matter.data)) == {0.0, 1.0}
+    out = tmp_path / "bert.png"
+    assert run_render(_args(str(subject), str(subject / "af.tck"), "--out", str(out), "--size",
+                            "96x72", "--ssaa", "1")) == 0
+    printed = capsys.readouterr()
+    assert "renderer illustrative" in printed.out
+    assert "iso" not in printed.err  # the T1 is hidden: no iso chosen for a drawn surface
+    image, _ = png.read_png(out.read_bytes())
+    assert np.array_equal(image[..., 0], image[..., 2])  # pen and ink: gray levels only
+    height, _ = _silhouette(_ink(out))
+    assert height == pytest.approx(FILL, abs=0.04)
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("item", ["mri/T1.mgz", "mri/aseg.mgz", "surf/lh.pial", "af.tck"])
+def test_each_file_kind_renders(tmp_path, subject, capsys, item):
+    out = tmp_path / "one.png"
+    assert run_render(_args(str(subject / item), "--out", str(out), "--size", "96x72", "--ssaa", "1")) == 0
+    assert _ink(out).any()
+    err = capsys.readouterr().err
+    if item == "mri/T1.mgz":  # a continuous volume without iso: Otsu's, in the render log
+        assert "context T1: iso" in err and "Otsu" in err
+
+
+@pytest.mark.gl
+def test_render_view_frames_the_sample_too(tmp_path):
+    """A TOML scene keeps its start view unless --view is given (the golden images' view)."""
+    plain, framed = tmp_path / "plain.png", tmp_path / "framed.png"
+    common = ("--size", "96x72", "--ssaa", "1", "--renderer", "shaded")
+    run_render(_args("sample", "--out", str(plain), *common))
+    run_render(_args("sample", "--out", str(framed), "--view", "top", *common))
+    heights = [_silhouette(_ink(p))[0] for p in (plain, framed)]
+    assert heights[1] == pytest.approx(FILL, abs=0.04) and heights[0] < heights[1] - 0.1
+
+
+def test_shown_points_cover_the_drawn_things(subject):
+    scene = render_scene(load_scene([str(subject), str(subject / "af.tck")]))
+    points = shown_points(scene)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    mesh = np.concatenate([s.vertices for s in scene.surfaces if isinstance(s, TriangleMesh)])
+    assert np.all(lo <= mesh.min(axis=0) + 1e-9) and np.all(hi >= mesh.max(axis=0) - 1e-9)
+    assert math.isfinite(float(points.sum()))
+
+
+def test_nibabel_gifti_as_an_object_surface(tmp_path):
+    """A surface as an object in TOML (its own hatching), next to a surface context."""
+    (tmp_path / "s.toml").write_text(
+        f'[[context]]\nname = "cortex"\nfile = "{FSAVERAGE5 / "white_left.gii.gz"}"\n\n'
+        f'[[object]]\nname = "cube"\nfile = "{NIBABEL_GIFTI / "external.gii"}"\nhatching = "stipple"\n')
+    scene = render_scene(load_scene(tmp_path / "s.toml"))
+    assert [(s.name, s.role, s.hatching) for s in scene.surfaces] == [
+        ("cortex", "context", "cross"), ("cube", "object", "stipple")]
+
+
+@pytest.mark.gl
+def test_hidden_segmentation_gives_the_slices_of_a_surface_scene(gl, subject):
+    """The planes cut the pial meshes and the hidden aseg's brain gives the slice faces (its
+    volume texture, face pixels and the cortex stipples); without it nothing would be cut."""
+    from renderers.base import FrameState
+    from renderers.frame import OffscreenFrame
+    from renderers.gl import memory_report
+    from renderers.illustrative import IllustrativeRenderer
+
+    spec = load_scene([str(subject)])
+    bounds = spec.bounds(include_tractograms=False)
+    scene = render_scene(spec, bounds)
+    size = (128, 96)
+    camera = frame(shown_points(scene), bounds.center, bounds.radius, size[0] / size[1], 30.0, "oblique")
+    projection = Projection(camera, bounds.center, bounds.radius, size[0] / size[1], 30.0)
+    renderer = IllustrativeRenderer()
+    renderer.prepare(gl, scene)
+    OffscreenFrame(gl).render(renderer, projection, size, 1, state=FrameState(planes=tuple(bounds.center)))
+    names = {e.name for e in memory_report(gl, renderer)}
+    assert {"volume:brain", "volume:gray_matter", "target:slice"} <= names
+    assert renderer.slice_layer.count > 0
+    renderer.release()
