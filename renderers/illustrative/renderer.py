@@ -159,7 +159,7 @@ PASSES = (
              why="slice faces of the cut from the context volume: inside white, iso-line black"),
     PassSpec("stipple", "stipple.glsl", slices.stipples_needed, reads=("slice",), writes=("stipple",),
              variants={"GB_HALF": BITS},
-             uniforms=("u_view", "u_proj", "u_slice", "u_viewport", "u_radius_px"),
+             uniforms=("u_view", "u_proj", "u_slice", "u_viewport", "u_radius_px", "u_gray", "u_gray_tex"),
              why="gray-matter stipples from recursive Wang tiles (CPU walk, instanced dots)"),
     PassSpec("fibers", "fibers.glsl", fibers.needed, writes=("fiber_color", "gb_depth"),
              programs=("fibers_ends.glsl", "fibers_coverage.glsl"),

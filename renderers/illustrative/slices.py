@@ -20,9 +20,11 @@ green channel, a code per pixel = slice id (1..3), + 4 where the gray-matter map
 texture) is at or above its threshold: the three slices share this one screen texture. The
 stipple pass then draws the dots of ``renderers.stipple.walk`` (CPU walk of the recursive Wang
 tiles, per slice face, against the view frustum) as instanced view-facing quads of
-``StippleStyle.size_px`` image px: a dot is kept when the pixel under its centre carries its
-slice's id + 4 (round, equal-size dots, never cut by the gray-matter boundary), and each of its
-pixels only where the slice target shows its slice (an object in front hides it).
+``StippleStyle.size_px`` image px: a dot is kept when the gray-matter map is on at its centre
+(sampled there, a world point, so both eyes of a stereo frame keep the same dots) and the pixel
+under its centre shows its slice (round, equal-size dots, never cut by the gray-matter
+boundary), and each of its pixels only where the slice target shows its slice (an object in
+front hides it).
 
 Volumes go to the GPU on the first frame that has planes, as normalised 8-bit textures:
 ``0.5 + (value - iso) / 2 s`` with ``s`` the larger distance of iso to the data's min or max,
@@ -380,8 +382,8 @@ class SliceLayer:
             return
         assert self.scene is not None
         cut = self.cut
-        context, _ = self.volumes()
-        assert cut is not None
+        context, gray = self.volumes()
+        assert cut is not None and gray is not None  # the pass is planned only with gray matter
         if self.tiles is None:
             self.tiles = default_tiles()
         t0 = time.perf_counter()
@@ -401,7 +403,9 @@ class SliceLayer:
         matrices = view.uniform_bytes()
         passes.set(prog, u_view=matrices["u_view"], u_proj=matrices["u_proj"])
         passes.bind(prog, {"u_slice": "slice"})
-        passes.set(prog, u_viewport=(float(view.width), float(view.height)),
+        passes.texture_unit(prog, "u_gray", gray.texture, "gray_volume")
+        passes.set(prog, u_gray_tex=_gl_mat(gray.world_to_tex),
+                   u_viewport=(float(view.width), float(view.height)),
                    u_radius_px=max(0.5, 0.5 * style.size_px * view.pixel_scale))
         vao = self._write(self._points, points, prog, "4f/i", "in_point")
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=len(points))

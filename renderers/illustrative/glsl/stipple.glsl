@@ -1,7 +1,10 @@
 // Gray-matter stipples (renderers/illustrative/slices.py): one instanced view-facing quad per dot
 // of the CPU tile walk, a round dot of u_radius_px render px into the 'stipple' target.
-// Kept when the pixel under the dot's centre shows its slice with gray matter (slice code
-// id + 4): whole dots, never cut by the gray-matter boundary; each pixel only where the slice
+// Kept when the gray-matter map is at or above its threshold at the dot's own centre (a world
+// point: the same decision in both eyes of a stereo frame and in every tile; the pixel under the
+// centre, as before, lies on another surface point in each eye, which kept a dot near the
+// boundary for one eye only) and the pixel under the centre shows the dot's slice (this eye's
+// occlusion): whole dots, never cut by the gray-matter boundary; each pixel only where the slice
 // target shows its own slice (something in front hides the dot, another slice is not its paper).
 #include "camera.glsl"
 
@@ -11,11 +14,20 @@ in vec4 in_point;       // world xyz (mm), slice id 1..3
 uniform sampler2D u_slice;
 uniform vec2 u_viewport;        // render px
 uniform float u_radius_px;
+uniform sampler3D u_gray;       // normalised gray-matter map: threshold at 0.5 (slices.glsl)
+uniform mat4 u_gray_tex;        // world mm -> its texture coordinates
 out vec2 v_offset_px;
 flat out int v_id;
 
 int code_at(ivec2 p) {
     return int(texelFetch(u_slice, p, 0).g * 255.0 + 0.5);
+}
+
+// slices.glsl's gray-matter test (beyond the grid: none), at level 0 as a vertex shader must
+bool gray_at(vec3 world) {
+    vec3 t = (u_gray_tex * vec4(world, 1.0)).xyz;
+    bool grid = all(greaterThanEqual(t, vec3(0.0))) && all(lessThanEqual(t, vec3(1.0)));
+    return grid && textureLod(u_gray, t, 0.0).r >= 0.5;
 }
 
 void main() {
@@ -26,7 +38,7 @@ void main() {
     ivec2 centre = ivec2(floor((clip.xy / clip.w * 0.5 + 0.5) * u_viewport));
     bool inside = clip.w > 0.0 && all(greaterThanEqual(centre, ivec2(0)))
                && all(lessThan(centre, ivec2(u_viewport)));
-    if (!inside || code_at(centre) != v_id + 4) {
+    if (!inside || (code_at(centre) & 3) != v_id || !gray_at(in_point.xyz)) {
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);    // outside the clip volume: nothing drawn
         return;
     }
