@@ -37,7 +37,6 @@ DEFAULT_SSAA = 2
 DEFAULT_DPI = 300.0
 DEFAULT_RENDERER = "illustrative"
 """What ``render`` draws with unless ``--renderer`` says otherwise: the pen-and-ink product."""
-FILES_VIEW = "oblique"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -106,11 +105,9 @@ def camera_from_json(obj: Any, source: str):
                   float(zoom))
 
 
-def _camera(args: argparse.Namespace, bounds, framed=None):
+def _camera(args: argparse.Namespace, bounds, framed):
     """(camera, final scene JSON or None): the JSON carries planes and boxes when given;
-    ``framed()`` makes the fitted camera of a named view (None: the start view)."""
-    from touchframe.camera import Camera
-
+    ``framed()`` makes the start camera (``touchframe.framing.start_camera``) otherwise."""
     if args.camera:
         try:
             text = Path(args.camera).read_text(encoding="utf-8")
@@ -132,7 +129,7 @@ def _camera(args: argparse.Namespace, bounds, framed=None):
         source.start()
         _, final, _ = replay(source.poll(), source.surface, bounds=bounds, max_contacts=source.max_contacts)
         return camera_from_json(final, args.replay), final
-    return (framed() if framed is not None else Camera()), None
+    return framed(), None
 
 
 def frame_state(final: dict | None, bounds, source: str = "camera"):
@@ -163,10 +160,10 @@ def run_render(args: argparse.Namespace) -> int:
     from renderers.frame import MAX_SSAA, OffscreenFrame
     from renderers.gl import GLContext, format_memory, memory_report
     from renderers.png import to_bw, write_png
-    from renderers.scene_inputs import iso_notes, render_scene, shown_points
+    from renderers.scene_inputs import iso_notes, render_scene
     from touchframe.camera import Projection
     from touchframe.data.scene_file import load_scene
-    from touchframe.framing import frame as fit_camera
+    from touchframe.framing import start_camera
     from touchframe.settings import Settings
 
     width, height = parse_size(args.size)
@@ -186,13 +183,12 @@ def run_render(args: argparse.Namespace) -> int:
     bounds = spec.bounds(include_tractograms=False)
     scene = render_scene(spec, bounds)
     settings = Settings()
-    view = getattr(args, "view", None) or (FILES_VIEW if spec.from_files else None)
+    view = getattr(args, "view", None)
 
     def framed():
-        return fit_camera(shown_points(scene), bounds.center, bounds.radius, width / height, settings.fov_deg,
-                          view, zoom_range=(settings.zoom_min, settings.zoom_max))
+        return start_camera(spec, bounds, width / height, settings, view)
 
-    camera, final = _camera(args, bounds, framed if view else None)
+    camera, final = _camera(args, bounds, framed)
     state = frame_state(final, bounds, args.camera or args.replay or "camera")
     projection = Projection(camera, bounds.center, bounds.radius, width / height, settings.fov_deg)
     for note in iso_notes(spec):

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from renderers.base import Color, FiberSet, RenderScene, RenderStyle, TissueMap, TriangleMesh, VolumeSurface
+from touchframe.data.shown import label_mask
 from touchframe.data.smooth import ISO as SMOOTH_ISO
 from touchframe.data.smooth import smooth_mask
 from touchframe.data.spec import ContextSpec, SceneSpec
@@ -34,21 +35,6 @@ CONTEXT_COLOR: Color = (0.86, 0.84, 0.80, 0.35)
 OBJECT_COLORS: tuple[Color, ...] = ((0.35, 0.55, 0.85, 1.0), (0.85, 0.65, 0.3, 1.0), (0.5, 0.75, 0.45, 1.0))
 FIBER_COLORS: tuple[Color, ...] = ((0.85, 0.15, 0.1, 1.0), (0.1, 0.45, 0.85, 1.0), (0.1, 0.65, 0.25, 1.0),
                                    (0.8, 0.5, 0.05, 1.0), (0.55, 0.2, 0.7, 1.0))
-
-
-def label_mask(data: np.ndarray, labels: tuple[int, ...]) -> np.ndarray:
-    """Voxels whose value is one of ``labels``, as runs of consecutive labels (a group such as
-    FreeSurfer's ``cortex``, 3, 42, 1000..2999, is three comparisons, not 2002)."""
-    values = np.unique(np.asarray(labels, dtype=np.int64))
-    mask = np.zeros(data.shape, dtype=bool)
-    if values.size == 0:
-        return mask
-    breaks = np.flatnonzero(np.diff(values) != 1)
-    starts = np.concatenate(([values[0]], values[breaks + 1]))
-    ends = np.concatenate((values[breaks], [values[-1]]))
-    for lo, hi in zip(starts, ends, strict=True):
-        mask |= (data >= lo - 0.5) & (data <= hi + 0.5)
-    return mask
 
 
 def _context_volume(spec: SceneSpec, c: ContextSpec, stride: int) -> VolumeSurface:
@@ -107,29 +93,3 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
     return RenderScene(bounds or spec.bounds(include_tractograms=False), tuple(surfaces), tuple(fibers),
                        gray_matter=gray, style=style, slice_surface=slice_surface)
 
-
-SILHOUETTE_POINTS = 200_000
-"""Points handed to the framing hull at most (a random subset of more is as good to < 1 px)."""
-
-
-def shown_points(scene: RenderScene) -> np.ndarray:
-    """Points on or inside what ``scene`` draws, in world mm, for ``touchframe.framing``: mesh
-    vertices, the centres of the voxels at or above an iso-value (on a grid of every other
-    voxel) and fiber points. Empty when nothing is drawn."""
-    parts: list[np.ndarray] = []
-    for s in scene.surfaces:
-        if isinstance(s, TriangleMesh):
-            parts.append(np.asarray(s.vertices, dtype=np.float64))
-            continue
-        inside = np.argwhere(np.asarray(s.data)[::2, ::2, ::2] >= s.iso) * 2.0
-        if len(inside):
-            parts.append(inside @ np.asarray(s.affine, np.float64)[:3, :3].T + np.asarray(s.affine)[:3, 3])
-    for f in scene.fibers:
-        if f.tractogram.n_points:
-            parts.append(np.asarray(f.tractogram.points, dtype=np.float64))
-    if not parts:
-        return np.zeros((0, 3))
-    points = np.concatenate(parts)
-    if len(points) > SILHOUETTE_POINTS:
-        points = points[np.random.default_rng(0).choice(len(points), SILHOUETTE_POINTS, replace=False)]
-    return points

@@ -16,11 +16,12 @@ from render_rig import gl_context
 from renderers import png
 from renderers.base import TriangleMesh, VolumeSurface
 from renderers.render_cli import add_arguments, run_render
-from renderers.scene_inputs import render_scene, shown_points
+from renderers.scene_inputs import render_scene
 from touchframe import quaternion as qt
 from touchframe.camera import Projection
 from touchframe.data.scene_file import load_scene
-from touchframe.framing import FILL, VIEWS, extent, frame, view_rotation
+from touchframe.data.shown import shown_points
+from touchframe.framing import FILL, VIEWS, extent, frame, start_camera, view_rotation
 from touchframe.framing_names import VIEWS as VIEW_NAMES
 
 nilearn = pytest.importorskip("nilearn")
@@ -142,8 +143,9 @@ def test_render_view_frames_the_sample_too(tmp_path):
 
 
 def test_shown_points_cover_the_drawn_things(subject):
-    scene = render_scene(load_scene([str(subject), str(subject / "af.tck")]))
-    points = shown_points(scene)
+    spec = load_scene([str(subject), str(subject / "af.tck")])
+    scene = render_scene(spec)
+    points = shown_points(spec)
     lo, hi = points.min(axis=0), points.max(axis=0)
     mesh = np.concatenate([s.vertices for s in scene.surfaces if isinstance(s, TriangleMesh)])
     assert np.all(lo <= mesh.min(axis=0) + 1e-9) and np.all(hi >= mesh.max(axis=0) - 1e-9)
@@ -168,12 +170,13 @@ def test_hidden_segmentation_gives_the_slices_of_a_surface_scene(gl, subject):
     from renderers.frame import OffscreenFrame
     from renderers.gl import memory_report
     from renderers.illustrative import IllustrativeRenderer
+    from touchframe.settings import Settings
 
     spec = load_scene([str(subject)])
     bounds = spec.bounds(include_tractograms=False)
     scene = render_scene(spec, bounds)
     size = (128, 96)
-    camera = frame(shown_points(scene), bounds.center, bounds.radius, size[0] / size[1], 30.0, "oblique")
+    camera = start_camera(spec, bounds, size[0] / size[1], Settings())
     projection = Projection(camera, bounds.center, bounds.radius, size[0] / size[1], 30.0)
     renderer = IllustrativeRenderer()
     renderer.prepare(gl, scene)
@@ -182,3 +185,22 @@ def test_hidden_segmentation_gives_the_slices_of_a_surface_scene(gl, subject):
     assert {"volume:brain", "volume:gray_matter", "target:slice"} <= names
     assert renderer.slice_layer.count > 0
     renderer.release()
+
+
+def test_start_camera_frames_files_and_keeps_the_start_view_of_scenes(subject):
+    """explore and render start from the same camera: oblique and framed for data files, the
+    plain start view (``Camera()``, what the recorded tours replay from) for a TOML scene."""
+    from touchframe.camera import Camera
+    from touchframe.settings import Settings
+
+    sample = load_scene("sample")
+    assert start_camera(sample, sample.bounds(include_tractograms=False), 16 / 9, Settings()) == Camera()
+    spec = load_scene([str(subject)])
+    bounds = spec.bounds(include_tractograms=False)
+    camera = start_camera(spec, bounds, 16 / 9, Settings())
+    assert camera.rotation == pytest.approx(view_rotation("oblique"))
+    projection = Projection(camera, bounds.center, bounds.radius, 16 / 9, 30.0)
+    _, _, v0, v1 = extent(projection, shown_points(spec))
+    assert v1 - v0 == pytest.approx(2 * FILL, abs=0.01)  # the height limits at 16:9
+    left = start_camera(spec, bounds, 1.0, Settings(), "left")
+    assert left.rotation == pytest.approx(view_rotation("left"))

@@ -32,6 +32,8 @@ from touchframe.quaternion import Quat, Vec3
 
 FILL = 0.9
 """Share of the frame's shorter side the framed scene fills."""
+FILES_VIEW = "oblique"
+"""The view a scene of data files starts from (render and explore alike)."""
 ROUNDS = 4
 HULL_MIN_POINTS = 16
 """Fewer points than this are used as they are (a hull needs four non-coplanar points)."""
@@ -125,3 +127,18 @@ def frame(points: np.ndarray, center: Vec3, radius: float, aspect: float, fov_de
         zoom = min(max(camera.zoom * scale, zoom_range[0]), zoom_range[1])
         camera = Camera(rotation, pan, zoom)
     return camera
+
+
+def start_camera(spec, bounds, aspect: float, settings, view: str | None = None) -> Camera:
+    """The camera a session starts with: ``view`` framed to fit what ``spec`` shows; without a
+    view, a scene of data files is framed from ``oblique`` (with the default cut open, its
+    fibers show) and a TOML scene or the sample keeps ``Camera()`` (the golden images' and the
+    recorded tours' start). ``spec``: ``touchframe.data.spec.SceneSpec``; ``bounds``: its
+    ``Bounds``, which centre the projection."""
+    view = view or (FILES_VIEW if spec.from_files else None)
+    if view is None:
+        return Camera()
+    from touchframe.data.shown import shown_points
+
+    return frame(shown_points(spec), bounds.center, bounds.radius, aspect, settings.fov_deg, view,
+                 zoom_range=(settings.zoom_min, settings.zoom_max))

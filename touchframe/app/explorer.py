@@ -37,6 +37,7 @@ from touchframe.app.worker import RenderWorker
 from touchframe.camera import Camera
 from touchframe.commands import ToggleSelection
 from touchframe.data.scene_file import SceneSpec
+from touchframe.framing import start_camera
 from touchframe.replay import Session
 from touchframe.scene import Bounds, Scene, apply
 from touchframe.settings import Settings
@@ -221,7 +222,8 @@ def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: A
     recorder = Recorder(device, status.say)
     surface = (transport.surface if transport is not None and transport.surface else
                Surface(*window_size))
-    scene = Scene(bounds=bounds, aspect=surface.aspect)
+    scene = Scene(bounds=bounds, aspect=surface.aspect,  # data files: framed, oblique
+                  camera=start_camera(spec, bounds, surface.aspect, settings))
     session = Session(settings, surface, scene, getattr(transport, "max_contacts", None))
     driver = Driver(session, transport, on_contact=recorder.write, on_status=status.say)
     emulator = None

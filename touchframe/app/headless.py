@@ -28,6 +28,7 @@ from touchframe.app.frames import DEFAULT_RENDERER, FrameMaker
 from touchframe.app.loop import Driver, Snapshot, key_moments
 from touchframe.app.options import DEFAULT_OUT
 from touchframe.console import UserError
+from touchframe.framing import start_camera
 from touchframe.gestures import Transition
 from touchframe.replay import Session
 from touchframe.scene import Scene
@@ -86,7 +87,8 @@ def run_headless(scene_name: str = "sample", log_path: str | None = None, out_di
     spec = load_scene(scene_name)
     bounds = spec.bounds(include_tractograms=False)
     source = LogReplay.from_path(log)
-    start_scene = Scene(bounds=bounds, aspect=source.surface.aspect)
+    start_scene = Scene(bounds=bounds, aspect=source.surface.aspect,  # data files: framed, oblique
+                        camera=start_camera(spec, bounds, source.surface.aspect, settings))
     aspect = source.surface.aspect
     frame_size, final_size = _size(FRAME_HEIGHT, aspect), _size(FINAL_HEIGHT, aspect)
     moments = key_moments(_transitions(source, settings, start_scene), source.duration, frames)
