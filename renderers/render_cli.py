@@ -42,9 +42,8 @@ DEFAULT_RENDERER = "illustrative"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``render`` flags (the same lines as in ``touchframe.cli.build_parser``)."""
     from touchframe.data.scene_args import add_scene_arguments  # stdlib only
-    from touchframe.framing_names import VIEWS
 
-    add_scene_arguments(parser)
+    add_scene_arguments(parser, view=True)
     parser.add_argument("--out", required=True, help="PNG file to write (atomically)")
     parser.add_argument("--size", default="880x720", help="image size in px, WxH (default 880x720)")
     parser.add_argument("--ssaa", type=int, default=2, help="supersampling factor 1-4 (default 2)")
@@ -52,9 +51,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--bw", action="store_true", help="write a 1-bit black-and-white PNG")
     parser.add_argument("--renderer", default=None,
                         help="renderer name (entry point group touchframe.renderers; default illustrative)")
-    parser.add_argument("--view", choices=VIEWS, default=None,
-                        help="named view, framed to fit (default: oblique for data files, "
-                             "the start view for a scene)")
     cam = parser.add_mutually_exclusive_group()
     cam.add_argument("--camera", default=None,
                      help="camera JSON: the output of 'touchframe replay --final' or its 'camera'")
@@ -183,10 +179,8 @@ def run_render(args: argparse.Namespace) -> int:
     bounds = spec.bounds(include_tractograms=False)
     scene = render_scene(spec, bounds)
     settings = Settings()
-    view = getattr(args, "view", None)
-
     def framed():
-        return start_camera(spec, bounds, width / height, settings, view)
+        return start_camera(spec, bounds, width / height, settings)
 
     camera, final = _camera(args, bounds, framed)
     state = frame_state(final, bounds, args.camera or args.replay or "camera")

@@ -148,6 +148,7 @@ def test_scene_new_writes_the_toml_the_files_make(tmp_path, subject):
     text = scene_toml(spec, subject)
     assert 'label = "brain"' in text and 'label = "cortex"' in text and "Otsu" in text
     assert 'file = "surf/lh.pial"' in text  # relative to the TOML's folder
+    assert 'view = "oblique"' in text  # the TOML starts where the files do
     (subject / "scene.toml").write_text(text)
     back = load_scene(subject / "scene.toml")
     iso = spec.iso_of(spec.contexts[3])[0]
@@ -155,6 +156,35 @@ def test_scene_new_writes_the_toml_the_files_make(tmp_path, subject):
     assert back.contexts[3].iso == pytest.approx(iso, rel=1e-5)  # written as the number it was
     assert (back.objects, back.gray_matter, back.tractograms) == (spec.objects, spec.gray_matter,
                                                                 spec.tractograms)
+    assert back.view == "oblique" and not back.from_files
+
+
+def test_command_line_scene_arguments():
+    """The scene positional, --labels and --view land in one SceneRequest (any order of options)."""
+    import argparse
+
+    from touchframe.data.scene_args import add_scene_arguments
+
+    parser = argparse.ArgumentParser()
+    add_scene_arguments(parser, view=True)
+    parse = parser.parse_args
+    assert parse([]).scene == SceneRequest()
+    assert parse(["x.toml"]).scene == SceneRequest(("x.toml",))
+    want = SceneRequest(("a", "b"), ("c",), "left")
+    assert parse(["a", "b", "--labels", "c", "--view", "left"]).scene == want
+    assert parse(["--view", "top", "--labels", "c", "a"]).scene == SceneRequest(("a",), ("c",), "top")
+    with pytest.raises(SystemExit):
+        parse(["a", "--view", "sideways"])
+
+
+def test_view_from_the_command_line_or_the_toml(tmp_path):
+    spec = load_scene(SceneRequest(("sample",), view="left"))
+    assert spec.view == "left" and spec.name == "sample"
+    (tmp_path / "v.toml").write_text('[scene]\nview = "front"\n')
+    assert load_scene(tmp_path / "v.toml").view == "front"
+    (tmp_path / "bad.toml").write_text('[scene]\nview = "sideways"\n')
+    with pytest.raises(DataError, match=r"bad.toml: scene.view: unknown view 'sideways'"):
+        load_scene(tmp_path / "bad.toml")
 
 
 def test_scene_new_and_check_on_the_command_line(tmp_path, subject, cli):

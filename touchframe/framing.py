@@ -28,12 +28,11 @@ import numpy as np
 
 from touchframe import quaternion as qt
 from touchframe.camera import Camera, Projection
+from touchframe.framing_names import FILES_VIEW
 from touchframe.quaternion import Quat, Vec3
 
 FILL = 0.9
 """Share of the frame's shorter side the framed scene fills."""
-FILES_VIEW = "oblique"
-"""The view a scene of data files starts from (render and explore alike)."""
 ROUNDS = 4
 HULL_MIN_POINTS = 16
 """Fewer points than this are used as they are (a hull needs four non-coplanar points)."""
@@ -130,12 +129,12 @@ def frame(points: np.ndarray, center: Vec3, radius: float, aspect: float, fov_de
 
 
 def start_camera(spec, bounds, aspect: float, settings, view: str | None = None) -> Camera:
-    """The camera a session starts with: ``view`` framed to fit what ``spec`` shows; without a
-    view, a scene of data files is framed from ``oblique`` (with the default cut open, its
+    """The camera a session starts with: ``view`` (else ``spec.view``) framed to fit what ``spec``
+    shows; without either, a scene of data files is framed from ``oblique`` (with the default cut open, its
     fibers show) and a TOML scene or the sample keeps ``Camera()`` (the golden images' and the
     recorded tours' start). ``spec``: ``touchframe.data.spec.SceneSpec``; ``bounds``: its
     ``Bounds``, which centre the projection."""
-    view = view or (FILES_VIEW if spec.from_files else None)
+    view = view or spec.view or (FILES_VIEW if spec.from_files else None)
     if view is None:
         return Camera()
     from touchframe.data.shown import shown_points

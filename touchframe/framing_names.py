@@ -5,3 +5,5 @@
 """
 
 VIEWS = ("top", "bottom", "left", "right", "front", "back", "oblique")
+FILES_VIEW = "oblique"
+"""The view a scene of data files starts from (render and explore alike)."""

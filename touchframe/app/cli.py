@@ -24,7 +24,7 @@ from touchframe.console import UserError
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from touchframe.data.scene_args import add_scene_arguments  # stdlib only: SCENE.toml|sample|FILE…
 
-    add_scene_arguments(parser)
+    add_scene_arguments(parser, view=True)
     parser.add_argument("--device", default="auto",
                         help="auto (an attached HID digitizer, else the mouse) | mouse | hid:VID:PID | "
                              "hid:PATH | serial:///dev/ttyUSB0?protocol=…")

@@ -2,19 +2,23 @@
 
 Wherever a scene is expected (``explore``, ``render``, ``scene check``, ``scene new``) the user
 may give ``sample``, one ``SCENE.toml``, or data files and folders, plus ``--labels FILE`` for a
-label map that its name does not give away. Both land in one ``SceneRequest`` on the
-namespace (``dest``), which ``touchframe.data.scene_file.load_scene`` takes as it is, so the
-command handlers pass it on unchanged. This module imports nothing but the standard library:
+label map that its name does not give away, and (``explore``, ``render``) ``--view NAME`` for
+the start view. All land in one ``SceneRequest`` on the namespace (``dest``), which
+``touchframe.data.scene_file.load_scene`` takes as it is (the view becomes ``SceneSpec.view``),
+so the command handlers pass it on unchanged. This module imports nothing but the standard library:
 ``touchframe.cli`` builds its parser from it without loading numpy or nibabel.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
+
+from touchframe.framing_names import VIEWS
 
 SCENE_HELP = ("scene: 'sample' (default), a SCENE.toml, or data files and folders: volumes (NIfTI, "
               "MGH/MGZ), surfaces (lh.pial, .gii), tractograms (.trk, .tck, .trx), a FreeSurfer subject")
@@ -27,6 +31,7 @@ class SceneRequest:
 
     items: tuple[str, ...] = ("sample",)
     labels: tuple[str, ...] = ()
+    view: str | None = None
 
     @classmethod
     def of(cls, what: Any) -> SceneRequest:
@@ -50,7 +55,8 @@ class _SceneItems(argparse.Action):
         items = tuple(values) if isinstance(values, list) and values else ("sample",)
         if isinstance(values, SceneRequest):
             items = values.items
-        setattr(namespace, self.dest, SceneRequest(items, labels))
+        view = old.view if isinstance(old, SceneRequest) else None
+        setattr(namespace, self.dest, SceneRequest(items, labels, view))
 
 
 class _Labels(argparse.Action):
@@ -58,13 +64,25 @@ class _Labels(argparse.Action):
                  values: Any, option_string: str | None = None) -> None:
         old = getattr(namespace, self.dest, None)
         request = old if isinstance(old, SceneRequest) else SceneRequest()
-        setattr(namespace, self.dest, SceneRequest(request.items, (*request.labels, str(values))))
+        setattr(namespace, self.dest, dataclasses.replace(request, labels=(*request.labels, str(values))))
+
+
+class _View(argparse.Action):
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: Any, option_string: str | None = None) -> None:
+        old = getattr(namespace, self.dest, None)
+        request = old if isinstance(old, SceneRequest) else SceneRequest()
+        setattr(namespace, self.dest, dataclasses.replace(request, view=str(values)))
 
 
 def add_scene_arguments(parser: argparse.ArgumentParser, dest: str = "scene",
-                        default: Sequence[str] = ("sample",), nargs: str = "*") -> None:
-    """The scene positional and ``--labels`` on one sub-command's parser."""
+                        default: Sequence[str] = ("sample",), nargs: str = "*", view: bool = False) -> None:
+    """The scene positional and ``--labels`` (and ``--view`` with ``view``) on one parser."""
     parser.add_argument(dest, nargs=nargs, default=SceneRequest(tuple(default)), action=_SceneItems,
                         metavar="SCENE", help=SCENE_HELP)
     parser.add_argument("--labels", dest=dest, action=_Labels, metavar="FILE", default=argparse.SUPPRESS,
                         help=LABELS_HELP)
+    if view:
+        parser.add_argument("--view", dest=dest, action=_View, choices=VIEWS, default=argparse.SUPPRESS,
+                            help="start from this view, framed to fit what is shown (default: oblique for "
+                                 "data files, the scene's own start view for a TOML scene or the sample)")

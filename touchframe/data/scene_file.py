@@ -12,6 +12,7 @@ read when first used. Paths are relative to the scene file, so a scene folder ca
 
     [scene]                      # optional
     name = "my subject"
+    view = "left"                # optional: start from this view, framed (touchframe.framing)
 
     [style]                      # defaults for every entry (all optional)
     hatching = "cross"           # one of HATCHING_STYLES
@@ -60,6 +61,7 @@ volume is not cut: a cut without slice faces would show the surfaces' inside as 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from importlib import resources
@@ -79,6 +81,7 @@ from touchframe.data.spec import (
     is_scene_path,
     is_surface_path,
 )
+from touchframe.framing_names import VIEWS
 
 HATCHING_STYLES = ("cross", "parallel", "contour", "stipple", "none")
 """Hatching style names a context or object may ask for (the renderer's registry keys)."""
@@ -94,7 +97,7 @@ _STYLE_KEYS = {"hatching": _STR, "line_spacing_px": _NUMBER, "stroke_width_px": 
 _SECTIONS = {"scene": "table", "style": "table", "context": "array", "object": "array",
              "gray_matter": "table", "white_matter": "table", "tractogram": "array"}
 _KEYS = {
-    "scene": {"name": _STR, "description": _STR},
+    "scene": {"name": _STR, "description": _STR, "view": _STR},
     "style": _STYLE_KEYS,
     "context": {"name": _STR, "file": _STR, "iso": _NUMBER, "label": _INTS, "hatching": _STR,
                 "show": _BOOL},
@@ -122,6 +125,11 @@ def load_scene(what: Any) -> SceneSpec:
     from touchframe.data.scene_args import SceneRequest
 
     request = what if isinstance(what, SceneRequest) else SceneRequest.of(what)
+    spec = _load(request)
+    return spec if request.view is None else dataclasses.replace(spec, view=request.view)
+
+
+def _load(request: Any) -> SceneSpec:
     if len(request.items) == 1 and not request.labels:
         only = request.items[0]
         if only == SAMPLE:
@@ -193,10 +201,13 @@ class _Parser:
                 if names.count(name) > 1:
                     raise self.fail(kind, f"name {name!r} is used twice")
         name = head.get("name") or name_default or Path(self.source).stem
+        view = head.get("view")
+        if view is not None and view not in VIEWS:
+            raise self.fail("scene.view", f"unknown view {view!r} (known: {', '.join(VIEWS)})")
         return SceneSpec(source=self.source, name=name, contexts=contexts, objects=objects,
                          gray_matter=self.tissue(doc, "gray_matter"),
                          white_matter=self.tissue(doc, "white_matter"),
-                         tractograms=tractograms, style=style)
+                         tractograms=tractograms, style=style, view=view)
 
     def table(self, entry: dict[str, Any], kind: str, where: str | None = None) -> dict[str, Any]:
         """Check keys and value types of one table; return it with ints made floats where due."""

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from touchframe.data import freesurfer_lut
 from touchframe.data.spec import ContextSpec, ObjectSpec, SceneSpec
+from touchframe.framing_names import FILES_VIEW, VIEWS
 
 
 def _str(text: str) -> str:
@@ -74,10 +75,13 @@ def _object(o: ObjectSpec, base: Path) -> list[str]:
 
 def scene_toml(spec: SceneSpec, base: Path) -> str:
     """The TOML text of ``spec``; file paths relative to ``base`` (the TOML's folder)."""
+    view = spec.view or (FILES_VIEW if spec.from_files else None)  # so the TOML starts as the files do
     out = [f"# touchframe scene, written by 'touchframe scene new' from: {spec.source}",
            "# Edit freely; 'touchframe scene check FILE' shows what it loads "
            "(keys: touchframe/data/scene_file.py).",
-           "", "[scene]", f"name = {_str(spec.name)}", "", "[style]",
+           "", "[scene]", f"name = {_str(spec.name)}",
+           *([f"view = {_str(view)}  # the start view, framed: {', '.join(VIEWS)}"] if view else []),
+           "", "[style]",
            f"hatching = {_str(spec.style.hatching)}  # cross, parallel, contour, stipple, none"]
     for c in spec.contexts:
         out += ["", *_context(c, spec, base)]

@@ -103,6 +103,10 @@ class SceneSpec:
     white_matter: TissueSpec | None = None
     tractograms: tuple[TractogramSpec, ...] = ()
     style: StyleSpec = field(default_factory=StyleSpec)
+    view: str | None = None
+    """The named view a session starts from (``touchframe.framing_names.VIEWS``: framed to fit),
+    from ``--view`` or the TOML's ``[scene] view``; None: data files start ``oblique``, a TOML
+    scene from ``Camera()``."""
     from_files: bool = False
     """Built from data files named on the command line (``scene_files``), not read from TOML:
     ``render`` frames such a scene to fit (``touchframe.framing``)."""
