@@ -153,7 +153,7 @@ class ShadedRenderer:
             with pass_scope(self, "fibers"):
                 self._draw_fibers(view)
         if translucent:
-            eye = np.linalg.inv(view.view_matrix)[:3, 3]
+            eye = np.linalg.inv(view.cyclopean.view_matrix)[:3, 3]  # one order for both stereo eyes
             translucent.sort(key=lambda m: -float(np.linalg.norm(0.5 * (m.buffer.bounds[0]
                                                                         + m.buffer.bounds[1]) - eye)))
             ctx.enable(moderngl.BLEND)
