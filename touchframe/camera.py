@@ -31,6 +31,14 @@ class Camera:
     zoom: float = 1.0
 
 
+def mm_per_unit_at_zoom_1(radius: float, fov_deg: float) -> float:
+    """``Projection.mm_per_unit`` times the zoom: it depends on the bounds and the field of
+    view only, so a caller that needs it for every touch event can compute it once (the
+    gesture machine does) and divide by the zoom, with the same result to the last bit."""
+    half = math.radians(fov_deg) * 0.5
+    return radius / math.sin(half) * math.tan(half)
+
+
 def touch_to_view(x: float, y: float, aspect: float) -> tuple[float, float]:
     return (2.0 * x - 1.0) * aspect, 1.0 - 2.0 * y
 
@@ -57,7 +65,7 @@ class Projection:
     def mm_per_unit(self) -> float:
         """World mm per view unit in the plane through the scene centre (where pans and
         drags are measured, so an object at the centre follows the finger exactly)."""
-        return self.distance * self.tan_half / self.camera.zoom
+        return mm_per_unit_at_zoom_1(self.radius, self.fov_deg) / self.camera.zoom
 
     def axis_on_screen(self, axis: Vec3) -> tuple[float, float]:
         """Screen direction (u, v) of a world direction; its length is the sine of the angle

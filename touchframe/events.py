@@ -19,6 +19,13 @@ TAP = "tap"
 DOUBLE_TAP = "double_tap"
 CANCEL = "cancel"
 
+record = tuple.__new__
+"""``record(TouchEvent, (t, id, type, x, y))`` is ``TouchEvent(t, id, type, x, y)`` in half the
+time: calling a ``NamedTuple`` class first runs its Python-level ``__new__`` (which takes
+keywords and defaults), then makes the same tuple.  The pipeline stages and the gesture
+machine build a record or two per sample, the core's hottest loop, and use this; everything
+else calls the class.  The values go in the class's field order."""
+
 
 class Contact(NamedTuple):
     """One raw sample from a device or a log, *before* debounce.

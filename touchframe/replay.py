@@ -15,7 +15,7 @@ from touchframe.events import Contact, TouchEvent
 from touchframe.gestures import GestureMachine, Transition
 from touchframe.pipeline import Pipeline
 from touchframe.pipeline.chain import PipelineStats
-from touchframe.scene import Bounds, Scene, apply
+from touchframe.scene import Bounds, Scene, apply_all
 from touchframe.settings import Settings
 from touchframe.surface import Surface
 
@@ -41,10 +41,15 @@ class Session:
     def _run(self, events: list[TouchEvent]) -> None:
         settings, machine, on_item = self.settings, self.machine, self.on_item
         for e in events:
-            for item in machine.handle(e, self.scene):
-                if not isinstance(item, Transition):
-                    self.scene = apply(self.scene, item, settings)
-                if on_item is not None:
+            items = machine.handle(e, self.scene)
+            if not items:
+                continue
+            # One event's commands were all made from the scene before it: apply them as one
+            # run (one new scene, not one per command; the same result).
+            self.scene = apply_all(self.scene, [i for i in items if type(i) is not Transition],
+                                   settings)
+            if on_item is not None:
+                for item in items:
                     on_item(e.t, item)
 
     def push(self, contact: Contact) -> None:

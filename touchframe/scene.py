@@ -1,7 +1,8 @@
 """The scene the gestures edit: camera, three cutting planes, two selection boxes.
 
-Pure state: ``apply(scene, command, settings)`` returns a new ``Scene``.  All clamping lives
-here, so no command (however extreme or malformed) can leave the scene invalid: zoom stays in
+Pure state: ``apply(scene, command, settings)`` returns a new ``Scene`` (``apply_all`` does
+the same for a run of commands, such as one touch event's).  All clamping lives here, so no
+command (however extreme or malformed) can leave the scene invalid: zoom stays in
 ``[zoom_min, zoom_max]``, the rotation stays a unit quaternion, planes and box centres stay
 inside the bounds, non-finite amounts are ignored.
 """
@@ -9,6 +10,7 @@ inside the bounds, non-finite amounts are ignored.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from touchframe import quaternion as qt
@@ -29,6 +31,14 @@ from touchframe.settings import Settings
 
 AXES = ("x", "y", "z")
 AXIS_VECTORS: dict[str, Vec3] = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+def clamp(value: float, lo: float, hi: float) -> float:
+    """``min(max(value, lo), hi)``, the same value in every case (NaN and signed zeros too:
+    the same comparisons in the same order) at a third of the cost: the builtins parse
+    keyword arguments on every call, and this runs for most touch events."""
+    value = lo if lo > value else value
+    return hi if hi < value else value
+
 
 MNI_BRAIN = ((-90.0, 90.0), (-126.0, 90.0), (-72.0, 108.0))
 """Default bounds (RAS+ mm): an adult brain in MNI space, used when no data is loaded."""
@@ -65,7 +75,7 @@ class Bounds:
 
     def clamp(self, index: int, value: float) -> float:
         lo, hi = self.ranges[index]
-        return min(max(value, lo), hi)
+        return clamp(value, lo, hi)
 
     def contains(self, p: Vec3, tol: float = 1e-9) -> bool:
         return all(lo - tol <= v <= hi + tol for v, (lo, hi) in zip(p, self.ranges, strict=True))
@@ -127,94 +137,128 @@ def _clamp_point(bounds: Bounds, p: Vec3) -> Vec3:
 _isfinite = math.isfinite
 
 
-def _pan(scene: Scene, command: Pan, settings: Settings) -> Scene:
+class _Edit:
+    """One scene being changed by a run of commands, as plain mutable fields.
+
+    Every command of a run edits these fields in order; ``done()`` builds the new ``Scene``
+    (and ``Camera``) once.  One touch event's commands come as a run (an RST step is a pan, a
+    rotation, a pan, a zoom and a pan), and building frozen records is most of what a command
+    costs, so a run costs one record instead of one per command.  Each command still sees the
+    result of the previous one, exactly as ``apply`` called once per command would.
+    """
+
+    __slots__ = ("boxes", "camera", "pan_x", "pan_y", "planes", "rotation", "scene",
+                 "selection_mode", "zoom")
+
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        cam = self.camera = scene.camera
+        self.rotation = cam.rotation
+        self.pan_x, self.pan_y = cam.pan
+        self.zoom = cam.zoom
+        self.planes = scene.planes
+        self.boxes = scene.boxes
+        self.selection_mode = scene.selection_mode
+
+    def done(self) -> Scene:
+        scene, cam = self.scene, self.camera
+        if cam is None:  # some command moved the camera
+            cam = Camera(self.rotation, (self.pan_x, self.pan_y), self.zoom)
+        elif (self.planes is scene.planes and self.boxes is scene.boxes
+              and self.selection_mode is scene.selection_mode):
+            return scene  # every command was ignored (non-finite amounts)
+        return Scene(scene.bounds, cam, self.planes, self.boxes, self.selection_mode,
+                     scene.aspect)
+
+
+def _pan(edit: _Edit, command: Pan, settings: Settings) -> None:
     dx, dy = command
     if not (_isfinite(dx) and _isfinite(dy)):
-        return scene
-    cam = scene.camera
-    limit = 1e3 * scene.bounds.radius  # pans further than this show nothing at all
-    px = min(max(cam.pan[0] + dx, -limit), limit)
-    py = min(max(cam.pan[1] + dy, -limit), limit)
-    return _with_camera(scene, Camera(cam.rotation, (px, py), cam.zoom))
+        return
+    limit = 1e3 * edit.scene.bounds.radius  # pans further than this show nothing at all
+    edit.pan_x = clamp(edit.pan_x + dx, -limit, limit)
+    edit.pan_y = clamp(edit.pan_y + dy, -limit, limit)
+    edit.camera = None
 
 
-def _zoom(scene: Scene, command: Zoom, settings: Settings) -> Scene:
+def _zoom(edit: _Edit, command: Zoom, settings: Settings) -> None:
     factor = command.factor
     if not (_isfinite(factor) and factor > 0.0):
-        return scene
-    cam = scene.camera
-    zoom = min(max(cam.zoom * factor, settings.zoom_min), settings.zoom_max)
-    return _with_camera(scene, Camera(cam.rotation, cam.pan, zoom))
+        return
+    edit.zoom = clamp(edit.zoom * factor, settings.zoom_min, settings.zoom_max)
+    edit.camera = None
 
 
-def _rotate(scene: Scene, command: Rotate, settings: Settings) -> Scene:
-    q = command.q
-    if not all(_isfinite(c) for c in q) or not any(q):
-        return scene  # a zero quaternion is no rotation at all: ignore, do not reset
-    cam = scene.camera
-    return _with_camera(scene, Camera(qt.compose(q, cam.rotation), cam.pan, cam.zoom))
+def _rotate(edit: _Edit, command: Rotate, settings: Settings) -> None:
+    w, x, y, z = q = command.q
+    if not (_isfinite(w) and _isfinite(x) and _isfinite(y) and _isfinite(z)) or not any(q):
+        return  # a zero quaternion is no rotation at all: ignore, do not reset
+    edit.rotation = qt.compose(q, edit.rotation)
+    edit.camera = None
 
 
-def _rotate_z(scene: Scene, command: RotateZ, settings: Settings) -> Scene:
+def _rotate_z(edit: _Edit, command: RotateZ, settings: Settings) -> None:
     if not _isfinite(command.angle):
-        return scene
-    cam = scene.camera
+        return
     dq = qt.from_axis_angle((0.0, 0.0, 1.0), command.angle)
-    return _with_camera(scene, Camera(qt.compose(dq, cam.rotation), cam.pan, cam.zoom))
+    edit.rotation = qt.compose(dq, edit.rotation)
+    edit.camera = None
 
 
-def _move_plane(scene: Scene, command: MovePlane, settings: Settings) -> Scene:
+def _move_plane(edit: _Edit, command: MovePlane, settings: Settings) -> None:
     i = AXES.index(command.axis)
     if not _isfinite(command.delta):
-        return scene
-    planes = list(scene.planes)  # type: ignore[arg-type]
-    planes[i] = scene.bounds.clamp(i, planes[i] + command.delta)
-    return Scene(scene.bounds, scene.camera, tuple(planes), scene.boxes,  # type: ignore[arg-type]
-                 scene.selection_mode, scene.aspect)
+        return
+    planes = list(edit.planes)  # type: ignore[arg-type]
+    planes[i] = edit.scene.bounds.clamp(i, planes[i] + command.delta)
+    edit.planes = tuple(planes)  # type: ignore[assignment]
 
 
-def _move_box(scene: Scene, command: MoveBox, settings: Settings) -> Scene:
+def _move_box(edit: _Edit, command: MoveBox, settings: Settings) -> None:
     delta = command.delta
     if not all(_isfinite(c) for c in delta):
-        return scene
-    boxes = list(scene.boxes)  # type: ignore[arg-type]
+        return
+    boxes = list(edit.boxes)  # type: ignore[arg-type]
     b = boxes[command.index]
     c = (b.center[0] + delta[0], b.center[1] + delta[1], b.center[2] + delta[2])
-    boxes[command.index] = Box(_clamp_point(scene.bounds, c), b.size)
-    return Scene(scene.bounds, scene.camera, scene.planes, tuple(boxes), scene.selection_mode,
-                 scene.aspect)
+    boxes[command.index] = Box(_clamp_point(edit.scene.bounds, c), b.size)
+    edit.boxes = tuple(boxes)
 
 
-def _place_boxes(scene: Scene, command: PlaceBoxes, settings: Settings) -> Scene:
-    boxes = list(scene.boxes)  # type: ignore[arg-type]
+def _place_boxes(edit: _Edit, command: PlaceBoxes, settings: Settings) -> None:
+    boxes = list(edit.boxes)  # type: ignore[arg-type]
     for i, c in enumerate(command.centers):
         if c is not None and all(_isfinite(v) for v in c):
-            boxes[i] = Box(_clamp_point(scene.bounds, c), boxes[i].size)
-    return Scene(scene.bounds, scene.camera, scene.planes, tuple(boxes), scene.selection_mode,
-                 scene.aspect)
+            boxes[i] = Box(_clamp_point(edit.scene.bounds, c), boxes[i].size)
+    edit.boxes = tuple(boxes)
 
 
-def _toggle_selection(scene: Scene, command: ToggleSelection, settings: Settings) -> Scene:
-    return Scene(scene.bounds, scene.camera, scene.planes, scene.boxes, not scene.selection_mode,
-                 scene.aspect)
-
-
-def _with_camera(scene: Scene, camera: Camera) -> Scene:
-    return Scene(scene.bounds, camera, scene.planes, scene.boxes, scene.selection_mode,
-                 scene.aspect)
+def _toggle_selection(edit: _Edit, command: ToggleSelection, settings: Settings) -> None:
+    edit.selection_mode = not edit.selection_mode
 
 
 _APPLY = {Pan: _pan, Zoom: _zoom, Rotate: _rotate, RotateZ: _rotate_z, MovePlane: _move_plane,
           MoveBox: _move_box, PlaceBoxes: _place_boxes, ToggleSelection: _toggle_selection}
 
 
-def apply(scene: Scene, command: Command, settings: Settings) -> Scene:
-    """The scene after one command (the input scene is not changed).
+def apply_all(scene: Scene, commands: Iterable[Command], settings: Settings) -> Scene:
+    """The scene after ``commands``, in order (the input scene is not changed): the same
+    result, bit for bit, as ``apply`` once per command, built once (see ``_Edit``).
 
-    Runs once per command in the hottest loop of a replay, so it dispatches on the type and
-    builds the new records directly instead of through ``dataclasses.replace`` (3x slower).
+    This runs for every touch event of a replay or the app, the hottest loop of the
+    interaction core: commands dispatch on their type, and records are built directly
+    rather than through ``dataclasses.replace`` (3x slower).
     """
-    handler = _APPLY.get(type(command))
-    if handler is None:
-        raise TypeError(f"not a scene command: {command!r}")
-    return handler(scene, command, settings)  # type: ignore[operator]
+    edit = _Edit(scene)
+    get = _APPLY.get
+    for command in commands:
+        handler = get(type(command))
+        if handler is None:
+            raise TypeError(f"not a scene command: {command!r}")
+        handler(edit, command, settings)  # type: ignore[operator]
+    return edit.done()
+
+
+def apply(scene: Scene, command: Command, settings: Settings) -> Scene:
+    """The scene after one command (the input scene is not changed)."""
+    return apply_all(scene, (command,), settings)

@@ -18,7 +18,7 @@ import math
 from typing import NamedTuple
 
 from touchframe import quaternion as qt
-from touchframe.camera import Projection, touch_to_view
+from touchframe.camera import Projection, mm_per_unit_at_zoom_1, touch_to_view
 from touchframe.commands import (
     Command,
     MoveBox,
@@ -30,13 +30,13 @@ from touchframe.commands import (
     ToggleSelection,
     Zoom,
 )
-from touchframe.events import CANCEL, DOUBLE_TAP, DOWN, MOVE, TAP, UP, TouchEvent
+from touchframe.events import CANCEL, DOUBLE_TAP, DOWN, MOVE, UP, TouchEvent, record
 from touchframe.gestures.overlay import Overlay, PlaneLine
 from touchframe.gestures.planes import choose_plane, plane_lines
 from touchframe.gestures.regions import CORNER, EDGE, Region, classify
 from touchframe.gestures.states import State
 from touchframe.picking import FaceHit, pick_box, ray_planes
-from touchframe.scene import AXES, Scene
+from touchframe.scene import AXES, Scene, clamp
 from touchframe.settings import Settings, Thresholds
 from touchframe.surface import Surface
 
@@ -72,6 +72,7 @@ class GestureMachine:
         self.settings = settings
         self.th: Thresholds = settings.resolve(surface)
         self.aspect = surface.aspect
+        self._ball_radius = settings.trackball_radius * min(1.0, self.aspect)  # view units
         self.state = State.Idle
         self.touches: dict[int, _Touch] = {}
         self.first: _Touch | None = None
@@ -86,7 +87,10 @@ class GestureMachine:
         self._out: list[Transition | Command] = []
         self._scene: Scene | None = None
         self._proj: Projection | None = None
+        self._mpu_radius = math.nan  # bounds radius that _mpu_1 was computed for
+        self._mpu_1 = math.nan
         self._handlers = {state: getattr(self, name) for state, name in _HANDLERS.items()}
+        self._handler = self._handlers[self.state]  # the current state's, kept by _enter
 
     # ------------------------------------------------------------------ entry point
     def handle(self, e: TouchEvent, scene: Scene) -> list[Transition | Command]:
@@ -94,39 +98,41 @@ class GestureMachine:
         self._scene = scene
         self._proj = None
         kind = e.type
-        if kind == CANCEL:
+        if kind == MOVE:  # most events: tested first
+            touch = self.touches.get(e.id)
+            if touch is None:
+                return out  # an event for a touch this machine never saw
+            x, y = e.x, e.y
+            if touch.x == x and touch.y == y:
+                return out  # a zero-length move changes nothing, in any state
+            touch.x, touch.y = x, y
+            touch.u, touch.v = touch_to_view(x, y, self.aspect)
+        elif kind == DOWN:
+            if e.id in self.touches:
+                return out  # cannot happen after the pipeline; never let it corrupt state
+            touch = _Touch(e.id, e.x, e.y, self.aspect)
+            self.touches[e.id] = touch
+        elif kind == UP:
+            touch = self.touches.pop(e.id, None)  # type: ignore[assignment]
+            if touch is None:
+                return out
+            if not self.touches:
+                self.first = self.second = None
+                self._enter(State.Idle, e.id, "released")
+                return out
+        elif kind == CANCEL:
             self.touches.clear()
             self.first = self.second = None
             if self.state is not State.Idle:
                 self._enter(State.Idle, 0, "cancel")
             return out
-        if kind == DOUBLE_TAP:
+        elif kind == DOUBLE_TAP:
             if self.state is State.Idle:
                 out.append(ToggleSelection())
             return out
-        if kind == TAP:
-            return out  # single taps have no meaning in this interface (yet)
-        if kind == DOWN:
-            if e.id in self.touches:
-                return out  # cannot happen after the pipeline; never let it corrupt state
-            touch = _Touch(e.id, e.x, e.y, self.aspect)
-            self.touches[e.id] = touch
         else:
-            touch = self.touches.get(e.id)  # type: ignore[assignment]
-            if touch is None:
-                return out  # an event for a touch this machine never saw
-            if kind == MOVE:
-                if touch.x == e.x and touch.y == e.y:
-                    return out  # a zero-length move changes nothing, in any state
-                touch.x, touch.y = e.x, e.y
-                touch.u, touch.v = touch_to_view(e.x, e.y, self.aspect)
-            elif kind == UP:
-                del self.touches[e.id]
-                if not self.touches:
-                    self.first = self.second = None
-                    self._enter(State.Idle, e.id, "released")
-                    return out
-        self._handlers[self.state](kind, touch)
+            return out  # single taps have no meaning in this interface (yet)
+        self._handler(kind, touch)
         return out
 
     # ------------------------------------------------------------------ helpers
@@ -136,11 +142,23 @@ class GestureMachine:
             self._proj = self._scene.projection(self.settings)  # type: ignore[union-attr]
         return self._proj
 
+    @property
+    def mpu(self) -> float:
+        """``proj.mm_per_unit`` without building the projection: pans and drags need it on
+        every move, and only the zoom changes it while the bounds stay."""
+        scene = self._scene
+        radius = scene.bounds.radius  # type: ignore[union-attr]
+        if radius != self._mpu_radius:
+            self._mpu_radius = radius
+            self._mpu_1 = mm_per_unit_at_zoom_1(radius, self.settings.fov_deg)
+        return self._mpu_1 / scene.camera.zoom  # type: ignore[union-attr]
+
     def _enter(self, target: State, touch: int, reason: str) -> None:
         if target is not self.state:
             self._out.append(Transition(self.state, target, touch, reason))
             log.debug("%s -> %s (touch %d: %s)", self.state.value, target.value, touch, reason)
             self.state = target
+            self._handler = self._handlers[target]
 
     def _mm(self, t: _Touch) -> tuple[float, float]:
         """Travel since the anchor in surface millimetres (x right, y down)."""
@@ -212,13 +230,13 @@ class GestureMachine:
                 self.prev2 = (touch.u, touch.v)
                 self._enter(State.RST, touch.id, "second touch inside")
         elif kind == MOVE and touch is self.first:
-            r = self.settings.trackball_radius * min(1.0, self.aspect)
+            r = self._ball_radius
             a = _trackball_point(*self.prev, r)
             b = _trackball_point(touch.u, touch.v, r)
             self.prev = (touch.u, touch.v)
             q = qt.between(a, b)
             if q != qt.IDENTITY:
-                self._out.append(Rotate(q))
+                self._out.append(record(Rotate, (q,)))
         elif kind == UP:
             self._lost_finger(touch)
 
@@ -254,11 +272,11 @@ class GestureMachine:
 
     def _on_translate(self, kind: str, touch: _Touch) -> None:
         if kind == MOVE and touch is self.first:
-            mpu = self.proj.mm_per_unit
+            mpu = self.mpu
             pu, pv = self.prev
             self.prev = (touch.u, touch.v)
             if (touch.u, touch.v) != (pu, pv):
-                self._out.append(Pan((touch.u - pu) * mpu, (touch.v - pv) * mpu))
+                self._out.append(record(Pan, ((touch.u - pu) * mpu, (touch.v - pv) * mpu)))
         elif kind == UP:
             self._lost_finger(touch)
 
@@ -267,7 +285,7 @@ class GestureMachine:
             angle = _angle_between(self.prev, (touch.u, touch.v))
             self.prev = (touch.u, touch.v)
             if angle != 0.0:
-                self._out.append(RotateZ(angle))
+                self._out.append(record(RotateZ, (angle,)))
         elif kind == UP:
             self._lost_finger(touch)
 
@@ -282,7 +300,7 @@ class GestureMachine:
             self.prev = (progress, 0.0)
             if step != 0.0:
                 exponent = step / self.settings.zoom_doubling_mm
-                self._out.append(Zoom(2.0 ** (exponent if sy > 0 else -exponent)))
+                self._out.append(record(Zoom, (2.0 ** (exponent if sy > 0 else -exponent),)))
         elif kind == UP:
             self._lost_finger(touch)
 
@@ -295,18 +313,18 @@ class GestureMachine:
                 return
             face = self.face
             proj = self.proj
-            mpu = proj.mm_per_unit
+            mpu = self.mpu
             normal = [0.0, 0.0, 0.0]
             normal[face.axis] = float(face.sign)  # type: ignore[union-attr]
             nu, nv = proj.axis_on_screen(tuple(normal))  # type: ignore[arg-type]
             length = math.hypot(nu, nv)
             if length < math.sin(math.radians(self.settings.box_headon_deg)):
                 delta = proj.view_to_world_direction(du * mpu, dv * mpu)
-                self._out.append(MoveBox(face.box, delta, "view"))  # type: ignore[union-attr]
+                self._out.append(record(MoveBox, (face.box, delta, "view")))  # type: ignore[union-attr]
             else:
                 amount = (du * nu + dv * nv) / (length * length) * mpu
                 delta = (normal[0] * amount, normal[1] * amount, normal[2] * amount)
-                self._out.append(MoveBox(face.box, delta, "normal"))  # type: ignore[union-attr]
+                self._out.append(record(MoveBox, (face.box, delta, "normal")))  # type: ignore[union-attr]
         elif kind == UP:
             self._lost_finger(touch)
 
@@ -345,7 +363,7 @@ class GestureMachine:
         length_sq = line.du * line.du + line.dv * line.dv  # type: ignore[union-attr]
         along = ((touch.u - pu) * line.du + (touch.v - pv) * line.dv) / length_sq  # type: ignore[union-attr]
         if along != 0.0:
-            self._out.append(MovePlane(line.axis, along * self.proj.mm_per_unit))  # type: ignore[union-attr]
+            self._out.append(record(MovePlane, (line.axis, along * self.mpu)))  # type: ignore[union-attr]
 
     def _on_rst(self, kind: str, touch: _Touch) -> None:
         if not self._two_touch_common(kind, touch):
@@ -353,7 +371,7 @@ class GestureMachine:
         a, b = self.first, self.second
         (au, av), (bu, bv) = self.prev, self.prev2
         self.prev, self.prev2 = (a.u, a.v), (b.u, b.v)  # type: ignore[union-attr]
-        mpu = self.proj.mm_per_unit
+        mpu = self.mpu
         # A view-plane point a (mm, = rotate(q, p - c)) shows at (a + pan) / mpu view units.
         # Each step below keeps the world point under the finger centroid m under it.
         pan_x, pan_y = self._scene.camera.pan  # type: ignore[union-attr]
@@ -361,7 +379,7 @@ class GestureMachine:
         mu, mv = 0.5 * (a.u + b.u), 0.5 * (a.v + b.v)  # type: ignore[union-attr]
         du, dv = mu - 0.5 * (au + bu), mv - 0.5 * (av + bv)
         if du != 0.0 or dv != 0.0:
-            self._out.append(Pan(du * mpu, dv * mpu))
+            self._out.append(record(Pan, (du * mpu, dv * mpu)))
             pan_x += du * mpu
             pan_y += dv * mpu
         old = (bu - au, bv - av)
@@ -377,18 +395,18 @@ class GestureMachine:
         if angle != 0.0:
             ax, ay = mu * mpu - pan_x, mv * mpu - pan_y
             c, sn = math.cos(angle), math.sin(angle)
-            self._out.append(RotateZ(angle))
-            self._out.append(Pan(ax - (c * ax - sn * ay), ay - (sn * ax + c * ay)))
+            self._out.append(record(RotateZ, (angle,)))
+            self._out.append(record(Pan, (ax - (c * ax - sn * ay), ay - (sn * ax + c * ay))))
         # scale by the distance ratio, about the centroid: mm-per-unit becomes mpu / factor,
         # so pan by m * (mpu / factor - mpu)
         zoom = self._scene.camera.zoom  # type: ignore[union-attr]
         s = self.settings
-        target = min(max(zoom * new_len / old_len, s.zoom_min), s.zoom_max)
+        target = clamp(zoom * new_len / old_len, s.zoom_min, s.zoom_max)
         factor = target / zoom
         if factor != 1.0:
             shift = mpu / factor - mpu
-            self._out.append(Zoom(factor))
-            self._out.append(Pan(mu * shift, mv * shift))
+            self._out.append(record(Zoom, (factor,)))
+            self._out.append(record(Pan, (mu * shift, mv * shift)))
 
     def _on_boxplace(self, kind: str, touch: _Touch) -> None:
         if self._two_touch_common(kind, touch):

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 
-from touchframe.events import DOWN, MOVE, UP, Contact, TouchEvent
+from touchframe.events import DOWN, MOVE, UP, Contact, TouchEvent, record
 from touchframe.settings import Thresholds
 
 
@@ -55,24 +55,26 @@ class Continuity:
                 return []
             del self.track_of[ident]
             if self.pos.pop(track) != (x, y):  # the lift point is the last position too
-                return [TouchEvent(t, track, MOVE, x, y), TouchEvent(t, track, UP, x, y)]
-            return [TouchEvent(t, track, UP, x, y)]
+                return [record(TouchEvent, (t, track, MOVE, x, y)), record(TouchEvent, (t, track, UP, x, y))]
+            return [record(TouchEvent, (t, track, UP, x, y))]
         if track is None:
             track = self.next_track
             self.next_track += 1
             self.track_of[ident] = track
             self.pos[track] = (x, y)
-            return [TouchEvent(t, track, DOWN, x, y)]
-        if len(self.pos) > 1:
-            track = self._maybe_swap(ident, track, x, y)
-        self.pos[track] = (x, y)
-        return [TouchEvent(t, track, MOVE, x, y)]
+            return [record(TouchEvent, (t, track, DOWN, x, y))]
+        pos = self.pos
+        if len(pos) > 1:
+            px, py = pos[track]
+            jump = math.hypot((x - px) * self.w, (y - py) * self.h)
+            if jump > self.swap_mm:  # rare: only then look for the track it may belong to
+                track = self._maybe_swap(ident, track, x, y, jump)
+        pos[track] = (x, y)
+        return [record(TouchEvent, (t, track, MOVE, x, y))]
 
-    def _maybe_swap(self, ident: int, track: int, x: float, y: float) -> int:
-        px, py = self.pos[track]
-        jump = math.hypot((x - px) * self.w, (y - py) * self.h)
-        if jump <= self.swap_mm:
-            return track
+    def _maybe_swap(self, ident: int, track: int, x: float, y: float, jump: float) -> int:
+        """The track a sample of ``ident`` that jumped ``jump`` mm from ``track`` belongs to:
+        another track it landed next to (the device swapped the ids), else its own."""
         best, best_d = None, 0.5 * min(self.swap_mm, jump)
         for other, (ox, oy) in self.pos.items():
             if other != track:

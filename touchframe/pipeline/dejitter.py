@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from touchframe.events import DOWN, MOVE, UP, TouchEvent
+from touchframe.events import DOWN, MOVE, UP, TouchEvent, record
 from touchframe.settings import Thresholds
 
 
@@ -46,6 +46,6 @@ class Dejitter:
             elif kind == UP:
                 last = self.last.pop(e.id, None)
                 if last is not None and last != (e.x, e.y):
-                    e = TouchEvent(e.t, e.id, UP, last[0], last[1])
+                    e = record(TouchEvent, (e.t, e.id, UP, last[0], last[1]))
             out.append(e)
         return out

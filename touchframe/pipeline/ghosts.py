@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 
-from touchframe.events import DOWN, MOVE, UP, TouchEvent
+from touchframe.events import DOWN, MOVE, UP, TouchEvent, record
 from touchframe.settings import Thresholds
 
 
@@ -55,9 +55,9 @@ class Ghosts:
                 break
             del self.pending[ident]
             self.active.add(ident)
-            out.append(TouchEvent(deadline, ident, DOWN, x0, y0))
+            out.append(record(TouchEvent, (deadline, ident, DOWN, x0, y0)))
             if (x, y) != (x0, y0):
-                out.append(TouchEvent(deadline, ident, MOVE, x, y))
+                out.append(record(TouchEvent, (deadline, ident, MOVE, x, y)))
         self.next_deadline = min((p[0] for p in self.pending.values()), default=math.inf)
 
     def _near_recent_lift(self, t: float, x: float, y: float) -> bool:

@@ -40,20 +40,37 @@ has happened yet).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
-from touchframe.events import DOUBLE_TAP, DOWN, MOVE, TAP, UP, TouchEvent
+from touchframe.events import DOUBLE_TAP, DOWN, MOVE, TAP, UP, TouchEvent, record
 from touchframe.settings import Thresholds
 
 
 class _Track:
-    __slots__ = ("solo", "t0", "travel", "x", "x0", "y", "y0")
+    """What the tap rule needs to know about a touch: when and where it started, how far it
+    has been from there (``travel``, mm) and whether it was the only finger down (``solo``)."""
+
+    __slots__ = ("solo", "t0", "travel", "x0", "y0")
 
     def __init__(self, t0: float, x: float, y: float, solo: bool) -> None:
         self.t0 = t0
-        self.x0 = self.x = x
-        self.y0 = self.y = y
+        self.x0 = x
+        self.y0 = y
         self.travel = 0.0
         self.solo = solo
+
+
+class _Held(NamedTuple):
+    """A lift whose ``up`` is held back until ``deadline``, in case the touch comes back."""
+
+    deadline: float
+    t_lift: float
+    x: float
+    y: float
+    """Where the finger lifted: a new touch near here continues the track."""
+    track: _Track
+    tap_like: bool
+    """Held only ``tap_gap_s`` (a tap), not ``retain_s`` (part of a gesture)."""
 
 
 class Retain:
@@ -64,8 +81,7 @@ class Retain:
         self.s = s
         self.active: dict[int, _Track] = {}
         self.alias: dict[int, int] = {}
-        # held lifts: id -> (deadline, t_lift, x, y, track, tap_like)
-        self.held: dict[int, tuple[float, float, float, float, _Track, bool]] = {}
+        self.held: dict[int, _Held] = {}  # by track id
         self.next_deadline = math.inf
         self.last_tap: tuple[float, float, float] | None = None  # (t_lift, x, y)
         self.retained = 0
@@ -84,13 +100,13 @@ class Retain:
         """Emit the ups whose hold ended by ``t`` (all of them if ``everything``: stamped at
         ``t`` when their hold had not ended yet)."""
         for ident, (deadline, t_lift, x, y, track, tap_like) in sorted(
-            self.held.items(), key=lambda kv: kv[1][0]
+            self.held.items(), key=lambda kv: kv[1].deadline
         ):
             if deadline > t and not everything:
                 break
             stamp = min(deadline, t)
             del self.held[ident]
-            out.append(TouchEvent(stamp, ident, UP, x, y))
+            out.append(record(TouchEvent, (stamp, ident, UP, x, y)))
             if not (tap_like and track.solo and not self.active):
                 self.last_tap = None  # a swipe between two taps: no double tap
                 continue
@@ -98,24 +114,25 @@ class Retain:
             if (last is not None and track.t0 - last[0] <= self.s.double_tap_gap_s
                     and math.hypot((x - last[1]) * self.w, (y - last[2]) * self.h)
                     <= self.s.double_tap_mm):
-                out.append(TouchEvent(stamp, ident, DOUBLE_TAP, x, y))
+                out.append(record(TouchEvent, (stamp, ident, DOUBLE_TAP, x, y)))
                 self.last_tap = None
             else:
-                out.append(TouchEvent(stamp, ident, TAP, x, y))
+                out.append(record(TouchEvent, (stamp, ident, TAP, x, y)))
                 self.last_tap = (t_lift, x, y)
-        self.next_deadline = min((h[0] for h in self.held.values()), default=math.inf)
+        self.next_deadline = min((h.deadline for h in self.held.values()), default=math.inf)
 
     def _continue_held(self, e: TouchEvent) -> int | None:
         """The id of a held lift that this new touch continues, if any (nearest wins)."""
         best, best_d = None, self.s.retain_mm
-        for ident, (_, _, x, y, _, _) in self.held.items():
-            d = math.hypot((e.x - x) * self.w, (e.y - y) * self.h)
+        for ident, h in self.held.items():
+            d = math.hypot((e.x - h.x) * self.w, (e.y - h.y) * self.h)
             if d <= best_d:
                 best, best_d = ident, d
         return best
 
     def feed(self, events: list[TouchEvent], t: float) -> list[TouchEvent]:
         out: list[TouchEvent] = []
+        tap_max_mm = self.s.tap_max_mm
         for e in events:
             if e.t >= self.next_deadline:
                 self._expire(e.t, out)
@@ -125,24 +142,21 @@ class Retain:
                 track = self.active.get(ident)
                 if track is None:
                     continue
-                d = math.hypot((e.x - track.x0) * self.w, (e.y - track.y0) * self.h)
-                if d > track.travel:
-                    track.travel = d
-                track.x = e.x
-                track.y = e.y
-                out.append(e if ident == e.id else TouchEvent(e.t, ident, MOVE, e.x, e.y))
+                if track.travel <= tap_max_mm:  # past it, the touch is no tap whatever follows
+                    d = math.hypot((e.x - track.x0) * self.w, (e.y - track.y0) * self.h)
+                    if d > track.travel:
+                        track.travel = d
+                out.append(e if ident == e.id else record(TouchEvent, (e.t, ident, MOVE, e.x, e.y)))
             elif kind == DOWN:
                 held = self._continue_held(e) if self.held else None
                 if held is not None:
-                    track = self.held.pop(held)[4]
-                    self.next_deadline = min((h[0] for h in self.held.values()),
+                    track = self.held.pop(held).track
+                    self.next_deadline = min((h.deadline for h in self.held.values()),
                                              default=math.inf)
                     self.alias[e.id] = held
                     self.active[held] = track
                     self.retained += 1
-                    track.x = e.x
-                    track.y = e.y
-                    out.append(TouchEvent(e.t, held, MOVE, e.x, e.y))
+                    out.append(record(TouchEvent, (e.t, held, MOVE, e.x, e.y)))
                     continue
                 if self.held and not self.active:
                     # Nothing is down and this touch continues no held lift: the held ones
@@ -162,7 +176,7 @@ class Retain:
                 tap_like = self._is_tap_like(track, e.t)
                 hold = self.s.tap_gap_s if tap_like else self.s.retain_s
                 deadline = e.t + hold
-                self.held[ident] = (deadline, e.t, e.x, e.y, track, tap_like)
+                self.held[ident] = _Held(deadline, e.t, e.x, e.y, track, tap_like)
                 self.next_deadline = min(self.next_deadline, deadline)
             else:
                 out.append(e)
