@@ -162,6 +162,7 @@ class OffscreenFrame:
         width, height = size
         if not 1 <= ssaa <= MAX_SSAA:
             raise RendererError(f"supersampling factor must be 1..{MAX_SSAA}, got {ssaa}")
+        self.gl.make_current()
         stereo = Stereo() if anaglyph is True else anaglyph or None
         limit = self.gl.max_size if max_tile is None else min(max_tile, self.gl.max_size)
         tiles = plan_tiles(width, height, ssaa, limit, renderer.overlap_px)

@@ -235,6 +235,17 @@ class GLContext:
     def max_size(self) -> int:
         return max_target_size(self.ctx)
 
+    def make_current(self) -> None:
+        """Make this context current on the calling thread; a frame and an upload start with it.
+
+        Why: GL calls go to whichever context is current on the thread, and creating or
+        releasing another standalone context (a second ``GLContext`` in one process: a test that
+        runs ``touchframe render`` in-process, a bench beside a frame) leaves this one not
+        current, so its next frame drew garbage (measured: the cut sphere of
+        tests/test_anaglyph.py at 200x160 had 2150 ink px, 31999 after another context was used
+        and released). Costs ~1.3 us when it already is current."""
+        self.ctx.__enter__()
+
     def release(self) -> None:
         self.targets.release()
         self.ctx.release()

@@ -265,6 +265,7 @@ class IllustrativeRenderer:
         if len(scene.surfaces) >= MAX_OBJECTS:
             raise RendererError(f"illustrative renderer: at most {MAX_OBJECTS - 1} surfaces, "
                                 f"got {len(scene.surfaces)}")
+        gl.make_current()  # uploads and extraction go to this context (renderers.gl)
         self.gl, self.scene = gl, scene
         self.base_style = self.hatch if self.hatch is not None else HatchStyle.from_scene(scene.style)
         if self.base_style.distance not in DISTANCES:
@@ -293,6 +294,7 @@ class IllustrativeRenderer:
     def render(self, view: View, framebuffer: Any) -> None:
         if self.gl is None or self.scene is None or self.slice_layer is None:
             raise RendererError("render() before prepare()")
+        self.gl.make_current()  # a frame drawn without OffscreenFrame (the explorer's) too
         self.slice_layer.begin(view)  # the frame's cut, decided once from this view
         for spec in self.passes:
             with pass_scope(self, spec.name):
