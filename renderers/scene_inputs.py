@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from renderers.base import Color, FiberSet, RenderScene, RenderStyle, TissueMap, TriangleMesh, VolumeSurface
-from touchframe.data.shown import label_mask
+from touchframe.data.shown import volume_mask
 from touchframe.data.smooth import ISO as SMOOTH_ISO
 from touchframe.data.smooth import smooth_mask
 from touchframe.data.spec import ContextSpec, SceneSpec
@@ -37,13 +37,44 @@ FIBER_COLORS: tuple[Color, ...] = ((0.85, 0.15, 0.1, 1.0), (0.1, 0.45, 0.85, 1.0
                                    (0.8, 0.5, 0.05, 1.0), (0.55, 0.2, 0.7, 1.0))
 
 
+CROP_MARGIN = 3
+"""Voxels kept around a mask's box when it is cropped: the smoothing kernel's radius (2 at
+sigma 1) plus one, so every smoothed value inside the crop is the uncropped one and outside it
+all are 0 (no surface there)."""
+CROP_BELOW = 0.5
+"""Crop a mask to its box when the box keeps less than this share of the grid (a FreeSurfer
+256^3 grid holds a brain in about a quarter of it, the ventricles in a few per cent)."""
+
+
+def cropped_mask(mask: np.ndarray, affine: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(mask, affine) cut to the mask's box plus ``CROP_MARGIN`` voxels where that saves much:
+    the smoothing, the extraction and the volume texture work on the box only."""
+    hits = [np.flatnonzero(mask.any(axis=tuple(b for b in range(3) if b != a))) for a in range(3)]
+    if any(len(h) == 0 for h in hits):
+        return mask, affine
+    lo = np.array([max(int(h[0]) - CROP_MARGIN, 0) for h in hits])
+    hi = np.array([min(int(h[-1]) + 1 + CROP_MARGIN, n) for h, n in zip(hits, mask.shape, strict=True)])
+    if np.prod(hi - lo) >= CROP_BELOW * mask.size:
+        return mask, affine
+    shifted = np.array(affine, dtype=np.float64)
+    shifted[:3, 3] = shifted[:3, :3] @ lo + shifted[:3, 3]
+    return mask[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]], shifted
+
+
+def _mask_volume(name: str, mask: np.ndarray, affine: np.ndarray, color: Color, stride: int, role: str,
+                 hatching: str) -> VolumeSurface:
+    mask, affine = cropped_mask(mask, affine)
+    return VolumeSurface(name, smooth_mask(mask, MASK_SMOOTH_VOXELS), affine, SMOOTH_ISO, color, stride,
+                         role, hatching)
+
+
 def _context_volume(spec: SceneSpec, c: ContextSpec, stride: int) -> VolumeSurface:
     volume = spec.volume(c.path)
-    if c.label is None:
-        data, iso = volume.data, spec.iso_of(c)[0]
-    else:
-        data, iso = smooth_mask(label_mask(volume.data, c.label), MASK_SMOOTH_VOXELS), SMOOTH_ISO
-    return VolumeSurface(c.name, data, volume.affine, iso, CONTEXT_COLOR, stride, "context", c.hatching)
+    if c.label is not None:
+        return _mask_volume(c.name, volume_mask(spec, c.path, c.label), volume.affine, CONTEXT_COLOR, stride,
+                            "context", c.hatching)
+    return VolumeSurface(c.name, volume.data, volume.affine, spec.iso_of(c)[0], CONTEXT_COLOR, stride,
+                         "context", c.hatching)
 
 
 def iso_notes(spec: SceneSpec) -> list[str]:
@@ -70,9 +101,8 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
             surfaces.append(TriangleMesh(o.name, vertices, normals, color, "object", o.hatching))
             continue
         volume = spec.volume(o.path)
-        mask = smooth_mask(label_mask(volume.data, o.labels), MASK_SMOOTH_VOXELS)
-        surfaces.append(VolumeSurface(o.name, mask, volume.affine, SMOOTH_ISO, color, stride, "object",
-                                      o.hatching))
+        surfaces.append(_mask_volume(o.name, volume_mask(spec, o.path, o.labels), volume.affine, color,
+                                     stride, "object", o.hatching))
     slice_surface = None
     if not any(isinstance(s, VolumeSurface) and s.role == "context" for s in surfaces):
         hidden = next((c for c in spec.contexts if not c.surface), None)
@@ -81,12 +111,14 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
     fibers = [FiberSet(t.name, spec.tractogram_file(t.path).tractogram, FIBER_COLORS[i % len(FIBER_COLORS)])
               for i, t in enumerate(t for t in spec.tractograms if t.show)]
     gray = None
-    if spec.gray_matter is not None:
-        volume = spec.volume(spec.gray_matter.path)
-        data = volume.data
-        if spec.gray_matter.labels:
-            data = label_mask(data, spec.gray_matter.labels).astype(np.float32)
-        gray = TissueMap("gray_matter", data, volume.affine, float(spec.gray_matter.threshold))
+    tissue = spec.gray_matter
+    if tissue is not None:
+        volume = spec.volume(tissue.path)
+        data, affine = volume.data, volume.affine
+        if tissue.labels:  # a segmentation's cortex: a 0/1 map, cut to its box
+            mask, affine = cropped_mask(volume_mask(spec, tissue.path, tissue.labels), affine)
+            data = mask.astype(np.float32)
+        gray = TissueMap("gray_matter", data, affine, float(tissue.threshold))
     st = spec.style
     style = RenderStyle(float(st.line_spacing_px), float(st.stroke_width_px), float(st.fiber_halo_px),
                         float(st.stipple_density), bool(st.anaglyph))

@@ -139,6 +139,15 @@ def subject_files(folder: Path) -> list[tuple[Path, str]]:
 def label_values(volume: Volume, limit: int = MAX_MASK_LABELS) -> set[int] | None:
     """The distinct values of an integer-valued volume: None where it is not integer valued,
     or has more than ``limit`` values and is not a FreeSurfer segmentation."""
+    values = distinct_labels(volume)
+    if values is None:
+        return None
+    return values if len(values) <= limit or freesurfer_lut.looks_like_freesurfer(values) else None
+
+
+def distinct_labels(volume: Volume) -> set[int] | None:
+    """The distinct values of a volume that can be a label map (integer, 0..MAX_LABEL, piecewise
+    constant), else None. Reads the voxels; a T1 usually fails the quick probe of every 4th."""
     data = volume.data
     probe = data[::4, ::4, ::4]
     if not np.array_equal(probe, np.round(probe)) or not np.array_equal(data, np.round(data)):
@@ -151,8 +160,7 @@ def label_values(volume: Volume, limit: int = MAX_MASK_LABELS) -> set[int] | Non
             MIN_PIECEWISE * np.count_nonzero(inside):
         return None
     counts = np.bincount(data.astype(np.int64).ravel())
-    values = {int(v) for v in np.flatnonzero(counts)}
-    return values if len(values) <= limit or freesurfer_lut.looks_like_freesurfer(values) else None
+    return {int(v) for v in np.flatnonzero(counts)}
 
 
 # -- the scene ---------------------------------------------------------------------------------------
@@ -214,8 +222,8 @@ class _Builder:
         self.hatching = hatching
         self.paths = [p.resolve() for p, _ in entries]
         self.source = " ".join(str(p) for p, _ in entries)
-        self.spec_cache: dict = {}
         self.volumes: dict[Path, Volume] = {}
+        self.values: dict[Path, set[int] | None] = {}
         self.kinds: list[tuple[Path, str]] = []
         for (raw, kind), path in zip(entries, self.paths, strict=True):
             if kind in ("volume", "labels"):
@@ -225,9 +233,16 @@ class _Builder:
                     kind = "labels"
             self.kinds.append((path, kind))
 
+    def _values(self, path: Path) -> set[int] | None:
+        """``distinct_labels`` of one of the volumes, computed once."""
+        if path not in self.values:
+            self.values[path] = distinct_labels(self.volumes[path])
+        return self.values[path]
+
     def _is_label_map(self, path: Path, volume: Volume) -> bool:
+        values = self._values(path)
         limit = MAX_NAMED_LABELS if LABEL_NAME.search(_stem(path)) else MAX_MASK_LABELS
-        return label_values(volume, limit) is not None
+        return values is not None and (len(values) <= limit or freesurfer_lut.looks_like_freesurfer(values))
 
     def _check_overlap(self, path: Path, volume: Volume) -> None:
         box = np.asarray(volume.world_bounds())
@@ -244,8 +259,7 @@ class _Builder:
         names, object_names, tractogram_names = _Names(), _Names(), _Names()  # unique per kind
         surfaces = [p for p, k in self.kinds if k == "surface"]
         continuous = [p for p, k in self.kinds if k == "volume"]
-        label_maps = [(p, label_values(self.volumes[p], MAX_NAMED_LABELS) or set())
-                      for p, k in self.kinds if k == "labels"]
+        label_maps = [(p, self._values(p) or set()) for p, k in self.kinds if k == "labels"]
         segmentations = [(p, v) for p, v in label_maps if freesurfer_lut.looks_like_freesurfer(v)]
         others = [(p, v) for p, v in label_maps if not freesurfer_lut.looks_like_freesurfer(v)]
         contexts: list[ContextSpec] = [ContextSpec(names(_stem(p)), p, None, None, self.hatching, True, True)

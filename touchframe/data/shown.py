@@ -4,15 +4,19 @@
 smooths it into the surface it extracts); ``shown_points`` gives points on or inside every
 shown thing (surface-file vertices, the voxels at or above a context's iso-value or inside
 its labels, on a grid of every other voxel, and fiber points), so ``touchframe.framing``
-frames what will be drawn, the same for ``render`` and ``explore``. The unsmoothed masks
-differ from the drawn, smoothed surfaces by under a voxel.
+frames what will be drawn, the same for ``render`` and ``explore``; ``shown_box`` bounds a
+framed scene (``SceneSpec.bounds``). The unsmoothed masks differ from the drawn, smoothed
+surfaces by under a voxel.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from touchframe.data.spec import SceneSpec
+if TYPE_CHECKING:  # spec.py imports this module (SceneSpec.bounds of a framed scene)
+    from touchframe.data.spec import SceneSpec
 
 SILHOUETTE_POINTS = 200_000
 """Points handed to the framing hull at most (a random subset of more frames to under 1 px)."""
@@ -33,36 +37,64 @@ def label_mask(data: np.ndarray, labels: tuple[int, ...]) -> np.ndarray:
     return mask
 
 
+def volume_mask(spec: SceneSpec, path, labels: tuple[int, ...]) -> np.ndarray:
+    """``label_mask`` of one of the scene's volumes, computed once per (file, labels): the
+    framing, the bounds and the renderer's inputs all ask for the same masks."""
+    key = ("mask", path, labels)
+    if key not in spec._cache:
+        mask = label_mask(spec.volume(path).data, labels)
+        mask.setflags(write=False)
+        spec._cache[key] = mask
+    return spec._cache[key]
+
+
 def _voxel_points(mask: np.ndarray, affine: np.ndarray) -> np.ndarray:
     ijk = np.argwhere(mask[::2, ::2, ::2]) * 2.0
     a = np.asarray(affine, dtype=np.float64)
     return ijk @ a[:3, :3].T + a[:3, 3]
 
 
-def shown_points(spec: SceneSpec) -> np.ndarray:
-    """World points (N, 3) on or inside what ``spec`` draws; empty when it draws nothing."""
+def shown_points(spec: SceneSpec, tractograms: bool = True) -> np.ndarray:
+    """World points (N, 3) on or inside what ``spec`` draws (a random subset of at most
+    ``SILHOUETTE_POINTS``); empty when it draws nothing."""
+    points = _all_points(spec, tractograms)
+    if len(points) > SILHOUETTE_POINTS:
+        points = points[np.random.default_rng(0).choice(len(points), SILHOUETTE_POINTS, replace=False)]
+    return points
+
+
+def shown_box(spec: SceneSpec, tractograms: bool = True) -> np.ndarray | None:
+    """(3, 2) world box around every point of what ``spec`` draws; None when it draws nothing."""
+    points = _all_points(spec, tractograms)
+    if not len(points):
+        return None
+    return np.stack([points.min(axis=0), points.max(axis=0)], axis=1)
+
+
+def _all_points(spec: SceneSpec, tractograms: bool) -> np.ndarray:
+    """Every shown point, the anatomy's computed once per spec (``SceneSpec``'s cache)."""
+    if ("shown",) not in spec._cache:
+        spec._cache[("shown",)] = _anatomy(spec)
+    anatomy = spec._cache[("shown",)]
+    fibers = [np.asarray(spec.tractogram_file(t.path).tractogram.points, dtype=np.float64)
+              for t in spec.tractograms if t.show and tractograms]
+    fibers = [f for f in fibers if len(f)]
+    return np.concatenate([anatomy, *fibers]) if fibers else anatomy
+
+
+def _anatomy(spec: SceneSpec) -> np.ndarray:
     parts: list[np.ndarray] = []
     for c in (c for c in spec.contexts if c.show):
         if c.surface:
             parts.append(spec.surface_file(c.path).vertices)
             continue
         volume = spec.volume(c.path)
-        mask = volume.data >= spec.iso_of(c)[0] if c.label is None else label_mask(volume.data, c.label)
+        mask = volume.data >= spec.iso_of(c)[0] if c.label is None else volume_mask(spec, c.path, c.label)
         parts.append(_voxel_points(mask, volume.affine))
     for o in (o for o in spec.objects if o.show):
         if o.surface:
             parts.append(spec.surface_file(o.path).vertices)
         else:
-            volume = spec.volume(o.path)
-            parts.append(_voxel_points(label_mask(volume.data, o.labels), volume.affine))
-    for t in (t for t in spec.tractograms if t.show):
-        tractogram = spec.tractogram_file(t.path).tractogram
-        if tractogram.n_points:
-            parts.append(np.asarray(tractogram.points, dtype=np.float64))
+            parts.append(_voxel_points(volume_mask(spec, o.path, o.labels), spec.volume(o.path).affine))
     parts = [p for p in parts if len(p)]
-    if not parts:
-        return np.zeros((0, 3))
-    points = np.concatenate(parts)
-    if len(points) > SILHOUETTE_POINTS:
-        points = points[np.random.default_rng(0).choice(len(points), SILHOUETTE_POINTS, replace=False)]
-    return points
+    return np.concatenate(parts) if parts else np.zeros((0, 3))

@@ -12,12 +12,15 @@ from pathlib import Path
 from typing import Any
 
 from touchframe.data.iso import otsu_threshold
+from touchframe.data.shown import shown_box
 from touchframe.data.surfaces import SurfaceFile, is_freesurfer_geometry, is_gifti_name
 from touchframe.data.tractograms import TractogramFile, check_inside_volumes
 from touchframe.data.volumes import Volume
 
 SAMPLE = "sample"
 """The scene name that stands for the embedded sample wherever a scene is expected."""
+FRAMED_MARGIN_MM = 3.0
+"""Around what a framed scene shows (its voxel points are centres, on every other voxel)."""
 
 
 def is_scene_path(item: str) -> bool:
@@ -170,16 +173,30 @@ class SceneSpec:
                 seen[path] = self.volume(path)
         return list(seen.values())
 
+    @property
+    def framed(self) -> bool:
+        """The scene is framed to fit (data files, or a scene given a view): it is bounded by
+        what it shows, not by its volumes' grids."""
+        return self.from_files or self.view is not None
+
     def bounds(self, include_tractograms: bool = True):
         """World box (RAS+ mm) around everything in the scene, as ``touchframe.scene.Bounds``.
 
         Volumes need their headers only; tractograms need their points (skip them with
         ``include_tractograms=False`` when only the anatomy should frame the view). A scene
-        with nothing in it gets the default MNI brain bounds.
+        with nothing in it gets the default MNI brain bounds. A ``framed`` scene is bounded by
+        what it shows (``shown.shown_box``, plus ``FRAMED_MARGIN_MM``; reads the voxels), so its
+        planes start at the anatomy's centre, not at the centre of a 256 mm FreeSurfer grid.
         """
         from touchframe.scene import Bounds
 
         boxes = [v.world_bounds() for v in self.volumes()] + [s.world_bounds() for s in self.surfaces()]
+        shown = shown_box(self, include_tractograms) if self.framed else None
+        if self.framed and shown is None:
+            shown = shown_box(self, True)  # only fibers are drawn: they bound it
+        if shown is not None:
+            return Bounds(tuple((float(lo) - FRAMED_MARGIN_MM, float(hi) + FRAMED_MARGIN_MM)
+                                for lo, hi in shown))  # type: ignore[arg-type]
         if include_tractograms:
             for spec in self.tractograms:
                 box = self.tractogram_file(spec.path).tractogram.bounds
