@@ -453,3 +453,16 @@ def test_bench_rows(gl):
     assert all(r["ms_median"] > 0 and set(r["passes"]) == {"count", "compact", "bounds", "extract"}
                for r in rows)
     assert len(format_table(rows).splitlines()) == 4
+
+
+@pytest.mark.gl
+def test_extraction_after_the_bound_framebuffer_was_released(gl):
+    """A frame's targets dropped (a resize) while their framebuffer was bound: the extraction
+    must not try to re-bind the released one (moderngl keeps a Framebuffer whose ``mglo`` is an
+    InvalidObject without ``use``)."""
+    fbo = gl.ctx.simple_framebuffer((8, 8))
+    fbo.use()
+    fbo.release()
+    mesh = IsoVolume(gl.ctx, sphere_field(), np.eye(4)).mesh(0.0)
+    assert mesh.triangle_count > 100
+    mesh.release()

@@ -265,8 +265,9 @@ class Extractor:
             cell_ids.release()
             lap("extract")
         # Re-bind what was bound, unless it was released meanwhile (a frame's targets dropped by
-        # a resize): moderngl then holds an InvalidObject with no ``use``.
-        if previous is not None and hasattr(previous, "use"):  # standalone: maybe no default fbo
+        # a resize): the Framebuffer object still has ``use``, but its ``mglo`` is then moderngl's
+        # InvalidObject, which has none.
+        if previous is not None and hasattr(getattr(previous, "mglo", None), "use"):  # standalone: maybe none
             previous.use()
         if written != counted:  # a driver bug or a shader/table mismatch: never draw a torn buffer
             vbo.release()
