@@ -10,7 +10,9 @@ is. A continuous volume without ``iso`` gets Otsu's threshold (``SceneSpec.iso_o
 ``iso_notes`` lists for the render log.
 Hidden entries (``show = false``) are not loaded at all, but for one: where the shown contexts
 are all surface files, the first context volume is loaded as the ``slice_surface`` the
-cutting planes cut (its iso-surface is not drawn).
+cutting planes cut (its iso-surface is not drawn); a scene of surfaces and no volume at all
+gets the surfaces' own inside as that volume (``touchframe.data.voxelize``), so
+``render lh.pial rh.pial bundle.trk`` is cut open and its fibers show.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from touchframe.data.shown import volume_mask
 from touchframe.data.smooth import ISO as SMOOTH_ISO
 from touchframe.data.smooth import smooth_mask
 from touchframe.data.spec import ContextSpec, SceneSpec
+from touchframe.data.voxelize import surfaces_mask
 from touchframe.scene import Bounds
 
 MASK_SMOOTH_VOXELS = 1.0
@@ -106,8 +109,12 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
     slice_surface = None
     if not any(isinstance(s, VolumeSurface) and s.role == "context" for s in surfaces):
         hidden = next((c for c in spec.contexts if not c.surface), None)
+        shells = [spec.surface_file(c.path) for c in spec.contexts if c.surface and c.show]
         if hidden is not None:
             slice_surface = _context_volume(spec, hidden, stride)
+        elif shells:  # surfaces and no volume: their inside gives the slice faces
+            mask, affine = surfaces_mask([(s.vertices, s.faces) for s in shells])
+            slice_surface = _mask_volume("surfaces", mask, affine, CONTEXT_COLOR, stride, "context", "cross")
     fibers = [FiberSet(t.name, spec.tractogram_file(t.path).tractogram, FIBER_COLORS[i % len(FIBER_COLORS)])
               for i, t in enumerate(t for t in spec.tractograms if t.show)]
     gray = None

@@ -84,12 +84,14 @@ def test_frame_fits_any_size_and_origin(view):
 
 @pytest.mark.gl
 def test_surface_files_render_as_meshes_and_fill_the_frame(tmp_path):
-    """nilearn's fsaverage5 pial GIfTIs as they are: two meshes, no volume, no cut; the
-    silhouette fills 90 % of the shorter side (the height at 96x72)."""
+    """nilearn's fsaverage5 pial GIfTIs as they are: two meshes; no volume, so their own inside
+    (voxelized) is what the planes cut; the silhouette fills 90 % of the shorter side (the
+    height at 96x72)."""
     files = [str(FSAVERAGE5 / "pial_left.gii.gz"), str(FSAVERAGE5 / "pial_right.gii.gz")]
     scene = render_scene(load_scene(files))
-    assert [type(s) for s in scene.surfaces] == [TriangleMesh, TriangleMesh] and scene.slice_surface is None
+    assert [type(s) for s in scene.surfaces] == [TriangleMesh, TriangleMesh]
     assert len(scene.surfaces[0].vertices) == 3 * 20480
+    assert isinstance(scene.slice_surface, VolumeSurface) and scene.slice_surface.name == "surfaces"
     for view in ("left", "top", "oblique"):
         out = tmp_path / f"{view}.png"
         assert run_render(_args(*files, "--out", str(out), "--size", "96x72", "--ssaa", "1",
@@ -97,6 +99,36 @@ def test_surface_files_render_as_meshes_and_fill_the_frame(tmp_path):
         height, width = _silhouette(_ink(out))
         assert height == pytest.approx(FILL, abs=0.04), view
         assert width <= FILL + 0.04
+
+
+@pytest.mark.gl
+def test_surfaces_and_a_bundle_are_cut_open_so_the_fibers_show(gl):
+    """``render lh.pial rh.pial bundle.trk`` (the issue's command): with no volume, the meshes'
+    own inside gives the slice faces (a volume texture of its own), so the planes cut the
+    cortex open: the slice pass draws and an octant of the image changes."""
+    from renderers.base import FrameState
+    from renderers.frame import OffscreenFrame
+    from renderers.gl import memory_report
+    from renderers.illustrative import IllustrativeRenderer
+    from touchframe.settings import Settings
+
+    bundle_trk = Path(__file__).resolve().parents[1] / "touchframe" / "sample" / "af_l.trk"
+    spec = load_scene([str(FSAVERAGE5 / "pial_left.gii.gz"), str(FSAVERAGE5 / "pial_right.gii.gz"),
+                       str(bundle_trk)])
+    bounds = spec.bounds(include_tractograms=False)
+    scene = render_scene(spec, bounds)
+    size = (128, 96)
+    camera = start_camera(spec, bounds, size[0] / size[1], Settings())
+    projection = Projection(camera, bounds.center, bounds.radius, size[0] / size[1], 30.0)
+    renderer = IllustrativeRenderer()
+    renderer.prepare(gl, scene)
+    frame_ = OffscreenFrame(gl)
+    uncut = frame_.render(renderer, projection, size, 1, state=FrameState(planes=None))
+    cut = frame_.render(renderer, projection, size, 1, state=FrameState(planes=tuple(bounds.center)))
+    assert "volume:surfaces" in {e.name for e in memory_report(gl, renderer)}
+    assert renderer.slice_layer.active  # the slice faces were drawn this frame
+    assert np.mean(cut != uncut) > 0.02  # the opened octant
+    renderer.release()
 
 
 @pytest.mark.gl

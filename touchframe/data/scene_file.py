@@ -56,7 +56,7 @@ The name ``sample`` (``load_scene("sample")``) is the embedded MNI sample,
 Which volume the cutting planes cut: the first shown context volume; in a scene whose shown
 contexts are all surface files, the first context volume even if hidden (``show = false``:
 its iso-surface is not drawn, its voxels give the slice faces). A scene of surfaces and no
-volume is not cut: a cut without slice faces would show the surfaces' inside as holes.
+volume is cut with the surfaces' own inside as that volume (``touchframe.data.voxelize``).
 """
 
 from __future__ import annotations
