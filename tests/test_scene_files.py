@@ -205,3 +205,13 @@ def test_scene_new_and_check_on_the_command_line(tmp_path, subject, cli):
     bad = cli("scene", "check", str(subject), str(tmp_path / "what.xyz"))
     assert bad.returncode == 2 and bad.stdout == "" and bad.stderr.count("\n") == 1
     assert bad.stderr.startswith(f"touchframe: error: {tmp_path / 'what.xyz'}: no such file")
+
+
+def test_scene_new_prints_without_out_and_refuses_a_scene(subject, cli):
+    printed = cli("scene", "new", str(subject / "mri" / "T1.mgz"))
+    assert printed.returncode == 0, printed.stderr
+    assert printed.stdout.startswith("# touchframe scene, written by 'touchframe scene new'")
+    assert "[[context]]" in printed.stdout and "iso = " in printed.stdout and "Otsu" in printed.stdout
+    refused = cli("scene", "new", "sample")
+    assert refused.returncode == 2 and refused.stderr.count("\n") == 1
+    assert "scene new takes data files and folders" in refused.stderr

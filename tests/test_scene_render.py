@@ -236,3 +236,13 @@ def test_start_camera_frames_files_and_keeps_the_start_view_of_scenes(subject):
     assert v1 - v0 == pytest.approx(2 * FILL, abs=0.01)  # the height limits at 16:9
     left = start_camera(spec, bounds, 1.0, Settings(), "left")
     assert left.rotation == pytest.approx(view_rotation("left"))
+
+
+@pytest.mark.gl
+def test_the_researchers_one_command(tmp_path, subject, cli):
+    """The README's command: a FreeSurfer subject and an MRtrix tractogram, one line, no TOML."""
+    out = tmp_path / "fig.png"
+    result = cli("render", str(subject), str(subject / "af.tck"), "--out", str(out), "--size", "96x72")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith(f"wrote {out}: 96x72 px") and "renderer illustrative" in result.stdout
+    assert _ink(out).any()
