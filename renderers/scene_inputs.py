@@ -20,6 +20,8 @@ from __future__ import annotations
 import numpy as np
 
 from renderers.base import Color, FiberSet, RenderScene, RenderStyle, TissueMap, TriangleMesh, VolumeSurface
+from touchframe.data.errors import warning
+from touchframe.data.iso import iso_problem
 from touchframe.data.shown import volume_mask
 from touchframe.data.smooth import ISO as SMOOTH_ISO
 from touchframe.data.smooth import smooth_mask
@@ -80,6 +82,17 @@ def _context_volume(spec: SceneSpec, c: ContextSpec, stride: int) -> VolumeSurfa
                          "context", c.hatching)
 
 
+def iso_warnings(spec: SceneSpec) -> list[str]:
+    """One line per shown context whose scene-given iso-value will not show an anatomy."""
+    out = []
+    for c in spec.contexts:
+        if c.show and not c.surface and c.label is None and c.iso is not None:
+            problem = iso_problem(spec.volume(c.path).data, float(c.iso))
+            if problem:
+                out.append(warning(str(c.path), f"context {c.name}: {problem}"))
+    return out
+
+
 def iso_notes(spec: SceneSpec) -> list[str]:
     """One line per shown context volume whose iso-value the scene did not give (for the log)."""
     return [f"context {c.name}: iso {spec.iso_of(c)[0]:.4g} ({spec.iso_of(c)[1]})"
@@ -130,5 +143,6 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
     style = RenderStyle(float(st.line_spacing_px), float(st.stroke_width_px), float(st.fiber_halo_px),
                         float(st.stipple_density), bool(st.anaglyph))
     return RenderScene(bounds or spec.bounds(include_tractograms=False), tuple(surfaces), tuple(fibers),
-                       gray_matter=gray, style=style, slice_surface=slice_surface)
+                       warnings=iso_warnings(spec), gray_matter=gray, style=style,
+                       slice_surface=slice_surface)
 

@@ -84,3 +84,20 @@ def test_otsu_edge_cases():
     assert otsu_threshold(np.array([np.nan, np.inf])) == 0.0
     two = np.r_[np.zeros(1000), np.full(1000, 30000.0)]  # a T1 scaled 0..30000
     assert 0 < otsu_threshold(two) < 30000
+
+
+def test_a_scene_iso_that_draws_a_box_is_a_warning(tmp_path, cli):
+    """The issue's report: a T1 scaled 0..30000 with iso = 150 renders a box. scene check says
+    so (naming Otsu's value); leaving iso out uses Otsu's threshold."""
+    data = np.asarray(nib.load(NIBABEL_DATA / "anatomical.nii").dataobj, np.float32)
+    scaled = (data - data.min()) / (data.max() - data.min()) * 30000
+    nib.save(nib.Nifti1Image(scaled, np.eye(4)), tmp_path / "t1.nii.gz")
+    (tmp_path / "box.toml").write_text('[[context]]\nname = "t1"\nfile = "t1.nii.gz"\niso = 150\n')
+    result = cli("scene", "check", str(tmp_path / "box.toml"))
+    assert result.returncode == 0, result.stderr
+    line = next(x for x in result.stdout.splitlines() if "warning:" in x)
+    assert "context t1: iso 150 lies below" in line and "the surface is the volume's box" in line
+    assert f"Otsu's threshold would be {otsu_threshold(scaled):.4g}" in line
+    (tmp_path / "auto.toml").write_text('[[context]]\nname = "t1"\nfile = "t1.nii.gz"\n')
+    auto = cli("scene", "check", str(tmp_path / "auto.toml"))
+    assert "warnings: 0" in auto.stdout and "(Otsu's threshold of its histogram)" in auto.stdout

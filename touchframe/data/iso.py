@@ -41,3 +41,24 @@ def otsu_threshold(data: np.ndarray, bins: int = BINS) -> float:
     mean1 = np.divide(m0[-1] - m0, w1, out=np.zeros_like(m0), where=w1 > 0)
     between = w0 * w1 * (mean0 - mean1) ** 2
     return float(centres[int(np.argmax(between[:-1]))])
+
+
+BOX_SHARE = 0.95
+"""An iso-value below this share of the voxels draws the grid's box, not an anatomy."""
+
+
+def iso_problem(data: np.ndarray, iso: float) -> str | None:
+    """Why an iso-value given by the scene will not show an anatomy (None: it may): above every
+    voxel (nothing drawn), or below nearly all of them (the volume's box, e.g. ``iso = 150`` on a
+    T1 scaled 0..30000); the message names Otsu's value instead."""
+    values = np.asarray(data)
+    if values.size == 0:
+        return None
+    above = float(np.count_nonzero(values > iso)) / values.size
+    if above == 0.0:
+        return f"iso {iso:g} lies above every voxel (max {float(values.max()):g}): nothing is drawn; " \
+               f"Otsu's threshold would be {otsu_threshold(values):.4g} (leave iso out to use it)"
+    if above > BOX_SHARE:
+        return f"iso {iso:g} lies below {100 * above:.0f} % of the voxels: the surface is the volume's " \
+               f"box; Otsu's threshold would be {otsu_threshold(values):.4g} (leave iso out to use it)"
+    return None

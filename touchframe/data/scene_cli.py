@@ -18,7 +18,8 @@ import argparse
 import numpy as np
 
 from touchframe.console import UserError
-from touchframe.data.errors import DataError
+from touchframe.data.errors import DataError, warning
+from touchframe.data.iso import iso_problem
 from touchframe.data.scene_file import load_scene
 from touchframe.data.scene_toml import scene_toml
 from touchframe.data.spec import SceneSpec
@@ -59,6 +60,9 @@ def report(scene: SceneSpec) -> tuple[list[str], list[str]]:
         if role == "context" and context is not None and context.label is None:
             iso, how = scene.iso_of(context)
             lines.append(f"  iso {_num(round(iso, 3))} ({how})")
+            problem = iso_problem(volume.data, iso) if context.iso is not None else None
+            if problem:
+                warnings.append(warning(str(path), f"context {name}: {problem}"))
     for role, name, path in scene.surface_entries():
         surface = scene.surface_file(path)
         shift = "" if not surface.offset.any() else (
