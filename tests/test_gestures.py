@@ -35,7 +35,7 @@ from touchframe.events import CANCEL, DOUBLE_TAP, MOVE, TAP, UP, TouchEvent
 from touchframe.gestures import State, Transition
 from touchframe.gestures import states as states_module
 from touchframe.gestures.planes import plane_lines
-from touchframe.scene import Scene
+from touchframe.scene import Scene, apply
 from touchframe.surface import Surface
 
 DESIGN_MD = Path(__file__).resolve().parents[1].parent / "shared" / "DESIGN.md"
@@ -821,8 +821,12 @@ ONE_TOUCH = {"Translate": _translate_rig, "RotateZ": _rotatez_rig, "Zoom": _zoom
              "BoxDrag": _boxdrag_rig}
 
 
-@pytest.mark.parametrize("name", sorted(ONE_TOUCH))
-@pytest.mark.parametrize("extra", [CENTER, EDGES["bottom"], CORNERS["bottom-right"]])
+FRAME_EXTRAS = [EDGES["bottom"], CORNERS["bottom-right"]]
+IGNORED_EXTRAS = [(name, CENTER) for name in sorted(ONE_TOUCH)] + \
+    [("BoxDrag", extra) for extra in FRAME_EXTRAS]  # a box drag is no frame gesture
+
+
+@pytest.mark.parametrize(("name", "extra"), IGNORED_EXTRAS)
 def test_extra_touches_are_ignored_while_the_gesture_continues(name, extra):
     plain, rig = ONE_TOUCH[name](), ONE_TOUCH[name]()
     assert rig.state.value == name
@@ -835,6 +839,81 @@ def test_extra_touches_are_ignored_while_the_gesture_continues(name, extra):
     assert rig.up(2) == []
     assert rig.state.value == name
     assert rig.scene == plain.scene
+
+
+FRAME_GESTURES = ("Translate", "RotateZ", "Zoom")
+
+
+@pytest.mark.parametrize("name", FRAME_GESTURES)
+@pytest.mark.parametrize("extra", FRAME_EXTRAS)
+def test_a_touch_on_the_frame_during_a_frame_gesture_is_invalid(name, extra):
+    """Two touches on the frame are Invalid whenever the second comes: the gesture keeps what it
+    did, then nothing moves; the extra finger lifts and the first is a fresh touch where it is."""
+    plain, rig = ONE_TOUCH[name](), ONE_TOUCH[name]()
+    items = rig.down(2, *extra)
+    assert steps(items) == [(State(name), State.Invalid, 2)] and commands(items) == []
+    assert rig.scene == plain.scene
+    assert rig.move_mm(1, 6.0, -4.0) == [] and rig.move_mm(2, 10.0, 0.0) == []
+    fresh = Rig()
+    fresh.down(1, *rig.pos[1])
+    assert steps(rig.up(2)) == [(State.Invalid, fresh.state, 1)]
+    assert rig.scene == plain.scene
+
+
+def _send_holding(rig: Rig, kind: str, ident: int, x: float, y: float) -> list:
+    """``Rig.send`` while the input pipeline holds a new contact back (the ghost filter)."""
+    rig.t += rig.dt
+    rig.pos[ident] = (x, y)
+    items = rig.machine.handle(TouchEvent(rig.t, ident, kind, x, y), rig.scene, holding=True)
+    for item in commands(items):
+        rig.scene = apply(rig.scene, item, rig.settings)
+    return items
+
+
+@pytest.mark.parametrize("second", [EDGES["right"], CORNERS["top-right"]])
+def test_border_does_not_decide_while_a_contact_is_held_back(second):
+    """The bug of two edges touched 20 ms apart: the first moves 20 mm while the second is held
+    by the ghost filter; no Translate is decided, and when the second arrives on the frame the
+    machine is Invalid having done nothing."""
+    rig = Rig()
+    rig.down(1, *EDGES["left"])
+    x, y = rig.pos[1]
+    for mm in (5.0, 10.0, 20.0):
+        assert _send_holding(rig, MOVE, 1, x + mm / W_MM, y) == []
+    assert rig.state is State.Border
+    assert steps(rig.down(2, *second)) == [(State.Border, State.Invalid, 2)]
+    assert rig.scene == Scene(aspect=ASPECT)
+
+
+def test_border_decides_with_the_whole_travel_once_the_held_contact_was_a_ghost():
+    plain, rig = Rig(), Rig()
+    for r in (plain, rig):
+        r.down(1, *EDGES["left"])
+    x, y = rig.pos[1]
+    for mm in (5.0, 10.0):
+        _send_holding(rig, MOVE, 1, x + mm / W_MM, y)
+        plain.move(1, x + mm / W_MM, y)
+    items = rig.move(1, x + 20.0 / W_MM, y)  # the held contact lifted early: a ghost, dropped
+    plain.move(1, x + 20.0 / W_MM, y)
+    assert [t.target for t in items if isinstance(t, Transition)] == [State.Translate]
+    assert rig.scene.camera.pan == pytest.approx(plain.scene.camera.pan, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", FRAME_GESTURES)
+def test_a_frame_gesture_pauses_while_a_contact_is_held_back_then_catches_up(name):
+    plain, rig = ONE_TOUCH[name](), ONE_TOUCH[name]()
+    step = (6.0, -4.0) if name != "RotateZ" else (0.0, 30.0)
+    x, y = rig.pos[1]
+    nx, ny = x + step[0] / W_MM, y + step[1] / H_MM
+    assert _send_holding(rig, MOVE, 1, nx, ny) == []
+    plain.move(1, nx, ny)
+    assert rig.scene == ONE_TOUCH[name]().scene  # nothing yet
+    rig.move(1, nx + 3.0 / W_MM, ny)  # the hold is over (a ghost): the travel so far applies
+    plain.move(1, nx + 3.0 / W_MM, ny)
+    cam, ref = rig.scene.camera, plain.scene.camera
+    assert cam.pan == pytest.approx(ref.pan, abs=1e-9)
+    assert cam.zoom == pytest.approx(ref.zoom, rel=1e-12)
+    assert cam.rotation == pytest.approx(ref.rotation, abs=1e-12)
 
 
 ALL_SETUPS = {"Border": lambda: _border_rig(), "Trackball": lambda: _trackball_rig(),

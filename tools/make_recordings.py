@@ -941,6 +941,89 @@ def _zoom_extra(rec: Recording) -> None:
     expect_zoom(rec)
 
 
+# Two touches on the frame: Invalid whatever their timing (the first finger moves at once; the
+# second lands DELAY later and stays still).  A second touch is held back by the ghost filter for
+# ghost_s = 30 ms; no frame decision or action is taken while it is held, so if it went down before
+# the first finger's Border decision (8 mm of travel), nothing happens at all.  If it went down
+# later, the first finger's gesture did what it did until then, and stops.  The second lifts, the
+# first (still by then) is a fresh first touch where it is; it lifts.
+TWO_FRAME_DELAYS_MS = (0, 50, 100, 150)
+DECISION_MM = 8.0         # Settings.decision_mm
+JITTER_MM = 1.0           # Settings.jitter_mm
+
+
+def _travel_at(f: Finger, t: float) -> tuple[float, float]:
+    """Where finger ``f`` (tremor off) is at time t, relative to its down point (mm)."""
+    x0, y0 = f.position(f.k0)
+    x, y = f.position(ticks(t))
+    return x - x0, y - y0
+
+
+def _two_frame_log(first: str, second: str, delay_ms: int) -> None:
+    kinds = {"left": "edge", "top": "edge", "right": "edge", "top-left": "corner",
+             "bottom-left": "corner", "bottom-right": "corner", "top-right": "corner"}
+    points = {"left": SMART.left(300), "top": SMART.top(800), "right": SMART.right(420),
+              "top-left": (BAND_MM, BAND_MM), "bottom-left": (BAND_MM, SMART.h - BAND_MM),
+              "bottom-right": (SMART.w - BAND_MM, SMART.h - BAND_MM),
+              "top-right": (SMART.w - BAND_MM, BAND_MM)}
+    drags = {"left": (60.0, 5.0), "top": (-60.0, 3.0), "top-left": (40.0, 40.0),
+             "bottom-left": (45.0, -35.0)}
+    name = f"invalid_{first.replace('-', '_')}_then_{second.replace('-', '_')}_{delay_ms}ms"
+    title = (f"Two touches on the frame, {delay_ms} ms apart: the {first} {kinds[first]} finger "
+             f"moves at once, the {second} {kinds[second]} finger lands {delay_ms} ms later -> "
+             "Invalid; ")
+
+    def make(rec: Recording) -> None:
+        t0, delay = 0.2, delay_ms / 1000.0
+        # The edge finger reaches its 8 mm decision about 112 ms after its down: in the 100 ms
+        # log the second goes down before that and reaches the machine (held 30 ms) after it.
+        speed = (1.1 if kinds[first] == "edge" else 2.4) * PEAK_SPEED
+        f = rec.finger(t0, *points[first], tremor=False).move(*drags[first], speed=speed)
+        sec = rec.finger(t0 + delay, *points[second], tremor=False).hold(0.6)
+        f.hold(sec.t - f.t + 0.4)
+        sec.lift()
+        f.lift()
+        dx, dy = _travel_at(f, t0 + delay)  # where the first was when the second went down
+        travel = math.hypot(dx, dy)
+        if kinds[first] == "edge":
+            assert abs(travel - DECISION_MM) > 2.0, "too close to the decision to say"
+            across = abs(dy) if first in ("top", "bottom") else abs(dx)
+            if travel > DECISION_MM and across >= travel / math.sqrt(2.0):
+                rec.expect("Border", "Translate", "Invalid", commands=("pan",))
+                rec.view.pan = (dx * rec.view.k(), -dy * rec.view.k())
+                expect_pan(rec)
+            elif travel > DECISION_MM:
+                rec.expect("Border", "RotateZ", "Invalid", commands=("rotate_z",))
+                x0, y0 = points[first]
+                rec.view.rotate_z(angle_2d(SMART.uv(x0, y0), SMART.uv(x0 + dx, y0 + dy)))
+                expect_rotation(rec)
+            else:
+                rec.expect("Border", "Invalid")
+        else:
+            sx = 1.0 if first.endswith("left") else -1.0
+            sy = 1.0 if first.startswith("top") else -1.0
+            assert not 0.5 < travel < 2.0 * JITTER_MM, "too close to the jitter to say"
+            if travel > JITTER_MM:
+                rec.expect("Zoom", "Invalid", commands=("zoom",))
+                rec.view.zoom = 2.0 ** (sy * (sx * dx + sy * dy) / ZOOM_DOUBLING_MM)
+                expect_zoom(rec)
+            else:
+                rec.expect("Zoom", "Invalid")
+        # The second lifts: the first (still now) is a fresh first touch where it is.
+        on_x = f.x <= BORDER_MM or f.x >= SMART.w - BORDER_MM
+        on_y = f.y <= BORDER_MM or f.y >= SMART.h - BORDER_MM
+        rec.expect("Zoom" if on_x and on_y else "Border" if on_x or on_y else "Trackball", "Idle")
+
+    recording(name, title + "if the second went down before the first decided or acted, nothing "
+              "moves; otherwise what the first did until then stays).")(make)
+
+
+for _first, _second in (("left", "top"), ("top", "left"), ("left", "bottom-right"),
+                        ("top-left", "right"), ("bottom-left", "top-right")):
+    for _delay in TWO_FRAME_DELAYS_MS:
+        _two_frame_log(_first, _second, _delay)
+
+
 @recording("exact_corner_00", "A touch at exactly x = 0, y = 0 is the top-left corner: Zoom (75 + 75 "
            "mm towards the centre: 2x).")
 def _exact_00(rec: Recording) -> None:

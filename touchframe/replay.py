@@ -40,8 +40,9 @@ class Session:
 
     def _run(self, events: list[TouchEvent]) -> None:
         settings, machine, on_item = self.settings, self.machine, self.on_item
+        holding = self.pipeline.holding
         for e in events:
-            items = machine.handle(e, self.scene)
+            items = machine.handle(e, self.scene, holding)
             if not items:
                 continue
             # One event's commands were all made from the scene before it: apply them as one

@@ -7,7 +7,8 @@ I/O: replaying the same events gives the same output, bit for bit.
 
 One handler per state (``_on_<state>``) says what each event does there; the shared rules are
 in ``handle`` (cancel, last touch up) and ``_restart`` (re-classify a remaining touch).
-The diagram in ``states.py`` is the spec.  ``overlay()`` is the machine's second output:
+The diagram in ``states.py`` is the spec (with the rule for two touches on the frame and
+for touches the pipeline still holds back).  ``overlay()`` is the machine's second output:
 the hints a renderer draws for the current state, read once per frame.
 """
 
@@ -91,12 +92,17 @@ class GestureMachine:
         self._mpu_1 = math.nan
         self._handlers = {state: getattr(self, name) for state, name in _HANDLERS.items()}
         self._handler = self._handlers[self.state]  # the current state's, kept by _enter
+        self._holding = False  # this event's ``holding`` (see ``handle``)
 
     # ------------------------------------------------------------------ entry point
-    def handle(self, e: TouchEvent, scene: Scene) -> list[Transition | Command]:
+    def handle(self, e: TouchEvent, scene: Scene, holding: bool = False) -> list[Transition | Command]:
+        """What ``e`` does.  ``holding``: the input pipeline is holding back a contact that went
+        down (the ghost filter's wait): a frame gesture neither decides nor acts until that
+        contact's fate is known, since a second touch on the frame makes it Invalid."""
         self._out = out = []
         self._scene = scene
         self._proj = None
+        self._holding = holding
         kind = e.type
         if kind == MOVE:  # most events: tested first
             touch = self.touches.get(e.id)
@@ -199,6 +205,15 @@ class GestureMachine:
             self.first = self.second = None
             self._enter(State.Invalid, touch.id, "gesture finger lifted among extra touches")
 
+    def _frame_gesture_down(self, touch: _Touch) -> None:
+        """Another finger during Translate, RotateZ or Zoom: on the frame it is Invalid, as two
+        frame touches are whenever they come (the gesture keeps what it did before); inside it
+        is ignored and the gesture goes on."""
+        region = classify(touch.x, touch.y, self.th)
+        if region.kind != "inside":
+            self._enter(State.Invalid, touch.id, f"touch on the frame during {self.state.value} "
+                                                 f"({self.region.where} + {region.where})")  # type: ignore[union-attr]
+
     def _second_down(self, touch: _Touch) -> bool:
         """Common start of a two-touch state; False means the touch is an extra one."""
         if len(self.touches) > 2:
@@ -255,8 +270,8 @@ class GestureMachine:
             self._enter(State.PlaneChoose, touch.id, "edge + touch inside")
         elif kind == MOVE and touch is self.first:
             dx, dy = self._mm(touch)
-            if math.hypot(dx, dy) < self.settings.decision_mm:
-                return
+            if math.hypot(dx, dy) < self.settings.decision_mm or self._holding:
+                return  # undecided; or a held-back touch may still land on the frame: wait
             horizontal_edge = self.region.where in ("top", "bottom")  # type: ignore[union-attr]
             perpendicular, parallel = (abs(dy), abs(dx)) if horizontal_edge else (abs(dx), abs(dy))
             # The offset counts from where the finger went down: apply the travel so far.
@@ -272,25 +287,35 @@ class GestureMachine:
 
     def _on_translate(self, kind: str, touch: _Touch) -> None:
         if kind == MOVE and touch is self.first:
+            if self._holding:
+                return  # pan later, from where it stopped (self.prev), if still Translate
             mpu = self.mpu
             pu, pv = self.prev
             self.prev = (touch.u, touch.v)
             if (touch.u, touch.v) != (pu, pv):
                 self._out.append(record(Pan, ((touch.u - pu) * mpu, (touch.v - pv) * mpu)))
+        elif kind == DOWN:
+            self._frame_gesture_down(touch)
         elif kind == UP:
             self._lost_finger(touch)
 
     def _on_rotatez(self, kind: str, touch: _Touch) -> None:
         if kind == MOVE and touch is self.first:
+            if self._holding:
+                return  # turn later, from where it stopped (self.prev), if still RotateZ
             angle = _angle_between(self.prev, (touch.u, touch.v))
             self.prev = (touch.u, touch.v)
             if angle != 0.0:
                 self._out.append(record(RotateZ, (angle,)))
+        elif kind == DOWN:
+            self._frame_gesture_down(touch)
         elif kind == UP:
             self._lost_finger(touch)
 
     def _on_zoom(self, kind: str, touch: _Touch) -> None:
         if kind == MOVE and touch is self.first:
+            if self._holding:
+                return  # zoom later, from the progress so far (self.prev), if still Zoom
             where = self.region.where  # type: ignore[union-attr]
             sx = 1.0 if where.endswith("left") else -1.0  # type: ignore[union-attr]
             sy = 1.0 if where.startswith("top") else -1.0  # type: ignore[union-attr]
@@ -301,6 +326,8 @@ class GestureMachine:
             if step != 0.0:
                 exponent = step / self.settings.zoom_doubling_mm
                 self._out.append(record(Zoom, (2.0 ** (exponent if sy > 0 else -exponent),)))
+        elif kind == DOWN:
+            self._frame_gesture_down(touch)
         elif kind == UP:
             self._lost_finger(touch)
 

@@ -19,8 +19,25 @@ and that the design notes list no state missing here.
     as a fresh first touch: PlaneChoose/PlaneDrag minus the second finger ──► Border while
     the first is still on the frame; RST minus one ──► Trackball; Invalid ──► whatever the
     remaining touch is on.  Nobody has to start over after a mistake.
-    A third touch in a two-touch state ──► Invalid.  Extra touches during Translate, RotateZ,
-    Zoom and BoxDrag are ignored: the gesture continues while its touch stays down.
+    A third touch in a two-touch state ──► Invalid.
+
+    Two touches on the frame are Invalid, whatever their timing (the thesis: "an invalid state,
+    for instance when touching two frame boards at once"):
+      Border    + down on the frame ──► Invalid   (nothing was done yet)
+      Translate / RotateZ / Zoom + down on the frame ──► Invalid: the gesture keeps what it did
+                before the second finger went down, then nothing moves until fingers lift.
+    Why Invalid and not "ignore the extra finger": the same two touches must mean the same
+    thing whichever landed first and by how much; ignoring a late one would make a 20 ms
+    difference decide between a pan and Invalid.  A touch *inside* during Translate, RotateZ
+    or Zoom, and any extra touch during BoxDrag, is ignored: the gesture goes on.
+
+    Held-back touches: the input pipeline holds a second contact back for ghost_s (30 ms, the
+    ghost filter) before its down arrives.  While it holds one (``handle(..., holding=True)``),
+    Border does not decide and Translate/RotateZ/Zoom emit nothing; the travel meanwhile is
+    applied at the next move once the hold is over (the held contact was a ghost, or it landed
+    inside).  So two frame touches whose downs both come before the first finger's decision
+    (decision_mm of travel), whatever the ghost hold adds, end in Invalid with nothing done; a
+    frame touch after the decision stops the gesture where it was when that touch went down.
 """
 
 from __future__ import annotations

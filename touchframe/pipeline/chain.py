@@ -46,6 +46,13 @@ class Pipeline:
                 events = stage.feed(events, t)
         return events
 
+    @property
+    def holding(self) -> bool:
+        """Whether a contact that went down is being held back (the ghost filter's wait): its
+        ``down`` or, if it was a ghost, nothing will follow.  The gesture machine takes no
+        frame decision meanwhile (see ``GestureMachine.handle``)."""
+        return bool(self.ghosts.pending)
+
     def tick(self, t: float) -> list[TouchEvent]:
         """Advance the clock to ``t`` with no sample: releases expired holds."""
         if t > self.t and math.isfinite(t):
