@@ -453,6 +453,23 @@ def test_two_fingers_in_the_same_frame_second_waits_ghost_s():
     assert_events(p.tick(0.05), [(0.03, 2, DOWN, 0.8, 0.5)])
 
 
+def test_holding_says_while_a_contact_waits_in_the_ghost_filter():
+    """``holding`` (what the gesture machine is told): from a held contact's down until its
+    down is released, or until it lifts as a ghost; never for a first touch."""
+    p = Pipeline(S, SQUARE)
+    p.push(C(0.0, 1, DOWN, 0.2))
+    assert not p.holding
+    p.push(C(0.1, 2, DOWN, 0.8))
+    assert p.holding
+    p.push(C(0.12, 2, UP, 0.8))  # 20 ms: a ghost
+    assert not p.holding
+    p.push(C(0.2, 3, DOWN, 0.7))
+    assert p.holding
+    assert_events(p.push(C(0.23, 1, MOVE, 0.25)), [(0.23, 3, DOWN, 0.7, 0.5),
+                                                   (0.23, 1, MOVE, 0.25, 0.5)])
+    assert not p.holding
+
+
 @pytest.mark.parametrize("ghost_s", [0.03, 1.0])
 def test_first_touch_is_never_delayed(ghost_s):
     """A single touch cannot have a ghost: its down leaves in the same push, whatever ghost_s."""
