@@ -8,6 +8,7 @@ import argparse
 import math
 from pathlib import Path
 
+import nibabel as nib
 import numpy as np
 import pytest
 from data_files import NIBABEL_GIFTI, bundle, write_fibers, write_subject
@@ -50,6 +51,16 @@ def _silhouette(ink: np.ndarray) -> tuple[float, float]:
 def subject(tmp_path_factory):
     root = write_subject(tmp_path_factory.mktemp("subjects") / "bert")
     write_fibers(root / "af.tck", bundle())
+    write_fibers(root / "cst.trk", bundle(side=1.0), reference=root / "mri" / "T1.mgz")
+    t1 = nib.load(root / "mri" / "T1.mgz")
+    nib.save(nib.Nifti1Image(np.asarray(t1.dataobj), t1.affine), root / "t1.nii.gz")
+    import trx.trx_file_memmap as tmm
+    from nibabel.streamlines import Tractogram as NibTractogram
+
+    lines = NibTractogram([np.asarray(x, np.float32) for x in bundle()], affine_to_rasmm=np.eye(4))
+    trx = tmm.TrxFile.from_tractogram(lines, reference=str(root / "t1.nii.gz"))
+    tmm.save(trx, str(root / "af.trx"))
+    trx.close()
     return root
 
 
@@ -153,14 +164,15 @@ def test_freesurfer_subject_renders_cut_with_slices(tmp_path, subject, capsys):
 
 
 @pytest.mark.gl
-@pytest.mark.parametrize("item", ["mri/T1.mgz", "mri/aseg.mgz", "surf/lh.pial", "af.tck"])
+@pytest.mark.parametrize("item", ["mri/T1.mgz", "t1.nii.gz", "mri/aseg.mgz", "surf/lh.pial", "af.tck",
+                                  "cst.trk", "af.trx"])
 def test_each_file_kind_renders(tmp_path, subject, capsys, item):
     out = tmp_path / "one.png"
     assert run_render(_args(str(subject / item), "--out", str(out), "--size", "96x72", "--ssaa", "1")) == 0
     assert _ink(out).any()
     err = capsys.readouterr().err
-    if item == "mri/T1.mgz":  # a continuous volume without iso: Otsu's, in the render log
-        assert "context T1: iso" in err and "Otsu" in err
+    if item.lower().endswith(("t1.mgz", "t1.nii.gz")):  # a continuous volume without iso: Otsu's, logged
+        assert f"context {Path(item).name.split('.')[0]}: iso" in err and "Otsu" in err
 
 
 @pytest.mark.gl
@@ -246,3 +258,15 @@ def test_the_researchers_one_command(tmp_path, subject, cli):
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith(f"wrote {out}: 96x72 px") and "renderer illustrative" in result.stdout
     assert _ink(out).any()
+
+
+
+@pytest.mark.gl
+def test_explore_headless_on_data_files(tmp_path, subject, cli):
+    """The explorer's offscreen tour on a subject folder and a tractogram: it replays and writes
+    its frames (its start camera is ``start_camera``'s, tested above)."""
+    out = tmp_path / "explore"
+    result = cli("explore", "--headless", str(subject), str(subject / "af.tck"), "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    frames = sorted(out.glob("frame*.png"))
+    assert frames and (out / "final.png").exists()
