@@ -54,7 +54,9 @@ class Session:
                     on_item(e.t, item)
 
     def push(self, contact: Contact) -> None:
-        self._run(self.pipeline.push(contact))
+        events = self.pipeline.push(contact)
+        if events:  # a third of a drag's samples are jitter, absorbed by the pipeline
+            self._run(events)
 
     def tick(self, t: float) -> None:
         self._run(self.pipeline.tick(t))
