@@ -73,15 +73,16 @@ def report(scene: SceneSpec) -> tuple[list[str], list[str]]:
     tractogram_warnings = scene.tractogram_warnings()
     for spec in scene.tractograms:
         opened = scene.tractogram_file(spec.path)
-        tractogram = opened.tractogram
-        box = tractogram.bounds
+        facts = opened.facts()  # a big .tck: header counts, bounds of a sample (issue 14)
+        box = facts.bounds
         where = f"bounds {_range(box)} mm" if box is not None else "no points"
+        where += "" if facts.exact else " (header counts; bounds of a sample)"
         lines.append(f"tractogram {spec.name}: {spec.path.name}  {opened.format}  "
-                     f"{tractogram.n_streamlines} streamlines  {tractogram.n_points} points  {where}")
+                     f"{facts.n_streamlines} streamlines  {facts.n_points} points  {where}")
     for opened in [*scene.volumes(), *scene.surfaces()]:
         warnings.extend(opened.warnings)
     warnings.extend(tractogram_warnings)
-    total = sum(scene.tractogram_file(s.path).tractogram.n_streamlines for s in scene.tractograms)
+    total = sum(scene.tractogram_file(s.path).facts().n_streamlines for s in scene.tractograms)
     surfaces = f"{len(scene.surface_entries())} surfaces, " if scene.surface_entries() else ""
     lines.append(f"total: {len(scene.volume_entries())} volumes, {surfaces}"
                  f"{len(scene.tractograms)} tractograms, {total} streamlines")

@@ -303,10 +303,10 @@ class _Builder:
         if not boxes:
             return
         for t in spec.tractograms:
-            tractogram = spec.tractogram_file(t.path).tractogram
-            if tractogram.n_points == 0:
+            points = spec.tractogram_file(t.path).check_points()  # a big .tck: a sample
+            if len(points) == 0:
                 continue
-            if not any(np.any(box.contains(tractogram.points)) for box in boxes):
-                message = check_inside_volumes(str(t.path), tractogram, boxes) or ""
+            if not any(np.any(box.contains(points)) for box in boxes):
+                message = check_inside_volumes(str(t.path), points, boxes) or ""
                 raise DataError(t.path, message.split(": warning: ", 1)[-1]
                                 or "no point lies inside any volume or surface")

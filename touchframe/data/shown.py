@@ -76,7 +76,7 @@ def _all_points(spec: SceneSpec, tractograms: bool) -> np.ndarray:
     if ("shown",) not in spec._cache:
         spec._cache[("shown",)] = _anatomy(spec)
     anatomy = spec._cache[("shown",)]
-    fibers = [np.asarray(spec.tractogram_file(t.path).tractogram.points, dtype=np.float64)
+    fibers = [np.asarray(spec.tractogram_file(t.path).check_points(), dtype=np.float64)
               for t in spec.tractograms if t.show and tractograms]
     fibers = [f for f in fibers if len(f)]
     return np.concatenate([anatomy, *fibers]) if fibers else anatomy

@@ -199,7 +199,7 @@ class SceneSpec:
                                 for lo, hi in shown))  # type: ignore[arg-type]
         if include_tractograms:
             for spec in self.tractograms:
-                box = self.tractogram_file(spec.path).tractogram.bounds
+                box = self.tractogram_file(spec.path).facts().bounds
                 if box is not None:
                     boxes.append(box)
         if not boxes:
@@ -215,9 +215,9 @@ class SceneSpec:
         lines: list[str] = []
         for spec in self.tractograms:
             opened = self.tractogram_file(spec.path)
-            tractogram = opened.tractogram
+            points = opened.check_points()  # all points, or a sample of a big .tck (issue 14)
             lines.extend(opened.warnings)
-            outside = check_inside_volumes(str(spec.path), tractogram, volumes)
+            outside = check_inside_volumes(str(spec.path), points, volumes)
             if outside:
                 lines.append(outside)
         return lines

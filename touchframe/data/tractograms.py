@@ -29,6 +29,7 @@ import struct
 import zipfile
 import zlib
 from collections.abc import Sequence
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -40,7 +41,9 @@ from nibabel.streamlines.tractogram_file import DataError as NibabelDataError
 from nibabel.streamlines.tractogram_file import HeaderError
 
 from touchframe.data.errors import DataError, library_warnings, warning
-from touchframe.fibers.tractogram import Tractogram
+from touchframe.data.tck import TckError, data_rows, read_tck_points, sample_tck_points
+from touchframe.fibers.tractogram import Tractogram, count_not_finite
+from touchframe.progress import Progress
 
 FORMATS = {".trk": "TRK", ".tck": "TCK", ".trx": "TRX"}
 
@@ -49,6 +52,12 @@ READ_ERRORS: tuple[type[BaseException], ...] = (
     KeyError, IndexError, MemoryError,
 )
 """What nibabel, numpy and the OS raise on a bad file, turned into one ``DataError`` line."""
+
+CHECK_SAMPLE_POINTS = 100_000
+"""Points a check reads from a .tck bigger than this (else all): the inside-the-volumes share
+and the bounds of 10^5 points are good to a percent and a few mm, read in milliseconds."""
+CHECK_BLOCKS = 1024
+"""Evenly spaced runs the sample is read in (each ~100 points: a streamline or two)."""
 
 OUTSIDE_WARN_FRACTION = 0.05
 """Warn when more than this share of the points lies outside every volume of the scene."""
@@ -66,6 +75,8 @@ class TractogramFile:
         self.path = Path(path)
         self.source = str(path)
         self.warnings: list[str] = []
+        self.progress: Progress | None = None
+        """Called with the read fraction while the points are read (a terminal bar, the app's line)."""
         suffix = self.path.suffix.lower()
         if suffix not in FORMATS:
             raise DataError(path, f"not a tractogram file (.trk, .tck or .trx expected, got "
@@ -107,26 +118,52 @@ class TractogramFile:
 
     @cached_property
     def tractogram(self) -> Tractogram:
-        """All streamlines in RAS+ mm, packed; read once. Warnings go to ``self.warnings``."""
-        sequence = self._read_streamlines()
-        data = np.asarray(sequence._data, dtype=np.float32)
-        starts = np.asarray(sequence._offsets, dtype=np.int64)
-        lengths = np.asarray(sequence._lengths, dtype=np.int64)
+        """All streamlines in RAS+ mm, packed; read once. Warnings go to ``self.warnings``.
+
+        ``self.progress`` (when set) is called with the done fraction while the points are read
+        (.tck in chunks; .trk and .trx in one go, so only 0 and 1)."""
+        progress = self.progress
+        if progress is not None:
+            progress(0.0)
+        data, starts, lengths, checked = self._read_packed()
+        if progress is not None:
+            progress(1.0)
         empty = lengths < 1
         if empty.any():  # a streamline with no point cannot be drawn or selected
             self.warnings.append(warning(self.source, f"{int(empty.sum())} streamlines have no "
                                                       "points; dropped"))
             starts, lengths = starts[~empty], lengths[~empty]
-        if len(data) and lengths.size:
-            finite = np.isfinite(data).all(axis=1)
-            if not finite.all():
-                raise DataError(self.path, f"{int((~finite).sum())} points are not finite (NaN/inf)")
+        if not checked and len(data) and lengths.size:
+            bad = count_not_finite(data)
+            if bad:
+                raise DataError(self.path, f"{bad} points are not finite (NaN/inf)")
         try:
             tractogram = Tractogram.from_packed(data.reshape(-1, 3), starts, lengths)
         except ValueError as exc:
             raise DataError(self.path, f"inconsistent streamline data: {exc}") from None
         self._check(tractogram)
         return tractogram
+
+    @property
+    def loaded(self) -> bool:
+        """The points have been read (``tractogram`` was used)."""
+        return "tractogram" in self.__dict__
+
+    def _read_packed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """(points float32, starts, lengths, finite already checked) in RAS+ mm."""
+        if self.format == "TCK":
+            try:
+                points, lengths = read_tck_points(self.path, int(self.header["_offset_data"]),
+                                                  self.header["_dtype"], self.progress)
+            except TckError as exc:
+                raise DataError(self.path, f"cannot read as TCK: {exc}") from None
+            except READ_ERRORS as exc:
+                raise DataError(self.path, f"cannot read as TCK: {_describe(exc)}") from None
+            starts = np.concatenate(([0], np.cumsum(lengths)[:-1])) if lengths.size else lengths
+            return points, starts, lengths, True
+        sequence = self._read_streamlines()
+        return (np.asarray(sequence._data, dtype=np.float32), np.asarray(sequence._offsets, dtype=np.int64),
+                np.asarray(sequence._lengths, dtype=np.int64), False)
 
     def _read_streamlines(self) -> ArraySequence:
         if self.format == "TRX":
@@ -148,6 +185,50 @@ class TractogramFile:
             raise DataError(self.path, f"cannot read as {self.format}: {_describe(exc)}") from None
         return loaded.streamlines
 
+    # -- what a check needs, from the header where the file is big -------------------------
+
+    @property
+    def header_points(self) -> int | None:
+        """Point count from the header and the file size (.tck: rows - delimiters - end), or None."""
+        count = self.header_count
+        if self.format != "TCK" or count is None:
+            return None
+        rows = data_rows(self.path, int(self.header["_offset_data"]))
+        points = rows - count - 1
+        return points if points >= count else None
+
+    @property
+    def reads_sample(self) -> bool:
+        """A check samples the points instead of reading them: a .tck with more than
+        ``CHECK_SAMPLE_POINTS`` points (smaller files, and the formats without point counts in
+        the header, are read whole, as before). The same sample whether or not the points were
+        read since, so the checks and the framing do not depend on what ran first."""
+        points = self.header_points
+        return points is not None and points > CHECK_SAMPLE_POINTS
+
+    def facts(self) -> TractogramFacts:
+        """Streamline and point counts and bounds for ``scene check``, header first: exact for a
+        file read whole, header counts and the bounds of ``check_points`` for a big .tck."""
+        if not self.reads_sample:
+            tractogram = self.tractogram
+            return TractogramFacts(tractogram.n_streamlines, tractogram.n_points, tractogram.bounds, True)
+        sample = self.check_points()
+        bounds = (tuple((float(a), float(b)) for a, b in zip(sample.min(axis=0), sample.max(axis=0),
+                                                              strict=True)) if len(sample) else None)
+        return TractogramFacts(int(self.header_count or 0), int(self.header_points or 0), bounds, False)
+
+    def check_points(self) -> np.ndarray:
+        """Points for the checks (inside the volumes, bounds, framing): every point, or for a big
+        .tck ``CHECK_SAMPLE_POINTS`` of them in ``CHECK_BLOCKS`` evenly spaced runs of the
+        file (a few ms; the points stay unread until something draws or selects them)."""
+        if not self.reads_sample:
+            return self.tractogram.points
+        if "_sample" not in self.__dict__:
+            self.__dict__["_sample"] = sample_tck_points(
+                self.path, int(self.header["_offset_data"]), self.header["_dtype"], CHECK_SAMPLE_POINTS,
+                CHECK_BLOCKS)
+        return self.__dict__["_sample"]
+
     def _check(self, tractogram: Tractogram) -> None:
         if tractogram.n_streamlines == 0:
             self.warnings.append(warning(self.source, "the tractogram is empty (no streamlines)"))
@@ -165,17 +246,30 @@ class TractogramFile:
         return f"TractogramFile({self.source!r}, {self.format})"
 
 
-def check_inside_volumes(source: str, tractogram: Tractogram, volumes: Sequence[Any]) -> str | None:
+@dataclass(frozen=True)
+class TractogramFacts:
+    """What ``scene check`` prints about a tractogram; ``exact`` False: header counts and the
+    bounds of a sample of the points (a big .tck whose points were not read)."""
+
+    n_streamlines: int
+    n_points: int
+    bounds: tuple[tuple[float, float], ...] | None
+    exact: bool
+
+
+def check_inside_volumes(source: str, tractogram: Tractogram | np.ndarray,
+                         volumes: Sequence[Any]) -> str | None:
     """One warning line when many points lie outside every volume, else None.
 
     ``volumes`` are ``touchframe.data.volumes.Volume`` (anything with ``contains(xyz)`` and
-    ``world_bounds()``); only headers are used. The warning gives the offset between the
+    ``world_bounds()``); only headers are used. ``tractogram`` may be (P, 3) points (a
+    sample: ``TractogramFile.check_points``). The warning gives the offset between the
     centres of the streamlines' bounds and the volumes' bounds: a tractogram saved in voxel
     coordinates (or in another subject's space) sits tens of mm away from the anatomy.
     """
-    if not volumes or tractogram.n_points == 0:
+    points = tractogram.points if isinstance(tractogram, Tractogram) else np.asarray(tractogram)
+    if not volumes or len(points) == 0:
         return None
-    points = tractogram.points
     inside = np.zeros(len(points), dtype=bool)
     for volume in volumes:
         inside |= volume.contains(points)
@@ -184,7 +278,7 @@ def check_inside_volumes(source: str, tractogram: Tractogram, volumes: Sequence[
         return None
     lo = np.min([[r[0] for r in v.world_bounds()] for v in volumes], axis=0)
     hi = np.max([[r[1] for r in v.world_bounds()] for v in volumes], axis=0)
-    fibers = np.asarray(tractogram.bounds, dtype=np.float64)
+    fibers = np.stack([points.min(axis=0), points.max(axis=0)], axis=1).astype(np.float64)
     offset = 0.5 * (fibers[:, 0] + fibers[:, 1]) - 0.5 * (lo + hi)
     distance = float(np.linalg.norm(offset))
     share = 100.0 * outside / len(points)

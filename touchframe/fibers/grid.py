@@ -35,7 +35,7 @@ MAX_CELLS = 1 << 24
 
 
 @contextlib.contextmanager
-def _no_hugepage_advice() -> Iterator[None]:
+def no_hugepage_advice() -> Iterator[None]:
     """Let the build's large fresh arrays use plain pages (restored afterwards).
 
     numpy advises the kernel to back large arrays with transparent huge pages; where THP
@@ -170,7 +170,7 @@ class SegmentGrid:
     @classmethod
     def build(cls, tractogram: Tractogram, cell_mm: float | None = None) -> SegmentGrid:
         """Grid over every segment of ``tractogram``; ``cell_mm`` None = ``default_cell_mm``."""
-        with _no_hugepage_advice():
+        with no_hugepage_advice():
             return cls._build(tractogram, cell_mm)
 
     @classmethod

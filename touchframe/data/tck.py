@@ -1,0 +1,165 @@
+"""MRtrix .tck points read in chunks with numpy, from the header's offset and datatype.
+
+Why not nibabel's reader: ``nibabel.streamlines.load`` yields one array per streamline from
+a generator and packs them again (a Python step per streamline, and the points held twice
+while it packs): 14 s and 2.5 GB for 10^6 streamlines / 10^8 points. The file is already
+packed: float32 triplets, a NaN row after each streamline, an ``inf`` row at the end. So we
+read fixed-size chunks into one output array, drop the delimiter rows and count the points
+between them: one pass, the points held once (plus one chunk), a progress callback per chunk.
+
+nibabel still parses the header (``TckFile._read_header``: ``_offset_data``, ``_dtype``,
+``count``) and its rules are kept: a delimiter is a row that is NaN in all three columns;
+empty streamlines (two delimiters in a row) are skipped; the data must end with one
+``inf inf inf`` row right after a delimiter; a byte count that is not whole rows is a
+truncated file. A row with a NaN or inf that is not a delimiter (or the end marker) is a
+point nibabel would return as such, and our ``Tractogram`` refuses it: it is reported as
+non-finite points here. The equality with nibabel's reading is tested on nibabel's packaged
+files and on files written by nibabel (tests/test_data_tck.py).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from touchframe.fibers.tractogram import finite_rows
+from touchframe.progress import Progress
+
+CHUNK_ROWS = 1 << 20
+"""Rows (12 bytes each) per read: 12 MB, a few ms of numpy work; the scratch stays small."""
+
+
+class TckError(ValueError):
+    """The .tck data section is malformed; the message says how (one line)."""
+
+
+def data_rows(path: str | os.PathLike[str], offset: int, itemsize: int = 4) -> int:
+    """Whole rows (x, y, z) after the header: the upper bound of points + delimiters + end."""
+    return max(0, (Path(path).stat().st_size - offset) // (3 * itemsize))
+
+
+def read_tck_points(path: str | os.PathLike[str], offset: int, dtype: np.dtype,
+                    progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(points (P, 3) float32 native, lengths (S,) int64) of a .tck's data section.
+
+    ``offset`` and ``dtype`` are the header's (``_offset_data``, ``_dtype``: '<f4' or '>f4').
+    Raises ``TckError`` for a truncated file, a missing end marker, data after it, or points
+    that are not finite.
+    """
+    dtype = np.dtype(dtype)
+    size = Path(path).stat().st_size - offset
+    row_bytes = 3 * dtype.itemsize
+    if size < 0:
+        raise TckError("the file ends before its header's data offset (truncated?)")
+    if size % row_bytes:
+        raise TckError(f"the file ends too early (truncated?): {size} data bytes are not whole "
+                       f"points of {row_bytes} bytes")
+    rows = size // row_bytes - 1  # the last row must be the end marker
+    with open(path, "rb") as f:
+        if rows < 0:
+            raise TckError("the file ends too early (truncated?): no end-of-file marker 'inf inf inf'")
+        f.seek(offset + rows * row_bytes)
+        if not np.isinf(np.frombuffer(f.read(row_bytes), dtype=dtype)).all():
+            raise TckError("the file ends too early (truncated?): no end-of-file marker 'inf inf inf'")
+        f.seek(offset)
+        out = np.empty((rows, 3), dtype=np.float32)  # points ≤ rows; the tail stays unused
+        chunk = np.empty((max(1, min(CHUNK_ROWS, rows)), 3), dtype=dtype)
+        lengths: list[np.ndarray] = []
+        n_points = run = done = bad = 0  # run: points since the last delimiter, across chunks
+        while done < rows:
+            n = min(len(chunk), rows - done)
+            view = chunk[:n]
+            if f.readinto(memoryview(view).cast("B")) != n * row_bytes:
+                raise TckError("the file ends too early (truncated?) while reading points")
+            if view.dtype != out.dtype:  # big-endian: to native once, then as below
+                view = view.astype(np.float32)
+            finite = finite_rows(view)
+            k = int(np.count_nonzero(finite))
+            if k == n:
+                out[n_points: n_points + n] = view
+                run += n
+            else:
+                np.compress(finite, view, axis=0, out=out[n_points: n_points + k])
+                other = np.flatnonzero(~finite)
+                marks = other[np.isnan(view[other]).all(axis=1)]
+                bad += len(other) - len(marks)
+                if marks.size:
+                    before = np.cumsum(finite)[marks]  # finite rows up to each delimiter
+                    counts = np.diff(np.concatenate(([0], before)))
+                    counts[0] += run
+                    lengths.append(counts[counts > 0])  # empty streamlines skipped, as nibabel
+                    run = k - int(before[-1])
+                else:
+                    run += k
+            n_points += k
+            done += n
+            if progress is not None:
+                progress(done / max(rows, 1))
+    if bad:
+        raise TckError(f"{bad} points are not finite (NaN/inf)")
+    if run:
+        raise TckError("expecting a streamline delimiter (NaN row) before the end-of-file marker "
+                       "'inf inf inf' (truncated?)")
+    lens = np.concatenate(lengths) if lengths else np.zeros(0, np.int64)
+    return out[:n_points], lens.astype(np.int64)
+
+
+WRITE_CHUNK = 1 << 16
+"""Streamlines per write: bounded scratch (points + one delimiter row each)."""
+
+
+def write_tck(path: str | os.PathLike[str], points: np.ndarray, offsets: np.ndarray) -> None:
+    """Write a Float32LE .tck (MRtrix's layout, as nibabel writes it) of packed streamlines.
+
+    ``points`` (P, 3), ``offsets`` (S + 1,) as in ``touchframe.fibers.Tractogram``. Why our
+    own writer: nibabel's ``TckFile.save`` goes one streamline at a time (minutes at 10^6);
+    benchmarks and tests need big real files fast. Written to a temporary name and renamed,
+    so a reader never sees half a file.
+    """
+    path = Path(path)
+    offsets = np.asarray(offsets, dtype=np.int64)
+    n = len(offsets) - 1
+    lines = ["mrtrix tracks", f"count: {n:010d}", "datatype: Float32LE"]
+    body = "\n".join(lines) + "\nfile: . {offset}\nEND\n"
+    offset = len(body.format(offset=0))
+    while len(body.format(offset=offset)) != offset:
+        offset = len(body.format(offset=offset))
+    tmp = path.with_name(path.name + ".part")
+    with open(tmp, "wb") as f:
+        f.write(body.format(offset=offset).encode("ascii"))
+        for first in range(0, n, WRITE_CHUNK):
+            last = min(first + WRITE_CHUNK, n)
+            o = offsets[first: last + 1]
+            lengths = np.diff(o)
+            block = np.full((int(o[-1] - o[0]) + len(lengths), 3), np.nan, dtype="<f4")
+            rows = np.arange(o[0], o[-1]) - o[0] + np.repeat(np.arange(len(lengths)), lengths)
+            block[rows] = points[o[0]: o[-1]]
+            f.write(block.tobytes())
+        f.write(np.full(3, np.inf, dtype="<f4").tobytes())
+    os.replace(tmp, path)
+
+
+def sample_tck_points(path: str | os.PathLike[str], offset: int, dtype: np.dtype, n_points: int,
+                      blocks: int) -> np.ndarray:
+    """About ``n_points`` finite points (float32) of a .tck in ``blocks`` evenly spaced runs.
+
+    Why runs and not single rows: each run is one read of ~``n_points / blocks`` rows, so a
+    sample of a 1.2 GB file costs ``blocks`` small reads. Delimiters and the end marker are
+    dropped; malformed data is not diagnosed here (the full read does that).
+    """
+    dtype = np.dtype(dtype)
+    row_bytes = 3 * dtype.itemsize
+    rows = data_rows(path, offset, dtype.itemsize)
+    per = max(1, n_points // max(blocks, 1))
+    starts = np.unique(np.linspace(0, max(rows - per, 0), num=max(1, min(blocks, rows // per or 1)),
+                                   dtype=np.int64))
+    parts = []
+    with open(path, "rb") as f:
+        for start in starts.tolist():
+            f.seek(offset + start * row_bytes)
+            raw = f.read(per * row_bytes)
+            block = np.frombuffer(raw[: len(raw) // row_bytes * row_bytes], dtype=dtype).reshape(-1, 3)
+            parts.append(block[finite_rows(block)].astype(np.float32))
+    return np.concatenate(parts) if parts else np.zeros((0, 3), np.float32)
