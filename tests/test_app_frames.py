@@ -87,6 +87,29 @@ def test_gesture_hints_are_drawn_over_the_picture(maker):
     assert maker.print_image(touched, SIZE, 2).shape == (240, 320, 3)
 
 
+def test_print_image_is_red_cyan_when_the_scene_asks_for_an_anaglyph(maker):
+    """The print key follows the scene's ``[style] anaglyph`` as ``touchframe render`` does:
+    the same ``OffscreenFrame.render(anaglyph=...)`` path, so red (left eye) and cyan (right
+    eye) differ where the eyes see the brain at different places, and a mono print is gray."""
+    from dataclasses import replace
+
+    while not maker.done:
+        maker.prepare_next()
+    _, _, driver = _driver()
+    snap = driver.snapshot(0.0)
+    mono = maker.print_image(snap, SIZE, 1).astype(int)
+    assert np.array_equal(mono[..., 0], mono[..., 1]) and np.array_equal(mono[..., 1], mono[..., 2])
+    scene = maker.render_scene
+    maker.render_scene = replace(scene, style=replace(scene.style, anaglyph=True))
+    try:
+        stereo = maker.print_image(snap, SIZE, 1).astype(int)
+    finally:
+        maker.render_scene = scene
+    assert np.array_equal(stereo[..., 1], stereo[..., 2])  # cyan: green = blue, the right eye
+    differs = np.abs(stereo[..., 0] - stereo[..., 1]) > 100
+    assert 0.005 < differs.mean() < 0.5
+
+
 def test_worker_draws_the_newest_snapshot_and_stops_cleanly():
     spec, bounds, driver = _driver()
     worker = RenderWorker(FrameMaker(spec, bounds, stages=(2,)), SIZE)

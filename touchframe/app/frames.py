@@ -163,12 +163,15 @@ class FrameMaker:
         return image[::-1] if top_first else image
 
     def print_image(self, snap: Snapshot, size: tuple[int, int] = (880, 720), ssaa: int = 2) -> np.ndarray:
-        """``touchframe render``'s picture of the snapshot: supersampled, without hints."""
+        """``touchframe render``'s picture of the snapshot: supersampled, without hints, red/cyan
+        when the scene's ``[style] anaglyph`` asks for it (as ``touchframe render`` does; both eyes
+        through ``OffscreenFrame.render``, so they share the cyclopean decisions)."""
         assert self.gl is not None and self.render_scene is not None, "prepare_next() first"
         if self._print_frame is None:
             self._print_frame = OffscreenFrame(self.gl)
         return self._print_frame.render(self.renderer, self.projection(snap.scene, size), size, ssaa,
-                                        state=self.state(snap, hints=False))
+                                        state=self.state(snap, hints=False),
+                                        anaglyph=bool(self.render_scene.style.anaglyph))
 
     def warnings(self) -> list[str]:
         scene_warnings = self.render_scene.warnings if self.render_scene is not None else []
