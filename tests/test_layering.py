@@ -54,7 +54,6 @@ COMPOSITION_ROOTS: dict[str, str] = {
 
 OPTIONAL_IMPORTS: dict[str, str] = {
     "vtkmodules": "the vtk extra, for `touchframe bench vtk` only (one line without it)",
-    "trx": "trx-python, for .trx tractograms only (a one-line DataError without it)",
 }
 """Third-party modules the code may import that are no runtime dependency, and why."""
 
