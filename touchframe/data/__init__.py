@@ -1,12 +1,22 @@
-"""Loading the user's data: NIfTI volumes, tractograms, and the TOML scene that names them.
+"""Loading the user's data: volumes, surfaces, tractograms, and the scene that names them.
 
 Everything here is lazy: opening a file reads its header (to check it and to know its size
-and place in world space); the voxels or the streamline points are read only when first
+and place in world space); the voxels, vertices or streamline points are read only when first
 asked for. World space is RAS+ millimetres throughout, as nibabel defines it.
 
-Modules, one job each: ``errors`` (the one error type), ``volumes`` (NIfTI-1/2),
-``tractograms`` (.trk, .tck, optional .trx), ``scene_file`` (the TOML scene and the embedded
-``sample``), ``scene_cli`` (``touchframe scene check``).
+Modules, one job each, in the order the data flows:
+
+- what the user names: ``scene_args`` (the command line's scene items, ``--labels``, ``--view``),
+  ``scene_files`` (data files and FreeSurfer subject folders -> a scene), ``scene_file`` (the
+  TOML scene and the embedded ``sample``), ``spec`` (``SceneSpec``, what both end in),
+  ``scene_toml`` (a ``SceneSpec`` written back as TOML: ``scene new``), ``scene_cli``
+  (``touchframe scene check`` / ``new``);
+- the files: ``volumes`` (NIfTI-1/2, MGH/MGZ), ``surfaces`` (FreeSurfer geometry, GIfTI),
+  ``tractograms`` (.trk, .tck, .trx) with ``tck`` (chunked .tck points);
+- what the scene derives: ``iso`` (Otsu's iso-value), ``freesurfer_lut`` (labels by name),
+  ``smooth`` (label masks before marching cubes), ``voxelize`` (closed surfaces as the volume
+  the planes cut), ``shown`` (what is shown, for framing);
+- ``errors``: the one error type and the one-line warnings.
 """
 
 from touchframe.data.errors import DataError
