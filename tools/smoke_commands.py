@@ -41,6 +41,15 @@ class Case:
     """Text the one-line error must contain (exit code 2 only)."""
 
 
+def _manifest(out: Path) -> Path:
+    """A two-subject cohort for ``batch``: the sample, and the sample's ventricles with a bundle."""
+    sample = ROOT / "touchframe" / "sample"
+    path = out / "cohort.csv"
+    bundle = f"{sample / 'ventricles.nii.gz'} {sample / 'af_l.trk'}"
+    path.write_text(f"subject,scene\nsub-01,sample\nsub-02,{bundle}\n")
+    return path
+
+
 def _cases(out: Path) -> list[Case]:
     """The smallest run of each command; ``out`` is a scratch folder for what they write."""
     vtk = importlib.util.find_spec("vtkmodules") is not None
@@ -51,11 +60,14 @@ def _cases(out: Path) -> list[Case]:
         Case(("scene", "new"), ("scene", "new", str(ROOT / "touchframe" / "sample" / "ventricles.nii.gz"),
                                 "--out", str(out / "new.toml"))),
         Case(("render",), ("render", "sample", "--size", "96x72", "--out", str(out / "render.png"))),
+        Case(("batch",), ("batch", str(_manifest(out)), "--out", str(out / "batch"), "--workers", "1",
+                          "--size", "96x72", "--ssaa", "1")),
         Case(("explore",), ("explore", "--headless", "--out", str(out / "explore"))),
         Case(("bench", "input"), ("bench", "input", "--events", "20000", "--runs", "1")),
         Case(("bench", "devices"), ("bench", "devices", "--reports", "1000", "--runs", "1")),
         Case(("bench", "select"), ("bench", "select", "--streamlines", "2000", "--runs", "1")),
         Case(("bench", "render"), ("bench", "render", "--size", "96x72", "--runs", "1")),
+        Case(("bench", "batch"), ("bench", "batch", "--subjects", "2", "--workers", "1", "--size", "96x72")),
         Case(("bench", "app"), ("bench", "app", "--size", "160x120", "--seconds", "2")),
         Case(("bench", "tradeoffs"), ("bench", "tradeoffs", "--tiny", "--out", str(out / "tradeoffs"))),
         # vtk is an optional extra: without it, one line and exit code 2

@@ -67,6 +67,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_render_arguments(sub.add_parser("render", help="render a scene offscreen (EGL) into a PNG"))
 
+    from renderers.batch.cli import add_arguments as add_batch_arguments  # stdlib-only module
+
+    add_batch_arguments(sub.add_parser("batch", help="render every subject of a cohort manifest "
+                                                     "on a Dask cluster (local by default)"))
+
     from touchframe.app.cli import add_arguments as add_explore_arguments  # stdlib-only module
 
     add_explore_arguments(sub.add_parser("explore", help="the explorer: a window, or offscreen PNGs "
@@ -79,11 +84,20 @@ def build_parser() -> argparse.ArgumentParser:
                     help="render size during a gesture, fraction of the window (default 0.5)")
     ba.add_argument("--json", action="store_true", help="print one JSON object")
 
+    bb = bsub.add_parser("batch", help="subjects/min of touchframe batch on a local Dask cluster, "
+                                       "per worker count, and a 2000-subject model")
+    bb.add_argument("--subjects", type=int, default=8, help="subjects per worker count (default 8)")
+    bb.add_argument("--workers", default="1,2", help="worker counts, comma-separated (default 1,2)")
+    bb.add_argument("--size", default="440x360", help="image size in px, WxH (default 440x360)")
+    bb.add_argument("--ssaa", type=int, default=1, help="supersampling factor (default 1)")
+    bb.add_argument("--json", action="store_true", help="print one JSON object")
+
     bt = bsub.add_parser("tradeoffs", help="every speed/accuracy knob: report.md, tradeoffs.json, plots")
     size = bt.add_mutually_exclusive_group()
     size.add_argument("--quick", action="store_true", help="small sizes (under 2 minutes on 2 cores)")
     size.add_argument("--tiny", action="store_true",
-                      help="the test suite's sizes (seconds): checks that every trade runs, numbers are rough")
+                      help="the test suite's sizes (seconds): checks that every trade runs, "
+                           "numbers are rough")
     bt.add_argument("--out", default="tradeoffs", help="folder for the report (default ./tradeoffs)")
 
     br = bsub.add_parser("render", help="ms per frame and per pass, next to same-run floors")
@@ -148,6 +162,8 @@ COMMANDS = {
     ("devices", "decode"): "devices.hid.recorder:run_decode",
     ("record",): "devices.record:run_record",
     ("render",): "renderers.render_cli:run_render",
+    ("batch",): "renderers.batch.cli:run_batch",
+    ("bench", "batch"): "renderers.batch.bench:run_bench_batch",
     ("explore",): "touchframe.app.cli:run_explore",
     ("bench", "app"): "touchframe.app.bench:run_bench_app",
     ("bench", "tradeoffs"): "touchframe.bench.tradeoffs:run_bench_tradeoffs",

@@ -1,0 +1,243 @@
+"""``touchframe batch`` on real Dask clusters (no mocks): a LocalCluster of 2 worker processes,
+a scheduler and a worker started as separate processes on the loopback, and Ctrl-C.
+
+The cohort is made from the sample: the same ventricles with a different bundle each (so each
+picture differs), plus one subject whose NIfTI is corrupt, which must fail alone with its reason.
+Sizes are tiny (96x72, ssaa 1): a run is the cluster's start-up and a second of rendering.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from renderers.png import read_png
+from touchframe.cli import main
+
+SAMPLE = Path(__file__).resolve().parents[1] / "touchframe" / "sample"
+FAST = ("--size", "96x72", "--ssaa", "1")
+BUNDLES = {"sub-01": "af_l.trk", "sub-02": "cst_r.trk", "sub-03": "cc_forceps_major.tck"}
+
+pytestmark = pytest.mark.gl
+
+
+def _cohort(root: Path) -> Path:
+    """root/data: copies of the sample's files (so a test may touch them); root/cohort.csv."""
+    data = root / "data"
+    data.mkdir()
+    for name in ("ventricles.nii.gz", *BUNDLES.values()):
+        shutil.copy(SAMPLE / name, data / name)
+    (data / "broken.nii.gz").write_bytes(b"\x1f\x8b this is not a NIfTI")
+    rows = [f"{sid},data/ventricles.nii.gz data/{bundle},{30 + i}"
+            for i, (sid, bundle) in enumerate(BUNDLES.items())]
+    rows.append("sub-bad,data/ventricles.nii.gz data/broken.nii.gz,50")
+    manifest = root / "cohort.csv"
+    manifest.write_text("subject,scene,age\n" + "\n".join(rows) + "\n")
+    return manifest
+
+
+def _results(out: Path) -> dict:
+    return json.loads((out / "results.json").read_text())
+
+
+def _by_subject(results: dict) -> dict[str, dict]:
+    return {r["subject"]: r for r in results["tasks"]}
+
+
+def _image(path: Path) -> np.ndarray:
+    image, dpi = read_png(path.read_bytes())
+    assert dpi == pytest.approx(300.0, rel=1e-3)
+    return image
+
+
+@pytest.mark.slow  # four batch runs (three clusters started), ~13 s on 2 cores
+def test_a_cohort_on_a_local_cluster_fails_one_subject_alone_and_reruns_only_what_changed(tmp_path, capsys):
+    manifest = _cohort(tmp_path)
+    out = tmp_path / "figures"
+    argv = ["batch", str(manifest), "--out", str(out), "--workers", "2", *FAST]
+
+    assert main(argv) == 1  # one subject failed
+    err = capsys.readouterr().err
+    assert "on 2 workers (local cluster)" in err and "[4/4] 1 failed" in err
+    results = _results(out)
+    tasks = _by_subject(results)
+    assert [r["subject"] for r in results["tasks"]] == [*BUNDLES, "sub-bad"]  # manifest order
+    assert results["counts"] == {"done": 3, "skipped": 0, "failed": 1} and results["workers"] == 2
+    bad = tasks["sub-bad"]
+    assert bad["status"] == "failed" and "broken.nii.gz" in bad["reason"] and "\n" not in bad["reason"]
+    assert not (out / "sub-bad.png").exists()
+    images = {}
+    for sid in BUNDLES:
+        record = tasks[sid]
+        assert record["status"] == "done" and record["seconds"] > 0 and record["worker"] is not None
+        assert record["columns"] == {"age": str(30 + list(BUNDLES).index(sid))}
+        images[sid] = _image(out / f"{sid}.png")
+        assert images[sid].shape[:2] == (72, 96) and (images[sid] < 128).any()  # ink drawn
+    assert len({t["worker"] for t in results["tasks"]}) == 2  # both processes worked
+    assert not np.array_equal(images["sub-01"], images["sub-02"])  # a different bundle each
+    assert not np.array_equal(images["sub-01"], images["sub-03"])
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []  # no temp files
+    sheet = (out / "index.html").read_text()
+    assert all(f'src="{sid}.png"' in sheet for sid in BUNDLES)
+    assert 'class="failed"' in sheet and "broken.nii.gz" in sheet
+
+    # the same command again: the three pictures are skipped, only the failure is tried again
+    stamps = {sid: (out / f"{sid}.png").stat().st_mtime_ns for sid in BUNDLES}
+    assert main(argv) == 1
+    again = _by_subject(_results(out))
+    assert [again[sid]["status"] for sid in BUNDLES] == ["skipped"] * 3
+    assert again["sub-bad"]["status"] == "failed"
+    assert {sid: (out / f"{sid}.png").stat().st_mtime_ns for sid in BUNDLES} == stamps
+
+    # the NIfTI fixed and one bundle edited: those two render, the rest is skipped, exit 0
+    shutil.copy(SAMPLE / "ventricles.nii.gz", tmp_path / "data" / "broken.nii.gz")
+    bundle = tmp_path / "data" / BUNDLES["sub-02"]
+    os.utime(bundle, ns=(bundle.stat().st_atime_ns, bundle.stat().st_mtime_ns + 10**9))
+    capsys.readouterr()
+    assert main(argv) == 0
+    last = _by_subject(_results(out))
+    assert {sid: r["status"] for sid, r in last.items()} == {
+        "sub-01": "skipped", "sub-02": "done", "sub-03": "skipped", "sub-bad": "done"}
+    assert _image(out / "sub-bad.png").shape[:2] == (72, 96)
+    assert "2 done, 2 skipped, 0 failed" in capsys.readouterr().out
+
+    # a changed option is a new picture for everyone; all skipped needs no cluster at all
+    assert main([*argv, "--dpi", "150"]) == 0
+    assert _results(out)["counts"] == {"done": 4, "skipped": 0, "failed": 0}
+    assert main([*argv, "--dpi", "150"]) == 0
+    assert "already made" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("header", "rows", "flags", "says"), [
+    ("subject,file", ["s1,sample"], (), "needs the columns subject and scene"),
+    ("subject,scene", ["s1,sample", "s1,sample"], (), "'s1' again (first on line 2)"),
+    ("subject,scene", ["../up,sample"], (), "cannot be a file name"),
+    ("subject,scene", [], (), "no subjects"),
+    ("subject,scene", ["s1,sample"], ("--size", "9"), "--size must be WxH"),
+    ("subject,scene", ["s1,sample"], ("--ssaa", "9"), "--ssaa must be 1.."),
+    ("subject,scene", ["s1,sample"], ("--workers", "0"), "--workers must be at least 1"),
+    ("subject,scene", ["s1,sample"], ("--camera", "nope.json"), "no such file"),
+])
+def test_usage_errors_are_one_line_and_exit_2_before_any_cluster(tmp_path, capsys, header, rows, flags, says):
+    manifest = tmp_path / "m.csv"
+    manifest.write_text("\n".join([header, *rows]) + "\n")
+    assert main(["batch", str(manifest), "--out", str(tmp_path / "out"), *flags]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and says in err[0], err
+
+
+def test_a_participants_tsv_with_a_pattern_names_each_subjects_files(tmp_path):
+    from renderers.batch.manifest import read_manifest
+
+    (tmp_path / "participants.tsv").write_text("participant_id\tage\tsex\nsub-01\t31\tF\nsub-02\t40\tM\n")
+    subjects = read_manifest(tmp_path / "participants.tsv",
+                             "derivatives/{subject}/T1w.nii.gz 'tracts/{subject} af.trk'")
+    assert [s.id for s in subjects] == ["sub-01", "sub-02"]
+    assert subjects[1].items == (str(tmp_path / "derivatives" / "sub-02" / "T1w.nii.gz"),
+                                 str(tmp_path / "tracts" / "sub-02 af.trk"))
+    assert subjects[0].columns == {"age": "31", "sex": "F"}
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _dask(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([str(Path(sys.executable).with_name("dask")), *args], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGTERM)
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=10)
+
+
+def test_an_existing_scheduler_on_the_loopback_gets_the_tasks(tmp_path, capsys):
+    from distributed import Client
+
+    manifest = tmp_path / "one.csv"
+    manifest.write_text(f"subject,scene\nsub-01,{SAMPLE / 'ventricles.nii.gz'} {SAMPLE / 'af_l.trk'}\n")
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    scheduler = _dask("scheduler", "--host", "127.0.0.1", "--port", address.rsplit(":", 1)[1],
+                      "--no-dashboard")
+    worker = None
+    try:
+        worker = _dask("worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
+                       "--name", "the-worker", "--host", "127.0.0.1")
+        with Client(address, timeout="60s") as client:
+            client.wait_for_workers(1, timeout=60)
+        out = tmp_path / "out"
+        assert main(["batch", str(manifest), "--out", str(out), "--scheduler", address,
+                     "--view", "left", "--view", "top", *FAST]) == 0
+        results = _results(out)
+        assert results["scheduler"] == address and results["workers"] == 1
+        assert [(r["view"], r["status"], r["worker"]) for r in results["tasks"]] == [
+            ("left", "done", "the-worker"), ("top", "done", "the-worker")]
+        left, top = _image(out / "sub-01_left.png"), _image(out / "sub-01_top.png")
+        assert not np.array_equal(left, top)
+        assert address in capsys.readouterr().err
+    finally:
+        for proc in (worker, scheduler):
+            if proc is not None:
+                _stop(proc)
+
+
+def test_an_unreachable_scheduler_is_a_usage_error(tmp_path, capsys):
+    manifest = tmp_path / "m.csv"
+    manifest.write_text("subject,scene\ns1,sample\n")
+    from renderers.batch import cluster
+
+    timeout, cluster.CONNECT_TIMEOUT_S = cluster.CONNECT_TIMEOUT_S, 1.0
+    try:
+        assert main(["batch", str(manifest), "--out", str(tmp_path / "o"),
+                     "--scheduler", f"tcp://127.0.0.1:{_free_port()}"]) == 2
+    finally:
+        cluster.CONNECT_TIMEOUT_S = timeout
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot reach the scheduler" in err[0]
+
+
+def test_ctrl_c_keeps_finished_images_leaves_no_partial_file_and_closes_the_cluster(tmp_path):
+    rows = [f"k{i},{SAMPLE / 'ventricles.nii.gz'} {SAMPLE / 'af_l.trk'}" for i in range(12)]
+    manifest = tmp_path / "many.csv"
+    manifest.write_text("subject,scene\n" + "\n".join(rows) + "\n")
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "touchframe", "batch", str(manifest), "--out", str(out),
+                             "--workers", "1", *FAST], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, stdin=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while not list(out.glob("*.png")) and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr and "interrupted" in stderr
+    results = _results(out)
+    assert results["interrupted"] is True and 1 <= len(results["tasks"]) < 12
+    for record in results["tasks"]:
+        assert record["status"] == "done"
+        assert _image(out / record["image"]).shape[:2] == (72, 96)
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []
+    assert "not run (interrupted)" in stdout
