@@ -41,12 +41,14 @@ class DrawList:
     count: int = 0
     mask: np.ndarray | None = None
     built: bool = False
+    n_offsets: int = 0
 
     def update(self, ctx: Any, offsets: np.ndarray, mask: np.ndarray | None) -> None:
         same = (mask is None and self.mask is None) or (
             mask is not None and self.mask is not None and np.array_equal(mask, self.mask))
-        if self.built and same:
+        if self.built and same and len(offsets) == self.n_offsets:
             return
+        self.n_offsets = len(offsets)  # a prefix of a display order draws other streamlines
         data = draw_commands(offsets, mask).tobytes()
         self.count = len(data) // (4 * INDIRECT_WORDS)
         size = max(len(data), 4 * INDIRECT_WORDS)  # GL refuses an empty buffer
@@ -62,7 +64,7 @@ class DrawList:
     def release(self) -> None:
         if self.buffer is not None:
             self.buffer.release()
-        self.buffer, self.count, self.mask, self.built = None, 0, None, False
+        self.buffer, self.count, self.mask, self.built, self.n_offsets = None, 0, None, False, 0
 
 
 def selection_mask(view: View, fiber_set: FiberSet) -> np.ndarray | None:

@@ -54,6 +54,13 @@ from renderers.gl import TARGETS
 from renderers.illustrative.context import PassContext
 from renderers.illustrative.fiber_style import CONTEXT_MODES, FiberStyle, fiber_color
 from renderers.illustrative.output import monochrome
+from touchframe.fibers.display import (
+    MIN_BUDGET_SEGMENTS,
+    MOVING_FRACTION,
+    DisplaySubset,
+    budget_segments,
+    drawn_whole,
+)
 from touchframe.fibers.simplify import simplify_tractogram
 from touchframe.fibers.tractogram import Tractogram
 
@@ -114,16 +121,26 @@ class _Level:
 
 @dataclass
 class FiberBuffers:
-    """A fiber set's levels: ``full`` (refined), ``moving`` (simplified), ``ends`` (2 per streamline)."""
+    """A fiber set's levels: ``full`` (refined), ``moving`` (simplified), ``ends`` (2 per streamline).
+
+    A big set (``display`` not None, ``touchframe.fibers.display``) holds instead: ``full`` = the
+    first ``uploaded`` streamlines of its display order (a prefix is drawn: the budget at rest,
+    ``MOVING_FRACTION`` of it while moving), ``selection`` = exactly the selected streamlines
+    (uploaded when the mask changes), and ``ends`` for whichever of the two is drawn."""
 
     source: FiberSet
     full: _Level
     moving: _Level | None = None
     ends: _Level | None = None
     levels: dict[str, float] = field(default_factory=dict)
+    display: DisplaySubset | None = None
+    uploaded: int = 0
+    selection: _Level | None = None
+    selection_mask: np.ndarray | None = None
+    ends_of: Tractogram | None = None
 
     def release(self) -> None:
-        for level in (self.full, self.moving, self.ends):
+        for level in (self.full, self.moving, self.ends, self.selection):
             if level is not None:
                 level.release()
 
@@ -159,7 +176,13 @@ class FiberLayer:
         entries = []
         for b in self.sets:
             name = b.source.name
-            for key, level, what in (("", b.full, "points"), (":moving", b.moving, "simplified points"),
+            full_what = "points" if b.display is None else (
+                f"points of the display subset ({b.uploaded} of {b.source.tractogram.n_streamlines} "
+                "streamlines)")
+            selection_what = f"points of the {b.selection.tractogram.n_streamlines} selected streamlines" \
+                if b.selection is not None else ""
+            for key, level, what in (("", b.full, full_what), (":moving", b.moving, "simplified points"),
+                                     (":selection", b.selection, selection_what),
                                      (":ends", b.ends, "end points")):
                 if level is None:
                     continue
@@ -188,9 +211,57 @@ class FiberLayer:
         tractogram = fiber_set.tractogram
         if tractogram.n_streamlines == 0:
             return None
+        if not drawn_whole(tractogram):  # a big set: uploaded as a display subset on first draw
+            display = DisplaySubset(tractogram)
+            first = display.subset(display.count(MIN_BUDGET_SEGMENTS))
+            buffers = FiberBuffers(fiber_set, self._upload(first, "fibers.glsl", style), display=display,
+                                   uploaded=first.n_streamlines)
+            return buffers
         buffers = FiberBuffers(fiber_set, self._upload(tractogram, "fibers.glsl", style))
         self._sync_levels(buffers, style)
         return buffers
+
+    def _big_level(self, b: FiberBuffers, view: View, style: FiberStyle,
+                   mask: np.ndarray | None) -> tuple[_Level, int]:
+        """(level, streamlines to draw) of a big set for this frame: the exact selection, or the
+        prefix of the display order that the image's budget allows (uploading more if needed)."""
+        assert b.display is not None
+        if mask is not None:
+            if b.selection is None or b.selection_mask is None or not np.array_equal(mask, b.selection_mask):
+                if b.selection is not None:
+                    b.selection.release()
+                chosen = b.source.tractogram.subset(np.flatnonzero(mask))
+                b.selection = self._upload(chosen, "fibers.glsl", style) if chosen.n_streamlines else None
+                b.selection_mask = mask.copy()
+            level = b.selection
+            return (level, level.tractogram.n_streamlines) if level is not None else (b.full, 0)
+        if b.selection is not None:  # selection mode left: its buffer goes
+            b.selection.release()
+            b.selection, b.selection_mask = None, None
+        w, h = view.cyclopean.image_size
+        scale = max(view.pixel_scale, 1e-9)
+        budget = budget_segments(int(w / scale), int(h / scale), style.display_density)
+        still = b.display.count(budget)
+        if still > b.uploaded:
+            b.full.release()
+            b.full = self._upload(b.display.subset(still), "fibers.glsl", style)
+            b.uploaded = still
+        count = max(1, int(still * MOVING_FRACTION)) if view.state.moving else still
+        return b.full, min(count, b.uploaded)
+
+    def _big_ends(self, b: FiberBuffers, level: _Level, style: FiberStyle) -> _Level | None:
+        """End points of the tractogram a big set draws (rebuilt when that changes)."""
+        if not style.endpoints:
+            if b.ends is not None:
+                b.ends.release()
+                b.ends, b.ends_of = None, None
+            return None
+        if b.ends is None or b.ends_of is not level.tractogram:
+            if b.ends is not None:
+                b.ends.release()
+            b.ends = self._upload(_ends(level.tractogram), "fibers_ends.glsl", style)
+            b.ends_of = level.tractogram
+        return b.ends
 
     def _sync_levels(self, b: FiberBuffers, style: FiberStyle) -> None:
         """Upload (or drop) the simplified and end-point levels the style asks for."""
@@ -281,13 +352,19 @@ class FiberLayer:
                    u_total_px=total, u_depth=(p22, p32),
                    u_push=-style.halo_depth * self.scene.bounds.radius / (2.0 * p32 * total),
                    u_paper=tuple(float(c) for c in self.scene.background[:3]))
+        drawn: dict[int, tuple[_Level, int]] = {}  # big sets: the level and count drawn this frame
         for b in self.sets:
-            if (style.moving_tolerance_mm or None) != (b.moving.tolerance_mm if b.moving else None) \
-                    or style.endpoints != (b.ends is not None):
-                self._sync_levels(b, style)
             mask = selection_mask(view, b.source)
-            level = b.moving if view.state.moving and b.moving is not None else b.full
-            level.draws.update(ctx, level.tractogram.offsets, mask)
+            if b.display is not None:
+                level, count = self._big_level(b, view, style, mask)
+                drawn[id(b)] = (level, count)
+                level.draws.update(ctx, level.tractogram.offsets[: count + 1], None)
+            else:
+                if (style.moving_tolerance_mm or None) != (b.moving.tolerance_mm if b.moving else None) \
+                        or style.endpoints != (b.ends is not None):
+                    self._sync_levels(b, style)
+                level = b.moving if view.state.moving and b.moving is not None else b.full
+                level.draws.update(ctx, level.tractogram.offsets, mask)
             if not level.draws.count:
                 continue
             passes.set(program, u_color=fiber_color(style, b.source))
@@ -301,9 +378,16 @@ class FiberLayer:
             passes.set(ends, u_viewport=(float(view.width), float(view.height)),
                        u_dot_px=style.endpoint_px * view.pixel_scale, u_lift_mm=style.endpoint_lift_mm)
             for b in self.sets:
-                if b.ends is None:
+                if b.display is not None:
+                    level, count = drawn[id(b)]
+                    if self._big_ends(b, level, style) is None or not count:
+                        continue
+                    assert b.ends is not None
+                    b.ends.draws.update(ctx, b.ends.tractogram.offsets[: count + 1], None)
+                elif b.ends is None:
                     continue
-                b.ends.draws.update(ctx, b.ends.tractogram.offsets, selection_mask(view, b.source))
+                else:
+                    b.ends.draws.update(ctx, b.ends.tractogram.offsets, selection_mask(view, b.source))
                 if b.ends.draws.count:
                     passes.set(ends, u_color=fiber_color(style, b.source))
                     vao = b.ends.vao_for(ctx, ends)

@@ -1,0 +1,101 @@
+"""Display subsets of big tractograms (touchframe.fibers.display) and how the illustrative
+renderer draws them: a prefix of one order sized to the image, the selection exactly."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from render_rig import gl_context, projection, scene
+
+from renderers.base import FiberSet, FrameState
+from renderers.frame import OffscreenFrame
+from renderers.illustrative import IllustrativeRenderer
+from renderers.illustrative.fibers import FiberStyle
+from touchframe.fibers import display
+from touchframe.fibers.display import DisplaySubset, budget_segments, coverage, display_order, strata
+from touchframe.fibers.synth import synthetic_tractogram
+from touchframe.fibers.tractogram import Tractogram
+
+gl = pytest.fixture(scope="module", name="gl")(gl_context)
+STYLE = FiberStyle(line_px=1.0, halo_px=0.0, moving_tolerance_mm=None)
+SIZE = 128
+
+
+def _bundles() -> Tractogram:
+    """A thick bundle (600 lines) and a thin one (3 lines) between other regions."""
+    rng = np.random.default_rng(0)
+    lines = []
+    for n, (a, b) in ((600, ((-60, 0, 0), (60, 0, 0))), (3, ((0, -60, 40), (0, 60, 40)))):
+        for _ in range(n):
+            t = np.linspace(0, 1, 30)[:, None]
+            lines.append(np.asarray(a) + t * (np.asarray(b) - np.asarray(a)) + rng.normal(0, 2, 3))
+    return Tractogram.from_arrays(lines)
+
+
+def test_the_order_is_a_deterministic_permutation_and_bundles_keep_their_share():
+    tr = _bundles()
+    order = display_order(tr)
+    assert sorted(order.tolist()) == list(range(tr.n_streamlines))
+    assert np.array_equal(order, display_order(tr))
+    ids = strata(tr)
+    thin = set(np.flatnonzero(ids == ids[-1]).tolist())
+    first = order[: len(np.unique(ids))]
+    assert thin & set(first.tolist()), "a line of the thin bundle is among the first"
+    # any prefix keeps about the share of the thick bundle (600 of 603)
+    part = order[:60]
+    assert 50 <= np.isin(part, np.arange(600)).sum() <= 60
+
+
+def test_budget_floor_keeps_small_tractograms_whole():
+    assert budget_segments(16, 16) == display.MIN_BUDGET_SEGMENTS
+    assert budget_segments(880, 720) == int(0.5 * 880 * 720)
+    small = synthetic_tractogram(200, seed=0)
+    assert display.drawn_whole(small)
+    subset = DisplaySubset(synthetic_tractogram(3000, seed=0))
+    k = subset.count(100_000)
+    assert 0 < k < 3000 and subset.cumsum[k - 1] <= 100_000 < subset.cumsum[k]
+    assert subset.count(10**9) == 3000
+
+
+def test_coverage_of_a_subset():
+    tr = synthetic_tractogram(3000, seed=0)
+    d = DisplaySubset(tr)
+    assert coverage(tr, tr) == 1.0
+    half, tenth = coverage(tr, d.subset(1500)), coverage(tr, d.subset(300))
+    assert 0 < tenth < half < 1
+
+
+@pytest.mark.gl
+def test_a_big_set_draws_a_prefix_at_rest_less_moving_and_the_selection_exactly(gl):
+    big = synthetic_tractogram(2500, seed=3, bounds=((-40, 40), (-40, 40), (-40, 40)))
+    assert not display.drawn_whole(big)
+    r = IllustrativeRenderer(fibers=STYLE)
+    r.prepare(gl, scene(fibers=[FiberSet("big", big, (1, 0, 0))]))
+    frame = OffscreenFrame(gl)
+    still = frame.render(r, projection(), (SIZE, SIZE), 1)
+    b = r.fiber_layer.sets[0]
+    k = b.display.count(display.MIN_BUDGET_SEGMENTS)
+    assert b.uploaded == k < big.n_streamlines and b.full.draws.count == k
+    assert b.full.tractogram.n_points < big.n_points
+    frame.render(r, projection(), (SIZE, SIZE), 1, state=FrameState(moving=True))
+    assert b.full.draws.count == int(k * display.MOVING_FRACTION)
+    memory = {e.name: e for e in r.memory()}
+    assert f"{k} of 2500 streamlines" in memory["fibers:big"].why
+    assert memory["fibers:big"].bytes == 12 * b.full.tractogram.n_points
+
+    # selection: every selected streamline (also those outside the display subset), nothing else
+    mask = np.zeros(big.n_streamlines, bool)
+    mask[b.display.order[-40:]] = True  # the last 40 of the order: none is in the subset
+    selected = frame.render(r, projection(), (SIZE, SIZE), 1,
+                            state=FrameState(selection_mode=True, selected={"big": mask}))
+    assert b.selection is not None and b.selection.tractogram.n_streamlines == 40
+    assert "fibers:big:selection" in {e.name for e in r.memory()}
+    alone = IllustrativeRenderer(fibers=STYLE)
+    alone.prepare(gl, scene(fibers=[FiberSet("big", big.subset(np.flatnonzero(mask)), (1, 0, 0))]))
+    exact = frame.render(alone, projection(), (SIZE, SIZE), 1)
+    assert np.array_equal(selected, exact)
+    assert not np.array_equal(selected, still)
+    again = frame.render(r, projection(), (SIZE, SIZE), 1)  # leaving selection mode
+    assert b.selection is None and np.array_equal(again, still)
+    alone.release()
+    r.release()

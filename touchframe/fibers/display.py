@@ -1,0 +1,122 @@
+"""Which streamlines a frame draws from a big tractogram: a prefix of one fixed order.
+
+Why: a million streamlines drawn as ink lines cover every pixel (the whole-brain picture was a
+black ellipse), cost 10^8 vertices per frame and 1.2 GB of GPU buffers. A picture needs only
+as many lines as it can show, so a frame draws a *display subset* sized to the image
+(``budget_segments``: segments per image pixel, with a floor that keeps every tractogram up
+to ``MIN_BUDGET_SEGMENTS`` whole: the sample and the tests draw exactly as before), and the
+selection is drawn exactly, whatever its size.
+
+How the subset is picked (``display_order``): streamlines are grouped into *strata* by the
+pair of coarse cells (``STRATUM_MM``) their two end points lie in, unordered -- a bundle is
+the set of streamlines between two regions, so strata follow bundles without knowing them.
+The order puts first one streamline of every stratum (in a seeded random order), then the
+rest by systematic sampling within each stratum (rank ``r`` of ``n`` gets the key
+``(r + u) / n``): any prefix holds about the same fraction of every stratum (the density of
+each bundle is kept relative to the others) and, once the budget passes the number of
+strata, a line of every stratum (no bundle vanishes, however thin). Deterministic (seeded),
+and a prefix of a bigger budget contains the smaller one's, so the subset drawn while the
+view moves (``MOVING_FRACTION`` of the budget) is part of the one drawn at rest, and a
+bigger window only appends. ``coverage`` measures what a subset loses: the share of the
+occupied voxels (of the whole tractogram) that the subset's points still touch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from touchframe.fibers.tractogram import Tractogram
+
+STRATUM_MM = 24.0
+"""End-point cell size: ~8 x 9 x 8 cells in a brain, a few thousand occupied cell pairs."""
+MIN_BUDGET_SEGMENTS = 100_000
+"""Tractograms up to this many segments are drawn whole (the sample has ~15 000)."""
+DEFAULT_DENSITY = 0.5
+"""Segments per image pixel: 317 000 at 880x720 (~3 000 streamlines of 100 points)."""
+MOVING_FRACTION = 0.25
+"""Share of the budget drawn while the view moves (a prefix of the subset at rest)."""
+
+
+def segments(tractogram: Tractogram) -> np.ndarray:
+    """(S,) int64: segments per streamline (a single point counts as one: it is drawn)."""
+    return np.maximum(tractogram.lengths - 1, 1)
+
+
+def budget_segments(width: int, height: int, density: float = DEFAULT_DENSITY) -> int:
+    """Segments a ``width`` x ``height`` image draws: ``density`` per pixel, at least the floor."""
+    return max(MIN_BUDGET_SEGMENTS, int(density * width * height))
+
+
+def drawn_whole(tractogram: Tractogram) -> bool:
+    """Small enough to be drawn whole at any image size (no subset, no order needed)."""
+    return int(segments(tractogram).sum()) <= MIN_BUDGET_SEGMENTS
+
+
+def strata(tractogram: Tractogram, cell_mm: float = STRATUM_MM) -> np.ndarray:
+    """(S,) int64 stratum id: the unordered pair of end-point cells (dense ids 0..K-1)."""
+    o = tractogram.offsets
+    if tractogram.n_streamlines == 0:
+        return np.zeros(0, np.int64)
+    ends = np.concatenate([tractogram.points[o[:-1]], tractogram.points[o[1:] - 1]]).astype(np.float64)
+    lo = ends.min(axis=0)
+    cells = np.floor((ends - lo) / cell_mm).astype(np.int64)
+    dims = cells.max(axis=0) + 1
+    flat = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
+    a, b = flat[: tractogram.n_streamlines], flat[tractogram.n_streamlines:]
+    n_cells = int(dims.prod())
+    pair = np.minimum(a, b) * n_cells + np.maximum(a, b)
+    return np.unique(pair, return_inverse=True)[1].astype(np.int64)
+
+
+def display_order(tractogram: Tractogram, seed: int = 0, cell_mm: float = STRATUM_MM) -> np.ndarray:
+    """(S,) int64 permutation of the streamlines, most important first (see the module)."""
+    n = tractogram.n_streamlines
+    if n == 0:
+        return np.zeros(0, np.int64)
+    stratum = strata(tractogram, cell_mm)
+    u = np.random.default_rng(seed).random(n)
+    by = np.lexsort((u, stratum))  # by stratum, random within
+    size = np.bincount(stratum)
+    first = np.concatenate(([0], np.cumsum(size)[:-1]))
+    rank = np.empty(n, np.int64)
+    rank[by] = np.arange(n) - np.repeat(first, size)
+    key = (rank + u) / size[stratum]
+    key[rank == 0] = u[rank == 0] - 1.0  # one of each stratum first: keys in [-1, 0)
+    return np.argsort(key, kind="stable").astype(np.int64)
+
+
+def prefix_for(order_segments_cumsum: np.ndarray, budget: int) -> int:
+    """Streamlines of the order that fit ``budget`` segments (at least one when any)."""
+    k = int(np.searchsorted(order_segments_cumsum, budget, side="right"))
+    return max(k, 1) if len(order_segments_cumsum) else 0
+
+
+def coverage(full: Tractogram, subset: Tractogram, voxel_mm: float = 2.0) -> float:
+    """Share of the ``voxel_mm`` voxels holding a point of ``full`` that ``subset`` reaches too."""
+    if full.n_points == 0:
+        return 1.0
+    lo = np.array([full.points[:, k].min() for k in range(3)], dtype=np.float64)
+
+    def voxels(points: np.ndarray) -> np.ndarray:
+        cells = np.floor((points.astype(np.float64) - lo) / voxel_mm).astype(np.int64)
+        return np.unique((cells[:, 0] << 40) | (cells[:, 1] << 20) | cells[:, 2])
+
+    every = voxels(full.points)
+    return float(np.isin(voxels(subset.points), every).sum() / len(every)) if len(every) else 1.0
+
+
+class DisplaySubset:
+    """A tractogram's display order with its running segment counts, for prefix lookups."""
+
+    def __init__(self, tractogram: Tractogram, seed: int = 0) -> None:
+        self.tractogram = tractogram
+        self.order = display_order(tractogram, seed)
+        self.cumsum = np.cumsum(segments(tractogram)[self.order])
+
+    def count(self, budget: int) -> int:
+        """Streamlines drawn for ``budget`` segments (all of them when the budget covers all)."""
+        return prefix_for(self.cumsum, budget)
+
+    def subset(self, count: int) -> Tractogram:
+        """The first ``count`` streamlines of the order, as a tractogram (in that order)."""
+        return self.tractogram.subset(self.order[:count])
