@@ -176,6 +176,18 @@ def frame_state(final: dict | None, bounds, source: str = "camera"):
     return FrameState(planes, boxes, selection)
 
 
+def draw(frame, renderer, scene, projection, size: tuple[int, int], ssaa: int, state, *,
+         tile: int | None = None, anaglyph: bool = False):
+    """The picture of a prepared renderer: supersampled, tiled past ``tile`` px, red/cyan when asked
+    or when the scene's ``[style] anaglyph`` is on. The step ``render`` and the explorer's print key
+    (``touchframe.app.frames.FrameMaker.print_image``, which has the scene prepared already) share.
+
+    ``frame``: a ``renderers.frame.OffscreenFrame`` on the renderer's context; ``scene``: the
+    ``RenderScene`` it was prepared with; ``state``: the ``FrameState`` (planes, boxes)."""
+    return frame.render(renderer, projection, size, ssaa, max_tile=tile, state=state,
+                        anaglyph=bool(anaglyph or scene.style.anaglyph))
+
+
 def render(request: RenderRequest, report: Callable[[str], None] | None = None) -> RenderResult:
     """Render ``request`` into its PNG (atomically: a finished file or none) and say how it went.
 
@@ -229,8 +241,8 @@ def render(request: RenderRequest, report: Callable[[str], None] | None = None) 
             renderer.prepare(gl, scene)
             frame = OffscreenFrame(gl)
             anaglyph = bool(request.anaglyph or scene.style.anaglyph)
-            image = frame.render(renderer, projection, (width, height), request.ssaa, max_tile=request.tile,
-                                 state=state, anaglyph=anaglyph)
+            image = draw(frame, renderer, scene, projection, (width, height), request.ssaa, state,
+                         tile=request.tile, anaglyph=request.anaglyph)
             entries = memory_report(gl, renderer) + frame.memory()
             for warning in [*scene.warnings, *getattr(renderer, "warnings", [])]:
                 warn(warning)

@@ -24,6 +24,7 @@ from renderers.base import FrameState, RendererError, RenderScene
 from renderers.frame import OffscreenFrame
 from renderers.gl import GLContext
 from renderers.overlay import OverlayPainter
+from renderers.render_job import draw
 from renderers.scene_inputs import render_scene
 from renderers.view import View
 from touchframe.app.loop import Snapshot
@@ -164,14 +165,14 @@ class FrameMaker:
 
     def print_image(self, snap: Snapshot, size: tuple[int, int] = (880, 720), ssaa: int = 2) -> np.ndarray:
         """``touchframe render``'s picture of the snapshot: supersampled, without hints, red/cyan
-        when the scene's ``[style] anaglyph`` asks for it (as ``touchframe render`` does; both eyes
-        through ``OffscreenFrame.render``, so they share the cyclopean decisions)."""
+        when the scene's ``[style] anaglyph`` asks for it: ``renderers.render_job.draw``, the step of
+        ``touchframe render`` after loading and preparing (both eyes through ``OffscreenFrame.render``,
+        so they share the cyclopean decisions)."""
         assert self.gl is not None and self.render_scene is not None, "prepare_next() first"
         if self._print_frame is None:
             self._print_frame = OffscreenFrame(self.gl)
-        return self._print_frame.render(self.renderer, self.projection(snap.scene, size), size, ssaa,
-                                        state=self.state(snap, hints=False),
-                                        anaglyph=bool(self.render_scene.style.anaglyph))
+        return draw(self._print_frame, self.renderer, self.render_scene, self.projection(snap.scene, size),
+                    size, ssaa, self.state(snap, hints=False))
 
     def warnings(self) -> list[str]:
         scene_warnings = self.render_scene.warnings if self.render_scene is not None else []
