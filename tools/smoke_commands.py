@@ -66,6 +66,8 @@ def _cases(out: Path) -> list[Case]:
         Case(("bench", "input"), ("bench", "input", "--events", "20000", "--runs", "1")),
         Case(("bench", "devices"), ("bench", "devices", "--reports", "1000", "--runs", "1")),
         Case(("bench", "select"), ("bench", "select", "--streamlines", "2000", "--runs", "1")),
+        Case(("bench", "scale"), ("bench", "scale", "--streamlines", "2000", "--size", "96x72",
+                                  "--runs", "1")),
         Case(("bench", "render"), ("bench", "render", "--size", "96x72", "--runs", "1")),
         Case(("bench", "batch"), ("bench", "batch", "--subjects", "2", "--workers", "1", "--size", "96x72")),
         Case(("bench", "app"), ("bench", "app", "--size", "160x120", "--seconds", "2")),

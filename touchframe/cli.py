@@ -62,6 +62,13 @@ def build_parser() -> argparse.ArgumentParser:
     bs.add_argument("--streamlines", type=int, default=1_000_000, help="tractogram size")
     bs.add_argument("--runs", type=int, default=5, help="runs per measurement (median)")
     bs.add_argument("--json", action="store_true", help="print one JSON object")
+    bsc = bsub.add_parser("scale", help="a whole-brain .tck from file to frame: load, memory, index, "
+                                        "frames, query, next to nibabel and the sample alone")
+    bsc.add_argument("--streamlines", default="100000",
+                     help="tractogram sizes N[,N...] (default 100000; the issue's 1000000 takes minutes)")
+    bsc.add_argument("--size", default="880x720", help="frame size in px, WxH (default 880x720)")
+    bsc.add_argument("--runs", type=int, default=5, help="frames per measurement (median)")
+    bsc.add_argument("--json", action="store_true", help="print one JSON object")
 
     from renderers.render_cli import add_arguments as add_render_arguments  # stdlib-only module
 
@@ -155,6 +162,7 @@ COMMANDS = {
     ("bench", "input"): "touchframe.bench.input:run_bench_input",
     ("bench", "devices"): "devices.bench:run_bench_devices",
     ("bench", "select"): "touchframe.fibers.bench:run_bench_select",
+    ("bench", "scale"): "renderers.scale_bench:run_bench_scale",
     ("bench", "render"): "renderers.bench:run_bench_render",
     ("scene", "check"): "touchframe.data.scene_cli:run_check",
     ("scene", "new"): "touchframe.data.scene_cli:run_new",

@@ -1,0 +1,31 @@
+"""``touchframe bench scale`` at a CI size: every key the issue asks for, ratios and goals."""
+
+from __future__ import annotations
+
+import pytest
+
+from renderers.scale_bench import GOALS, _sizes, bench_scale, format_report
+from touchframe.console import UserError
+
+KEYS = {"load_s", "nibabel_load_s", "index_s", "peak_rss_mb", "nibabel_rss_mb", "gpu_mb", "still_frame_ms",
+        "moving_frame_ms", "query_ms_median", "baseline_still_ms", "baseline_moving_ms"}
+
+
+@pytest.mark.gl
+def test_bench_scale_reports_every_key_at_20000_streamlines(tmp_path):
+    result = bench_scale([20_000], (160, 120), runs=1, folder=str(tmp_path))
+    (row,) = result["rows"]
+    assert KEYS <= set(row) and row["streamlines"] == row["nibabel_streamlines"] == 20_000
+    assert all(row[k] > 0 for k in KEYS)
+    assert set(row["goals"]) == set(GOALS) and row["goals"]["query_ms_median"]
+    assert row["drawn_streamlines"] < 20_000  # a display subset, not everything
+    assert list(tmp_path.iterdir()) == []  # the .tck is removed
+    text = format_report(result)
+    assert "N = 20000 streamlines" in text and "nibabel" in text
+
+
+def test_sizes_are_checked():
+    assert _sizes("1000,20000") == [1000, 20000]
+    for bad in ("x", "0", ""):
+        with pytest.raises(UserError):
+            _sizes(bad)
