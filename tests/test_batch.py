@@ -215,18 +215,20 @@ def test_an_unreachable_scheduler_is_a_usage_error(tmp_path, capsys):
 
 
 def test_ctrl_c_keeps_finished_images_leaves_no_partial_file_and_closes_the_cluster(tmp_path):
+    """Ctrl-C after the first picture: the workers ignore it (no traceback of theirs), the client
+    cancels, closes the cluster and exits 130; every picture on disk is whole and recorded."""
     rows = [f"k{i},{SAMPLE / 'ventricles.nii.gz'} {SAMPLE / 'af_l.trk'}" for i in range(12)]
     manifest = tmp_path / "many.csv"
     manifest.write_text("subject,scene\n" + "\n".join(rows) + "\n")
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "touchframe", "batch", str(manifest), "--out", str(out),
-                             "--workers", "1", *FAST], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, stdin=subprocess.DEVNULL)
+                              "--workers", "2", *FAST], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, stdin=subprocess.DEVNULL, start_new_session=True)
     try:
         deadline = time.monotonic() + 120
         while not list(out.glob("*.png")) and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.05)
-        proc.send_signal(signal.SIGINT)
+        os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the workers get it too
         stdout, stderr = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
@@ -239,5 +241,48 @@ def test_ctrl_c_keeps_finished_images_leaves_no_partial_file_and_closes_the_clus
     for record in results["tasks"]:
         assert record["status"] == "done"
         assert _image(out / record["image"]).shape[:2] == (72, 96)
+    assert sorted(p.name for p in out.glob("*.png")) == sorted(r["image"] for r in results["tasks"])
     assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []
     assert "not run (interrupted)" in stdout
+    assert _gone_soon(proc.pid)  # the cluster's processes ended with it
+
+
+def _in_session(session: int) -> list[int]:
+    """The processes of a session (Linux /proc): the batch and its cluster's workers."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[3]) == session:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def _gone_soon(session: int) -> bool:
+    deadline = time.monotonic() + 10
+    while _in_session(session):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.1)
+    return True
+
+
+@pytest.mark.slow  # two local clusters, ~10 s on 2 cores
+def test_bench_batch_reports_rates_efficiency_overhead_and_the_cohort_model(capsys):
+    from renderers.batch.bench import MODEL
+
+    assert main(["bench", "batch", "--subjects", "2", "--workers", "2,1", "--size", "64x48", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    one, two = report["runs"]
+    assert (one["workers"], two["workers"]) == (1, 2) and one["efficiency"] == 1.0
+    for run in report["runs"]:
+        assert run["subjects"] == 2 and run["subjects_per_min"] > 0 and run["task_s_mean"] > 0
+        assert run["noop_ms"] > 0 and run["startup_s"] > 0
+    ratio = two["subjects_per_min"] / (2 * one["subjects_per_min"])
+    assert two["efficiency"] == pytest.approx(ratio, abs=1e-3)
+    model = report["model"]
+    assert (model["subjects"], model["workers"], model["rounds"]) == (*MODEL, 20)
+    expected = one["startup_s"] + MODEL[0] * one["noop_ms"] / 1e3 + 20 * model["task_s"]
+    assert model["seconds"] == pytest.approx(expected, abs=0.1)

@@ -114,6 +114,7 @@ def run_batch(args: argparse.Namespace) -> int:
     remove_leftovers(tasks)
     skipped, todo = plan(tasks, previous(out))
     started = time.time()
+    since_ns = time.time_ns() - 2_000_000_000  # file systems' mtime granularity, with a margin
     title = f"{Path(args.manifest).name}: {len(subjects)} subjects"
 
     def save(records: list[dict[str, Any]], seconds: float, interrupted: bool, used: int) -> None:
@@ -138,6 +139,8 @@ def run_batch(args: argparse.Namespace) -> int:
         save(outcome.records, outcome.seconds, outcome.interrupted, used)
     if local:
         remove_leftovers(tasks)  # the workers are gone: a temp file left now is a killed write
+        if outcome.interrupted and outcome.add_late(todo, since_ns):
+            save(outcome.records, outcome.seconds, True, used)
     n = counts(outcome.records)
     rate = outcome.rendered / outcome.seconds * 60.0 if outcome.seconds > 0 else 0.0
     print(f"batch: {n['done']} done, {n['skipped']} skipped, {n['failed']} failed"

@@ -62,7 +62,8 @@ def open_client(scheduler: str | None, workers: int, verbose: bool = False) -> I
     # the scheduler's HTTP server (health, metrics; the dashboard where bokeh is installed) on a free
     # loopback port, so two batches on one machine never collide on 8787
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0", silence_logs=level, env=_local_env(workers))
+                           dashboard_address="127.0.0.1:0", silence_logs=level, env=_local_env(workers),
+                           preload=["renderers.batch.worker_setup"])  # Ctrl-C is the client's to handle
     try:
         client = Client(cluster)
         try:

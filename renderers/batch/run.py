@@ -30,12 +30,31 @@ CHECKPOINT_S = 2.0
 
 @dataclass
 class Outcome:
-    records: list[dict[str, Any]]
-    """One per finished task (done, skipped, failed), in manifest order."""
+    done: dict[int, dict[str, Any]]
+    """The record of each finished task (done, skipped, failed) by its index in the manifest's order."""
     interrupted: bool
     seconds: float
     rendered: int
     """Tasks that went to the cluster and came back (done or failed)."""
+
+    @property
+    def records(self) -> list[dict[str, Any]]:
+        return [self.done[i] for i in sorted(self.done)]
+
+    def add_late(self, todo: list[tuple[int, Task]], since_ns: int) -> int:
+        """After Ctrl-C and the cluster's close: a task that was running then finished its picture
+        while the workers shut down (whole: written by rename). Record it done, so a rerun skips
+        it; the number added."""
+        added = 0
+        for index, task in todo:
+            out = task.request.out
+            if index not in self.done and out.is_file() and out.stat().st_mtime_ns >= since_ns:
+                self.done[index] = {
+                    "subject": task.subject, "view": task.view, "image": out.name, "key": task.key,
+                    "worker": None, "status": "done", "reason": None, "warnings": [], "seconds": None,
+                    "notes": ["finished while the cluster closed after Ctrl-C"], "columns": task.columns}
+                added += 1
+        return added
 
 
 def _skipped(task: Task, old: dict[str, Any]) -> dict[str, Any]:
@@ -125,4 +144,4 @@ def run_tasks(client: Any, todo: list[tuple[int, Task]], skipped: dict[int, dict
         say(f"batch: interrupted: cancelling {len(pending)} task{'s' * (len(pending) != 1)}")
         with contextlib.suppress(Exception):  # the cluster is closed next anyway
             client.cancel(pending)
-    return Outcome(records(), interrupted, time.perf_counter() - started, rendered)
+    return Outcome(done, interrupted, time.perf_counter() - started, rendered)
