@@ -21,7 +21,7 @@ from touchframe import quaternion as qt
 from touchframe.quaternion import Quat, Vec3
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True)  # no slots: scene.apply_all builds one per touch event (see there)
 class Camera:
     rotation: Quat = qt.IDENTITY
     """World-to-view rotation.  Identity looks down on the brain from above (superior):

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 from touchframe import quaternion as qt
 from touchframe.camera import Camera, Projection
@@ -98,7 +99,7 @@ def default_boxes(bounds: Bounds) -> tuple[Box, Box]:
             Box((bounds.clamp(0, cx + 25.0), cy, cz), size))
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True)  # no slots: apply_all builds one per touch event (see _record)
 class Scene:
     bounds: Bounds = field(default_factory=Bounds)
     camera: Camera = field(default_factory=Camera)
@@ -135,6 +136,20 @@ def _clamp_point(bounds: Bounds, p: Vec3) -> Vec3:
 
 
 _isfinite = math.isfinite
+_new = object.__new__
+_setattr = object.__setattr__
+
+
+def _record(cls: type, fields: dict[str, Any]) -> Any:
+    """An instance of the frozen dataclass ``cls`` with these field values (every field, each
+    valid), made the way ``copy`` and ``pickle`` make one: its ``__dict__`` set in one step.
+    ``cls(...)`` sets every field through ``object.__setattr__`` (the frozen dataclass way),
+    about 1,300 machine instructions a field on CPython 3.11: a Camera and a Scene per touch
+    event cost more than the rest of the event's scene update.  The result is the same:
+    equal, hashable, ``dataclasses.replace``-able, still frozen."""
+    obj = _new(cls)
+    _setattr(obj, "__dict__", fields)
+    return obj
 
 
 class _Edit:
@@ -163,12 +178,14 @@ class _Edit:
     def done(self) -> Scene:
         scene, cam = self.scene, self.camera
         if cam is None:  # some command moved the camera
-            cam = Camera(self.rotation, (self.pan_x, self.pan_y), self.zoom)
+            cam = _record(Camera, {"rotation": self.rotation, "pan": (self.pan_x, self.pan_y),
+                                   "zoom": self.zoom})
         elif (self.planes is scene.planes and self.boxes is scene.boxes
               and self.selection_mode is scene.selection_mode):
             return scene  # every command was ignored (non-finite amounts)
-        return Scene(scene.bounds, cam, self.planes, self.boxes, self.selection_mode,
-                     scene.aspect)
+        return _record(Scene, {"bounds": scene.bounds, "camera": cam, "planes": self.planes,
+                               "boxes": self.boxes, "selection_mode": self.selection_mode,
+                               "aspect": scene.aspect})
 
 
 def _pan(edit: _Edit, command: Pan, settings: Settings) -> None:

@@ -1,0 +1,60 @@
+"""scene.apply_all: one event's commands as one run gives what apply once per command gives,
+and the records it builds without their __init__ are ordinary frozen dataclasses."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from touchframe.camera import Camera
+from touchframe.commands import MoveBox, MovePlane, Pan, PlaceBoxes, Rotate, RotateZ, ToggleSelection, Zoom
+from touchframe.scene import Bounds, Scene, apply, apply_all, clamp
+from touchframe.settings import Settings
+
+S = Settings()
+RUN = [Pan(3.0, -2.0), RotateZ(0.3), Pan(1e9, 0.5), Zoom(80.0), Pan(0.25, 0.125),
+       Rotate((0.9, 0.1, -0.2, 0.3)), Pan(float("nan"), 1.0), Zoom(0.0), MovePlane("y", 500.0),
+       MoveBox(1, (2.0, -1.0, 0.5), "normal"), PlaceBoxes(((1.0, 2.0, 3.0), None)),
+       ToggleSelection(), MovePlane("x", float("inf"))]
+
+
+def test_a_run_is_the_commands_one_by_one_bit_for_bit():
+    one_by_one = Scene(bounds=Bounds(((-10.0, 10.0), (-20.0, 20.0), (-5.0, 5.0))))
+    start = one_by_one
+    for command in RUN:
+        one_by_one = apply(one_by_one, command, S)
+    run = apply_all(start, RUN, S)
+    assert run == one_by_one
+    assert run.camera.zoom == S.zoom_max  # clamped on the way, as one by one
+    assert run.camera.pan[0] == 1e3 * start.bounds.radius
+
+
+def test_built_records_are_ordinary_frozen_dataclasses():
+    scene = apply_all(Scene(), [Pan(1.0, 2.0), Zoom(2.0)], S)
+    assert type(scene) is Scene and type(scene.camera) is Camera
+    assert set(vars(scene)) == {f.name for f in dataclasses.fields(Scene)}
+    assert set(vars(scene.camera)) == {f.name for f in dataclasses.fields(Camera)}
+    made = Scene(scene.bounds, Camera(scene.camera.rotation, scene.camera.pan, 2.0), scene.planes,
+                 scene.boxes, False, scene.aspect)
+    assert scene == made and hash(scene) == hash(made)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        scene.camera.zoom = 3.0  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        scene.selection_mode = True  # type: ignore[misc]
+    assert dataclasses.replace(scene, selection_mode=True).camera is scene.camera
+
+
+def test_ignored_commands_give_the_same_scene():
+    scene = Scene()
+    assert apply_all(scene, [Pan(float("nan"), 0.0), Zoom(-1.0), RotateZ(float("inf"))], S) is scene
+    with pytest.raises(TypeError):
+        apply_all(scene, ["pan"], S)  # type: ignore[list-item]
+
+
+@pytest.mark.parametrize("value", [-2.0, -1.0, -0.0, 0.0, 0.5, 1.0, 3.0, float("inf"), float("-inf"),
+                                   float("nan")])
+def test_clamp_is_min_of_max(value):
+    expected = min(max(value, -1.0), 1.0)
+    got = clamp(value, -1.0, 1.0)
+    assert repr(got) == repr(expected)
