@@ -127,6 +127,7 @@ def test_a_cohort_on_a_local_cluster_fails_one_subject_alone_and_reruns_only_wha
     ("subject,scene", ["s1,sample"], ("--ssaa", "9"), "--ssaa must be 1.."),
     ("subject,scene", ["s1,sample"], ("--workers", "0"), "--workers must be at least 1"),
     ("subject,scene", ["s1,sample"], ("--camera", "nope.json"), "no such file"),
+    ("subject,scene", ["s1,sample"], ("--renderer", "nope"), "--renderer 'nope': unknown"),
 ])
 def test_usage_errors_are_one_line_and_exit_2_before_any_cluster(tmp_path, capsys, header, rows, flags, says):
     manifest = tmp_path / "m.csv"

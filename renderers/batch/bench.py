@@ -15,7 +15,11 @@ differ) are rendered as ``touchframe batch`` renders them (``tasks.run_task``). 
   workers' idle share of the wall time (``overhead_ms``: (wall · workers − Σ task s) / N);
 - a model on paper of a cohort of 2 000 subjects on 100 workers, from the measured one-worker
   task time and overheads: ``startup + 2000 · noop + ceil(2000 / 100) · task`` (the scheduler
-  hands out tasks one after the other; the workers render 20 rounds in parallel).
+  hands out tasks one after the other; the workers render 20 rounds in parallel; the two overlap
+  in a real run, so their sum is an upper estimate).
+
+Worker counts above the machine's cores measure contention, not scaling: on Mesa's llvmpipe
+every worker rasterizes on the CPU (``cluster`` gives each ``LP_NUM_THREADS`` = cores / workers).
 """
 
 from __future__ import annotations

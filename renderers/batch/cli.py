@@ -74,6 +74,11 @@ def options_of(args: argparse.Namespace):
     problem = RenderRequest(out=Path("x.png"), size=size, ssaa=args.ssaa, dpi=args.dpi).problem()
     if problem:
         raise UserError(problem)
+    if args.renderer is not None:
+        from renderers.registry import available
+
+        if args.renderer not in available():  # one line now, not one failure per subject later
+            raise UserError(f"--renderer {args.renderer!r}: unknown (known: {', '.join(available())})")
     views = tuple(dict.fromkeys(args.view)) if args.view else (None,)
     return Options(size, args.ssaa, args.dpi, args.bw, args.renderer, camera, replay, views)
 
@@ -128,6 +133,8 @@ def run_batch(args: argparse.Namespace) -> int:
               f"(skipped); {out / 'index.html'}")
         return 0
     local = args.scheduler is None
+    if not local and args.workers is not None:
+        _stderr(f"batch: --workers is for the local cluster; the tasks use {args.scheduler}'s workers")
     with open_client(args.scheduler, min(workers, len(todo)), args.verbose) as client:
         used = worker_count(client)
         link = dashboard_link(client, local)
