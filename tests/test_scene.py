@@ -50,6 +50,9 @@ def test_ignored_commands_give_the_same_scene():
     assert apply_all(scene, [Pan(float("nan"), 0.0), Zoom(-1.0), RotateZ(float("inf"))], S) is scene
     with pytest.raises(TypeError):
         apply_all(scene, ["pan"], S)  # type: ignore[list-item]
+    with pytest.raises(TypeError):
+        apply_all(scene, [Pan(1.0, 0.0), "pan"], S, skip=int)  # type: ignore[list-item]
+    assert apply_all(scene, [3, Pan(1.0, 0.0), 4], S, skip=int) == apply(scene, Pan(1.0, 0.0), S)  # type: ignore[list-item]
 
 
 @pytest.mark.parametrize("value", [-2.0, -1.0, -0.0, 0.0, 0.5, 1.0, 3.0, float("inf"), float("-inf"),

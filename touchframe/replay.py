@@ -47,8 +47,7 @@ class Session:
                 continue
             # One event's commands were all made from the scene before it: apply them as one
             # run (one new scene, not one per command; the same result).
-            self.scene = apply_all(self.scene, [i for i in items if type(i) is not Transition],
-                                   settings)
+            self.scene = apply_all(self.scene, items, settings, skip=Transition)  # type: ignore[arg-type]
             if on_item is not None:
                 for item in items:
                     on_item(e.t, item)

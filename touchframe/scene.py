@@ -258,9 +258,12 @@ _APPLY = {Pan: _pan, Zoom: _zoom, Rotate: _rotate, RotateZ: _rotate_z, MovePlane
           MoveBox: _move_box, PlaceBoxes: _place_boxes, ToggleSelection: _toggle_selection}
 
 
-def apply_all(scene: Scene, commands: Iterable[Command], settings: Settings) -> Scene:
+def apply_all(scene: Scene, commands: Iterable[Command], settings: Settings,
+              skip: type | None = None) -> Scene:
     """The scene after ``commands``, in order (the input scene is not changed): the same
     result, bit for bit, as ``apply`` once per command, built once (see ``_Edit``).
+    ``skip``: a type of record among ``commands`` that is no command and is passed over (the
+    gesture machine's output has its transitions in it); anything else is a ``TypeError``.
 
     This runs for every touch event of a replay or the app, the hottest loop of the
     interaction core: commands dispatch on their type, and records are built directly
@@ -271,6 +274,8 @@ def apply_all(scene: Scene, commands: Iterable[Command], settings: Settings) -> 
     for command in commands:
         handler = get(type(command))
         if handler is None:
+            if type(command) is skip:
+                continue
             raise TypeError(f"not a scene command: {command!r}")
         handler(edit, command, settings)  # type: ignore[operator]
     return edit.done()
