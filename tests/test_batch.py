@@ -156,7 +156,7 @@ def _free_port() -> int:
 
 
 def _dask(*args: str) -> subprocess.Popen:
-    return subprocess.Popen([str(Path(sys.executable).with_name("dask")), *args], stdin=subprocess.DEVNULL,
+    return subprocess.Popen([sys.executable, "-m", "dask", *args], stdin=subprocess.DEVNULL,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
 
 
