@@ -18,7 +18,7 @@ from renderers.gl import GLContext
 def extract_surface(gl: GLContext, surface: VolumeSurface) -> SimpleMeshBuffer:
     """The iso-surface of ``surface`` as a ``MeshBuffer``, from ``renderers.isosurface``."""
     try:
-        from renderers.isosurface import extract
+        from renderers.isosurface import surface_mesh as extract  # CPU + disk cache on llvmpipe
     except ImportError as exc:
         raise RendererError(f"surface {surface.name!r}: iso-surface extraction is not available "
                             f"({exc})") from None

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -12,6 +15,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 RECORDINGS = ROOT / "recordings"
 os.environ.setdefault("TOUCHFRAME_STRICT_UNIFORMS", "1")  # unknown uniforms fail (illustrative.context)
+if "TOUCHFRAME_CACHE_DIR" not in os.environ:  # the mesh cache (renderers.isosurface.mesh_cache): per run
+    os.environ["TOUCHFRAME_CACHE_DIR"] = tempfile.mkdtemp(prefix="touchframe-test-cache-")
+    atexit.register(shutil.rmtree, os.environ["TOUCHFRAME_CACHE_DIR"], True)
 
 
 def run_cli(*args: str, cwd: Path = ROOT, timeout: float = 120) -> subprocess.CompletedProcess:

@@ -4,6 +4,8 @@ by a count pass, cached until the iso-value or the stride changes (thesis 3.1).
     mesh = extract(ctx, volume.data, volume.affine, iso=0.5, stride=1)   # GpuMesh, cached on ctx
     vertices, normals = mesh.read_back()                                 # (N, 3) float64, world mm
 
+``surface_mesh`` is what renderers call: ``extract`` on a GPU, scikit-image's marching cubes with
+a disk cache on a software rasterizer (``cpu``, ``mesh_cache``).
 ``IsoVolume`` is the same without the content digest, for renderers that keep their volumes;
 ``reference.reference_mesh`` is the CPU twin the tests hold the shaders to; ``bench`` measures
 the stride trade (``touchframe bench render`` and ``bench tradeoffs`` print it).
@@ -18,8 +20,9 @@ from renderers.isosurface.extract import (
     cached_volumes,
     extract,
     release_cache,
+    surface_mesh,
     trim_cache,
 )
 
 __all__ = ["STRIDES", "Extractor", "GpuMesh", "IsoVolume", "cache_memory", "cached_volumes", "extract",
-           "release_cache", "trim_cache"]
+           "release_cache", "surface_mesh", "trim_cache"]

@@ -83,6 +83,9 @@ class GpuMesh:
     """Wall ms of the volume upload this extraction needed (0: the texture was on the GPU)."""
     layout: str = MESH_LAYOUT
     released: bool = False
+    source: str = "transform feedback, sized by the count pass"
+    """Where the vertices came from (the memory report says it): the GPU passes, or
+    ``surface_mesh``'s CPU extraction or disk cache."""
 
     @property
     def triangle_count(self) -> int:
@@ -110,8 +113,7 @@ class GpuMesh:
     def memory_entry(self, name: str) -> MemoryEntry:
         return MemoryEntry(name, "buffer", self.nbytes,
                            f"{self.triangle_count} triangles, iso {self.iso:g}, stride {self.stride}: "
-                           f"{LAYOUT_DESCRIPTION} vertices from transform feedback, sized by the "
-                           "count pass")
+                           f"{LAYOUT_DESCRIPTION} vertices from {self.source}")
 
     def release(self) -> None:
         if not self.released:
@@ -433,6 +435,8 @@ MAX_VOLUMES = 4
 class _ContextCache:
     extractor: Extractor
     volumes: dict[tuple[bytes, ...], IsoVolume] = field(default_factory=dict)
+    cpu: dict[tuple[Any, ...], GpuMesh] = field(default_factory=dict)
+    """``surface_mesh``'s CPU-extracted (or disk-cached) meshes, least recently used first."""
 
 
 def _context_cache(ctx: moderngl.Context) -> _ContextCache:
@@ -483,6 +487,49 @@ def extract(ctx: moderngl.Context, volume: np.ndarray, affine: np.ndarray, iso: 
     return iso_volume.mesh(iso, stride, volume)
 
 
+MAX_CPU_MESHES = 8
+"""CPU meshes ``surface_mesh`` keeps per context (the sample draws 2-4)."""
+
+
+def surface_mesh(ctx: moderngl.Context, volume: np.ndarray, affine: np.ndarray, iso: float,
+                 stride: int = 1) -> GpuMesh:
+    """The iso-surface a renderer draws: ``extract`` on a GPU; on a software rasterizer (or with
+    ``TOUCHFRAME_MC=cpu``) scikit-image's marching cubes (``renderers.isosurface.cpu``) through
+    the disk cache (``renderers.isosurface.mesh_cache``): read when there, else extracted and
+    stored. Cached on ``ctx`` like ``extract``'s meshes; ``trim_cache`` and ``release_cache``
+    cover both. ``timings`` holds ``cpu_extract`` or ``disk_cache`` (ms)."""
+    from renderers.isosurface import cpu, mesh_cache
+
+    if not cpu.use_cpu(str(ctx.info["GL_RENDERER"])):
+        return extract(ctx, volume, affine, iso, stride)
+    if stride not in STRIDES:
+        raise RendererError(f"iso-surface stride must be one of {STRIDES}, got {stride}")
+    if not np.isfinite(iso):
+        raise RendererError(f"iso-value must be finite, got {iso}")
+    cache = _context_cache(ctx)
+    digest = volume_key(volume, affine)
+    key = (digest, float(np.float32(iso)), int(stride))
+    mesh = cache.cpu.pop(key, None)
+    if mesh is None or mesh.released:
+        disk_key = mesh_cache.mesh_key(digest, iso, stride, cpu.VERSION)
+        start = time.perf_counter()
+        hit = mesh_cache.read(disk_key)
+        if hit is not None:
+            data, count, bounds = hit
+            timings, source = {"disk_cache": 1e3 * (time.perf_counter() - start)}, "the disk cache"
+        else:
+            data, count, bounds, ms = cpu.cpu_mesh_bytes(volume, affine, iso, stride)
+            mesh_cache.write(disk_key, data, count, bounds)
+            timings, source = {"cpu_extract": ms}, "scikit-image's marching cubes (CPU)"
+        vbo = ctx.buffer(data) if data else ctx.buffer(reserve=VERTEX_BYTES)
+        mesh = GpuMesh(vbo, count, len(data), bounds, float(iso), int(stride), count // 3, count // 3, 0,
+                       timings, source=source)
+        while len(cache.cpu) >= MAX_CPU_MESHES:
+            cache.cpu.pop(next(iter(cache.cpu))).release()
+    cache.cpu[key] = mesh
+    return mesh
+
+
 def cached_volumes(ctx: moderngl.Context) -> list[IsoVolume]:
     """What ``extract``'s cache holds on ``ctx`` (tests, memory reports)."""
     extra = ctx.extra if isinstance(ctx.extra, dict) else {}
@@ -500,6 +547,8 @@ def cache_memory(ctx: moderngl.Context) -> list[MemoryEntry]:
     entries = cache.extractor.memory()
     for n, vol in enumerate(cache.volumes.values()):
         entries += vol.memory(f"isosurface[{n}]")
+    entries += [m.memory_entry(f"isosurface:cpu[{n}]:mesh(iso={m.iso:g},stride={m.stride})")
+                for n, m in enumerate(cache.cpu.values())]
     return entries
 
 
@@ -518,6 +567,10 @@ def trim_cache(ctx: moderngl.Context, keep: list[Any]) -> None:
         if not vol.meshes():
             vol.release()
             del cache.volumes[key]
+    for cpu_key, mesh in list(cache.cpu.items()):
+        if id(mesh) not in keep_ids:
+            mesh.release()
+            del cache.cpu[cpu_key]
 
 
 def release_cache(ctx: moderngl.Context) -> None:
@@ -528,4 +581,6 @@ def release_cache(ctx: moderngl.Context) -> None:
         return
     for vol in cache.volumes.values():
         vol.release()
+    for mesh in cache.cpu.values():
+        mesh.release()
     cache.extractor.release()
