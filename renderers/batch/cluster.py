@@ -28,9 +28,11 @@ _LOGGERS = ("distributed", "tornado", "bokeh")
 
 
 def quiet(verbose: bool) -> None:
-    """Keep distributed's INFO/WARNING lines (start-up, shutdown, heartbeats) off stderr."""
+    """Keep distributed's own lines (start-up, shutdown, a worker's heartbeat failing while the
+    cluster closes, with its traceback) off stderr: whatever happens to a task comes back in its
+    record and its progress line; ``--verbose`` shows them all."""
     for name in _LOGGERS:
-        logging.getLogger(name).setLevel(logging.INFO if verbose else logging.ERROR)
+        logging.getLogger(name).setLevel(logging.INFO if verbose else logging.CRITICAL)
 
 
 def _local_env(workers: int) -> dict[str, str]:
@@ -47,7 +49,7 @@ def open_client(scheduler: str | None, workers: int, verbose: bool = False) -> I
     quiet(verbose)
     from distributed import Client, LocalCluster
 
-    level = logging.INFO if verbose else logging.ERROR
+    level = logging.INFO if verbose else logging.CRITICAL
     if scheduler:
         try:
             client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
