@@ -10,7 +10,8 @@ entry point group ``touchframe.renderers`` (``registry``). What is here:
 - what they share: ``gl`` (the context and the render targets), ``shaders`` and ``glsl/`` (the
   programs), ``passes`` (which passes a scene needs), ``surfaces``, ``fiber_draws``,
   ``isosurface`` (GPU marching cubes), ``stipple`` (Wang-tile stipples), ``overlay`` (gesture hints);
-- around a frame: ``frame`` (offscreen, supersampled, tiled), ``anaglyph``, ``png``, ``render_cli``
-  (``touchframe render``);
+- around a frame: ``frame`` (offscreen, supersampled, tiled), ``anaglyph``, ``png``, ``render_job``
+  (the one render function: request in, PNG out), ``render_cli`` (``touchframe render``), ``batch``
+  (``touchframe batch``: a cohort, one ``render_job`` task per subject on Dask);
 - measurement: ``bench``, ``trades``, ``timing``, ``ao_reference``, ``vtk_compare``, ``meshes``.
 """
