@@ -103,28 +103,27 @@ class GestureMachine:
         self._scene = scene
         self._proj = None
         self._holding = holding
-        kind = e.type
+        _, ident, kind, x, y = e  # one unpack: cheaper than reading the fields by name
         if kind == MOVE:  # most events: tested first
-            touch = self.touches.get(e.id)
+            touch = self.touches.get(ident)
             if touch is None:
                 return out  # an event for a touch this machine never saw
-            x, y = e.x, e.y
             if touch.x == x and touch.y == y:
                 return out  # a zero-length move changes nothing, in any state
             touch.x, touch.y = x, y
             touch.u, touch.v = touch_to_view(x, y, self.aspect)
         elif kind == DOWN:
-            if e.id in self.touches:
+            if ident in self.touches:
                 return out  # cannot happen after the pipeline; never let it corrupt state
-            touch = _Touch(e.id, e.x, e.y, self.aspect)
-            self.touches[e.id] = touch
+            touch = _Touch(ident, x, y, self.aspect)
+            self.touches[ident] = touch
         elif kind == UP:
-            touch = self.touches.pop(e.id, None)  # type: ignore[assignment]
+            touch = self.touches.pop(ident, None)  # type: ignore[assignment]
             if touch is None:
                 return out
             if not self.touches:
                 self.first = self.second = None
-                self._enter(State.Idle, e.id, "released")
+                self._enter(State.Idle, ident, "released")
                 return out
         elif kind == CANCEL:
             self.touches.clear()

@@ -31,21 +31,21 @@ class Dejitter:
     def feed(self, events: list[TouchEvent], t: float) -> list[TouchEvent]:
         out: list[TouchEvent] = []
         for e in events:
-            kind = e.type
+            te, ident, kind, x, y = e  # one unpack: cheaper than reading the fields by name
             if kind == MOVE:
-                last = self.last.get(e.id)
+                last = self.last.get(ident)
                 if last is not None:
-                    dx = (e.x - last[0]) * self.w
-                    dy = (e.y - last[1]) * self.h
+                    dx = (x - last[0]) * self.w
+                    dy = (y - last[1]) * self.h
                     if dx * dx + dy * dy <= self.limit_sq:
                         self.suppressed += 1
                         continue
-                self.last[e.id] = (e.x, e.y)
+                self.last[ident] = (x, y)
             elif kind == DOWN:
-                self.last[e.id] = (e.x, e.y)
+                self.last[ident] = (x, y)
             elif kind == UP:
-                last = self.last.pop(e.id, None)
-                if last is not None and last != (e.x, e.y):
-                    e = record(TouchEvent, (e.t, e.id, UP, last[0], last[1]))
+                last = self.last.pop(ident, None)
+                if last is not None and last != (x, y):
+                    e = record(TouchEvent, (te, ident, UP, last[0], last[1]))
             out.append(e)
         return out

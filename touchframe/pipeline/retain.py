@@ -134,49 +134,49 @@ class Retain:
         out: list[TouchEvent] = []
         tap_max_mm = self.s.tap_max_mm
         for e in events:
-            if e.t >= self.next_deadline:
-                self._expire(e.t, out)
-            kind = e.type
+            te, eid, kind, x, y = e  # one unpack: cheaper than reading the fields by name
+            if te >= self.next_deadline:
+                self._expire(te, out)
             if kind == MOVE:
-                ident = self.alias.get(e.id, e.id)
+                ident = self.alias.get(eid, eid)
                 track = self.active.get(ident)
                 if track is None:
                     continue
                 if track.travel <= tap_max_mm:  # past it, the touch is no tap whatever follows
-                    d = math.hypot((e.x - track.x0) * self.w, (e.y - track.y0) * self.h)
+                    d = math.hypot((x - track.x0) * self.w, (y - track.y0) * self.h)
                     if d > track.travel:
                         track.travel = d
-                out.append(e if ident == e.id else record(TouchEvent, (e.t, ident, MOVE, e.x, e.y)))
+                out.append(e if ident == eid else record(TouchEvent, (te, ident, MOVE, x, y)))
             elif kind == DOWN:
                 held = self._continue_held(e) if self.held else None
                 if held is not None:
                     track = self.held.pop(held).track
                     self.next_deadline = min((h.deadline for h in self.held.values()),
                                              default=math.inf)
-                    self.alias[e.id] = held
+                    self.alias[eid] = held
                     self.active[held] = track
                     self.retained += 1
-                    out.append(record(TouchEvent, (e.t, held, MOVE, e.x, e.y)))
+                    out.append(record(TouchEvent, (te, held, MOVE, x, y)))
                     continue
                 if self.held and not self.active:
                     # Nothing is down and this touch continues no held lift: the held ones
                     # really ended.  Say so now, so the new touch starts a one-touch gesture
                     # instead of looking like a second finger for the rest of the hold.
-                    self._expire(e.t, out, everything=True)
+                    self._expire(te, out, everything=True)
                 solo = not self.active
                 for other in self.active.values():
                     other.solo = False
-                self.active[e.id] = _Track(e.t, e.x, e.y, solo)
+                self.active[eid] = _Track(te, x, y, solo)
                 out.append(e)
             elif kind == UP:
-                ident = self.alias.pop(e.id, e.id)
+                ident = self.alias.pop(eid, eid)
                 track = self.active.pop(ident, None)
                 if track is None:
                     continue
-                tap_like = self._is_tap_like(track, e.t)
+                tap_like = self._is_tap_like(track, te)
                 hold = self.s.tap_gap_s if tap_like else self.s.retain_s
-                deadline = e.t + hold
-                self.held[ident] = _Held(deadline, e.t, e.x, e.y, track, tap_like)
+                deadline = te + hold
+                self.held[ident] = _Held(deadline, te, x, y, track, tap_like)
                 self.next_deadline = min(self.next_deadline, deadline)
             else:
                 out.append(e)
