@@ -99,3 +99,16 @@ def test_a_big_set_draws_a_prefix_at_rest_less_moving_and_the_selection_exactly(
     assert b.selection is None and np.array_equal(again, still)
     alone.release()
     r.release()
+
+
+@pytest.mark.gl
+def test_display_trade_rows_grow_towards_drawing_all(gl):
+    from renderers.illustrative.display_trade import trade_rows
+
+    rows = trade_rows(gl, 3_000, (440, 360), 1, (0.5, 1.0, None))
+    assert [r["density"] for r in rows] == [0.5, 1.0, "all"]
+    assert rows[0]["segments"] <= display.MIN_BUDGET_SEGMENTS < rows[1]["segments"] < rows[2]["segments"]
+    assert rows[0]["streamlines"] < rows[1]["streamlines"] < rows[2]["streamlines"] == 3_000
+    assert rows[0]["coverage"] < rows[1]["coverage"] < rows[2]["coverage"] == 1.0
+    assert rows[2]["image_diff"] == 0.0 < rows[1]["image_diff"] <= rows[0]["image_diff"]
+    assert rows[0]["fiber_gpu_mb"] < rows[2]["fiber_gpu_mb"]

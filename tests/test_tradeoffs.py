@@ -14,7 +14,7 @@ from touchframe.bench.trade import Trade, TradeSpec, num
 pytestmark = pytest.mark.gl
 
 KEYS = ["iso_stride", "ssao_samples", "supersampling", "position_bits", "selection", "simplification",
-        "retain", "stipples", "hatching"]
+        "display_budget", "retain", "stipples", "hatching"]
 
 
 @pytest.fixture(scope="module")

@@ -45,9 +45,10 @@ class FiberStyle:
     """Dot radius in image px."""
     endpoint_lift_mm: float = 6.0
     """Dots are pulled this far towards the eye: end points just under the cortex show on it."""
-    display_density: float = 0.5
+    display_density: float | None = 0.5
     """A tractogram of more than ``touchframe.fibers.display.MIN_BUDGET_SEGMENTS`` segments is
-    drawn from a display subset of this many segments per image pixel (its selection whole)."""
+    drawn from a display subset of this many segments per image pixel (its selection whole);
+    None: every streamline (decided at ``prepare``; ``bench tradeoffs``' reference)."""
 
 
 def fiber_color(style: FiberStyle, fiber_set: FiberSet) -> tuple[float, float, float]:

@@ -211,7 +211,7 @@ class FiberLayer:
         tractogram = fiber_set.tractogram
         if tractogram.n_streamlines == 0:
             return None
-        if not drawn_whole(tractogram):  # a big set: uploaded as a display subset on first draw
+        if style.display_density is not None and not drawn_whole(tractogram):  # a big set: a subset
             display = DisplaySubset(tractogram)
             first = display.subset(display.count(MIN_BUDGET_SEGMENTS))
             buffers = FiberBuffers(fiber_set, self._upload(first, "fibers.glsl", style), display=display,

@@ -64,14 +64,18 @@ class Sizes:
     """The simplification and stipple trades' own quick sizes (else their full ones)."""
     hatch_size: tuple[int, int] | None = None
     """The hatching trade's image (None: ``ss_size``); at 48x40 the spheres show no strokes."""
+    display: tuple[int, tuple[int, int], tuple[float, ...]] = (3_000, (440, 360), (0.5, 1.0))
+    """The display-budget trade: streamlines, image, densities (the reference, all, is added);
+    the image must be big enough that the budgets pass the 100 000-segment floor."""
 
 
 SIZES = {
     "tiny": Sizes(1, 32, False, (48, 40), 32, (48, 40), (64, 64), (10_000,), 60, 300, "spheres",
                   hatch_size=(96, 80)),
-    "quick": Sizes(2, 64, True, (110, 90), 64, (110, 90), (128, 128), (100_000,), 400),
+    "quick": Sizes(2, 64, True, (110, 90), 64, (110, 90), (128, 128), (100_000,), 400,
+                   display=(10_000, (880, 720), (0.25, 0.5, 1.0))),
     "full": Sizes(7, 128, True, (220, 180), 128, (220, 180), (256, 256), (100_000, 1_000_000), 400,
-                  quick=False),
+                  quick=False, display=(20_000, (880, 720), (0.125, 0.25, 0.5, 1.0, 2.0))),
 }
 
 
@@ -386,6 +390,36 @@ def simplification_trade(rows: list[dict[str, Any]], default: float, reference: 
         rows=rows, why_default=why, default_ok=ok)
 
 
+# -- 6b. the display budget of big tractograms (renderers/illustrative/display_trade.py) ----------
+
+def display_budget(gl: Any, sizes: Sizes, say: Callable[[str], None]) -> Trade:
+    from renderers.illustrative import display_trade
+
+    n, size, densities = sizes.display
+    say(f"  display budget at {n:,} streamlines, {size[0]}x{size[1]}")
+    rows = display_trade.trade_rows(gl, n, size, max(1, sizes.runs - 1), (*densities, None))
+    default = display_trade.DEFAULT_DENSITY
+    base = min((r for r in rows if r["density"] != "all"), key=lambda r: abs(r["density"] - default))
+    full = rows[-1]
+    why = (f"Default {default} segments per image px: {base['streamlines']:,} of {full['streamlines']:,} "
+           f"streamlines drawn, {num(base['ms_per_frame'], '.0f')} vs {num(full['ms_per_frame'], '.0f')} ms "
+           f"per frame and {num(base['fiber_gpu_mb'], '.1f')} vs {num(full['fiber_gpu_mb'], '.1f')} MB of "
+           f"fiber buffers against drawing all; {num(100 * base['coverage'], '.0f')} % of the voxels the "
+           f"bundles reach are still reached, {num(100 * base['image_diff'], '.1f')} % of the pixels "
+           "differ. At 10^6 streamlines drawing all is a black blot and 1.2 GB of buffers; the subset "
+           "stays the same size.")
+    return Trade(
+        knob="FiberStyle.display_density (segments per image px of a big tractogram)", setting="density",
+        default=default, time_key="ms_per_frame", time_label="ms per frame (fibers alone)",
+        error_key="image_diff", error_label="pixels differing from drawing all (share)",
+        reference=display_trade.REFERENCE,
+        error="share of pixels whose ink differs from the all-streamlines frame; coverage = share of the "
+              "2 mm voxels the tractogram reaches that the subset reaches",
+        columns=[(k, k) for k in ("density", "streamlines", "segments", "ms_per_frame", "fiber_gpu_mb",
+                                  "image_diff", "coverage")],
+        rows=rows, why_default=why, default_ok=None)
+
+
 # -- 7. retain-touch time ----------------------------------------------------------------------
 
 def retain(gl: Any, sizes: Sizes, say: Callable[[str], None]) -> Trade:
@@ -527,6 +561,7 @@ REGISTRY: tuple[TradeSpec, ...] = (
     TradeSpec("position_bits", "G-buffer position precision", position_bits),
     TradeSpec("selection", "Fiber selection: exact segment test vs vertex-only", selection),
     TradeSpec("simplification", "Streamline simplification tolerance", simplification),
+    TradeSpec("display_budget", "Fiber display budget of big tractograms", display_budget),
     TradeSpec("retain", "Retain-touch time", retain),
     TradeSpec("stipples", "Stipple density and Wang-tile depth", stipples),
     TradeSpec("hatching", "Hatching distance functions and AO-widened strokes", hatching),

@@ -23,6 +23,9 @@ occupied voxels (of the whole tractogram) that the subset's points still touch.
 
 from __future__ import annotations
 
+import math
+import sys
+
 import numpy as np
 
 from touchframe.fibers.tractogram import Tractogram
@@ -42,8 +45,11 @@ def segments(tractogram: Tractogram) -> np.ndarray:
     return np.maximum(tractogram.lengths - 1, 1)
 
 
-def budget_segments(width: int, height: int, density: float = DEFAULT_DENSITY) -> int:
-    """Segments a ``width`` x ``height`` image draws: ``density`` per pixel, at least the floor."""
+def budget_segments(width: int, height: int, density: float | None = DEFAULT_DENSITY) -> int:
+    """Segments a ``width`` x ``height`` image draws: ``density`` per pixel, at least the floor
+    (None or inf: no limit)."""
+    if density is None or not math.isfinite(density):
+        return sys.maxsize
     return max(MIN_BUDGET_SEGMENTS, int(density * width * height))
 
 
