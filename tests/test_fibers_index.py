@@ -109,3 +109,22 @@ def test_empty_and_bad_cell_size():
     assert FiberIndex(empty).query([Box((0, 0, 0), (1, 1, 1))]).tolist() == []
     with pytest.raises(ValueError, match="cell size"):
         SegmentGrid.build(synthetic_tractogram(5), cell_mm=0.0)
+
+
+def test_runs_cover_long_and_diagonal_steps_exactly():
+    """Steps longer than a cell and across cell edges/corners: a run lists the segment entering
+    its cell, and the cells a step's box overlaps besides its two end cells get it as extras."""
+    from touchframe.fibers.synth import decimate
+
+    tr = decimate(synthetic_tractogram(400, seed=5), 7)  # ~7 mm steps
+    rng = np.random.default_rng(5)
+    for cell_mm in (1.5, 3.0, 9.0):
+        index = FiberIndex(tr, cell_mm=cell_mm)
+        grid = index.grid
+        assert grid.n_segments_listed >= tr.n_points and grid.count.min() >= 1
+        for _ in range(25):
+            centre = rng.uniform(-60, 60, size=3)
+            size = rng.uniform(1.0, 12.0, size=3)
+            box = Box(tuple(centre), tuple(size))
+            assert index.query([box]).tolist() == reference(tr, [box]).tolist()
+        index.clear_cache()

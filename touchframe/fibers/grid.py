@@ -1,19 +1,28 @@
-"""A uniform grid over segment bounding boxes, stored as CSR cell lists.
+"""A uniform grid over segment bounding boxes, stored as CSR lists of runs per cell.
 
 Why a grid and not the thesis's octree (Blass et al. 2005): fiber segments are all about
 the same size (the tracking step), so an adaptive tree buys nothing over a uniform grid,
 and a grid is what numpy does fast: cell numbers are one floor per axis, the cells a box
 covers are (nx × ny) contiguous runs of the z-ordered cell list, and the whole build is
-one sort of 64-bit keys (cell << shift | segment).
+one sort of 64-bit keys (cell << 32 | entry).
 
-Layout: ``cell_start`` (C + 1,) int64 into two parallel entry arrays, ``point`` (the
-segment's first point, int32 while P < 2^31) and ``streamline`` (int32): 8 bytes per
-entry. A segment is listed in every cell its bounding box overlaps (1.4 cells on average
-for 1 mm steps in 4 mm cells), so a box query's candidates are a superset of the segments
-whose bounding box overlaps it — and ``segments_hit`` first requires that overlap, so the
-grid never loses a hit. The cell numbers come from the same float64 floor on both sides
-(points at build, box corners at query); floor is monotone, so the filter is conservative
-without any epsilon.
+Why runs (issue 14): a streamline stays in a 4 mm cell for ~3 of its 1 mm steps, so listing
+each segment in each cell (1.4 entries a segment, the first design) sorted and stored 3x more
+than needed: 22 s and 1.1 GB at 10^8 points. An entry is now a *run*: the consecutive points
+of one streamline in one cell, listed as the segments from the one that enters the cell (from
+the previous point, in the previous cell) to the one that leaves it (or the last point's own
+zero-length segment). A segment between two cells is so in both cells' runs; when its bounding
+box overlaps more cells than its two end cells (a step across an edge or a corner, or longer
+than a cell: ``_crossing_extras``) it is listed once more in each of those. Entries: ~0.42 a
+point at 1 mm steps in 4 mm cells.
+
+Layout: ``cell_start`` (C + 1,) int64 into three parallel entry arrays (int32 each, P < 2^31):
+``point`` (the run's first segment, named by its first point), ``count`` (segments in the run)
+and ``streamline``: 12 bytes per run, ~5 bytes per point. A box query's candidates (the runs of
+the cells it covers, expanded to segments) are a superset of the segments whose bounding box
+overlaps it, and ``segments_hit`` first requires that overlap, so the grid never loses a hit.
+The cell numbers come from the same float64 floor on both sides (points at build, box corners
+at query); floor is monotone, so the filter is conservative without any epsilon.
 """
 
 from __future__ import annotations
@@ -61,6 +70,19 @@ def no_hugepage_advice() -> Iterator[None]:
         setter(previous)
 
 
+def _expand(first: np.ndarray, sid: np.ndarray, count: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Runs (first segment, streamline, count) -> one (segment, streamline) per segment."""
+    total = int(count.sum())
+    if total == len(count):  # every run one segment long (or none)
+        return first, sid
+    step = np.ones(total, dtype=np.int32)
+    heads = np.cumsum(count)[:-1]
+    step[0] = first[0]
+    if len(heads):
+        step[heads] = first[1:] - (first[:-1] + count[:-1] - 1)
+    return np.cumsum(step, dtype=np.int32), np.repeat(sid, count)
+
+
 def default_cell_mm(tractogram: Tractogram) -> float:
     """Four typical steps: few cells per segment, few cells per 20 mm box (measured best)."""
     n = min(tractogram.n_points, 200_000)
@@ -81,13 +103,20 @@ class SegmentGrid:
     cell_start: np.ndarray
     """(nx·ny·nz + 1,) int64: entries of cell k are [cell_start[k], cell_start[k + 1])."""
     point: np.ndarray
-    """(E,) first point of each listed segment (int32, or int64 for ≥ 2^31 points)."""
+    """(E,) int32: the first segment of each run (a segment is named by its first point)."""
     streamline: np.ndarray
-    """(E,) int32: the streamline of each listed segment."""
+    """(E,) int32: the streamline of each run."""
+    count: np.ndarray
+    """(E,) int32: segments in each run (``point``, ``point + 1``, …)."""
 
     @property
     def nbytes(self) -> int:
-        return int(self.cell_start.nbytes + self.point.nbytes + self.streamline.nbytes)
+        return int(self.cell_start.nbytes + self.point.nbytes + self.streamline.nbytes + self.count.nbytes)
+
+    @property
+    def n_segments_listed(self) -> int:
+        """Segments over all entries (a segment crossing into a cell is in both cells' runs)."""
+        return int(self.count.sum())
 
     @property
     def n_entries(self) -> int:
@@ -120,7 +149,8 @@ class SegmentGrid:
 
     def candidate_batches(self, lo: tuple[float, ...], hi: tuple[float, ...]
                           ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-        """(point, streamline) arrays of the candidate segments, at most ~BATCH_ENTRIES each."""
+        """(segment, streamline) arrays of the candidate segments (the runs of the covered cells
+        expanded), from at most ~BATCH_ENTRIES runs each."""
         starts, stops = self.covered_runs(lo, hi)
         i, n = 0, len(starts)
         while i < n:
@@ -130,42 +160,72 @@ class SegmentGrid:
                 j += 1
             if j == i + 1:
                 s, e = int(starts[i]), int(stops[i])
-                yield self.point[s:e], self.streamline[s:e]
+                first, sid, count = self.point[s:e], self.streamline[s:e], self.count[s:e]
             else:
                 runs = list(zip(starts[i:j].tolist(), stops[i:j].tolist(), strict=True))
-                yield (np.concatenate([self.point[s:e] for s, e in runs]),
-                       np.concatenate([self.streamline[s:e] for s, e in runs]))
+                first = np.concatenate([self.point[s:e] for s, e in runs])
+                sid = np.concatenate([self.streamline[s:e] for s, e in runs])
+                count = np.concatenate([self.count[s:e] for s, e in runs])
+            yield _expand(first, sid, count)
             i = j
 
     # build ---------------------------------------------------------------------------------
 
-    def _chunk_keys(self, pts: np.ndarray, is_last: np.ndarray, start: int, stop: int,
-                    shift: int) -> np.ndarray:
-        """Keys (cell << shift | point) of the segments starting at points start..stop-1."""
+    def _point_cells(self, pts: np.ndarray) -> np.ndarray:
+        """(P,) int32 flat cell of every point (x-major: (ix * ny + iy) * nz + iz), in chunks."""
         ny, nz = self.dims[1], self.dims[2]
-        n_points = len(pts)
-        cells = self.cells_of(pts[start: min(stop + 1, n_points)].astype(np.float64)).astype(np.int32)
-        ca = cells[: stop - start]
-        cb = (cells[1: stop - start + 1].copy() if stop < n_points  # a copy: cb is edited below
-              else np.concatenate((cells[1:], cells[-1:])))
-        last = np.flatnonzero(is_last[start:stop])
-        cb[last] = ca[last]
-        lo = np.minimum(ca, cb)
-        span = np.abs(ca - cb) + 1
-        count = span[:, 0] * span[:, 1] * span[:, 2]
-        cell = ((lo[:, 0] * ny + lo[:, 1]) * nz + lo[:, 2]).astype(np.int64)
-        j = np.arange(start, stop, dtype=np.int64)
-        multi = np.flatnonzero(count > 1)
+        out = np.empty(len(pts), dtype=np.int32)
+        for start in range(0, len(pts), BUILD_CHUNK):
+            c = self.cells_of(pts[start: start + BUILD_CHUNK].astype(np.float64))
+            out[start: start + len(c)] = (c[:, 0] * ny + c[:, 1]) * nz + c[:, 2]
+        return out
+
+    def _crossing_extras(self, before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(cells, which crossing) of the cells a segment's bounding box overlaps besides its two
+        end cells (a step across an edge or a corner of the grid, or longer than a cell).
+
+        int32 arithmetic on every crossing (cells < 2^24), the box's cells only for the few
+        crossings whose box has more than the two end cells."""
+        ny, nz = self.dims[1], self.dims[2]
+        # most crossings step one cell along one axis: flat difference 1, nz or ny*nz, where
+        # 1 and nz are a single step unless the lower cell sits at the end of its z row or y
+        # column (a wrap: really a diagonal step); the rest get the full test
+        d = np.abs(after - before)
+        low = np.minimum(after, before)
+        maybe = np.flatnonzero(d != ny * nz)
+        dm, lm = d[maybe], low[maybe]
+        z_step = dm == 1
+        y_step = dm == nz
+        single = np.zeros(len(maybe), dtype=bool)
+        single[z_step] = lm[z_step] % nz != nz - 1
+        single[y_step] = (lm[y_step] // nz) % ny != ny - 1
+        multi = maybe[~single]
         if not multi.size:
-            return (cell << shift) | j
-        # list a segment in every cell its bounding box overlaps
-        cnt = count[multi]
-        rep = np.repeat(multi, cnt)
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        bm, am = before[multi], after[multi]
+        bq, aq = bm // nz, am // nz
+        dz = np.abs(am - aq * nz - (bm - bq * nz)) + 1
+        bx, ax = bq // ny, aq // ny
+        dy = np.abs(aq - ax * ny - (bq - bx * ny)) + 1
+        dx = np.abs(ax - bx) + 1
+        count = (dx * dy * dz).astype(np.int64)
+        keep_multi = count > 2
+        multi, count = multi[keep_multi], count[keep_multi]
+        if not multi.size:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        b, a = before[multi].astype(np.int64), after[multi].astype(np.int64)
+        ijk_b = np.stack([b // (ny * nz), (b // nz) % ny, b % nz], axis=1)
+        ijk_a = np.stack([a // (ny * nz), (a // nz) % ny, a % nz], axis=1)
+        lo = np.minimum(ijk_a, ijk_b)
+        span = np.abs(ijk_a - ijk_b) + 1
+        cnt = count
+        rep = np.repeat(np.arange(len(multi)), cnt)
         k = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-        sx, sy = np.repeat(span[multi, 0], cnt), np.repeat(span[multi, 1], cnt)
-        extra = cell[rep] + ((k % sx) * ny + (k // sx) % sy) * nz + k // (sx * sy)
-        single = count == 1
-        return np.concatenate(((cell[single] << shift) | j[single], (extra << shift) | j[rep]))
+        sx, sy = span[rep, 0], span[rep, 1]
+        base = (lo[rep, 0] * ny + lo[rep, 1]) * nz + lo[rep, 2]
+        cells = base + ((k % sx) * ny + (k // sx) % sy) * nz + k // (sx * sy)
+        keep = (cells != b[rep]) & (cells != a[rep])
+        return cells[keep], multi[rep[keep]]
 
     @classmethod
     def build(cls, tractogram: Tractogram, cell_mm: float | None = None) -> SegmentGrid:
@@ -180,10 +240,12 @@ class SegmentGrid:
         if not (np.isfinite(cell_mm) and cell_mm > 0):
             raise ValueError(f"cell size must be a positive number of mm, got {cell_mm}")
         pts, offsets = tractogram.points, tractogram.offsets
-        n_points, n_lines = tractogram.n_points, tractogram.n_streamlines
+        n_points = tractogram.n_points
+        empty = np.zeros(0, np.int32)
         if n_points == 0:
-            return cls(np.zeros(3), float(cell_mm), (1, 1, 1), np.zeros(2, np.int64),
-                       np.zeros(0, np.int32), np.zeros(0, np.int32))
+            return cls(np.zeros(3), float(cell_mm), (1, 1, 1), np.zeros(2, np.int64), empty, empty, empty)
+        if n_points >= 2**31:
+            raise ValueError(f"tractogram too large to index ({n_points} points; the grid counts in int32)")
         # per column: numpy's axis-0 reduction of an (P, 3) array is ~4x slower
         origin = np.array([pts[:, k].min() for k in range(3)], dtype=np.float64)
         top = np.array([pts[:, k].max() for k in range(3)], dtype=np.float64)
@@ -194,37 +256,45 @@ class SegmentGrid:
             cell_mm *= 1.5
         dims = (int(dims_arr[0]), int(dims_arr[1]), int(dims_arr[2]))
         n_cells = dims[0] * dims[1] * dims[2]
-        # keys are cell << shift | point; with shift = 32 the point is the low int32 half
-        shift = 32 if n_points < 2**31 else int(n_points).bit_length()
-        if n_cells.bit_length() + shift > 63:
-            raise ValueError(f"tractogram too large to index ({n_points} points, {n_cells} cells)")
-        grid = cls(origin, float(cell_mm), dims, np.zeros(n_cells + 1, np.int64),
-                   np.zeros(0, np.int32), np.zeros(0, np.int32))
+        grid = cls(origin, float(cell_mm), dims, np.zeros(n_cells + 1, np.int64), empty, empty, empty)
 
-        # every point starts a segment: to the next point, or (the last point of a streamline)
-        # to itself: redundant for long streamlines (+1 % entries), the whole test for a
-        # single point, and it keeps the build to slices instead of gathers
-        is_last = np.zeros(n_points, dtype=bool)
-        is_last[offsets[1:] - 1] = True
-
-        # chunks are written into one buffer (pages are touched only as they fill), not
-        # concatenated at the end: that would touch every key twice
-        key = np.empty(2 * n_points + 16, dtype=np.int64)
-        n = 0
-        for start in range(0, n_points, BUILD_CHUNK):
-            part = grid._chunk_keys(pts, is_last, start, min(start + BUILD_CHUNK, n_points), shift)
-            if n + len(part) > len(key):
-                key = np.concatenate((key[:n], np.empty(max(len(key), len(part)), np.int64)))
-            key[n: n + len(part)] = part
-            n += len(part)
-        key = key[:n]
+        # runs: maximal stretches of a streamline's points in one cell (see the module)
+        cell = grid._point_cells(pts)
+        first = offsets[:-1]
+        is_start = np.empty(n_points, dtype=bool)
+        is_start[0] = True
+        np.not_equal(cell[1:], cell[:-1], out=is_start[1:])
+        is_start[first] = True
+        starts = np.flatnonzero(is_start).astype(np.int32)
+        del is_start
+        ends = np.empty_like(starts)  # last point of each run
+        ends[:-1] = starts[1:] - 1
+        ends[-1] = n_points - 1
+        # every streamline's first point starts a run: the streamline of a run counts those
+        head = np.zeros(len(starts), dtype=np.int32)
+        head[np.searchsorted(starts, first)] = 1
+        sid = np.cumsum(head, dtype=np.int32) - 1
+        del head
+        entering = starts != first[sid]  # the run's first point continues a streamline: the
+        seg0 = starts - entering.astype(np.int32)  # segment that enters the cell is listed too
+        counts = ends - seg0 + 1
+        run_cell = cell[starts]
+        crossing = np.flatnonzero(entering)
+        extra_cell, which = grid._crossing_extras(cell[starts[crossing] - 1], run_cell[crossing])
+        del cell
+        extra = crossing[which]
+        all_cell = np.concatenate((run_cell.astype(np.int64), extra_cell))
+        all_point = np.concatenate((seg0, starts[extra] - 1))
+        all_count = np.concatenate((counts, np.ones(len(extra), np.int32)))
+        all_sid = np.concatenate((sid, sid[extra]))
+        del run_cell, seg0, counts, sid, starts, ends
+        # sort the entries by cell: keys cell << 32 | entry (the entry index rides in the low half)
+        key = (all_cell << 32) | np.arange(len(all_cell), dtype=np.int64)
+        del all_cell
         key.sort()
-        cell_start = np.searchsorted(key, np.arange(n_cells + 1, dtype=np.int64) << shift)
-        if shift == 32 and np.little_endian:
-            point = np.ascontiguousarray(key.view(np.int32)[0::2])
-        else:
-            point = key & ((1 << shift) - 1)
+        cell_start = np.searchsorted(key, np.arange(n_cells + 1, dtype=np.int64) << 32)
+        order = (key.view(np.int32)[0::2] if np.little_endian else (key & 0xFFFFFFFF).astype(np.int32))
+        order = np.ascontiguousarray(order)
         del key
-        sid_of_point = np.repeat(np.arange(n_lines, dtype=np.int32), np.diff(offsets))
-        streamline = sid_of_point[point]
-        return cls(origin, float(cell_mm), dims, cell_start.astype(np.int64), point, streamline)
+        return cls(origin, float(cell_mm), dims, cell_start.astype(np.int64), all_point[order],
+                   all_sid[order], all_count[order])
