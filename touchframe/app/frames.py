@@ -6,6 +6,12 @@ of it, so ``FrameMaker.stages`` first prepares the scene at voxel stride 2 (an 8
 grid: ~0.6 s), then at full detail; ``prepare_next`` runs one stage at a time and whoever drives
 it (the render thread, the headless replay) draws frames in between.
 
+Big tractograms (issue 14): their points are read during the first stage with the read's
+progress in ``on_progress`` (the window's progress line); the selection index of each fiber set
+is built in a background thread started after the first frame (``start_indexes``; numpy
+releases the GIL, so the explorer stays usable while it builds), and a selection asked for
+before it is done waits for that build with ``index_progress`` on the progress line.
+
 One frame (``frame``) is the renderer's picture at 1x plus the gesture hints drawn over it by
 ``renderers.overlay`` (the frame band, icons, plane lines, boxes);
 the print image (``print_image``) is ``touchframe render``'s: 2x supersampling, no hints.
@@ -13,7 +19,9 @@ the print image (``print_image``) is ``touchframe render``'s: 2x supersampling, 
 
 from __future__ import annotations
 
+import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -78,6 +86,10 @@ class FrameMaker:
     """Seconds per preparation stage (``prepare:stride2``, …) and of the last frame's parts."""
     _indexes: dict[str, Any] = field(default_factory=dict)
     _print_frame: OffscreenFrame | None = None
+    on_progress: Callable[[str], None] | None = None
+    """Told what a long step is doing (reading a tractogram: its percentage); the worker puts it
+    on the progress line."""
+    _index_threads: dict[str, threading.Thread] = field(default_factory=dict)
 
     def open(self) -> None:
         """The context and the renderer (an unknown name is a one-line ``RendererError``)."""
@@ -101,6 +113,7 @@ class FrameMaker:
         assert self.gl is not None, "open() first"
         stride = self.stages[self.stage]
         started = time.perf_counter()
+        self._report_reads()
         scene = render_scene(self.spec, self.bounds, stride=stride)
         loaded = time.perf_counter()
         if self.keep_preview and self.stage > 0 and self.preview is None:
@@ -114,6 +127,39 @@ class FrameMaker:
         self.timings[f"prepare:stride{stride}"] = time.perf_counter() - loaded
         return f"iso-surfaces ready ({self.detail}) in {time.perf_counter() - started:.1f} s"
 
+    def _report_reads(self) -> None:
+        """Route each tractogram file's read progress to ``on_progress`` (once per file)."""
+        if self.on_progress is None:
+            return
+        for t in self.spec.tractograms:
+            opened = self.spec.tractogram_file(t.path)
+            if opened.progress is None and not opened.loaded:
+                opened.progress = lambda f, name=t.path.name, say=self.on_progress: say(
+                    f"reading {name}: {100 * f:.0f} %")
+
+    def start_indexes(self) -> None:
+        """Build each fiber set's selection index in a background thread (once per set)."""
+        if self.render_scene is None:
+            return
+        from touchframe.fibers.index import FiberIndex
+
+        for fs in self.render_scene.fibers:
+            if fs.name in self._indexes or not fs.tractogram.n_streamlines:
+                continue
+            index = self._indexes[fs.name] = FiberIndex(fs.tractogram)
+            thread = threading.Thread(target=index.build, name=f"touchframe-index-{fs.name}", daemon=True)
+            self._index_threads[fs.name] = thread
+            thread.start()
+
+    @property
+    def index_progress(self) -> str | None:
+        """The progress line while a selection index builds in the background, else None."""
+        building = [name for name, t in self._index_threads.items() if t.is_alive()]
+        if not building:
+            return None
+        n = sum(self._indexes[name].tractogram.n_streamlines for name in building)
+        return f"building the selection index ({n:,} streamlines; a selection waits for it)…"
+
     def projection(self, scene: Scene, size: tuple[int, int]) -> Projection:
         return Projection(scene.camera, self.bounds.center, self.bounds.radius, size[0] / size[1],
                           self.settings.fov_deg)
@@ -121,6 +167,9 @@ class FrameMaker:
     def state(self, snap: Snapshot, hints: bool = True) -> FrameState:
         assert self.render_scene is not None
         t0 = time.perf_counter()
+        waiting = self.index_progress
+        if waiting is not None and snap.scene.selection_mode and self.on_progress is not None:
+            self.on_progress(waiting)
         selected = select_fibers(snap.scene, self.render_scene, self._indexes)
         self.timings["select"] = time.perf_counter() - t0
         return FrameState.from_scene(snap.scene, overlay=snap.overlay if hints else None, selected=selected,
@@ -160,6 +209,7 @@ class FrameMaker:
         t2 = time.perf_counter()
         self.timings["render"] = t1 - t0
         self.timings["hints+read"] = t2 - t1
+        self.start_indexes()  # after the first frame: the index never delays it
         image = np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)
         return image[::-1] if top_first else image
 

@@ -125,6 +125,7 @@ class RenderWorker:
         maker = self.maker
         try:
             self.progress = "opening OpenGL (EGL) and reading the scene…"
+            maker.on_progress = self._say
             maker.open()
             while not self._stop:
                 if not maker.done:
@@ -143,6 +144,10 @@ class RenderWorker:
             maker.release()
             with self._cond:
                 self._cond.notify_all()
+
+    def _say(self, text: str) -> None:
+        """The maker's progress (a tractogram read, the index a selection waits for)."""
+        self.progress = text
 
     def _step(self, block: bool) -> bool:
         """Draw what is pending (or wait for it); False when asked to stop."""

@@ -17,6 +17,7 @@ cached) first, so starting to drag the other box pays the full cost once, not pe
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from collections.abc import Iterable
 
@@ -38,6 +39,8 @@ class FiberIndex:
         self.tractogram = tractogram
         self.cell_mm = cell_mm
         self._grid: SegmentGrid | None = None
+        self._build_lock = threading.Lock()
+        """One build: a query arriving while a background thread builds waits for that build."""
         self._cache: OrderedDict[tuple[BoxBounds, bool], np.ndarray] = OrderedDict()
         self._previous: set[tuple[BoxBounds, bool]] = set()
 
@@ -50,11 +53,14 @@ class FiberIndex:
     @property
     def grid(self) -> SegmentGrid:
         if self._grid is None:
-            self._grid = SegmentGrid.build(self.tractogram, self.cell_mm)
+            with self._build_lock:
+                if self._grid is None:
+                    self._grid = SegmentGrid.build(self.tractogram, self.cell_mm)
         return self._grid
 
     def build(self) -> FiberIndex:
-        """Build now (the benchmark times this; the app lets the first query do it)."""
+        """Build now (the benchmark times this; the explorer calls it in a background thread
+        after its first frame, ``touchframe.app.frames.FrameMaker``)."""
         _ = self.grid
         return self
 
