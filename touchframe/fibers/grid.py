@@ -124,9 +124,18 @@ class SegmentGrid:
 
     # cells ---------------------------------------------------------------------------------
 
-    def cells_of(self, xyz: np.ndarray) -> np.ndarray:
-        """Cell numbers per axis of float64 points (K, 3) (unclipped)."""
-        return np.floor((xyz - self.origin) / self.cell_mm).astype(np.int64)
+    def cells_of(self, xyz: np.ndarray, dtype: type = np.int64) -> np.ndarray:
+        """Cell numbers per axis of points (K, 3) (unclipped), in float32 arithmetic.
+
+        The same function for the points (float32 already) and the box corners (rounded to
+        float32): rounding, the subtraction and the scaling are each monotone, so a point inside
+        a box never gets a cell outside the box's cells (the grid stays conservative), and the
+        float32 pass over 10^8 points costs half of the float64 one."""
+        a = np.array(xyz, dtype=np.float32)  # a copy: worked on in place
+        a -= self.origin.astype(np.float32)
+        a *= np.float32(1.0 / self.cell_mm)
+        np.floor(a, out=a)
+        return a.astype(dtype)  # int32 for the build's points (inside the grid: < 2^24 cells)
 
     def covered_runs(self, lo: tuple[float, ...], hi: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
         """Entry ranges [starts, stops) of the cells a box overlaps (one run per (x, y) column)."""
@@ -176,7 +185,7 @@ class SegmentGrid:
         ny, nz = self.dims[1], self.dims[2]
         out = np.empty(len(pts), dtype=np.int32)
         for start in range(0, len(pts), BUILD_CHUNK):
-            c = self.cells_of(pts[start: start + BUILD_CHUNK].astype(np.float64))
+            c = self.cells_of(pts[start: start + BUILD_CHUNK], np.int32)
             out[start: start + len(c)] = (c[:, 0] * ny + c[:, 1]) * nz + c[:, 2]
         return out
 
@@ -227,6 +236,35 @@ class SegmentGrid:
         keep = (cells != b[rep]) & (cells != a[rep])
         return cells[keep], multi[rep[keep]]
 
+    def _chunk_runs(self, pts: np.ndarray, offsets: np.ndarray, s0: int, s1: int, e0: int
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(keys cell << 32 | entry, first segment, count, streamline) of the runs of streamlines
+        s0..s1-1 and the extra cells of their crossings; entries numbered from ``e0``."""
+        p0, p1 = int(offsets[s0]), int(offsets[s1])
+        cell = self._point_cells(pts[p0:p1])
+        first = (offsets[s0:s1] - p0).astype(np.int64)
+        is_start = np.empty(p1 - p0, dtype=bool)
+        is_start[0] = True
+        np.not_equal(cell[1:], cell[:-1], out=is_start[1:])
+        is_start[first] = True
+        starts = np.flatnonzero(is_start)
+        ends = np.empty_like(starts)  # last point of each run
+        ends[:-1] = starts[1:] - 1
+        ends[-1] = p1 - p0 - 1
+        head = np.zeros(len(starts), dtype=bool)  # the run starts a streamline
+        head[np.searchsorted(starts, first)] = True
+        sid = (np.cumsum(head, dtype=np.int32) + np.int32(s0 - 1)).astype(np.int32)
+        seg0 = starts - (~head).astype(np.int64)  # a continuing run lists the segment entering it
+        run_cell = cell[starts]
+        crossing = np.flatnonzero(~head)
+        extra_cell, which = self._crossing_extras(cell[starts[crossing] - 1], run_cell[crossing])
+        extra = crossing[which]
+        cells = np.concatenate((run_cell.astype(np.int64), extra_cell))
+        point = np.concatenate((seg0, starts[extra] - 1)).astype(np.int32) + np.int32(p0)
+        count = np.concatenate(((ends - seg0 + 1).astype(np.int32), np.ones(len(extra), np.int32)))
+        keys = (cells << 32) | np.arange(e0, e0 + len(cells), dtype=np.int64)
+        return keys, point, count, np.concatenate((sid, sid[extra]))
+
     @classmethod
     def build(cls, tractogram: Tractogram, cell_mm: float | None = None) -> SegmentGrid:
         """Grid over every segment of ``tractogram``; ``cell_mm`` None = ``default_cell_mm``."""
@@ -240,7 +278,7 @@ class SegmentGrid:
         if not (np.isfinite(cell_mm) and cell_mm > 0):
             raise ValueError(f"cell size must be a positive number of mm, got {cell_mm}")
         pts, offsets = tractogram.points, tractogram.offsets
-        n_points = tractogram.n_points
+        n_points, n_lines = tractogram.n_points, tractogram.n_streamlines
         empty = np.zeros(0, np.int32)
         if n_points == 0:
             return cls(np.zeros(3), float(cell_mm), (1, 1, 1), np.zeros(2, np.int64), empty, empty, empty)
@@ -258,39 +296,26 @@ class SegmentGrid:
         n_cells = dims[0] * dims[1] * dims[2]
         grid = cls(origin, float(cell_mm), dims, np.zeros(n_cells + 1, np.int64), empty, empty, empty)
 
-        # runs: maximal stretches of a streamline's points in one cell (see the module)
-        cell = grid._point_cells(pts)
-        first = offsets[:-1]
-        is_start = np.empty(n_points, dtype=bool)
-        is_start[0] = True
-        np.not_equal(cell[1:], cell[:-1], out=is_start[1:])
-        is_start[first] = True
-        starts = np.flatnonzero(is_start).astype(np.int32)
-        del is_start
-        ends = np.empty_like(starts)  # last point of each run
-        ends[:-1] = starts[1:] - 1
-        ends[-1] = n_points - 1
-        # every streamline's first point starts a run: the streamline of a run counts those
-        head = np.zeros(len(starts), dtype=np.int32)
-        head[np.searchsorted(starts, first)] = 1
-        sid = np.cumsum(head, dtype=np.int32) - 1
-        del head
-        entering = starts != first[sid]  # the run's first point continues a streamline: the
-        seg0 = starts - entering.astype(np.int32)  # segment that enters the cell is listed too
-        counts = ends - seg0 + 1
-        run_cell = cell[starts]
-        crossing = np.flatnonzero(entering)
-        extra_cell, which = grid._crossing_extras(cell[starts[crossing] - 1], run_cell[crossing])
-        del cell
-        extra = crossing[which]
-        all_cell = np.concatenate((run_cell.astype(np.int64), extra_cell))
-        all_point = np.concatenate((seg0, starts[extra] - 1))
-        all_count = np.concatenate((counts, np.ones(len(extra), np.int32)))
-        all_sid = np.concatenate((sid, sid[extra]))
-        del run_cell, seg0, counts, sid, starts, ends
+        # runs, chunk by chunk of whole streamlines (~BUILD_CHUNK points: the temporaries stay
+        # small and warm; one pass over 10^8 points in GB-sized arrays was 4x slower)
+        keys, points, counts, sids = [], [], [], []
+        n_entries = 0
+        s0 = 0
+        while s0 < n_lines:
+            s1 = int(np.searchsorted(offsets, offsets[s0] + BUILD_CHUNK, side="right")) - 1
+            s1 = min(max(s1, s0 + 1), n_lines)
+            key, point, count, sid = grid._chunk_runs(pts, offsets, s0, s1, n_entries)
+            keys.append(key)
+            points.append(point)
+            counts.append(count)
+            sids.append(sid)
+            n_entries += len(key)
+            s0 = s1
+        key = np.concatenate(keys)
+        del keys
+        all_point, all_count, all_sid = np.concatenate(points), np.concatenate(counts), np.concatenate(sids)
+        del points, counts, sids
         # sort the entries by cell: keys cell << 32 | entry (the entry index rides in the low half)
-        key = (all_cell << 32) | np.arange(len(all_cell), dtype=np.int64)
-        del all_cell
         key.sort()
         cell_start = np.searchsorted(key, np.arange(n_cells + 1, dtype=np.int64) << 32)
         order = (key.view(np.int32)[0::2] if np.little_endian else (key & 0xFFFFFFFF).astype(np.int32))
