@@ -1,9 +1,10 @@
 """Partial selection (the thesis's future work): only the parts of the selected streamlines
-that are inside the boxes, or between them.
+that are inside the boxes (or spheres), or between them.
 
 A streamline is parameterized by s ∈ [0, n − 1]: point k at s = k, segment k from s = k to
-k + 1. Per box, the part inside is a union of s-intervals (a convex box meets each segment
-in one interval, ``segment_interval``; consecutive ones join at a shared vertex inside).
+k + 1. Per box, the part inside is a union of s-intervals (a convex box or sphere meets each
+segment in one interval, ``segment_interval`` / ``segment_interval_sphere``; consecutive ones
+join at a shared vertex inside).
 
   * ``mode="inside"``: every maximal piece inside each include box (pieces of different
     boxes are separate, so overlapping boxes give overlapping pieces);
@@ -22,18 +23,17 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from touchframe.fibers.boxes import BoxBounds, all_bounds, segment_interval
+from touchframe.fibers.regions import Region, RegionKey, region_keys, segment_interval_region
 from touchframe.fibers.tractogram import Tractogram
-from touchframe.scene import Box
 
 Interval = tuple[float, float]
 
 
-def _inside_intervals(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[Interval]:
-    """Maximal s-intervals of one streamline (float64 points) inside the closed box."""
+def _inside_intervals(pts: np.ndarray, key: RegionKey) -> list[Interval]:
+    """Maximal s-intervals of one streamline (float64 points) inside the closed box or ball."""
     if len(pts) == 1:  # a single point: in (s = 0) or not
-        return [(0.0, 0.0)] if bool(segment_interval(pts, pts, lo, hi)[0][0]) else []
-    hit, t0, t1 = segment_interval(pts[:-1], pts[1:], lo, hi)
+        return [(0.0, 0.0)] if bool(segment_interval_region(key, pts, pts)[0][0]) else []
+    hit, t0, t1 = segment_interval_region(key, pts[:-1], pts[1:])
     out: list[Interval] = []
     for k in np.flatnonzero(hit).tolist():
         s0, s1 = k + float(t0[k]), k + float(t1[k])
@@ -78,7 +78,7 @@ def _shortest_window(per_box: list[list[Interval]]) -> Interval | None:
     return best
 
 
-def clip(tractogram: Tractogram, selected: np.ndarray, include: Iterable[Box | BoxBounds],
+def clip(tractogram: Tractogram, selected: np.ndarray, include: Iterable[Region],
          mode: str = "between") -> tuple[Tractogram, np.ndarray]:
     """(pieces, source): the pieces as a tractogram and the streamline each came from.
 
@@ -86,14 +86,14 @@ def clip(tractogram: Tractogram, selected: np.ndarray, include: Iterable[Box | B
     """
     if mode not in ("between", "inside"):
         raise ValueError(f"clip mode must be 'between' or 'inside', got {mode!r}")
-    boxes = [(np.array(lo), np.array(hi)) for lo, hi in all_bounds(include)]
+    boxes = region_keys(include)
     sel = np.asarray(selected)
     indices = np.flatnonzero(sel) if sel.dtype == bool else sel.astype(np.int64).reshape(-1)
     pieces: list[np.ndarray] = []
     source: list[int] = []
     for i in indices.tolist():
         pts = tractogram.streamline(i).astype(np.float64)
-        per_box = [_inside_intervals(pts, lo, hi) for lo, hi in boxes]
+        per_box = [_inside_intervals(pts, key) for key in boxes]
         if mode == "inside":
             for ivs in per_box:
                 for s0, s1 in ivs:

@@ -1,9 +1,11 @@
-"""Box queries on a tractogram at interactive rates: ``FiberIndex(tractogram).query(boxes)``.
+"""Box and sphere queries on a tractogram at interactive rates: ``FiberIndex(tractogram).query(boxes)``.
 
 Built once per tractogram, lazily on the first query (a scene that never selects never pays
 for it). A query gathers the candidate segments of each box from the grid
 (``touchframe.fibers.grid``), converts only those to float64 and runs the same
 ``segments_hit`` as the brute-force reference, so the answer is exactly the reference's.
+Spheres (``touchframe.fibers.spheres``) work the same way: their candidates are those of the
+box [c − r, c + r], tested with ``segments_hit_sphere``; "box" below means either region.
 
 Why it stays interactive while one box is dragged:
   * the full answer of each box (which streamlines pass through it) is cached, keyed by the
@@ -23,10 +25,15 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from touchframe.fibers.boxes import BoxBounds, all_bounds, points_in, segments_hit
 from touchframe.fibers.grid import SegmentGrid
+from touchframe.fibers.regions import (
+    Region,
+    RegionKey,
+    candidate_box,
+    region_keys,
+    segments_hit_region,
+)
 from touchframe.fibers.tractogram import Tractogram
-from touchframe.scene import Box
 
 CACHE_BOXES = 8
 """Full per-box answers kept (one bool per streamline each: 1 MB at 10^6 streamlines)."""
@@ -41,8 +48,8 @@ class FiberIndex:
         self._grid: SegmentGrid | None = None
         self._build_lock = threading.Lock()
         """One build: a query arriving while a background thread builds waits for that build."""
-        self._cache: OrderedDict[tuple[BoxBounds, bool], np.ndarray] = OrderedDict()
-        self._previous: set[tuple[BoxBounds, bool]] = set()
+        self._cache: OrderedDict[tuple[RegionKey, bool], np.ndarray] = OrderedDict()
+        self._previous: set[tuple[RegionKey, bool]] = set()
 
     # building ------------------------------------------------------------------------------
 
@@ -76,18 +83,19 @@ class FiberIndex:
 
     # one box -------------------------------------------------------------------------------
 
-    def box_mask(self, box: Box | BoxBounds, restrict: np.ndarray | None = None,
+    def box_mask(self, box: Region, restrict: np.ndarray | None = None,
                  vertex_only: bool = False) -> np.ndarray:
-        """(S,) bool: streamlines through ``box``; with ``restrict``, only among those True there."""
-        bounds = all_bounds([box])[0]
+        """(S,) bool: streamlines through ``box`` (or sphere); with ``restrict``, only among
+        those True there."""
+        bounds = region_keys([box])[0]
         return self._box_mask(bounds, restrict, vertex_only)
 
-    def _box_mask(self, bounds: BoxBounds, restrict: np.ndarray | None, vertex_only: bool) -> np.ndarray:
+    def _box_mask(self, bounds: RegionKey, restrict: np.ndarray | None, vertex_only: bool) -> np.ndarray:
         grid = self.grid
         tr = self.tractogram
-        lo, hi = np.array(bounds[0]), np.array(bounds[1])
+        lo, hi = candidate_box(bounds)
         out = np.zeros(tr.n_streamlines, dtype=bool)
-        for p, sid in grid.candidate_batches(bounds[0], bounds[1]):
+        for p, sid in grid.candidate_batches(lo, hi):
             if restrict is not None:
                 keep = np.flatnonzero(restrict[sid])
                 p, sid = p[keep], sid[keep]
@@ -100,17 +108,18 @@ class FiberIndex:
             q = np.minimum(p.astype(np.int64) + 1, tr.offsets[sid.astype(np.int64) + 1] - 1)
             a = tr.points[p].astype(np.float64)
             b = tr.points[q].astype(np.float64)
-            hit = (points_in(a, lo, hi) | points_in(b, lo, hi)) if vertex_only else segments_hit(a, b, lo, hi)
+            hit = segments_hit_region(bounds, a, b, vertex_only)
             out[sid[hit]] = True
         return out
 
     # queries -------------------------------------------------------------------------------
 
-    def select(self, include: Iterable[Box | BoxBounds], exclude: Iterable[Box | BoxBounds] = (),
+    def select(self, include: Iterable[Region], exclude: Iterable[Region] = (),
                vertex_only: bool = False) -> np.ndarray:
-        """(S,) bool mask: through every include box (none given: all) and through no exclude box."""
-        inc = [(b, vertex_only) for b in all_bounds(include)]
-        exc = [(b, vertex_only) for b in all_bounds(exclude)]
+        """(S,) bool mask: through every include box or sphere (none given: all) and through no
+        exclude one."""
+        inc = [(b, vertex_only) for b in region_keys(include)]
+        exc = [(b, vertex_only) for b in region_keys(exclude)]
         n = self.tractogram.n_streamlines
         mask: np.ndarray | None = None
         pending = []
@@ -143,18 +152,18 @@ class FiberIndex:
         self._previous = set(inc) | set(exc)
         return mask
 
-    def query(self, include: Iterable[Box | BoxBounds], exclude: Iterable[Box | BoxBounds] = (),
+    def query(self, include: Iterable[Region], exclude: Iterable[Region] = (),
               vertex_only: bool = False) -> np.ndarray:
         """Sorted int64 indices of the selected streamlines (exactly ``select_bruteforce``'s)."""
         return np.flatnonzero(self.select(include, exclude, vertex_only))
 
-    def _cached(self, key: tuple[BoxBounds, bool]) -> np.ndarray | None:
+    def _cached(self, key: tuple[RegionKey, bool]) -> np.ndarray | None:
         mask = self._cache.get(key)
         if mask is not None:
             self._cache.move_to_end(key)
         return mask
 
-    def _remember(self, key: tuple[BoxBounds, bool], mask: np.ndarray) -> None:
+    def _remember(self, key: tuple[RegionKey, bool], mask: np.ndarray) -> None:
         self._cache[key] = mask
         self._cache.move_to_end(key)
         while len(self._cache) > CACHE_BOXES:

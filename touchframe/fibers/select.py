@@ -1,4 +1,6 @@
-"""Which streamlines pass through every include box and through no exclude box.
+"""Which streamlines pass through every include region and through no exclude region.
+
+Regions are boxes or spheres (``touchframe.fibers.regions``); "box" below stands for either.
 
 ``select_bruteforce`` tests every segment with numpy, in chunks: the reference the index
 (``touchframe.fibers.index``) must agree with exactly, and the benchmark's baseline.
@@ -20,9 +22,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from touchframe.fibers.boxes import BoxBounds, all_bounds, points_in, segments_hit
+from touchframe.fibers.regions import Region, RegionKey, region_keys, segments_hit_region
 from touchframe.fibers.tractogram import Tractogram
-from touchframe.scene import Box
 
 CHUNK_POINTS = 1 << 18
 """Points per brute-force chunk: the float64 scratch stays small and in cache (a fair baseline:
@@ -38,20 +39,20 @@ def segment_ends(tractogram: Tractogram, start: int, stop: int) -> np.ndarray:
     return j
 
 
-def box_mask_bruteforce(tractogram: Tractogram, bounds: BoxBounds, vertex_only: bool = False
+def box_mask_bruteforce(tractogram: Tractogram, bounds: RegionKey, vertex_only: bool = False
                         ) -> np.ndarray:
-    """(S,) bool: which streamlines pass through one box, testing every segment."""
-    lo, hi = np.array(bounds[0]), np.array(bounds[1])
+    """(S,) bool: which streamlines pass through one region (``regions.region_key``), testing
+    every segment."""
     mask = np.zeros(tractogram.n_streamlines, dtype=bool)
     pts, offsets = tractogram.points, tractogram.offsets
     for start in range(0, tractogram.n_points, CHUNK_POINTS):
         stop = min(start + CHUNK_POINTS, tractogram.n_points)
         a = pts[start:stop].astype(np.float64)
-        if vertex_only:
-            hit = points_in(a, lo, hi)
+        if vertex_only:  # every point is some segment's first vertex
+            hit = segments_hit_region(bounds, a, a, vertex_only=True)
         else:
             b = pts[segment_ends(tractogram, start, stop)].astype(np.float64)
-            hit = segments_hit(a, b, lo, hi)
+            hit = segments_hit_region(bounds, a, b)
         idx = np.flatnonzero(hit) + start
         mask[np.searchsorted(offsets, idx, side="right") - 1] = True
     return mask
@@ -68,11 +69,12 @@ def combine(n_streamlines: int, include_masks: Iterable[np.ndarray],
     return mask
 
 
-def select_bruteforce(tractogram: Tractogram, include: Iterable[Box | BoxBounds],
-                      exclude: Iterable[Box | BoxBounds] = (), vertex_only: bool = False
+def select_bruteforce(tractogram: Tractogram, include: Iterable[Region],
+                      exclude: Iterable[Region] = (), vertex_only: bool = False
                       ) -> np.ndarray:
-    """(S,) bool mask of the selected streamlines, by testing all segments against all boxes."""
-    inc, exc = all_bounds(include), all_bounds(exclude)
+    """(S,) bool mask of the selected streamlines, by testing all segments against all regions
+    (boxes or spheres, mixed as wanted)."""
+    inc, exc = region_keys(include), region_keys(exclude)
     n = tractogram.n_streamlines
     return combine(n, (box_mask_bruteforce(tractogram, b, vertex_only) for b in inc),
                    (box_mask_bruteforce(tractogram, b, vertex_only) for b in exc))
