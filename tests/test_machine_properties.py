@@ -82,19 +82,26 @@ PLANES = ["centre", "min", "max"]
 be clamped."""
 
 
-def _make_scene(selection: bool, camera: int, zoom: float, planes: str = "centre") -> Scene:
-    scene = Scene(aspect=SURFACE.aspect, selection_mode=selection)
+SHAPES = ["boxes", "spheres"]
+"""The selection shape (``Scene.selection``): box faces or spheres to grab."""
+
+
+def _make_scene(selection: bool, camera: int, zoom: float, planes: str = "centre",
+                shape: str = "boxes") -> Scene:
+    scene = Scene(aspect=SURFACE.aspect, selection_mode=selection, selection=shape)
     if planes != "centre":
         end = 0 if planes == "min" else 1
         corner = tuple(r[end] for r in scene.bounds.ranges)
         boxes = tuple(replace(b, center=corner) for b in scene.boxes)
-        scene = replace(scene, planes=corner, boxes=boxes)
+        spheres = tuple(replace(b, center=corner) for b in scene.spheres)
+        scene = replace(scene, planes=corner, boxes=boxes, spheres=spheres)
     return replace(scene, camera=replace(scene.camera, rotation=CAMERAS[camera], zoom=zoom))
 
 
 def box_touch(scene: Scene, box: int) -> tuple[float, float] | None:
-    """Where box ``box``'s centre is drawn (normalized surface coordinates), if on screen."""
-    u, v, depth = scene.projection(SETTINGS).world_to_view(scene.boxes[box].center)
+    """Where box (or sphere) ``box``'s centre is drawn (normalized surface coordinates), if on
+    screen: the selection's shape (``Scene.regions``)."""
+    u, v, depth = scene.projection(SETTINGS).world_to_view(scene.regions[box].center)
     if not (depth > 0.0 and math.isfinite(u) and math.isfinite(v)):
         return None
     x, y = (u / SURFACE.aspect + 1.0) * 0.5, (1.0 - v) * 0.5
@@ -112,6 +119,10 @@ def check_scene(scene: Scene) -> None:
     assert len(scene.boxes) == 2
     for box in scene.boxes:
         assert bounds.contains(box.center, tol=0.0), box.center
+    assert len(scene.spheres) == 2
+    for sphere in scene.spheres:
+        assert bounds.contains(sphere.center, tol=0.0), sphere.center
+        assert SETTINGS.sphere_radius_min_mm <= sphere.radius <= SETTINGS.sphere_radius_max_mm
     assert type(scene.selection_mode) is bool
 
 
@@ -120,9 +131,9 @@ class RawSessionMachine(RuleBasedStateMachine):
 
     @initialize(selection=st.booleans(), max_contacts=st.sampled_from([None, 3]),
                 camera=st.integers(0, len(CAMERAS) - 1), zoom=st.sampled_from(ZOOMS),
-                planes=st.sampled_from(PLANES))
-    def start(self, selection, max_contacts, camera, zoom, planes):
-        self.session = Session(SETTINGS, SURFACE, _make_scene(selection, camera, zoom, planes),
+                planes=st.sampled_from(PLANES), shape=st.sampled_from(SHAPES))
+    def start(self, selection, max_contacts, camera, zoom, planes, shape):
+        self.session = Session(SETTINGS, SURFACE, _make_scene(selection, camera, zoom, planes, shape),
                                max_contacts)
         self.t = 0.0
         self.raw_down: set[int] = set()
@@ -212,10 +223,11 @@ class CleanEventMachine(RuleBasedStateMachine):
     """Clean events straight into the machine, including ones the pipeline never makes."""
 
     @initialize(selection=st.booleans(), camera=st.integers(0, len(CAMERAS) - 1),
-                zoom=st.sampled_from(ZOOMS), planes=st.sampled_from(PLANES))
-    def start(self, selection, camera, zoom, planes):
+                zoom=st.sampled_from(ZOOMS), planes=st.sampled_from(PLANES),
+                shape=st.sampled_from(SHAPES))
+    def start(self, selection, camera, zoom, planes, shape):
         self.machine = GestureMachine(SETTINGS, SURFACE)
-        self.scene = _make_scene(selection, camera, zoom, planes)
+        self.scene = _make_scene(selection, camera, zoom, planes, shape)
         self.t = 0.0
         self.down_ids: set[int] = set()
 

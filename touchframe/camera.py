@@ -76,6 +76,11 @@ class Projection:
     def view_to_world_direction(self, du: float, dv: float) -> Vec3:
         return qt.rotate(qt.conjugate(self.camera.rotation), (du, dv, 0.0))
 
+    def view_axis(self) -> Vec3:
+        """World direction of the view axis (towards the eye): the normal of every plane
+        parallel to the view, where a sphere is dragged."""
+        return qt.rotate(qt.conjugate(self.camera.rotation), (0.0, 0.0, 1.0))
+
     def ray(self, u: float, v: float) -> tuple[Vec3, Vec3]:
         """World-space eye position and (unit) direction through view point (u, v)."""
         f = self.camera.zoom / self.tan_half

@@ -58,11 +58,32 @@ class PlaceBoxes(NamedTuple):
     name = "place_boxes"
 
 
+class MoveSphere(NamedTuple):
+    index: int
+    delta: Vec3
+    """World mm, parallel to the view plane (the finger's travel at the sphere's depth)."""
+    name = "move_sphere"
+
+
+class PlaceSpheres(NamedTuple):
+    centers: tuple[Vec3 | None, ...]
+    """New centre per sphere, or None where that touch's ray hit no cutting plane."""
+    name = "place_spheres"
+
+
+class ResizeSphere(NamedTuple):
+    index: int
+    factor: float
+    """Multiply the radius by this (the scene clamps it to the settings' sphere radii)."""
+    name = "resize_sphere"
+
+
 class ToggleSelection(NamedTuple):
     name = "toggle_selection"
 
 
-Command = Pan | Zoom | Rotate | RotateZ | MovePlane | MoveBox | PlaceBoxes | ToggleSelection
+Command = (Pan | Zoom | Rotate | RotateZ | MovePlane | MoveBox | PlaceBoxes | MoveSphere
+           | PlaceSpheres | ResizeSphere | ToggleSelection)
 
 
 def command_json(command: Command, t: float) -> dict[str, Any]:

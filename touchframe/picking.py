@@ -1,4 +1,5 @@
-"""Ray casting against the scene: which box face a touch hits, where it meets a cutting plane.
+"""Ray casting against the scene: which box face or sphere a touch hits, where it meets a
+cutting plane, where it meets the plane parallel to the view through a point (sphere drags).
 
 Pure geometry on world-space rays from ``Projection.ray``.  Parallel rays are detected by a
 tolerance on the direction component, never by dividing by it first.
@@ -6,10 +7,11 @@ tolerance on the direction component, never by dividing by it first.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 from touchframe.quaternion import Vec3
-from touchframe.scene import Bounds, Box
+from touchframe.scene import Bounds, Box, Sphere
 
 _PARALLEL = 1e-12
 
@@ -78,3 +80,45 @@ def ray_planes(origin: Vec3, direction: Vec3, planes: Vec3, bounds: Bounds) -> V
         if bounds.contains(p, tol=1e-6):  # type: ignore[arg-type]
             best_t, best_p = t, p
     return best_p  # type: ignore[return-value]
+
+
+def ray_sphere(origin: Vec3, direction: Vec3, sphere: Sphere) -> float | None:
+    """Distance along the (unit) ray to where it enters the sphere; None if it misses, if the
+    sphere is behind the eye, or if the eye is inside it (as for boxes: nothing to grab)."""
+    ox, oy, oz = origin
+    cx, cy, cz = sphere.center
+    wx, wy, wz = cx - ox, cy - oy, cz - oz
+    dx, dy, dz = direction
+    b = wx * dx + wy * dy + wz * dz  # distance to the point of the ray nearest the centre
+    c = wx * wx + wy * wy + wz * wz - sphere.radius * sphere.radius
+    disc = b * b - c
+    if disc < 0.0:
+        return None
+    t = b - math.sqrt(disc)
+    return t if t >= 0.0 else None
+
+
+class SphereHit(NamedTuple):
+    sphere: int
+    distance: float
+
+
+def pick_sphere(origin: Vec3, direction: Vec3, spheres: tuple[Sphere, ...]) -> SphereHit | None:
+    """The nearest sphere the ray enters, or None."""
+    best: SphereHit | None = None
+    for index, sphere in enumerate(spheres):
+        t = ray_sphere(origin, direction, sphere)
+        if t is not None and (best is None or t < best.distance):
+            best = SphereHit(index, t)
+    return best
+
+
+def ray_view_plane(origin: Vec3, direction: Vec3, normal: Vec3, point: Vec3) -> Vec3 | None:
+    """Where the ray meets the plane through ``point`` with unit ``normal`` (the view axis:
+    the plane parallel to the view at the point's depth); None if the ray runs along it."""
+    denom = direction[0] * normal[0] + direction[1] * normal[1] + direction[2] * normal[2]
+    if abs(denom) < _PARALLEL:
+        return None
+    t = ((point[0] - origin[0]) * normal[0] + (point[1] - origin[1]) * normal[1]
+         + (point[2] - origin[2]) * normal[2]) / denom
+    return (origin[0] + t * direction[0], origin[1] + t * direction[1], origin[2] + t * direction[2])

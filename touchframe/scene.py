@@ -1,10 +1,11 @@
-"""The scene the gestures edit: camera, three cutting planes, two selection boxes.
+"""The scene the gestures edit: camera, three cutting planes, two selection boxes or spheres.
 
 Pure state: ``apply(scene, command, settings)`` returns a new ``Scene`` (``apply_all`` does
 the same for a run of commands, such as one touch event's).  All clamping lives here, so no
 command (however extreme or malformed) can leave the scene invalid: zoom stays in
 ``[zoom_min, zoom_max]``, the rotation stays a unit quaternion, planes and box centres stay
-inside the bounds, non-finite amounts are ignored.
+inside the bounds, sphere radii stay in ``[sphere_radius_min_mm, sphere_radius_max_mm]``,
+non-finite amounts are ignored.
 """
 
 from __future__ import annotations
@@ -20,8 +21,11 @@ from touchframe.commands import (
     Command,
     MoveBox,
     MovePlane,
+    MoveSphere,
     Pan,
     PlaceBoxes,
+    PlaceSpheres,
+    ResizeSphere,
     Rotate,
     RotateZ,
     ToggleSelection,
@@ -99,6 +103,26 @@ def default_boxes(bounds: Bounds) -> tuple[Box, Box]:
             Box((bounds.clamp(0, cx + 25.0), cy, cz), size))
 
 
+@dataclass(frozen=True, slots=True)
+class Sphere:
+    """A spherical region of interest: the expert's request in the thesis's evaluation (the
+    packages he used drag spheres parallel to the view plane, easier than box faces)."""
+
+    center: Vec3
+    radius: float
+
+
+SELECTIONS = ("boxes", "spheres")
+"""The selection shapes: two boxes (the thesis) or two spheres (``[style] selection``)."""
+DEFAULT_SPHERE_RADIUS = 10.0
+"""mm: the same extent as the default 20 mm boxes."""
+
+
+def default_spheres(bounds: Bounds) -> tuple[Sphere, Sphere]:
+    """Two 10 mm spheres where the default boxes are."""
+    return tuple(Sphere(b.center, DEFAULT_SPHERE_RADIUS) for b in default_boxes(bounds))  # type: ignore[return-value]
+
+
 @dataclass(frozen=True)  # no slots: apply_all builds one per touch event (see _record)
 class Scene:
     bounds: Bounds = field(default_factory=Bounds)
@@ -109,12 +133,25 @@ class Scene:
     selection_mode: bool = False
     aspect: float = 16.0 / 9.0
     """Width / height of the view (the display surface)."""
+    spheres: tuple[Sphere, ...] | None = None
+    selection: str = "boxes"
+    """Which regions select fibers in selection mode: ``boxes`` or ``spheres`` (``SELECTIONS``);
+    both pairs are kept, only this one is shown and edited."""
 
     def __post_init__(self) -> None:
         if self.planes is None:
             object.__setattr__(self, "planes", self.bounds.center)
         if self.boxes is None:
             object.__setattr__(self, "boxes", default_boxes(self.bounds))
+        if self.spheres is None:
+            object.__setattr__(self, "spheres", default_spheres(self.bounds))
+        if self.selection not in SELECTIONS:
+            raise ValueError(f"selection must be one of {', '.join(SELECTIONS)}, got {self.selection!r}")
+
+    @property
+    def regions(self) -> tuple[Box, ...] | tuple[Sphere, ...]:
+        """The selection regions in use (``selection``): fibers through all of them are shown."""
+        return self.spheres if self.selection == "spheres" else self.boxes  # type: ignore[return-value]
 
     def projection(self, settings: Settings) -> Projection:
         return Projection(self.camera, self.bounds.center, self.bounds.radius,
@@ -128,6 +165,8 @@ class Scene:
             "camera": {"rotation": list(cam.rotation), "pan": list(cam.pan), "zoom": cam.zoom},
             "planes": dict(zip(AXES, self.planes, strict=True)),  # type: ignore[arg-type]
             "boxes": [{"center": list(b.center), "size": list(b.size)} for b in self.boxes],  # type: ignore[union-attr]
+            "spheres": [{"center": list(s.center), "radius": s.radius} for s in self.spheres],  # type: ignore[union-attr]
+            "selection": self.selection,
         }
 
 
@@ -163,7 +202,7 @@ class _Edit:
     """
 
     __slots__ = ("boxes", "camera", "pan_x", "pan_y", "planes", "rotation", "scene",
-                 "selection_mode", "zoom")
+                 "selection_mode", "spheres", "zoom")
 
     def __init__(self, scene: Scene) -> None:
         self.scene = scene
@@ -173,6 +212,7 @@ class _Edit:
         self.zoom = cam.zoom
         self.planes = scene.planes
         self.boxes = scene.boxes
+        self.spheres = scene.spheres
         self.selection_mode = scene.selection_mode
 
     def done(self) -> Scene:
@@ -181,11 +221,12 @@ class _Edit:
             cam = _record(Camera, {"rotation": self.rotation, "pan": (self.pan_x, self.pan_y),
                                    "zoom": self.zoom})
         elif (self.planes is scene.planes and self.boxes is scene.boxes
-              and self.selection_mode is scene.selection_mode):
+              and self.spheres is scene.spheres and self.selection_mode is scene.selection_mode):
             return scene  # every command was ignored (non-finite amounts)
         return _record(Scene, {"bounds": scene.bounds, "camera": cam, "planes": self.planes,
                                "boxes": self.boxes, "selection_mode": self.selection_mode,
-                               "aspect": scene.aspect})
+                               "aspect": scene.aspect, "spheres": self.spheres,
+                               "selection": scene.selection})
 
 
 def _pan(edit: _Edit, command: Pan, settings: Settings) -> None:
@@ -250,12 +291,44 @@ def _place_boxes(edit: _Edit, command: PlaceBoxes, settings: Settings) -> None:
     edit.boxes = tuple(boxes)
 
 
+def _move_sphere(edit: _Edit, command: MoveSphere, settings: Settings) -> None:
+    delta = command.delta
+    if not all(_isfinite(c) for c in delta):
+        return
+    spheres = list(edit.spheres)  # type: ignore[arg-type]
+    s = spheres[command.index]
+    c = (s.center[0] + delta[0], s.center[1] + delta[1], s.center[2] + delta[2])
+    spheres[command.index] = Sphere(_clamp_point(edit.scene.bounds, c), s.radius)
+    edit.spheres = tuple(spheres)
+
+
+def _place_spheres(edit: _Edit, command: PlaceSpheres, settings: Settings) -> None:
+    spheres = list(edit.spheres)  # type: ignore[arg-type]
+    for i, c in enumerate(command.centers):
+        if c is not None and all(_isfinite(v) for v in c):
+            spheres[i] = Sphere(_clamp_point(edit.scene.bounds, c), spheres[i].radius)
+    edit.spheres = tuple(spheres)
+
+
+def _resize_sphere(edit: _Edit, command: ResizeSphere, settings: Settings) -> None:
+    factor = command.factor
+    if not (_isfinite(factor) and factor > 0.0):
+        return
+    spheres = list(edit.spheres)  # type: ignore[arg-type]
+    s = spheres[command.index]
+    radius = clamp(s.radius * factor, settings.sphere_radius_min_mm, settings.sphere_radius_max_mm)
+    spheres[command.index] = Sphere(s.center, radius)
+    edit.spheres = tuple(spheres)
+
+
 def _toggle_selection(edit: _Edit, command: ToggleSelection, settings: Settings) -> None:
     edit.selection_mode = not edit.selection_mode
 
 
 _APPLY = {Pan: _pan, Zoom: _zoom, Rotate: _rotate, RotateZ: _rotate_z, MovePlane: _move_plane,
-          MoveBox: _move_box, PlaceBoxes: _place_boxes, ToggleSelection: _toggle_selection}
+          MoveBox: _move_box, PlaceBoxes: _place_boxes, MoveSphere: _move_sphere,
+          PlaceSpheres: _place_spheres, ResizeSphere: _resize_sphere,
+          ToggleSelection: _toggle_selection}
 
 
 def apply_all(scene: Scene, commands: Iterable[Command], settings: Settings,

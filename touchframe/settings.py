@@ -68,6 +68,13 @@ class Settings:
     """A box face seen within this angle of head-on is dragged parallel to the view plane
     (its normal points at the user, so moving along it cannot be followed by a finger)."""
 
+    sphere_radius_min_mm: float = 2.0
+    """Smallest sphere radius a two-finger resize gives: two tracking steps, still a region
+    (a smaller one selects almost nothing and is hard to touch again)."""
+    sphere_radius_max_mm: float = 60.0
+    """Largest sphere radius: two thirds of a brain's half width; a bigger one selects
+    nearly everything, which showing all fibers does better."""
+
     # --- camera --------------------------------------------------------------------------
     fov_deg: float = 30.0
     zoom_min: float = 0.05
@@ -81,6 +88,8 @@ class Settings:
                 raise ValueError(f"setting {f.name} must be a finite number >= 0, got {value!r}")
         if not 0 < self.zoom_min < 1 < self.zoom_max:
             raise ValueError("settings need 0 < zoom_min < 1 < zoom_max")
+        if not 0 < self.sphere_radius_min_mm <= self.sphere_radius_max_mm:
+            raise ValueError("settings need 0 < sphere_radius_min_mm <= sphere_radius_max_mm")
         if not 0 < self.fov_deg < 170:
             raise ValueError("fov_deg must lie in (0, 170)")
 

@@ -24,8 +24,11 @@ from touchframe.commands import (
     Command,
     MoveBox,
     MovePlane,
+    MoveSphere,
     Pan,
     PlaceBoxes,
+    PlaceSpheres,
+    ResizeSphere,
     Rotate,
     RotateZ,
     ToggleSelection,
@@ -36,7 +39,7 @@ from touchframe.gestures.overlay import Overlay, PlaneLine
 from touchframe.gestures.planes import choose_plane, plane_lines
 from touchframe.gestures.regions import CORNER, EDGE, Region, classify
 from touchframe.gestures.states import State
-from touchframe.picking import FaceHit, pick_box, ray_planes
+from touchframe.picking import FaceHit, SphereHit, pick_box, pick_sphere, ray_planes, ray_view_plane
 from touchframe.scene import AXES, Scene, clamp
 from touchframe.settings import Settings, Thresholds
 from touchframe.surface import Surface
@@ -85,6 +88,9 @@ class GestureMachine:
         self.lines: tuple[PlaneLine, ...] = ()
         self.plane: PlaneLine | None = None
         self.face: FaceHit | None = None
+        self.sphere: SphereHit | None = None
+        self.grab = (0.0, 0.0, 0.0)  # SphereDrag: sphere centre minus the finger's view-plane point
+        self.resize = (0.0, 0.0)  # SphereResize: (radius, finger distance) when it started
         self._out: list[Transition | Command] = []
         self._scene: Scene | None = None
         self._proj: Projection | None = None
@@ -182,9 +188,16 @@ class GestureMachine:
             self._enter(State.Border, touch.id, f"{reason}: edge {region.where}")
         else:
             face = None
-            if self._scene.selection_mode:  # type: ignore[union-attr]
+            scene = self._scene
+            if scene.selection_mode:  # type: ignore[union-attr]
                 origin, direction = self.proj.ray(touch.u, touch.v)
-                face = pick_box(origin, direction, self._scene.boxes)  # type: ignore[union-attr,arg-type]
+                if scene.selection == "spheres":  # type: ignore[union-attr]
+                    hit = pick_sphere(origin, direction, scene.spheres)  # type: ignore[union-attr,arg-type]
+                    if hit is not None and self._grab_sphere(hit, touch):
+                        self._enter(State.SphereDrag, touch.id, f"{reason}: sphere {hit.sphere + 1}")
+                        return
+                else:
+                    face = pick_box(origin, direction, scene.boxes)  # type: ignore[union-attr,arg-type]
             self.face = face
             if face is not None:
                 self._enter(State.BoxDrag, touch.id, f"{reason}: box {face.box + 1} face "
@@ -235,7 +248,10 @@ class GestureMachine:
             if region.kind != "inside":
                 self._enter(State.Invalid, touch.id, f"trackball + touch on the frame ({region.where})")
             elif self._scene.selection_mode:  # type: ignore[union-attr]
-                self._enter(State.BoxPlace, touch.id, "second touch inside, selection mode")
+                if self._scene.selection == "spheres":  # type: ignore[union-attr]
+                    self._enter(State.SpherePlace, touch.id, "second touch inside, sphere selection")
+                else:
+                    self._enter(State.BoxPlace, touch.id, "second touch inside, selection mode")
                 self._place_boxes()
             else:
                 self.first.anchor()  # type: ignore[union-attr]
@@ -354,6 +370,74 @@ class GestureMachine:
         elif kind == UP:
             self._lost_finger(touch)
 
+    def _grab_sphere(self, hit: SphereHit, touch: _Touch) -> bool:
+        """Start dragging sphere ``hit.sphere`` with ``touch``: remember the offset from the
+        finger's point in the view plane through the centre, so the sphere does not jump."""
+        center = self._scene.spheres[hit.sphere].center  # type: ignore[union-attr,index]
+        p = self._view_plane_point(touch, center)
+        if p is None:
+            return False
+        self.sphere = hit
+        self.grab = (center[0] - p[0], center[1] - p[1], center[2] - p[2])
+        return True
+
+    def _view_plane_point(self, touch: _Touch, point: tuple[float, float, float]
+                          ) -> tuple[float, float, float] | None:
+        """Where the finger's ray meets the plane parallel to the view through ``point``."""
+        proj = self.proj
+        origin, direction = proj.ray(touch.u, touch.v)
+        return ray_view_plane(origin, direction, proj.view_axis(), point)
+
+    def _on_spheredrag(self, kind: str, touch: _Touch) -> None:
+        if kind == MOVE and touch is self.first:
+            index = self.sphere.sphere  # type: ignore[union-attr]
+            c = self._scene.spheres[index].center  # type: ignore[union-attr,index]
+            p = self._view_plane_point(touch, c)
+            if p is None:
+                return
+            gx, gy, gz = self.grab
+            delta = (p[0] + gx - c[0], p[1] + gy - c[1], p[2] + gz - c[2])
+            if delta != (0.0, 0.0, 0.0):
+                self._out.append(record(MoveSphere, (index, delta)))
+        elif kind == DOWN:
+            if len(self.touches) != 2:
+                return  # a third finger: ignored, as any extra touch is here
+            origin, direction = self.proj.ray(touch.u, touch.v)
+            hit = pick_sphere(origin, direction, self._scene.spheres)  # type: ignore[union-attr,arg-type]
+            if hit is None or hit.sphere != self.sphere.sphere:  # type: ignore[union-attr]
+                return  # not on the dragged sphere: ignored, the drag goes on
+            self.second = touch
+            touch.anchor()
+            radius = self._scene.spheres[hit.sphere].radius  # type: ignore[union-attr,index]
+            self.resize = (radius, self._finger_distance())
+            self._enter(State.SphereResize, touch.id, f"second touch on sphere {hit.sphere + 1}")
+        elif kind == UP:
+            self._lost_finger(touch)
+
+    def _finger_distance(self) -> float:
+        a, b = self.first, self.second
+        return math.hypot(b.u - a.u, b.v - a.v)  # type: ignore[union-attr]
+
+    def _on_sphereresize(self, kind: str, touch: _Touch) -> None:
+        if not self._two_touch_common(kind, touch):
+            return
+        index = self.sphere.sphere  # type: ignore[union-attr]
+        current = self._scene.spheres[index].radius  # type: ignore[union-attr,index]
+        d = self._finger_distance()
+        radius0, d0 = self.resize
+        # two jitter widths, in view units (as RST): closer fingers give no reliable ratio
+        min_len = 4.0 * self.settings.jitter_mm / self.th.height_mm
+        if d0 < min_len:
+            self.resize = (current, d)  # measure from where the fingers are apart enough
+            return
+        if d < min_len:
+            return
+        s = self.settings
+        target = clamp(radius0 * d / d0, s.sphere_radius_min_mm, s.sphere_radius_max_mm)
+        factor = target / current
+        if factor != 1.0:
+            self._out.append(record(ResizeSphere, (index, factor)))
+
     # ------------------------------------------------------------------ two touches
     def _two_touch_common(self, kind: str, touch: _Touch) -> bool:
         """Shared by every two-touch state: a third finger invalidates, a lift re-classifies.
@@ -438,14 +522,19 @@ class GestureMachine:
         if self._two_touch_common(kind, touch):
             self._place_boxes()
 
+    _on_sphereplace = _on_boxplace
+
     def _place_boxes(self) -> None:
+        """Both selection regions (boxes or spheres, as the scene selects) to where the two
+        fingers' rays meet the cutting planes."""
         scene = self._scene
         centers = []
         for t in (self.first, self.second):
             origin, direction = self.proj.ray(t.u, t.v)  # type: ignore[union-attr]
             centers.append(ray_planes(origin, direction, scene.planes, scene.bounds))  # type: ignore[union-attr,arg-type]
         if any(c is not None for c in centers):
-            self._out.append(PlaceBoxes(tuple(centers)))
+            place = PlaceSpheres if scene.selection == "spheres" else PlaceBoxes  # type: ignore[union-attr]
+            self._out.append(place(tuple(centers)))
 
     def _on_invalid(self, kind: str, touch: _Touch) -> None:
         """Inert until touches lift; the last one left restarts as a fresh first touch."""
@@ -474,6 +563,8 @@ class GestureMachine:
         if state is State.BoxDrag:
             f = self.face
             return Overlay(state.value, border, lit_face=(f.box, f.axis, f.sign))  # type: ignore[union-attr]
+        if state in (State.SphereDrag, State.SphereResize):
+            return Overlay(state.value, border, lit_sphere=self.sphere.sphere)  # type: ignore[union-attr]
         return Overlay(state.value, border)
 
 

@@ -2,7 +2,7 @@
 
 The interface has no widgets (as in the thesis); these hints are the only feedback: the frame
 itself, an icon at an edge touch (translate or rotate, or both while undecided), the three
-plane direction lines at the second finger, and the lit face of a grabbed box.
+plane direction lines at the second finger, the lit face of a grabbed box, the lit grabbed sphere.
 """
 
 from __future__ import annotations
@@ -31,3 +31,5 @@ class Overlay(NamedTuple):
     chosen_plane: str | None = None
     lit_face: tuple[int, int, int] | None = None
     """(box, axis, sign) of the grabbed face."""
+    lit_sphere: int | None = None
+    """The sphere being dragged or resized."""

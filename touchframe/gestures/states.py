@@ -9,8 +9,10 @@ and that the design notes list no state missing here.
      │                                  └─down inside─► PlaneChoose ──travel─► PlaneDrag
      │                                  └─down on frame─► Invalid
      │  ──down: inside, selection, on a box face──► BoxDrag
+     │  ──down: inside, sphere selection, on a sphere──► SphereDrag ──down on that sphere──► SphereResize
      │  ──down: inside──────────────► Trackball ──down inside──► RST        (not selection)
-     │                                          ──down inside──► BoxPlace   (selection)
+     │                                          ──down inside──► BoxPlace   (selection: boxes)
+     │                                          ──down inside──► SpherePlace (selection: spheres)
      │                                          ──down on frame─► Invalid
      └─ double_tap: toggle selection mode (stays Idle)
 
@@ -18,7 +20,8 @@ and that the design notes list no state missing here.
     A two-touch state that loses a finger re-classifies the remaining touch where it is now,
     as a fresh first touch: PlaneChoose/PlaneDrag minus the second finger ──► Border while
     the first is still on the frame; RST minus one ──► Trackball; Invalid ──► whatever the
-    remaining touch is on.  Nobody has to start over after a mistake.
+    remaining touch is on; SphereResize minus one ──► SphereDrag while the other is still on
+    the sphere.  Nobody has to start over after a mistake.
     A third touch in a two-touch state ──► Invalid.
 
     Two touches on the frame are Invalid, whatever their timing (the thesis: "an invalid state,
@@ -29,7 +32,13 @@ and that the design notes list no state missing here.
     Why Invalid and not "ignore the extra finger": the same two touches must mean the same
     thing whichever landed first and by how much; ignoring a late one would make a 20 ms
     difference decide between a pan and Invalid.  A touch *inside* during Translate, RotateZ
-    or Zoom, and any extra touch during BoxDrag, is ignored: the gesture goes on.
+    or Zoom, any extra touch during BoxDrag, and one during SphereDrag that is not on the dragged
+    sphere, is ignored: the gesture goes on.
+
+    Spheres (``Scene.selection == "spheres"``): SphereDrag moves the sphere parallel to the view
+    plane, its centre under the finger (the finger's ray meets the plane through the centre
+    parallel to the view; the offset from where it was grabbed is kept); SphereResize scales
+    the radius by the ratio of the finger distance to the one when the second finger landed.
 
     Held-back touches: the input pipeline holds a second contact back for ghost_s (30 ms, the
     ghost filter) before its down arrives.  While it holds one (``handle(..., holding=True)``),
@@ -53,9 +62,12 @@ class State(Enum):
     RotateZ = "RotateZ"
     Zoom = "Zoom"
     BoxDrag = "BoxDrag"
+    SphereDrag = "SphereDrag"
     PlaneChoose = "PlaneChoose"
     PlaneDrag = "PlaneDrag"
     BoxPlace = "BoxPlace"
+    SpherePlace = "SpherePlace"
+    SphereResize = "SphereResize"
     RST = "RST"
     Invalid = "Invalid"
 
@@ -67,5 +79,5 @@ class State(Enum):
         return "TwoTouch" if self in _TWO_TOUCH else "OneTouch"
 
 
-_TWO_TOUCH = frozenset({State.PlaneChoose, State.PlaneDrag, State.BoxPlace, State.RST,
-                        State.Invalid})
+_TWO_TOUCH = frozenset({State.PlaneChoose, State.PlaneDrag, State.BoxPlace, State.SpherePlace,
+                        State.SphereResize, State.RST, State.Invalid})
