@@ -232,14 +232,13 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
         from dataclasses import replace as _with
 
         scene = _with(scene, surfaces=(gyroid_surface(mesh_triangles, bounds.center),))
-    # -- fibers and the full feature set (renderers/illustrative/fiber_trade.py) --
+    # fibers and the full feature set (renderers/illustrative/fiber_trade.py)
     from renderers.base import FrameState
     from renderers.illustrative.fiber_trade import with_synthetic_fibers
 
     scene = with_synthetic_fibers(scene, fibers) if fibers else scene
     state = FrameState(planes=tuple(float(c) for c in bounds.center)) if full else FrameState()  # type: ignore[arg-type]
     renderer_name = renderer_name or ("illustrative" if full else None)
-    # -- end fibers --
     projection = Projection(Camera(), bounds.center, bounds.radius, width / height, Settings().fov_deg)
     name = renderer_name or registry.DEFAULT
     renderer = registry.create(name)
