@@ -88,7 +88,7 @@ def test_grid_memory_and_lazy_build():
     # points + 8 bytes per entry, entries ~ 1.4 per segment: under the streamlines' own size
     # once the fixed cell table is amortized (here it is not: 2000 streamlines)
     assert grid.n_entries < 1.6 * tr.n_points
-    assert grid.point.nbytes + grid.streamline.nbytes < tr.points.nbytes
+    assert grid.point.nbytes + grid.count.nbytes < tr.points.nbytes / 4  # ~2 B a point
     assert grid.cell_start[-1] == grid.n_entries
 
 
@@ -128,3 +128,17 @@ def test_runs_cover_long_and_diagonal_steps_exactly():
             box = Box(tuple(centre), tuple(size))
             assert index.query([box]).tolist() == reference(tr, [box]).tolist()
         index.clear_cache()
+
+
+def test_runs_longer_than_a_key_holds_are_split():
+    from touchframe.fibers import grid as grid_module
+
+    t = np.linspace(0.0, 1.0, 700)[:, None]
+    slow = np.hstack([t * 3.0, np.sin(40 * t), np.zeros_like(t)])  # 700 points in one 50 mm cell
+    tr = Tractogram.from_arrays([slow, slow + 60.0, np.array([[0.0, 0.0, 0.0]])])
+    index = FiberIndex(tr, cell_mm=50.0)
+    assert index.grid.count.max() == grid_module.MAX_RUN
+    assert index.grid.n_segments_listed >= tr.n_points
+    for box in (Box((1.5, 0.0, 0.0), (0.2, 0.2, 0.2)), Box((62.9, 60.5, 60.0), (0.5, 1.0, 1.0)),
+                Box((0.0, 0.0, 0.0), (0.01, 0.01, 0.01))):
+        assert index.query([box]).tolist() == reference(tr, [box]).tolist()

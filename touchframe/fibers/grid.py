@@ -16,13 +16,17 @@ box overlaps more cells than its two end cells (a step across an edge or a corne
 than a cell: ``_crossing_extras``) it is listed once more in each of those. Entries: ~0.42 a
 point at 1 mm steps in 4 mm cells.
 
-Layout: ``cell_start`` (C + 1,) int64 into three parallel entry arrays (int32 each, P < 2^31):
-``point`` (the run's first segment, named by its first point), ``count`` (segments in the run)
-and ``streamline``: 12 bytes per run, ~5 bytes per point. A box query's candidates (the runs of
-the cells it covers, expanded to segments) are a superset of the segments whose bounding box
-overlaps it, and ``segments_hit`` first requires that overlap, so the grid never loses a hit.
-The cell numbers come from the same float64 floor on both sides (points at build, box corners
-at query); floor is monotone, so the filter is conservative without any epsilon.
+Layout: ``cell_start`` (C + 1,) int64 into two parallel entry arrays: ``point`` (int32, P <
+2^31: the run's first segment, named by its first point) and ``count`` (uint8: segments in the
+run, longer runs split): 5 bytes per run, ~2 bytes per point. The build sorts one int64 key per
+run, ``cell << 39 | point << 8 | count``, and decodes the arrays from it (no gathers: a random
+gather of 4·10^7 entries costs ~1 s); a run's streamline is looked up in the tractogram's
+offsets at query time (``streamline_of``: ~2 ms for a query's ~3·10^4 runs). A box query's
+candidates (the runs of the cells it covers, expanded to segments) are a superset of the
+segments whose bounding box overlaps it, and ``segments_hit`` first requires that overlap, so
+the grid never loses a hit. The cell numbers come from the same float32 floor on both sides
+(points at build, box corners rounded to float32 at query); rounding, subtraction, scaling and
+floor are each monotone, so the filter is conservative without any epsilon.
 """
 
 from __future__ import annotations
@@ -38,6 +42,8 @@ from touchframe.fibers.tractogram import Tractogram
 BUILD_CHUNK = 1 << 18
 """Points per build chunk: small enough that the scratch stays in cache and in the heap (2x
 faster than 4M-point chunks, measured). Two threads were measured slower on 2 cores."""
+MAX_RUN = 255
+"""Segments per entry at most (the count is 8 bits of the sort key)."""
 BATCH_ENTRIES = 1 << 21
 """Candidates per query batch: a box covering everything is processed in bounded memory."""
 MAX_CELLS = 1 << 24
@@ -104,14 +110,19 @@ class SegmentGrid:
     """(nx·ny·nz + 1,) int64: entries of cell k are [cell_start[k], cell_start[k + 1])."""
     point: np.ndarray
     """(E,) int32: the first segment of each run (a segment is named by its first point)."""
-    streamline: np.ndarray
-    """(E,) int32: the streamline of each run."""
     count: np.ndarray
-    """(E,) int32: segments in each run (``point``, ``point + 1``, …)."""
+    """(E,) uint8: segments in each run (``point``, ``point + 1``, …; longer runs are split)."""
+    offsets: np.ndarray
+    """The tractogram's (S + 1,) offsets (not a copy): a run's streamline is looked up there."""
 
     @property
     def nbytes(self) -> int:
-        return int(self.cell_start.nbytes + self.point.nbytes + self.streamline.nbytes + self.count.nbytes)
+        """Bytes the grid adds (the offsets are the tractogram's)."""
+        return int(self.cell_start.nbytes + self.point.nbytes + self.count.nbytes)
+
+    def streamline_of(self, first: np.ndarray) -> np.ndarray:
+        """(K,) int32 streamline of each run starting at segment ``first`` (int32)."""
+        return (np.searchsorted(self.offsets, first.astype(np.int64), side="right") - 1).astype(np.int32)
 
     @property
     def n_segments_listed(self) -> int:
@@ -169,13 +180,12 @@ class SegmentGrid:
                 j += 1
             if j == i + 1:
                 s, e = int(starts[i]), int(stops[i])
-                first, sid, count = self.point[s:e], self.streamline[s:e], self.count[s:e]
+                first, count = self.point[s:e], self.count[s:e]
             else:
                 runs = list(zip(starts[i:j].tolist(), stops[i:j].tolist(), strict=True))
                 first = np.concatenate([self.point[s:e] for s, e in runs])
-                sid = np.concatenate([self.streamline[s:e] for s, e in runs])
                 count = np.concatenate([self.count[s:e] for s, e in runs])
-            yield _expand(first, sid, count)
+            yield _expand(first, self.streamline_of(first), count.astype(np.int32))
             i = j
 
     # build ---------------------------------------------------------------------------------
@@ -236,10 +246,10 @@ class SegmentGrid:
         keep = (cells != b[rep]) & (cells != a[rep])
         return cells[keep], multi[rep[keep]]
 
-    def _chunk_runs(self, pts: np.ndarray, offsets: np.ndarray, s0: int, s1: int, e0: int
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(keys cell << 32 | entry, first segment, count, streamline) of the runs of streamlines
-        s0..s1-1 and the extra cells of their crossings; entries numbered from ``e0``."""
+    def _chunk_runs(self, pts: np.ndarray, offsets: np.ndarray, s0: int, s1: int) -> np.ndarray:
+        """Keys ``cell << 39 | first segment << 8 | count`` of the runs of streamlines s0..s1-1
+        (split into runs of at most ``MAX_RUN`` segments) and of the extra cells of their
+        crossings: sorting them sorts by cell, and the key is the whole entry."""
         p0, p1 = int(offsets[s0]), int(offsets[s1])
         cell = self._point_cells(pts[p0:p1])
         first = (offsets[s0:s1] - p0).astype(np.int64)
@@ -253,17 +263,21 @@ class SegmentGrid:
         ends[-1] = p1 - p0 - 1
         head = np.zeros(len(starts), dtype=bool)  # the run starts a streamline
         head[np.searchsorted(starts, first)] = True
-        sid = (np.cumsum(head, dtype=np.int32) + np.int32(s0 - 1)).astype(np.int32)
         seg0 = starts - (~head).astype(np.int64)  # a continuing run lists the segment entering it
         run_cell = cell[starts]
         crossing = np.flatnonzero(~head)
         extra_cell, which = self._crossing_extras(cell[starts[crossing] - 1], run_cell[crossing])
         extra = crossing[which]
         cells = np.concatenate((run_cell.astype(np.int64), extra_cell))
-        point = np.concatenate((seg0, starts[extra] - 1)).astype(np.int32) + np.int32(p0)
-        count = np.concatenate(((ends - seg0 + 1).astype(np.int32), np.ones(len(extra), np.int32)))
-        keys = (cells << 32) | np.arange(e0, e0 + len(cells), dtype=np.int64)
-        return keys, point, count, np.concatenate((sid, sid[extra]))
+        point = np.concatenate((seg0, starts[extra] - 1)) + p0
+        count = np.concatenate((ends - seg0 + 1, np.ones(len(extra), np.int64)))
+        if count.max() > MAX_RUN:  # a streamline lingering in one cell: split its run
+            parts = -(-count // MAX_RUN)
+            rep = np.repeat(np.arange(len(count)), parts)
+            k = np.arange(len(rep)) - np.repeat(np.cumsum(parts) - parts, parts)
+            cells, point = cells[rep], point[rep] + MAX_RUN * k
+            count = np.minimum(count[rep] - MAX_RUN * k, MAX_RUN)
+        return (cells << 39) | (point << 8) | count
 
     @classmethod
     def build(cls, tractogram: Tractogram, cell_mm: float | None = None) -> SegmentGrid:
@@ -281,7 +295,8 @@ class SegmentGrid:
         n_points, n_lines = tractogram.n_points, tractogram.n_streamlines
         empty = np.zeros(0, np.int32)
         if n_points == 0:
-            return cls(np.zeros(3), float(cell_mm), (1, 1, 1), np.zeros(2, np.int64), empty, empty, empty)
+            return cls(np.zeros(3), float(cell_mm), (1, 1, 1), np.zeros(2, np.int64), empty,
+                       np.zeros(0, np.uint8), offsets)
         if n_points >= 2**31:
             raise ValueError(f"tractogram too large to index ({n_points} points; the grid counts in int32)")
         # per column: numpy's axis-0 reduction of an (P, 3) array is ~4x slower
@@ -294,32 +309,23 @@ class SegmentGrid:
             cell_mm *= 1.5
         dims = (int(dims_arr[0]), int(dims_arr[1]), int(dims_arr[2]))
         n_cells = dims[0] * dims[1] * dims[2]
-        grid = cls(origin, float(cell_mm), dims, np.zeros(n_cells + 1, np.int64), empty, empty, empty)
+        grid = cls(origin, float(cell_mm), dims, np.zeros(n_cells + 1, np.int64), empty,
+                   np.zeros(0, np.uint8), offsets)
 
         # runs, chunk by chunk of whole streamlines (~BUILD_CHUNK points: the temporaries stay
         # small and warm; one pass over 10^8 points in GB-sized arrays was 4x slower)
-        keys, points, counts, sids = [], [], [], []
-        n_entries = 0
+        keys = []
         s0 = 0
         while s0 < n_lines:
             s1 = int(np.searchsorted(offsets, offsets[s0] + BUILD_CHUNK, side="right")) - 1
             s1 = min(max(s1, s0 + 1), n_lines)
-            key, point, count, sid = grid._chunk_runs(pts, offsets, s0, s1, n_entries)
-            keys.append(key)
-            points.append(point)
-            counts.append(count)
-            sids.append(sid)
-            n_entries += len(key)
+            keys.append(grid._chunk_runs(pts, offsets, s0, s1))
             s0 = s1
         key = np.concatenate(keys)
         del keys
-        all_point, all_count, all_sid = np.concatenate(points), np.concatenate(counts), np.concatenate(sids)
-        del points, counts, sids
-        # sort the entries by cell: keys cell << 32 | entry (the entry index rides in the low half)
-        key.sort()
-        cell_start = np.searchsorted(key, np.arange(n_cells + 1, dtype=np.int64) << 32)
-        order = (key.view(np.int32)[0::2] if np.little_endian else (key & 0xFFFFFFFF).astype(np.int32))
-        order = np.ascontiguousarray(order)
+        key.sort()  # by cell; the entry is decoded from the key itself: no gathers
+        cell_start = np.searchsorted(key, np.arange(n_cells + 1, dtype=np.int64) << 39)
+        point = ((key >> 8) & 0x7FFFFFFF).astype(np.int32)
+        count = (key & 0xFF).astype(np.uint8)
         del key
-        return cls(origin, float(cell_mm), dims, cell_start.astype(np.int64), all_point[order],
-                   all_sid[order], all_count[order])
+        return cls(origin, float(cell_mm), dims, cell_start.astype(np.int64), point, count, offsets)
