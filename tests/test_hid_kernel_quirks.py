@@ -17,6 +17,7 @@ would report is taken from the selftests' assertions, quoted at each test.
 from __future__ import annotations
 
 import pytest
+from test_hid_digitizer import smart_report
 
 from devices.hid import FIXTURES, fixture
 from devices.hid.digitizer import DigitizerDecoder
@@ -41,22 +42,6 @@ def smart_single(tip: int, x: int, y: int, confidence: int = 1, width: int = 40,
     """
     return (bytes([0x06, (tip & 1) | (confidence & 1) << 1 | 0xFC]) + width.to_bytes(2, "little")
             + height.to_bytes(2, "little") + x.to_bytes(2, "little") + y.to_bytes(2, "little"))
-
-
-def smart_multi(fingers, count=None) -> bytes:
-    """SMART input report 3 (50 bytes): finger k at b = 1 + 12k: b+0 bit0 Tip, bit1 Confidence;
-    b+1 Contact ID; b+8..9 X, b+10..11 Y (0..4095); byte 49 Contact Count.  (Layout in full in
-    ``test_hid_digitizer.smart_report``.)"""
-    buf = bytearray(50)
-    buf[0] = 0x03
-    for k, (cid, tip, x, y) in enumerate(fingers):
-        b = 1 + 12 * k
-        buf[b] = (1 if tip else 0) | 2
-        buf[b + 1] = cid
-        buf[b + 8 : b + 10] = x.to_bytes(2, "little")
-        buf[b + 10 : b + 12] = y.to_bytes(2, "little")
-    buf[49] = len(fingers) if count is None else count
-    return bytes(buf)
 
 
 def threem_0500(fingers, count: int) -> bytes:
@@ -147,14 +132,14 @@ def test_smart_single_touch_down_move_up(smart):
 def test_smart_single_touch_is_a_stream_of_its_own(smart):
     """The two collections are separate kernel input nodes: a report of one neither ends nor
     extends the fingers of the other, nor a pending hybrid frame."""
-    check(smart.decode(smart_multi([(5, 1, 100, 200)]), 0.0), [(0.0, 5, "down", 100 / 4095, 200 / 4095)])
+    check(smart.decode(smart_report([(5, 1, 100, 200)]), 0.0), [(0.0, 5, "down", 100 / 4095, 200 / 4095)])
     check(smart.decode(smart_single(1, 3000, 1500), 0.01), [(0.01, 256, "down", 3000 / 4095, 1500 / 4095)])
-    check(smart.decode(smart_multi([(5, 1, 110, 210)]), 0.02), [(0.02, 5, "move", 110 / 4095, 210 / 4095)])
+    check(smart.decode(smart_report([(5, 1, 110, 210)]), 0.02), [(0.02, 5, "move", 110 / 4095, 210 / 4095)])
     # a hybrid frame of six in two reports, with a single-touch report in between
     six = [(10 + k, 1, 300 * k, 400 * k) for k in range(6)]
-    assert smart.decode(smart_multi(six[:4], count=6), 0.03) == []
+    assert smart.decode(smart_report(six[:4], count=6), 0.03) == []
     check(smart.decode(smart_single(1, 3010, 1510), 0.031), [(0.031, 256, "move", 3010 / 4095, 1510 / 4095)])
-    out = smart.decode(smart_multi(six[4:], count=0), 0.032)
+    out = smart.decode(smart_report(six[4:], count=0), 0.032)
     assert [(c.id, c.type) for c in out] == [(5, "up")] + [(10 + k, "down") for k in range(6)]
     # lifting the single touch ends only it; finish ends both streams
     assert [(c.id, c.type) for c in smart.decode(smart_single(0, 0, 0), 0.04)] == [(256, "up")]
