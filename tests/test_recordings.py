@@ -40,6 +40,8 @@ CHANGED_BY = {
     ("camera", "rotation"): {"rotate", "rotate_z"},
     ("planes",): {"move_plane"},
     ("boxes",): {"move_box", "place_boxes"},
+    ("spheres",): {"move_sphere", "place_spheres", "resize_sphere"},
+    ("selection",): set(),
     ("selection_mode",): {"toggle_selection"},
 }
 
@@ -116,6 +118,9 @@ def check_expect(expect: dict, trace: list[dict], final: dict, initial: dict,
     sizes = [b["size"] for b in final["boxes"]], [b["size"] for b in initial["boxes"]]
     if sizes[0] != sizes[1]:
         bad.append(f"box sizes changed: {sizes[0]} (from {sizes[1]})")
+    radii = [s["radius"] for s in final["spheres"]], [s["radius"] for s in initial["spheres"]]
+    if radii[0] != radii[1] and "resize_sphere" not in expect["commands"]:
+        bad.append(f"sphere radii changed: {radii[0]} (from {radii[1]}) with no resize_sphere")
     if stats is not None:
         for counter in COUNTERS:
             want = expect.get("stats", {}).get(counter, 0)
@@ -140,8 +145,10 @@ def check_expect(expect: dict, trace: list[dict], final: dict, initial: dict,
 def _replay(path: Path) -> tuple[dict, list[dict], dict, dict, dict]:
     log = read_touchlog(path)
     assert not log.warnings, log.warnings
-    trace, final, stats = replay(log.contacts, log.surface, max_contacts=log.max_contacts)
-    initial = replay([], log.surface)[1]
+    selection = log.header.get("selection", "boxes")
+    trace, final, stats = replay(log.contacts, log.surface, max_contacts=log.max_contacts,
+                                 selection=selection)
+    initial = replay([], log.surface, selection=selection)[1]
     normal = json.loads(json.dumps({"trace": trace, "final": final, "initial": initial}))
     counters = {name: getattr(stats, name) for name in (*COUNTERS, "jitter_moves")}
     return log.header, normal["trace"], normal["final"], normal["initial"], counters
@@ -156,6 +163,7 @@ REQUIRED = {
     "double_tap_on_off", "box_place", "box_drag_normal", "box_drag_view", "rst",
     "glitch_lift_40ms", "glitch_jitter_inside", "glitch_ghost", "glitch_id_swap",
     "exact_corner_00", "exact_right_x1", "exact_bottom_y1", "exact_border_lines", "tour",
+    "sphere_place", "sphere_drag", "sphere_resize",
 }
 
 
@@ -210,7 +218,7 @@ def _cli() -> list[str]:
     return [exe] if exe else [sys.executable, "-m", "touchframe.cli"]
 
 
-@pytest.mark.parametrize("name", ["tour", "glitch_id_swap", "back_invalid_to_translate"])
+@pytest.mark.parametrize("name", ["tour", "glitch_id_swap", "back_invalid_to_translate", "sphere_resize"])
 def test_cli_replay_gives_the_same_trace_and_outcome(name: str):
     path = RECORDINGS / f"{name}.jsonl"
     result = subprocess.run([*_cli(), "replay", "--trace", "--final", str(path)], cwd=ROOT,

@@ -100,6 +100,8 @@ def _write(tmp_path, text):
     ('[[tractogram]]\nfile = "a.trk"\n[[tractogram]]\nfile = "b/a.trk"\n', "name 'a' is used twice"),
     ('[gray_matter]\nfile = "g.nii"\nthreshold = 2\n', "gray_matter.threshold: must be a probability"),
     ('[style]\nanaglyph = 1\n', "style.anaglyph: must be true or false"),
+    ('[style]\nselection = "cubes"\n', "style.selection: must be one of 'boxes', 'spheres', got 'cubes'"),
+    ('[style]\nselection = 2\n', "style.selection: must be a string"),
     ('context = 3\n', "context: must be an array of tables"),
     ('[scene\nname = 1\n', "not valid TOML"),
 ])
@@ -142,3 +144,8 @@ def test_scene_check_cli_bad_scene_is_exit_2_one_line(tmp_path, cli):
     result = cli("scene", "check", str(typo))
     assert result.returncode == 2 and "unknown key 'labels'" in result.stderr
     assert result.stderr.count("\n") == 1
+
+
+def test_style_selection_spheres(tmp_path):
+    assert load_scene(_write(tmp_path, '[style]\nselection = "spheres"\n')).style.selection == "spheres"
+    assert load_scene(_write(tmp_path, '[scene]\nname = "x"\n')).style.selection == "boxes"

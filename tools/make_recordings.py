@@ -53,6 +53,7 @@ RADIUS = 0.5 * math.sqrt(sum((hi - lo) ** 2 for lo, hi in MNI))
 DISTANCE = RADIUS / math.sin(math.radians(FOV_DEG / 2))
 BOX_SIZE = 20.0
 DEFAULT_BOXES = ((CENTER[0] - 25.0, CENTER[1], CENTER[2]), (CENTER[0] + 25.0, CENTER[1], CENTER[2]))
+SPHERE_RADIUS = 10.0      # touchframe.scene.DEFAULT_SPHERE_RADIUS: the spheres start where the boxes do
 DEVICE = {"kind": "smartboard", "name": "SMART Board (DViT, two cameras)", "max_contacts": 2}
 
 Vec = tuple[float, ...]
@@ -156,7 +157,11 @@ class View:
         self.zoom = 1.0
         self.planes = list(CENTER)
         self.boxes = [list(c) for c in DEFAULT_BOXES]
+        self.spheres = [list(c) for c in DEFAULT_BOXES]
+        self.radii = [SPHERE_RADIUS, SPHERE_RADIUS]
         self.selection = False
+        self.shape = "boxes"
+        """The selection regions (the log header's ``selection``): boxes or spheres."""
 
     @property
     def mpu(self) -> float:
@@ -206,6 +211,35 @@ class View:
                 if t_in <= t_out and t_in > 0 and (best is None or t_in < best[0]):
                     best = (t_in, face)
         return best[1] if best else None
+
+    def pick_sphere(self, x: float, y: float) -> int | None:
+        """The sphere a touch at (x, y) mm lands on: the nearest whose surface the ray enters."""
+        eye, d = self.ray(x, y)
+        best = None
+        for index, (c, r) in enumerate(zip(self.spheres, self.radii, strict=True)):
+            w = tuple(a - b for a, b in zip(c, eye, strict=True))
+            along = dot(w, d)
+            disc = along * along - (dot(w, w) - r * r)
+            if disc >= 0 and along - math.sqrt(disc) > 0:
+                t = along - math.sqrt(disc)
+                if best is None or t < best[0]:
+                    best = (t, index)
+        return best[1] if best else None
+
+    def depth(self, p: Vec) -> float:
+        """Distance of p in front of the eye along the view axis (camera.py docstring)."""
+        return DISTANCE - q_rot(self.rot, tuple(a - b for a, b in zip(p, CENTER, strict=True)))[2]
+
+    def world_per_finger_mm_at(self, p: Vec) -> float:
+        """World mm per mm of finger travel in the plane parallel to the view through p: the
+        view's mm per unit scales with the depth (f = zoom / tan(fov/2))."""
+        return self.depth(p) * math.tan(math.radians(FOV_DEG / 2)) / self.zoom / self.board.unit
+
+    def view_move(self, p: Vec, dx: float, dy: float) -> Vec:
+        """p moved by a finger travel (dx, dy) surface mm (y down), parallel to the view plane."""
+        k = self.world_per_finger_mm_at(p)
+        d = q_rot(q_inv(self.rot), (dx * k, -dy * k, 0.0))
+        return tuple(a + b for a, b in zip(p, d, strict=True))
 
     def plane_hit(self, x: float, y: float) -> Vec | None:
         """Nearest point in front of the eye where the touch's ray meets a cutting plane (each
@@ -382,6 +416,11 @@ class Recording:
         self.checks: list[list[Any]] = []
         self.stats: dict[str, int] = {}
 
+    def header_extra(self) -> dict[str, Any]:
+        """Header keys besides the expectation: ``selection`` for a log made with spheres (the
+        replay takes the scene's selection shape from it)."""
+        return {"selection": self.view.shape} if self.view.shape != "boxes" else {}
+
     def finger(self, t: float, x: float, y: float, ident: int | None = None,
                tremor: bool = True) -> Finger:
         f = Finger(self, t, x, y, ident, tremor)
@@ -507,7 +546,10 @@ def do_trackball(rec: Recording, t: float, start: tuple[float, float], dx: float
 
 
 def _inside_state(rec: Recording, x: float, y: float) -> str:
-    return "BoxDrag" if rec.view.selection and rec.view.pick(x, y) else "Trackball"
+    view = rec.view
+    if view.selection and view.shape == "spheres":
+        return "SphereDrag" if view.pick_sphere(x, y) is not None else "Trackball"
+    return "BoxDrag" if view.selection and view.pick(x, y) else "Trackball"
 
 
 def do_double_tap(rec: Recording, t: float, x: float, y: float) -> float:
@@ -1200,6 +1242,85 @@ def _tour(rec: Recording) -> None:
     rec.check("final.selection_mode", "==", False)
 
 
+def expect_spheres_unmoved(rec: Recording, *indices: int) -> None:
+    for i in indices:
+        rec.check(f"final.spheres.{i}.center", "==", list(DEFAULT_BOXES[i]))
+
+
+@recording("sphere_place", "Spheres (header selection: spheres), double tap (selection on), then two "
+           "fingers inside: both spheres jump to where the fingers' rays meet the cutting planes and "
+           "follow the second finger; when the first lifts, the second is on sphere 2 -> SphereDrag.")
+def _sphere_place(rec: Recording) -> None:
+    view = rec.view
+    view.shape = "spheres"
+    t = do_double_tap(rec, 0.3, 700, 250)
+    p1 = view.to_screen((-55.0, 20.0, CENTER[2]))
+    p2 = view.to_screen((50.0, -75.0, CENTER[2]))
+    assert view.pick_sphere(*p1) is None
+    first = rec.finger(t + 0.6, *p1)
+    sec = rec.finger(t + 1.0, *p2).hold(0.3).move(-30, -25).hold(0.2)
+    rec.expect(_inside_state(rec, *p1), "SpherePlace")
+    view.spheres = [list(view.plane_hit(*p1)), list(view.plane_hit(sec.x, sec.y))]
+    first.hold(sec.t - first.t).lift()
+    sec.hold(0.4).lift()
+    rec.expect(_inside_state(rec, sec.x, sec.y), "Idle", commands=("place_spheres",))
+    tol = FINGER_TOL_MM * view.k()
+    for i in range(2):
+        rec.check(f"final.spheres.{i}.center", "approx", view.spheres[i], tol)
+        rec.check(f"final.spheres.{i}.radius", "==", SPHERE_RADIUS)
+    rec.check("final.selection_mode", "==", True)
+    rec.check("final.selection", "==", "spheres")
+    rec.absent.extend([{"command": "move_sphere"}, {"command": "place_boxes"}])
+
+
+@recording("sphere_drag", "Spheres: trackball 40 deg about the vertical, double tap, then a finger on "
+           "the centre of sphere 2 drags 40 mm right and 30 mm up: the sphere moves parallel to the "
+           "view plane, its centre under the finger (finger mm times the mm per view unit at the "
+           "sphere's depth).")
+def _sphere_drag(rec: Recording) -> None:
+    view = rec.view
+    view.shape = "spheres"
+    d = SMART.unit * TRACKBALL_RADIUS * math.sin(math.radians(20))
+    t = do_trackball(rec, 0.2, (575 - d, 325), 2 * d, 0)
+    t = do_double_tap(rec, t + 0.5, 820, 200)
+    x, y = view.to_screen(tuple(view.spheres[1]))
+    assert view.pick_sphere(x, y) == 1
+    assert abs(view.depth(tuple(view.spheres[1])) - DISTANCE) > 10.0  # not the centre plane
+    rec.finger(t + 0.5, x, y).hold(0.2).move(40, -30).hold(0.1).lift()
+    k = view.world_per_finger_mm_at(tuple(view.spheres[1]))
+    view.spheres[1] = list(view.view_move(tuple(view.spheres[1]), 40, -30))
+    rec.expect("SphereDrag", "Idle", commands=("move_sphere",))
+    rec.check("final.spheres.1.center", "approx", view.spheres[1], FINGER_TOL_MM * k)
+    rec.check("final.spheres.1.radius", "==", SPHERE_RADIUS)
+    expect_spheres_unmoved(rec, 0)
+    rec.present.append({"command": "move_sphere", "index": 1})
+    rec.absent.append({"command": "move_sphere", "index": 0})
+    expect_rotation(rec)
+
+
+@recording("sphere_resize", "Spheres: double tap, a finger on sphere 1 (SphereDrag), a second on the "
+           "same sphere 24 mm from it (SphereResize); both move 18 mm apart: 60 mm, the radius "
+           "x2.5. The second lifts: the first, still on the sphere, drags again (not moving).")
+def _sphere_resize(rec: Recording) -> None:
+    view = rec.view
+    view.shape = "spheres"
+    t = do_double_tap(rec, 0.3, 700, 250)
+    cx, cy = view.to_screen(tuple(view.spheres[0]))
+    first = rec.finger(t + 0.5, cx - 12, cy).hold(0.6)
+    sec = rec.finger(t + 0.8, cx + 12, cy).hold(0.3)
+    assert view.pick_sphere(cx - 12, cy) == 0 and view.pick_sphere(cx + 12, cy) == 0
+    first.move(-18, 0)
+    sec.move(18, 0).hold(0.2).lift()
+    first.hold(sec.t - first.t + 0.5).lift()
+    view.radii[0] = SPHERE_RADIUS * 60.0 / 24.0
+    assert view.pick_sphere(cx - 30, cy) == 0
+    rec.expect("SphereDrag", "SphereResize", "SphereDrag", "Idle", commands=("resize_sphere",))
+    rec.check("final.spheres.0.radius", "approx", view.radii[0], view.radii[0] * 2 * FINGER_TOL_MM / 24.0)
+    rec.check("final.spheres.1.radius", "==", SPHERE_RADIUS)
+    expect_spheres_unmoved(rec, 0, 1)
+    rec.absent.extend([{"command": "move_sphere"}, {"command": "resize_sphere", "index": 1}])
+
+
 # --- output ------------------------------------------------------------------------------------
 LANGUAGE = """\
 ## The `expect` header
@@ -1220,7 +1341,10 @@ Each log's header has an `"expect"` object (the reader ignores unknown header ke
   `approx VALUE TOL` (numbers, or lists element by element, absolute tolerance) and
   `rotation_deg QUAT TOL` (the final quaternion is within TOL degrees of QUAT, either sign).
 - Implicitly: the final state is `Idle`, and whatever no listed command can change (pan, zoom,
-  rotation, planes, boxes, selection mode; box sizes always) equals the initial scene exactly.
+  rotation, planes, boxes, spheres, selection mode; box sizes always, sphere radii unless
+  `resize_sphere` is listed) equals the initial scene exactly.
+- A header `"selection": "spheres"` replays the log with sphere regions instead of boxes
+  (`touchframe replay` does the same unless `--selection` says otherwise).
 
 Expected values come from the geometry each log was drawn with (`tools/make_recordings.py`),
 with tolerances of 2.5 mm of finger travel (dejitter quantum, tremor) converted to the
@@ -1272,7 +1396,7 @@ def write_all(out: Path) -> list[Path]:
         rec, contacts = build(name, title, board, make)
         expect = rec.expect_json()
         header = make_header(rec.board.surface, device=rec.board.device, note=title, generator=GENERATOR,
-                             expect=expect)
+                             **rec.header_extra(), expect=expect)
         path = out / f"{name}.jsonl"
         write_touchlog(path, header, contacts)
         written.append(path)

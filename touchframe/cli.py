@@ -45,6 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--bounds", type=_bounds, default=None,
                     help="scene bounds in mm: xmin,xmax,ymin,ymax,zmin,zmax "
                          "(default: an adult brain in MNI space)")
+    rp.add_argument("--selection", choices=("boxes", "spheres"), default=None,
+                    help="selection regions: boxes or spheres (default: the log header's, else boxes)")
 
     bp = sub.add_parser("bench", help="measure performance")
     bsub = bp.add_subparsers(dest="bench", required=True)

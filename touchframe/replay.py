@@ -89,11 +89,12 @@ def trace_json(t: float, item: Transition | Command) -> TraceItem:
 
 def replay(contacts: Iterable[Contact], surface: Surface, settings: Settings | None = None,
            bounds: Bounds | None = None, max_contacts: int | None = None,
-           ) -> tuple[list[TraceItem], dict[str, Any], PipelineStats]:
-    """Replay samples; returns (trace, final scene JSON, pipeline stats)."""
+           selection: str = "boxes") -> tuple[list[TraceItem], dict[str, Any], PipelineStats]:
+    """Replay samples; returns (trace, final scene JSON, pipeline stats).  ``selection``: the
+    selection regions of the scene, ``boxes`` or ``spheres`` (``Scene.selection``)."""
     trace: list[TraceItem] = []
     session = Session(settings or Settings(), surface,
-                      Scene(bounds=bounds or Bounds(), aspect=surface.aspect),
+                      Scene(bounds=bounds or Bounds(), aspect=surface.aspect, selection=selection),
                       max_contacts, on_item=lambda t, item: trace.append(trace_json(t, item)))
     session.feed(contacts)
     return trace, session.final(), session.stats

@@ -12,8 +12,9 @@ import math
 import sys
 from typing import Any
 
-from touchframe.console import print_json
+from touchframe.console import UserError, print_json
 from touchframe.replay import replay
+from touchframe.scene import SELECTIONS
 from touchframe.touchlog import TouchLog, read_touchlog
 
 
@@ -22,7 +23,7 @@ def run_replay(args: argparse.Namespace) -> int:
     for warning in log.warnings:
         print(f"touchframe: warning: {warning}", file=sys.stderr)
     trace, final, stats = replay(log.contacts, log.surface, bounds=args.bounds,
-                                 max_contacts=log.max_contacts)
+                                 max_contacts=log.max_contacts, selection=log_selection(args, log))
     if args.trace:
         for item in trace:
             print_json(item)
@@ -31,6 +32,16 @@ def run_replay(args: argparse.Namespace) -> int:
     if not (args.trace or args.final):
         print(describe(args.log, log, trace, final, stats))
     return 0
+
+
+def log_selection(args: argparse.Namespace, log: TouchLog) -> str:
+    """``--selection``, else the log header's ``selection`` (a log recorded with spheres says
+    so), else boxes.  A header with another value is a one-line error."""
+    chosen = getattr(args, "selection", None) or log.header.get("selection", "boxes")
+    if chosen not in SELECTIONS:
+        raise UserError(f"{args.log}: header selection must be one of {', '.join(SELECTIONS)}, "
+                        f"got {chosen!r}")
+    return chosen
 
 
 def _segments(trace: list[dict[str, Any]]) -> list[tuple[float, str, str, dict[str, float]]]:
@@ -57,9 +68,12 @@ def _segments(trace: list[dict[str, Any]]) -> list[tuple[float, str, str, dict[s
         elif name == "move_plane":
             key = f"plane_{item['axis']}"
             sums[key] = sums.get(key, 0.0) + item["delta"]
-        elif name == "move_box":
-            key = f"box{item['index']}_mm"
+        elif name in ("move_box", "move_sphere"):
+            key = f"{name[5:]}{item['index']}_mm"
             sums[key] = sums.get(key, 0.0) + math.hypot(*item["delta"])
+        elif name == "resize_sphere":
+            key = f"sphere{item['index']}_scale"
+            sums[key] = sums.get(key, 1.0) * item["factor"]
         else:
             sums[name] = sums.get(name, 0.0) + 1
     return segments
@@ -74,6 +88,10 @@ def _amounts(sums: dict[str, float]) -> str:
                      ("plane_y", "y plane {:+.1f} mm"), ("plane_z", "z plane {:+.1f} mm"),
                      ("box0_mm", "box 1 moved {:.1f} mm"), ("box1_mm", "box 2 moved {:.1f} mm"),
                      ("place_boxes", "boxes placed {:.0f}x"),
+                     ("sphere0_mm", "sphere 1 moved {:.1f} mm"), ("sphere1_mm", "sphere 2 moved {:.1f} mm"),
+                     ("sphere0_scale", "sphere 1 radius x{:.3f}"),
+                     ("sphere1_scale", "sphere 2 radius x{:.3f}"),
+                     ("place_spheres", "spheres placed {:.0f}x"),
                      ("toggle_selection", "selection mode toggled {:.0f}x")):
         if key in sums:
             parts.append(fmt.format(sums[key]))
@@ -103,6 +121,6 @@ def describe(path: str, log: TouchLog, trace: list[dict[str, Any]], final: dict[
         f"{cam['pan'][1]:+.1f} mm, rotation (w,x,y,z) = "
         + ", ".join(f"{c:.3f}" for c in cam["rotation"])
         + f"; planes x={planes['x']:.1f} y={planes['y']:.1f} z={planes['z']:.1f} mm; "
-        f"selection mode {'on' if final['selection_mode'] else 'off'}.")
+        f"selection mode {'on' if final['selection_mode'] else 'off'} ({final['selection']}).")
     lines.append("(--trace prints every transition and command as JSON, --final the scene.)")
     return "\n".join(lines)

@@ -21,6 +21,7 @@ read when first used. Paths are relative to the scene file, so a scene folder ca
     fiber_halo_px = 3.0
     stipple_density = 1.0
     anaglyph = false
+    selection = "boxes"          # the fiber selection regions: "boxes" or "spheres"
 
     [[context]]                  # iso-surfaces for context: a T1 with `iso`, a mask with `label`
     name = "brain"
@@ -82,6 +83,7 @@ from touchframe.data.spec import (
     is_surface_path,
 )
 from touchframe.framing_names import VIEWS
+from touchframe.scene import SELECTIONS
 
 HATCHING_STYLES = ("cross", "parallel", "contour", "stipple", "none")
 """Hatching style names a context or object may ask for (the renderer's registry keys)."""
@@ -93,7 +95,8 @@ _BOOL = "true or false"
 _INTS = "an integer or a label name, or a list of them"
 
 _STYLE_KEYS = {"hatching": _STR, "line_spacing_px": _NUMBER, "stroke_width_px": _NUMBER,
-               "fiber_halo_px": _NUMBER, "stipple_density": _NUMBER, "anaglyph": _BOOL}
+               "fiber_halo_px": _NUMBER, "stipple_density": _NUMBER, "anaglyph": _BOOL,
+               "selection": _STR}
 _SECTIONS = {"scene": "table", "style": "table", "context": "array", "object": "array",
              "gray_matter": "table", "white_matter": "table", "tractogram": "array"}
 _KEYS = {
@@ -189,6 +192,9 @@ class _Parser:
         if style.hatching not in HATCHING_STYLES:
             raise self.fail("style.hatching", f"unknown style {style.hatching!r} "
                                               f"(known: {', '.join(HATCHING_STYLES)})")
+        if style.selection not in SELECTIONS:
+            raise self.fail("style.selection", f"must be one of {', '.join(map(repr, SELECTIONS))}, "
+                                               f"got {style.selection!r}")
         contexts = tuple(self.context(entry, f"context[{i + 1}]", style)
                          for i, entry in enumerate(doc.get("context", [])))
         objects = tuple(self.object(entry, f"object[{i + 1}]", style)

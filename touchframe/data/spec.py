@@ -38,6 +38,8 @@ class StyleSpec:
     fiber_halo_px: float = 3.0
     stipple_density: float = 1.0
     anaglyph: bool = False
+    selection: str = "boxes"
+    """The selection regions: ``boxes`` or ``spheres`` (``touchframe.scene.SELECTIONS``)."""
 
 
 def is_surface_path(path: Path) -> bool:
