@@ -88,7 +88,7 @@ def test_grid_memory_and_lazy_build():
     # points + 8 bytes per entry, entries ~ 1.4 per segment: under the streamlines' own size
     # once the fixed cell table is amortized (here it is not: 2000 streamlines)
     assert grid.n_entries < 1.6 * tr.n_points
-    assert grid.point.nbytes + grid.count.nbytes < tr.points.nbytes / 4  # ~2 B a point
+    assert grid.point.nbytes + grid.count.nbytes + grid.streamline.nbytes < tr.points.nbytes / 2  # 4 B/pt
     assert grid.cell_start[-1] == grid.n_entries
 
 

@@ -16,12 +16,12 @@ box overlaps more cells than its two end cells (a step across an edge or a corne
 than a cell: ``_crossing_extras``) it is listed once more in each of those. Entries: ~0.42 a
 point at 1 mm steps in 4 mm cells.
 
-Layout: ``cell_start`` (C + 1,) int64 into two parallel entry arrays: ``point`` (int32, P <
-2^31: the run's first segment, named by its first point) and ``count`` (uint8: segments in the
-run, longer runs split): 5 bytes per run, ~2 bytes per point. The build sorts one int64 key per
-run, ``cell << 39 | point << 8 | count``, and decodes the arrays from it (no gathers: a random
-gather of 4·10^7 entries costs ~1 s); a run's streamline is looked up in the tractogram's
-offsets at query time (``streamline_of``: ~2 ms for a query's ~3·10^4 runs). A box query's
+Layout: ``cell_start`` (C + 1,) int64 into three parallel entry arrays: ``point`` (int32, P <
+2^31: the run's first segment, named by its first point), ``count`` (uint8: segments in the
+run, longer runs split) and ``streamline`` (int32): 9 bytes per run, ~4 bytes per point. The
+build sorts one int64 key per run, ``cell << 39 | point << 8 | count``, and decodes point and
+count from it; the streamline is one gather from a per-point table (a random gather of 4·10^7
+entries costs ~1 s, so one, not three). A box query's
 candidates (the runs of the cells it covers, expanded to segments) are a superset of the
 segments whose bounding box overlaps it, and ``segments_hit`` first requires that overlap, so
 the grid never loses a hit. The cell numbers come from the same float32 floor on both sides
@@ -112,17 +112,12 @@ class SegmentGrid:
     """(E,) int32: the first segment of each run (a segment is named by its first point)."""
     count: np.ndarray
     """(E,) uint8: segments in each run (``point``, ``point + 1``, …; longer runs are split)."""
-    offsets: np.ndarray
-    """The tractogram's (S + 1,) offsets (not a copy): a run's streamline is looked up there."""
+    streamline: np.ndarray
+    """(E,) int32: the streamline of each run."""
 
     @property
     def nbytes(self) -> int:
-        """Bytes the grid adds (the offsets are the tractogram's)."""
-        return int(self.cell_start.nbytes + self.point.nbytes + self.count.nbytes)
-
-    def streamline_of(self, first: np.ndarray) -> np.ndarray:
-        """(K,) int32 streamline of each run starting at segment ``first`` (int32)."""
-        return (np.searchsorted(self.offsets, first.astype(np.int64), side="right") - 1).astype(np.int32)
+        return int(self.cell_start.nbytes + self.point.nbytes + self.count.nbytes + self.streamline.nbytes)
 
     @property
     def n_segments_listed(self) -> int:
@@ -180,12 +175,13 @@ class SegmentGrid:
                 j += 1
             if j == i + 1:
                 s, e = int(starts[i]), int(stops[i])
-                first, count = self.point[s:e], self.count[s:e]
+                first, sid, count = self.point[s:e], self.streamline[s:e], self.count[s:e]
             else:
                 runs = list(zip(starts[i:j].tolist(), stops[i:j].tolist(), strict=True))
                 first = np.concatenate([self.point[s:e] for s, e in runs])
+                sid = np.concatenate([self.streamline[s:e] for s, e in runs])
                 count = np.concatenate([self.count[s:e] for s, e in runs])
-            yield _expand(first, self.streamline_of(first), count.astype(np.int32))
+            yield _expand(first, sid, count.astype(np.int32))
             i = j
 
     # build ---------------------------------------------------------------------------------
@@ -296,7 +292,7 @@ class SegmentGrid:
         empty = np.zeros(0, np.int32)
         if n_points == 0:
             return cls(np.zeros(3), float(cell_mm), (1, 1, 1), np.zeros(2, np.int64), empty,
-                       np.zeros(0, np.uint8), offsets)
+                       np.zeros(0, np.uint8), empty)
         if n_points >= 2**31:
             raise ValueError(f"tractogram too large to index ({n_points} points; the grid counts in int32)")
         # per column: numpy's axis-0 reduction of an (P, 3) array is ~4x slower
@@ -310,7 +306,7 @@ class SegmentGrid:
         dims = (int(dims_arr[0]), int(dims_arr[1]), int(dims_arr[2]))
         n_cells = dims[0] * dims[1] * dims[2]
         grid = cls(origin, float(cell_mm), dims, np.zeros(n_cells + 1, np.int64), empty,
-                   np.zeros(0, np.uint8), offsets)
+                   np.zeros(0, np.uint8), empty)
 
         # runs, chunk by chunk of whole streamlines (~BUILD_CHUNK points: the temporaries stay
         # small and warm; one pass over 10^8 points in GB-sized arrays was 4x slower)
@@ -328,4 +324,9 @@ class SegmentGrid:
         point = ((key >> 8) & 0x7FFFFFFF).astype(np.int32)
         count = (key & 0xFF).astype(np.uint8)
         del key
-        return cls(origin, float(cell_mm), dims, cell_start.astype(np.int64), point, count, offsets)
+        # the streamline of each run: one gather from a per-point table (a lookup per query in
+        # the offsets instead cost 30 ms a drag query at 10^6 streamlines)
+        sid_of_point = np.repeat(np.arange(n_lines, dtype=np.int32), np.diff(offsets))
+        streamline = sid_of_point[point]
+        del sid_of_point
+        return cls(origin, float(cell_mm), dims, cell_start.astype(np.int64), point, count, streamline)
