@@ -45,7 +45,7 @@ if TYPE_CHECKING:
     from renderers.view import View
     from touchframe.fibers.tractogram import Tractogram
     from touchframe.gestures.overlay import Overlay
-    from touchframe.scene import Bounds, Box, Scene
+    from touchframe.scene import Bounds, Box, Scene, Sphere
 
 Color = tuple[float, float, float, float]
 """Linear RGBA in 0..1 (alpha < 1: drawn translucent, after everything opaque)."""
@@ -161,20 +161,25 @@ class FrameState:
     """Positions (mm) of the x, y, z cutting planes; None: the context is not cut."""
     boxes: tuple[Box, ...] = ()
     selection_mode: bool = False
-    """Only the fibers through both boxes are drawn (``selected``)."""
+    """Only the fibers through both boxes (or spheres) are drawn (``selected``)."""
     selected: dict[str, np.ndarray] | None = None
     """Fiber set name -> bool mask per streamline, in selection mode (None: all drawn)."""
     overlay: Overlay | None = None
     """The gesture machine's hints (frame border, icons, plane lines, lit box face)."""
     moving: bool = False
     """The view is changing: a renderer may draw a cheaper level and refine when it stops."""
+    spheres: tuple[Sphere, ...] = ()
+    selection: str = "boxes"
+    """Which regions select (``touchframe.scene.Scene.selection``): ``boxes`` or ``spheres``;
+    ``selected`` holds the fibers through both of those, and only they are drawn."""
 
     @classmethod
     def from_scene(cls, scene: Scene, *, cut: bool = True, overlay: Overlay | None = None,
                    selected: dict[str, np.ndarray] | None = None, moving: bool = False) -> FrameState:
-        """The state of ``touchframe.scene.Scene`` (planes, boxes, selection mode)."""
+        """The state of ``touchframe.scene.Scene`` (planes, boxes or spheres, selection mode)."""
         return cls(tuple(scene.planes) if cut else None, tuple(scene.boxes or ()),  # type: ignore[arg-type]
-                   scene.selection_mode, selected, overlay, moving)
+                   scene.selection_mode, selected, overlay, moving, tuple(scene.spheres or ()),
+                   scene.selection)
 
 
 # -- meshes on the GPU ---------------------------------------------------------------------------

@@ -157,10 +157,11 @@ def frame_state(final: dict | None, bounds, source: str = "camera"):
     """The ``FrameState`` (planes, boxes, selection mode) of ``replay --final`` JSON; without
     one (or where it lacks them), the start scene's: planes at the bounds' centre, two boxes."""
     from renderers.base import FrameState
-    from touchframe.scene import AXES, Box, Scene
+    from touchframe.scene import AXES, SELECTIONS, Box, Scene, Sphere
 
     scene = Scene(bounds=bounds)
     planes, boxes, selection = scene.planes, scene.boxes, False
+    spheres, shape = scene.spheres, scene.selection
     if final:
         p = final.get("planes")
         if isinstance(p, dict) and all(_number(p.get(a)) for a in AXES):
@@ -173,7 +174,16 @@ def frame_state(final: dict | None, bounds, source: str = "camera"):
                 raise UserError(f"{source}: boxes must be a list of "
                                 "{center: [x,y,z], size: [...]}") from None
         selection = bool(final.get("selection_mode", False))
-    return FrameState(planes, boxes, selection)
+        sp = final.get("spheres")
+        if isinstance(sp, list) and sp:
+            try:
+                spheres = tuple(Sphere(tuple(map(float, x["center"])), float(x["radius"])) for x in sp)
+            except (KeyError, TypeError, ValueError):
+                raise UserError(f"{source}: spheres must be a list of "
+                                "{center: [x,y,z], radius: r}") from None
+        if final.get("selection") in SELECTIONS:
+            shape = final["selection"]
+    return FrameState(planes, boxes, selection, spheres=spheres, selection=shape)
 
 
 def draw(frame, renderer, scene, projection, size: tuple[int, int], ssaa: int, state, *,

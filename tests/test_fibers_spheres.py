@@ -175,3 +175,24 @@ def test_clip_between_and_inside_two_spheres():
     inside, _ = clip(tr, np.array([True]), [a, b], "inside")
     assert [inside.streamline(i)[[0, -1], 0].tolist() for i in range(2)] == [
         pytest.approx([-7.0, -3.0]), pytest.approx([3.0, 7.0])]
+
+
+def test_the_explorer_selects_through_the_scene_s_regions():
+    """``touchframe.app.frames.select_fibers`` asks the index for the regions that select:
+    spheres in a sphere scene, boxes otherwise (what both renderers then draw)."""
+    from renderers.base import FiberSet, RenderScene
+    from touchframe.app.frames import select_fibers
+    from touchframe.scene import Bounds, Scene
+
+    tr = Tractogram.from_arrays([np.array([[-30, 0, 0], [30, 0, 0]], np.float32),     # both
+                                 np.array([[-30, 9, 9], [30, 9, 9]], np.float32),     # boxes only
+                                 np.array([[-30, 0, 40], [30, 0, 40]], np.float32)])  # neither
+    bounds = Bounds(((-50.0, 50.0), (-50.0, 50.0), (-50.0, 50.0)))
+    render = RenderScene(bounds, (), (FiberSet("f", tr),))
+    spheres = (Sphere((-25.0, 0.0, 0.0), 10.0), Sphere((25.0, 0.0, 0.0), 10.0))
+    boxes = (Box((-25.0, 0.0, 0.0), (20.0, 20.0, 20.0)), Box((25.0, 0.0, 0.0), (20.0, 20.0, 20.0)))
+    indexes: dict = {}
+    by_spheres = Scene(bounds=bounds, selection_mode=True, selection="spheres", spheres=spheres, boxes=boxes)
+    assert np.flatnonzero(select_fibers(by_spheres, render, indexes)["f"]).tolist() == [0]
+    by_boxes = Scene(bounds=bounds, selection_mode=True, spheres=spheres, boxes=boxes)
+    assert np.flatnonzero(select_fibers(by_boxes, render, indexes)["f"]).tolist() == [0, 1]

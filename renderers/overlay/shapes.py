@@ -10,8 +10,9 @@ whole image); a tile of a big image (``View.crop``) draws the same shapes shifte
 
 Looks (black-and-white first: the pen-and-ink image is printed in B/W): the frame is a thin
 gray line at the inner edge of the border band with ticks marking the corner squares, so the
-picture inside stays clean; glyphs and boxes are black; the active element (the decided edge
-gesture, the zoom corner, the chosen plane, the lit box face) is drawn in one accent colour
+picture inside stays clean; glyphs, boxes and sphere outlines are black; the active element (the
+decided edge gesture, the zoom corner, the chosen plane, the lit box face, the grabbed sphere) is
+drawn in one accent colour
 dark enough to stay black in a 1-bit print (``renderers.png.to_bw``).
 """
 
@@ -25,7 +26,7 @@ import numpy as np
 if TYPE_CHECKING:
     from renderers.view import View
     from touchframe.gestures.overlay import Overlay, PlaneLine
-    from touchframe.scene import Box
+    from touchframe.scene import Box, Sphere
 
 Rgba = tuple[float, float, float, float]
 
@@ -320,19 +321,89 @@ def box_shapes(view: View, boxes: tuple[Box, ...], lit_face: tuple[int, int, int
     return Shapes(with_halo(strokes, scale), fills)
 
 
+# -- spheres ----------------------------------------------------------------------------------------
+
+SPHERE_SEGMENTS = 64
+"""Points on a sphere's outline: under a pixel from the true curve at 100 px radius."""
+
+
+def eye_position(view: View) -> np.ndarray:
+    """(3,) world mm of the eye of ``view`` (its view matrix is a rigid motion)."""
+    m = np.asarray(view.view_matrix, dtype=np.float64)
+    return -m[:3, :3].T @ m[:3, 3]
+
+
+def sphere_outline(view: View, sphere: Sphere, segments: int = SPHERE_SEGMENTS) -> np.ndarray | None:
+    """(segments, 2) whole-image pixels of the sphere's silhouette, or None when the eye is
+    inside it or part of the outline lies behind the near plane.
+
+    The silhouette is exact under perspective: the circle where the cone of rays from the eye
+    touches the sphere (centre c + w r²/|w|², radius r √(1 − r²/|w|²), w = eye − c, in the plane
+    perpendicular to w), projected; an ellipse on screen, a circle on the view axis."""
+    c = np.asarray(sphere.center, dtype=np.float64)
+    r = float(sphere.radius)
+    w = eye_position(view) - c
+    dist = float(np.linalg.norm(w))
+    if not dist > r:
+        return None
+    axis = w / dist
+    ring_center = c + axis * (r * r / dist)
+    ring_radius = r * math.sqrt(max(0.0, 1.0 - (r / dist) ** 2))
+    helper = np.eye(3)[int(np.argmin(np.abs(axis)))]
+    e1 = np.cross(axis, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    angles = np.linspace(0.0, 2.0 * math.pi, segments, endpoint=False)
+    ring = ring_center + ring_radius * (np.cos(angles)[:, None] * e1 + np.sin(angles)[:, None] * e2)
+    px, ok = project(view, ring)
+    return px if ok.all() else None
+
+
+def sphere_shapes(view: View, spheres: tuple[Sphere, ...], lit: int | None, scale: float = 1.0) -> Shapes:
+    """Each sphere's silhouette; the grabbed one (``lit``) filled and outlined in the accent
+    colour, as a lit box face is."""
+    strokes: list[Stroke] = []
+    fills: list[Fill] = []
+    for index, sphere in enumerate(spheres):
+        px = sphere_outline(view, sphere)
+        if px is None:
+            continue
+        if index == lit:
+            centre = px.mean(axis=0)
+            nxt = np.roll(px, -1, axis=0)
+            fan = np.stack([np.broadcast_to(centre, px.shape), px, nxt], axis=1).reshape(-1, 2)
+            fills.append(Fill(fan, LIT))
+            strokes.append(Stroke(px, ACTIVE_WIDTH * scale, ACCENT, closed=True))
+        else:
+            strokes.append(Stroke(px, LINE_WIDTH * scale, INK, closed=True))
+    return Shapes(with_halo(strokes, scale), fills)
+
+
 # -- all of it --------------------------------------------------------------------------------------
 
 
 def boxes_shown(view: View) -> bool:
-    """Boxes are drawn in selection mode and while one is grabbed (a lit face)."""
+    """Boxes are drawn in selection mode (when boxes select) and while one is grabbed (a lit face)."""
     state = view.state
     grabbed = state.overlay is not None and state.overlay.lit_face is not None
-    return bool(state.boxes) and (state.selection_mode or grabbed)
+    return bool(state.boxes) and ((state.selection_mode and state.selection == "boxes") or grabbed)
+
+
+def lit_sphere(view: View) -> int | None:
+    ov = view.state.overlay
+    return getattr(ov, "lit_sphere", None) if ov is not None else None
+
+
+def spheres_shown(view: View) -> bool:
+    """Spheres are drawn in selection mode when spheres select, and while one is grabbed."""
+    state = view.state
+    return bool(state.spheres) and ((state.selection_mode and state.selection == "spheres")
+                                    or lit_sphere(view) is not None)
 
 
 def overlay_wanted(view: View) -> bool:
     """Whether ``overlay_shapes`` can draw anything: the frame never builds a painter otherwise."""
-    return view.state.overlay is not None or boxes_shown(view)
+    return view.state.overlay is not None or boxes_shown(view) or spheres_shown(view)
 
 
 def overlay_shapes(view: View) -> Shapes:
@@ -348,6 +419,8 @@ def overlay_shapes(view: View) -> Shapes:
     ov: Overlay | None = view.state.overlay
     if boxes_shown(view):
         add(box_shapes(view, view.state.boxes, ov.lit_face if ov is not None else None, scale))
+    if spheres_shown(view):
+        add(sphere_shapes(view, view.state.spheres, lit_sphere(view), scale))
     if ov is not None:
         add(frame_shapes(ov.border, size, scale))  # type: ignore[arg-type]
         if ov.edge_icon is not None:

@@ -225,7 +225,8 @@ def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: A
     surface = (transport.surface if transport is not None and transport.surface else
                Surface(*window_size))
     scene = Scene(bounds=bounds, aspect=surface.aspect,  # data files: framed, oblique
-                  camera=start_camera(spec, bounds, surface.aspect, settings))
+                  camera=start_camera(spec, bounds, surface.aspect, settings),
+                  selection=spec.style.selection)
     session = Session(settings, surface, scene, getattr(transport, "max_contacts", None))
     driver = Driver(session, transport, on_contact=recorder.write, on_status=status.say)
     emulator = None

@@ -47,7 +47,8 @@ PREVIEW_STRIDE = 2
 
 
 def select_fibers(scene: Scene, render: RenderScene, indexes: dict[str, Any]) -> dict[str, np.ndarray] | None:
-    """Streamline masks through both boxes, per fiber set, in selection mode (else None).
+    """Streamline masks through both boxes (or spheres: ``Scene.regions``), per fiber set, in
+    selection mode (else None).
 
     ``indexes`` caches one ``FiberIndex`` per set (built lazily by the first query, in the
     thread that calls this: never the window's)."""
@@ -60,7 +61,7 @@ def select_fibers(scene: Scene, render: RenderScene, indexes: dict[str, Any]) ->
         index = indexes.get(fs.name)
         if index is None:
             index = indexes[fs.name] = FiberIndex(fs.tractogram)
-        out[fs.name] = index.select(scene.boxes or ())
+        out[fs.name] = index.select(scene.regions or ())
     return out
 
 
