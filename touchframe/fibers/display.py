@@ -36,8 +36,9 @@ MIN_BUDGET_SEGMENTS = 100_000
 """Tractograms up to this many segments are drawn whole (the sample has ~15 000)."""
 DEFAULT_DENSITY = 0.5
 """Segments per image pixel: 317 000 at 880x720 (~3 000 streamlines of 100 points)."""
-MOVING_FRACTION = 0.25
-"""Share of the budget drawn while the view moves (a prefix of the subset at rest)."""
+MOVING_FRACTION = 0.125
+"""Share of the budget drawn while the view moves (a prefix of the subset at rest): at 10^6
+streamlines the moving frame was 1.48-1.9x the sample's at 0.25 (goal 1.5x)."""
 
 
 def segments(tractogram: Tractogram) -> np.ndarray:
