@@ -195,3 +195,37 @@ def test_final_json_has_spheres_beside_boxes():
     assert final["selection"] == "spheres"
     assert [set(s) for s in final["spheres"]] == [{"center", "radius"}] * 2
     assert len(final["boxes"]) == 2
+
+
+def _cli(*args: str):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "touchframe.cli", *args], capture_output=True,
+                          text=True, timeout=60)
+
+
+def test_replay_selection_option_and_header(tmp_path):
+    import json
+    from pathlib import Path
+
+    log = Path(__file__).resolve().parents[1] / "recordings" / "box_place.jsonl"
+    result = _cli("replay", "--selection", "spheres", "--trace", "--final", str(log))
+    assert result.returncode == 0, result.stderr
+    lines = [json.loads(line) for line in result.stdout.splitlines()]
+    final = lines[-1]
+    assert final["selection"] == "spheres"
+    assert any(i.get("to") == "SpherePlace" for i in lines)
+    assert any(i.get("command") == "place_spheres" for i in lines)
+    assert not any(i.get("command") == "place_boxes" for i in lines)
+    assert final["boxes"] == Scene().to_json("Idle")["boxes"]  # the boxes stay where they were
+    # a header naming another shape: one line, no traceback
+    text = log.read_text().splitlines()
+    header = json.loads(text[0])
+    header["selection"] = "cubes"
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text("\n".join([json.dumps(header), *text[1:]]) + "\n")
+    result = _cli("replay", str(bad))
+    assert result.returncode != 0
+    assert result.stderr.strip().count("\n") == 0
+    assert "selection must be one of boxes, spheres" in result.stderr
