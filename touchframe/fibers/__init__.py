@@ -1,7 +1,9 @@
-"""Fiber tractograms and their selection by boxes.
+"""Fiber tractograms and their selection by boxes or spheres.
 
     tractogram.py  Tractogram: packed float32 points + int64 offsets (nibabel ArraySequence style)
     boxes.py       box corners and the one segment/box predicate (float64, exact, staged)
+    spheres.py     sphere (centre, radius) and the one segment/sphere predicate (same rules)
+    regions.py     boxes or spheres behind one interface: validated keys, candidate box, test
     select.py      select_bruteforce: every segment in numpy, the reference and the baseline
     grid.py        SegmentGrid: uniform grid of segment bounding boxes, CSR cell lists
     index.py       FiberIndex: lazy grid + cached per-box answers, query() == brute force
