@@ -112,3 +112,30 @@ def test_display_trade_rows_grow_towards_drawing_all(gl):
     assert rows[0]["coverage"] < rows[1]["coverage"] < rows[2]["coverage"] == 1.0
     assert rows[2]["image_diff"] == 0.0 < rows[1]["image_diff"] <= rows[0]["image_diff"]
     assert rows[0]["fiber_gpu_mb"] < rows[2]["fiber_gpu_mb"]
+
+
+@pytest.mark.gl
+def test_the_shaded_renderer_draws_big_sets_the_same_way(gl):
+    from renderers.shaded.renderer import ShadedRenderer
+
+    big = synthetic_tractogram(2500, seed=3, bounds=((-40, 40), (-40, 40), (-40, 40)))
+    r = ShadedRenderer()
+    r.prepare(gl, scene(fibers=[FiberSet("big", big, (1, 0, 0, 1))]))
+    frame = OffscreenFrame(gl)
+    frame.render(r, projection(), (SIZE, SIZE), 1)
+    f = r._fibers[0]
+    k = f.display.count(display.MIN_BUDGET_SEGMENTS)
+    assert f.prefix == k == f.draws.count < 2500 and f.drawn.n_points < big.n_points
+    frame.render(r, projection(), (SIZE, SIZE), 1, state=FrameState(moving=True))
+    assert f.draws.count == int(k * display.MOVING_FRACTION)
+    mask = np.zeros(2500, bool)
+    mask[f.display.order[-30:]] = True
+    selected = frame.render(r, projection(), (SIZE, SIZE), 1,
+                            state=FrameState(selection_mode=True, selected={"big": mask}))
+    assert f.drawn.n_streamlines == f.draws.count == 30
+    alone = ShadedRenderer()
+    alone.prepare(gl, scene(fibers=[FiberSet("big", big.subset(np.flatnonzero(mask)), (1, 0, 0, 1))]))
+    assert np.array_equal(selected, frame.render(alone, projection(), (SIZE, SIZE), 1))
+    assert "display subset" not in r.memory()[0].why and "the selection" in r.memory()[0].why
+    alone.release()
+    r.release()

@@ -50,6 +50,13 @@ from renderers.shaders import DEFAULT as SHADERS
 from renderers.surfaces import surface_buffer
 from renderers.timing import pass_scope
 from renderers.view import View
+from touchframe.fibers.display import (
+    MIN_BUDGET_SEGMENTS,
+    MOVING_FRACTION,
+    DisplaySubset,
+    budget_segments,
+    drawn_whole,
+)
 
 
 def _opaque(scene: RenderScene) -> bool:
@@ -91,6 +98,12 @@ class _Fibers:
     vbo: Any
     draws: DrawList
     vao: Any
+    drawn: Any = None
+    """The tractogram in ``vbo``: the set's, or for a big set (``display``) a prefix of its display
+    order (``prefix`` streamlines) or exactly its selection (``mask``), as the illustrative one."""
+    display: Any = None
+    prefix: int = 0
+    mask: np.ndarray | None = None
 
 
 @dataclass
@@ -173,8 +186,11 @@ class ShadedRenderer:
                                        f"{m.buffer.vertex_count // 3} triangles, {LAYOUT_DESCRIPTION} "
                                        f"({owner})"))
         for f in self._fibers:
+            what = "points float32" if f.display is None else (
+                f"points float32 of {f.drawn.n_streamlines} of {f.source.tractogram.n_streamlines} "
+                f"streamlines ({'the selection' if f.mask is not None else 'display subset'})")
             entries.append(MemoryEntry(f"fibers:{f.source.name}", "buffer", f.vbo.size,
-                                       f"{f.source.tractogram.n_points} points float32"))
+                                       f"{f.drawn.n_points} {what}"))
             entries.append(MemoryEntry(f"fibers:{f.source.name}:draws", "buffer", f.draws.buffer.size,
                                        f"{f.draws.count} indirect draws (count, 1, first, 0, pad) uint32"))
         if self.gl is not None and any(not m.buffer.owned for m in self._meshes):
@@ -216,11 +232,42 @@ class ShadedRenderer:
         if tractogram.n_streamlines == 0:
             return None
         ctx = self.gl.ctx
-        vbo = ctx.buffer(np.ascontiguousarray(tractogram.points, dtype=np.float32).tobytes())
+        display = None if drawn_whole(tractogram) else DisplaySubset(tractogram)  # issue 14
+        drawn = tractogram if display is None else display.subset(display.count(MIN_BUDGET_SEGMENTS))
+        vbo = ctx.buffer(np.ascontiguousarray(drawn.points, dtype=np.float32).tobytes())
         draws = DrawList()
-        draws.update(ctx, tractogram.offsets, None)
+        draws.update(ctx, drawn.offsets, None)
         vao = ctx.vertex_array(self._program("shaded_lines.glsl"), [(vbo, "3f", "in_position")])
-        return _Fibers(fiber_set, vbo, draws, vao)
+        return _Fibers(fiber_set, vbo, draws, vao, drawn, display, drawn.n_streamlines if display else 0)
+
+    def _upload_drawn(self, f: _Fibers, drawn: Any) -> None:
+        assert self.gl is not None
+        f.vao.release()
+        f.vbo.release()
+        f.vbo = self.gl.ctx.buffer(np.ascontiguousarray(drawn.points, dtype=np.float32).tobytes()
+                                   if drawn.n_points else b"\0" * 12)
+        f.vao = self.gl.ctx.vertex_array(self._program("shaded_lines.glsl"), [(f.vbo, "3f", "in_position")])
+        f.drawn = drawn
+
+    def _big_draws(self, f: _Fibers, view: View) -> None:
+        """A big set's draw list for this frame: exactly the selection, or the prefix of the
+        display order the image's budget allows (``touchframe.fibers.display``)."""
+        assert self.gl is not None
+        mask = selection_mask(view, f.source)
+        if mask is not None:
+            if f.mask is None or not np.array_equal(mask, f.mask):
+                self._upload_drawn(f, f.source.tractogram.subset(np.flatnonzero(mask)))
+                f.mask, f.prefix = mask.copy(), 0
+            f.draws.update(self.gl.ctx, f.drawn.offsets, None)
+            return
+        w, h = view.cyclopean.image_size
+        scale = max(view.pixel_scale, 1e-9)
+        still = f.display.count(budget_segments(int(w / scale), int(h / scale)))
+        if f.mask is not None or still > f.prefix:
+            self._upload_drawn(f, f.display.subset(still))
+            f.mask, f.prefix = None, still
+        count = max(1, int(still * MOVING_FRACTION)) if view.state.moving else still
+        f.draws.update(self.gl.ctx, f.drawn.offsets[: min(count, f.prefix) + 1], None)
 
     @staticmethod
     def _release_item(item: _Mesh | _Fibers) -> None:
@@ -262,7 +309,10 @@ class ShadedRenderer:
         program = self._program("shaded_lines.glsl")
         self._set_camera(program, view)
         for f in self._fibers:
-            f.draws.update(ctx, f.source.tractogram.offsets, selection_mask(view, f.source))
+            if f.display is not None:
+                self._big_draws(f, view)
+            else:
+                f.draws.update(ctx, f.source.tractogram.offsets, selection_mask(view, f.source))
             if not f.draws.count:
                 continue
             program["u_color"].value = tuple(f.source.color)
