@@ -20,7 +20,10 @@ llvmpipe machine): load ≤ 1.5x nibabel's, peak memory ≤ 2x nibabel's, still 
 moving frame ≤ 1.5x the baseline's, query ≤ 16 ms; ``goals`` in the JSON says which hold.
 
 Why separate processes: peak RSS is a high-water mark, so each measurement needs a process of
-its own; the parent only writes the file.
+its own, and one that does not inherit it: Linux keeps ``ru_maxrss`` through fork and exec, so
+the file is written by a third child and the parent never holds the points (when it did, both
+children reported the parent's peak: 2366 MB for nibabel at 10^6, against 1256 MB measured
+alone).
 """
 
 from __future__ import annotations
@@ -128,6 +131,17 @@ def measure_nibabel(path: str) -> dict[str, Any]:
             "nibabel_rss_mb": _peak_rss_mb()}
 
 
+def write_file(path: str, n: int, seed: int) -> dict[str, Any]:
+    """Write the synthetic tractogram of ``n`` streamlines to ``path`` (.tck), in this process."""
+    from touchframe.data.tck import write_tck
+    from touchframe.fibers.synth import synthetic_tractogram
+
+    start = time.perf_counter()
+    tractogram = synthetic_tractogram(n, seed=seed)
+    write_tck(path, tractogram.points, tractogram.offsets)
+    return {"write_s": time.perf_counter() - start}
+
+
 def _child(call: str) -> dict[str, Any]:
     """Run ``renderers.scale_bench.<call>`` in a fresh Python; its last stdout line is JSON."""
     code = f"import json, renderers.scale_bench as b; print(json.dumps(b.{call}))"
@@ -141,16 +155,13 @@ def _child(call: str) -> dict[str, Any]:
 def bench_scale(sizes: list[int], size: tuple[int, int] = (880, 720), runs: int = 5,
                 seed: int = 0, folder: str | None = None) -> dict[str, Any]:
     """Every N of ``sizes``: write the .tck, measure ours and nibabel's (see the module)."""
-    from touchframe.data.tck import write_tck
-    from touchframe.fibers.synth import synthetic_tractogram
-
     rows = []
     with tempfile.TemporaryDirectory(prefix="touchframe-scale-", dir=folder) as tmp:
         for n in sizes:
             path = os.path.join(tmp, f"whole_brain_{n}.tck")
-            tractogram = synthetic_tractogram(n, seed=seed)
-            write_tck(path, tractogram.points, tractogram.offsets)
-            del tractogram
+            # written by a child too: a process's peak RSS is inherited through fork and exec
+            # (getrusage(2)), so a parent that held the points would lend its peak to both
+            _child(f"write_file({path!r}, {n}, {seed})")
             ours = _child(f"measure_ours({path!r}, {tuple(size)!r}, {runs})")
             theirs = _child(f"measure_nibabel({path!r})")
             os.remove(path)
