@@ -38,12 +38,22 @@ def _mesh_bytes(maker) -> int:
 
 
 @pytest.fixture(scope="module")
-def maker():
+def maker(tmp_path_factory):
+    # an empty mesh cache (renderers.isosurface.mesh_cache): the stages extract, so their times
+    # compare the two strides, not two reads of meshes an earlier test left on disk
+    import os
+
+    previous = os.environ.get("TOUCHFRAME_CACHE_DIR")
+    os.environ["TOUCHFRAME_CACHE_DIR"] = str(tmp_path_factory.mktemp("mesh_cache"))
     spec, bounds, _ = _driver()
     maker = FrameMaker(spec, bounds, keep_preview=True)
     maker.open()
     yield maker
     maker.release()
+    if previous is None:
+        os.environ.pop("TOUCHFRAME_CACHE_DIR")
+    else:
+        os.environ["TOUCHFRAME_CACHE_DIR"] = previous
 
 
 def test_preview_first_then_full_detail(maker):
