@@ -5,8 +5,9 @@
     spheres.py     sphere (centre, radius) and the one segment/sphere predicate (same rules)
     regions.py     boxes or spheres behind one interface: validated keys, candidate box, test
     select.py      select_bruteforce: every segment in numpy, the reference and the baseline
-    grid.py        SegmentGrid: uniform grid of segment bounding boxes, CSR cell lists
-    index.py       FiberIndex: lazy grid + cached per-box answers, query() == brute force
+    grid.py        SegmentGrid: uniform grid, CSR lists per cell of runs (a streamline's points there)
+    index.py       FiberIndex: lazy grid (or built in the background) + cached per-box answers
+    display.py     the display subset of a big tractogram: one stratified order, a budget per image
     clip.py        clip: the parts of selected streamlines inside or between the boxes
     synth.py       synthetic whole-brain-like tractograms for benchmarks and tests
     bench.py       ``touchframe bench select``
