@@ -139,3 +139,29 @@ def test_scene_check_of_a_big_tck_reads_headers_and_a_sample(tmp_path, monkeypat
     assert main(["scene", "check", str(tmp_path / "big.tck")]) == 0
     out = capsys.readouterr().out
     assert f"200 streamlines  {tractogram.n_points} points" in out and "bounds of a sample" in out
+
+
+def test_a_terminal_gets_a_bar_for_a_slow_read_and_it_is_cleared(tmp_path, monkeypatch):
+    import io
+
+    from touchframe import progress
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    stream = Tty()
+    clock = iter(np.arange(0.0, 1000.0, 0.5))  # every reading of the clock half a second later
+    monkeypatch.setattr(progress.sys, "stderr", stream)
+    monkeypatch.setattr(progress.time, "monotonic", lambda: float(next(clock)))
+    monkeypatch.setattr(tck, "CHUNK_ROWS", 100)
+    tractogram = synthetic_tractogram(30, seed=1, min_points=10, max_points=20)
+    write_tck(tmp_path / "a.tck", tractogram.points, tractogram.offsets)
+    TractogramFile.from_path(tmp_path / "a.tck").tractogram  # noqa: B018
+    text = stream.getvalue()
+    assert "reading a.tck [" in text and "100 %" in text and text.endswith("\r")
+    quiet = io.StringIO()  # not a terminal: nothing
+    bar = progress.TerminalBar("x", stream=quiet, delay_s=0.0)
+    bar(0.5)
+    bar.close()
+    assert quiet.getvalue() == ""

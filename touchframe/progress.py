@@ -23,13 +23,13 @@ WIDTH = 30
 class TerminalBar:
     """``label [#####.....]  42 %`` on one stderr line, redrawn in place; ``close()`` clears it."""
 
-    def __init__(self, label: str, stream: TextIO | None = None, delay_s: float = DELAY_S,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(self, label: str, stream: TextIO | None = None, delay_s: float | None = None,
+                 clock: Callable[[], float] | None = None) -> None:
         self.label = label
         self.stream = stream if stream is not None else sys.stderr
-        self.delay_s = delay_s
-        self.clock = clock
-        self.start = clock()
+        self.delay_s = DELAY_S if delay_s is None else delay_s
+        self.clock = clock or time.monotonic
+        self.start = self.clock()
         self.shown = False
         self.last = -1
 

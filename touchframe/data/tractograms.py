@@ -43,7 +43,7 @@ from nibabel.streamlines.tractogram_file import HeaderError
 from touchframe.data.errors import DataError, library_warnings, warning
 from touchframe.data.tck import TckError, data_rows, read_tck_points, sample_tck_points
 from touchframe.fibers.tractogram import Tractogram, count_not_finite
-from touchframe.progress import Progress
+from touchframe.progress import Progress, TerminalBar
 
 FORMATS = {".trk": "TRK", ".tck": "TCK", ".trx": "TRX"}
 
@@ -121,13 +121,19 @@ class TractogramFile:
         """All streamlines in RAS+ mm, packed; read once. Warnings go to ``self.warnings``.
 
         ``self.progress`` (when set) is called with the done fraction while the points are read
-        (.tck in chunks; .trk and .trx in one go, so only 0 and 1)."""
-        progress = self.progress
-        if progress is not None:
-            progress(0.0)
-        data, starts, lengths, checked = self._read_packed()
-        if progress is not None:
-            progress(1.0)
+        (.tck in chunks; .trk and .trx in one go, so only 0 and 1). Without one, a read that
+        takes over a second draws a bar on stderr when it is a terminal (``TerminalBar``)."""
+        bar = TerminalBar(f"reading {self.path.name}") if self.progress is None else None
+        progress = self.progress or bar
+        try:
+            if progress is not None:
+                progress(0.0)
+            data, starts, lengths, checked = self._read_packed(progress)
+            if progress is not None:
+                progress(1.0)
+        finally:
+            if bar is not None:
+                bar.close()
         empty = lengths < 1
         if empty.any():  # a streamline with no point cannot be drawn or selected
             self.warnings.append(warning(self.source, f"{int(empty.sum())} streamlines have no "
@@ -149,12 +155,12 @@ class TractogramFile:
         """The points have been read (``tractogram`` was used)."""
         return "tractogram" in self.__dict__
 
-    def _read_packed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    def _read_packed(self, progress: Progress | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
         """(points float32, starts, lengths, finite already checked) in RAS+ mm."""
         if self.format == "TCK":
             try:
                 points, lengths = read_tck_points(self.path, int(self.header["_offset_data"]),
-                                                  self.header["_dtype"], self.progress)
+                                                  self.header["_dtype"], progress)
             except TckError as exc:
                 raise DataError(self.path, f"cannot read as TCK: {exc}") from None
             except READ_ERRORS as exc:
