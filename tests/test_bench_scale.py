@@ -15,7 +15,7 @@ KEYS = {"load_s", "nibabel_load_s", "index_s", "peak_rss_mb", "nibabel_rss_mb", 
 def test_bench_scale_reports_every_key_at_20000_streamlines(tmp_path):
     result = bench_scale([20_000], (160, 120), runs=1, folder=str(tmp_path))
     (row,) = result["rows"]
-    assert KEYS <= set(row) and row["streamlines"] == row["nibabel_streamlines"] == 20_000
+    assert set(row) >= KEYS and row["streamlines"] == row["nibabel_streamlines"] == 20_000
     assert all(row[k] > 0 for k in KEYS)
     assert set(row["goals"]) == set(GOALS) and row["goals"]["query_ms_median"]
     assert row["drawn_streamlines"] < 20_000  # a display subset, not everything
