@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from touchframe import quaternion as qt
@@ -272,42 +272,41 @@ def _move_plane(edit: _Edit, command: MovePlane, settings: Settings) -> None:
     edit.planes = tuple(planes)  # type: ignore[assignment]
 
 
-def _move_box(edit: _Edit, command: MoveBox, settings: Settings) -> None:
-    delta = command.delta
+def _move_region(edit: _Edit, kind: str, index: int, delta: Vec3) -> None:
+    """Box or sphere ``index`` of ``edit.<kind>`` moved by ``delta`` (clamped to the bounds):
+    both shapes move the same way, only their extent (size, radius) differs and stays."""
     if not all(_isfinite(c) for c in delta):
         return
-    boxes = list(edit.boxes)  # type: ignore[arg-type]
-    b = boxes[command.index]
-    c = (b.center[0] + delta[0], b.center[1] + delta[1], b.center[2] + delta[2])
-    boxes[command.index] = Box(_clamp_point(edit.scene.bounds, c), b.size)
-    edit.boxes = tuple(boxes)
+    regions = list(getattr(edit, kind))
+    r = regions[index]
+    c = (r.center[0] + delta[0], r.center[1] + delta[1], r.center[2] + delta[2])
+    regions[index] = replace(r, center=_clamp_point(edit.scene.bounds, c))
+    setattr(edit, kind, tuple(regions))
+
+
+def _place_regions(edit: _Edit, kind: str, centers: tuple[Vec3 | None, ...]) -> None:
+    """Each region of ``edit.<kind>`` whose touch hit a cutting plane moved to that point."""
+    regions = list(getattr(edit, kind))
+    for i, c in enumerate(centers):
+        if c is not None and all(_isfinite(v) for v in c):
+            regions[i] = replace(regions[i], center=_clamp_point(edit.scene.bounds, c))
+    setattr(edit, kind, tuple(regions))
+
+
+def _move_box(edit: _Edit, command: MoveBox, settings: Settings) -> None:
+    _move_region(edit, "boxes", command.index, command.delta)
 
 
 def _place_boxes(edit: _Edit, command: PlaceBoxes, settings: Settings) -> None:
-    boxes = list(edit.boxes)  # type: ignore[arg-type]
-    for i, c in enumerate(command.centers):
-        if c is not None and all(_isfinite(v) for v in c):
-            boxes[i] = Box(_clamp_point(edit.scene.bounds, c), boxes[i].size)
-    edit.boxes = tuple(boxes)
+    _place_regions(edit, "boxes", command.centers)
 
 
 def _move_sphere(edit: _Edit, command: MoveSphere, settings: Settings) -> None:
-    delta = command.delta
-    if not all(_isfinite(c) for c in delta):
-        return
-    spheres = list(edit.spheres)  # type: ignore[arg-type]
-    s = spheres[command.index]
-    c = (s.center[0] + delta[0], s.center[1] + delta[1], s.center[2] + delta[2])
-    spheres[command.index] = Sphere(_clamp_point(edit.scene.bounds, c), s.radius)
-    edit.spheres = tuple(spheres)
+    _move_region(edit, "spheres", command.index, command.delta)
 
 
 def _place_spheres(edit: _Edit, command: PlaceSpheres, settings: Settings) -> None:
-    spheres = list(edit.spheres)  # type: ignore[arg-type]
-    for i, c in enumerate(command.centers):
-        if c is not None and all(_isfinite(v) for v in c):
-            spheres[i] = Sphere(_clamp_point(edit.scene.bounds, c), spheres[i].radius)
-    edit.spheres = tuple(spheres)
+    _place_regions(edit, "spheres", command.centers)
 
 
 def _resize_sphere(edit: _Edit, command: ResizeSphere, settings: Settings) -> None:
