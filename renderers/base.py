@@ -85,6 +85,53 @@ class VolumeSurface:
     hatching: str = "cross"
 
 
+class SourcedVolumeSurface(VolumeSurface):
+    """A ``VolumeSurface`` whose voxels are made on first use, named by ``source_key``.
+
+    Why: on a software rasterizer the iso-surface comes from the disk cache
+    (``renderers.isosurface.mesh_cache``), and a key made of what produces the voxels (the
+    file's bytes, the labels, the smoothing, the crop) finds it without reading or smoothing
+    a voxel; ``data`` and ``affine`` are made (once) only when something needs them: a cache
+    miss, the slice pass's volume texture, a GPU extraction.
+    ``make`` returns (data, affine); ``source_key`` must change whenever its result would.
+    ``made_s``: seconds ``make`` took (0 until made), so a preparation's time can be split into
+    reading the data and extracting.
+    """
+
+    def __init__(self, name: str, make: Callable[[], tuple[np.ndarray, np.ndarray]], iso: float,
+                 source_key: tuple[bytes, ...], color: Color = (0.85, 0.82, 0.78, 1.0), stride: int = 1,
+                 role: str = "context", hatching: str = "cross") -> None:
+        for key, value in (("name", name), ("iso", iso), ("color", color), ("stride", stride),
+                           ("role", role), ("hatching", hatching), ("source_key", source_key),
+                           ("_make", make), ("_made", None), ("made_s", 0.0)):
+            object.__setattr__(self, key, value)
+
+    def _voxels(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._made is None:
+            import time
+
+            start = time.perf_counter()
+            object.__setattr__(self, "_made", self._make())
+            object.__setattr__(self, "made_s", time.perf_counter() - start)
+        return self._made
+
+    @property
+    def data(self) -> np.ndarray:  # type: ignore[override]
+        return self._voxels()[0]
+
+    @property
+    def affine(self) -> np.ndarray:  # type: ignore[override]
+        return self._voxels()[1]
+
+    @property
+    def made(self) -> bool:
+        """Whether the voxels exist yet (tests: a cached start makes none)."""
+        return self._made is not None
+
+    def __repr__(self) -> str:
+        return f"SourcedVolumeSurface({self.name!r}, iso={self.iso}, stride={self.stride}, made={self.made})"
+
+
 @dataclass(frozen=True, eq=False)
 class TriangleMesh:
     """Triangles given directly (tests, imported meshes): (N, 3) vertices, three per triangle."""

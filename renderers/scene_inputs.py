@@ -5,8 +5,12 @@ voxels of each shown surface with its iso-value, the triangles of each surface f
 streamlines of each shown tractogram), so reading data stays in one place and a renderer
 never opens a file. A label mask becomes a smoothed 0..255 float32 volume with iso 127.5
 (``MASK_SMOOTH_VOXELS``), so one extraction path serves T1 iso-values and masks, and masks
-give smooth surfaces. A surface file (``lh.pial``, ``.gii``) becomes a ``TriangleMesh`` as it
-is. A continuous volume without ``iso`` gets Otsu's threshold (``SceneSpec.iso_of``), which
+give smooth surfaces. Masks and volume files arrive as ``SourcedVolumeSurface``: keyed by the
+file's bytes and how the voxels are made, their voxels made only when used, so a start whose
+meshes are in the disk cache reads and smooths nothing for them (the slice pass's smoothed mask
+comes back from ``renderers.voxel_cache``).
+A surface file (``lh.pial``, ``.gii``) becomes a ``TriangleMesh`` as it is. A continuous volume
+without ``iso`` gets Otsu's threshold (``SceneSpec.iso_of``), which
 ``iso_notes`` lists for the render log.
 Hidden entries (``show = false``) are not loaded at all, but for one: where the shown contexts
 are all surface files, the first context volume is loaded as the ``slice_surface`` the
@@ -17,9 +21,21 @@ gets the surfaces' own inside as that volume (``touchframe.data.voxelize``), so
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
-from renderers.base import Color, FiberSet, RenderScene, RenderStyle, TissueMap, TriangleMesh, VolumeSurface
+from renderers import voxel_cache
+from renderers.base import (
+    Color,
+    FiberSet,
+    RenderScene,
+    RenderStyle,
+    SourcedVolumeSurface,
+    TissueMap,
+    TriangleMesh,
+    VolumeSurface,
+)
 from touchframe.data.errors import warning
 from touchframe.data.iso import iso_problem
 from touchframe.data.shown import volume_mask
@@ -66,6 +82,51 @@ def cropped_mask(mask: np.ndarray, affine: np.ndarray) -> tuple[np.ndarray, np.n
     return mask[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]], shifted
 
 
+SOURCE_VERSION = 1
+"""Part of every ``SourcedVolumeSurface`` key: raise it when what turns a file into voxels
+(``label_mask``, ``cropped_mask``, ``smooth_mask``) changes, so cached meshes of the old voxels
+are not found."""
+
+
+def _file_digest(spec: SceneSpec, path) -> bytes:
+    """BLAKE2 of the file's bytes (a few ms for a .nii.gz of a few MB), once per scene: a
+    changed file gets a new key even where its size and time stamp stay."""
+    key = ("file-digest", path)
+    if key not in spec._cache:
+        h = hashlib.blake2b(digest_size=16)
+        with open(path, "rb") as handle:
+            for block in iter(lambda: handle.read(1 << 20), b""):
+                h.update(block)
+        spec._cache[key] = h.digest()
+    return spec._cache[key]
+
+
+def _smoothed(spec: SceneSpec, path, labels: tuple[int, ...], key: tuple[bytes, ...]
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """The cropped, smoothed mask of ``labels`` in the file at ``path``, once per scene (both
+    preparation stages and the slice pass share it), from ``renderers.voxel_cache`` when a
+    launch before made it (``key``: its ``source_key``)."""
+    memo = ("smoothed", path, labels)
+    if memo not in spec._cache:
+        cached = voxel_cache.read(key)
+        if cached is None:
+            mask, affine = cropped_mask(volume_mask(spec, path, labels), spec.volume(path).affine)
+            cached = (smooth_mask(mask, MASK_SMOOTH_VOXELS), affine)
+            voxel_cache.write(key, *cached)
+        spec._cache[memo] = cached
+    return spec._cache[memo]
+
+
+def _sourced_mask(spec: SceneSpec, name: str, path, labels: tuple[int, ...], color: Color, stride: int,
+                  role: str, hatching: str) -> SourcedVolumeSurface:
+    """A label mask's smoothed volume, made only when used; keyed by the file's bytes, the labels
+    and how they become voxels, so a cached mesh needs no voxels at all."""
+    key = (b"mask", _file_digest(spec, path), np.asarray(labels, np.int64).tobytes(),
+           np.array([MASK_SMOOTH_VOXELS, CROP_MARGIN, CROP_BELOW, SOURCE_VERSION], np.float64).tobytes())
+    return SourcedVolumeSurface(name, lambda: _smoothed(spec, path, labels, key), SMOOTH_ISO, key, color,
+                                stride, role, hatching)
+
+
 def _mask_volume(name: str, mask: np.ndarray, affine: np.ndarray, color: Color, stride: int, role: str,
                  hatching: str) -> VolumeSurface:
     mask, affine = cropped_mask(mask, affine)
@@ -74,12 +135,14 @@ def _mask_volume(name: str, mask: np.ndarray, affine: np.ndarray, color: Color, 
 
 
 def _context_volume(spec: SceneSpec, c: ContextSpec, stride: int) -> VolumeSurface:
-    volume = spec.volume(c.path)
     if c.label is not None:
-        return _mask_volume(c.name, volume_mask(spec, c.path, c.label), volume.affine, CONTEXT_COLOR, stride,
-                            "context", c.hatching)
-    return VolumeSurface(c.name, volume.data, volume.affine, spec.iso_of(c)[0], CONTEXT_COLOR, stride,
-                         "context", c.hatching)
+        return _sourced_mask(spec, c.name, c.path, c.label, CONTEXT_COLOR, stride, "context",
+                             c.hatching)
+    volume = spec.volume(c.path)
+    iso = spec.iso_of(c)[0]
+    key = (b"volume", _file_digest(spec, c.path), np.array([SOURCE_VERSION], np.float64).tobytes())
+    return SourcedVolumeSurface(c.name, lambda: (volume.data, volume.affine), iso, key, CONTEXT_COLOR,
+                                stride, "context", c.hatching)
 
 
 def iso_warnings(spec: SceneSpec) -> list[str]:
@@ -116,9 +179,7 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
             vertices, normals = spec.surface_file(o.path).corners
             surfaces.append(TriangleMesh(o.name, vertices, normals, color, "object", o.hatching))
             continue
-        volume = spec.volume(o.path)
-        surfaces.append(_mask_volume(o.name, volume_mask(spec, o.path, o.labels), volume.affine, color,
-                                     stride, "object", o.hatching))
+        surfaces.append(_sourced_mask(spec, o.name, o.path, o.labels, color, stride, "object", o.hatching))
     slice_surface = None
     if not any(isinstance(s, VolumeSurface) and s.role == "context" for s in surfaces):
         hidden = next((c for c in spec.contexts if not c.surface), None)

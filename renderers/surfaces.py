@@ -7,6 +7,7 @@ from renderers.base import (
     MeshBuffer,
     RendererError,
     SimpleMeshBuffer,
+    SourcedVolumeSurface,
     TriangleMesh,
     VolumeSurface,
     as_mesh_buffer,
@@ -16,13 +17,16 @@ from renderers.gl import GLContext
 
 
 def extract_surface(gl: GLContext, surface: VolumeSurface) -> SimpleMeshBuffer:
-    """The iso-surface of ``surface`` as a ``MeshBuffer``, from ``renderers.isosurface``."""
+    """The iso-surface of ``surface`` as a ``MeshBuffer``, from ``renderers.isosurface``; a
+    ``SourcedVolumeSurface`` found in the mesh cache by its key makes no voxels."""
     try:
-        from renderers.isosurface import surface_mesh as extract  # CPU + disk cache on llvmpipe
+        from renderers.isosurface import keyed_surface_mesh  # CPU + disk cache on llvmpipe
     except ImportError as exc:
         raise RendererError(f"surface {surface.name!r}: iso-surface extraction is not available "
                             f"({exc})") from None
-    return as_mesh_buffer(extract(gl.ctx, surface.data, surface.affine, surface.iso, surface.stride))
+    key = surface.source_key if isinstance(surface, SourcedVolumeSurface) else None
+    return as_mesh_buffer(keyed_surface_mesh(gl.ctx, key, lambda: (surface.data, surface.affine),
+                                             surface.iso, surface.stride))
 
 
 def surface_buffer(gl: GLContext, surface: VolumeSurface | TriangleMesh,

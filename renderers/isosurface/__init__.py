@@ -19,10 +19,11 @@ from renderers.isosurface.extract import (
     cache_memory,
     cached_volumes,
     extract,
+    keyed_surface_mesh,
     release_cache,
     surface_mesh,
     trim_cache,
 )
 
 __all__ = ["STRIDES", "Extractor", "GpuMesh", "IsoVolume", "cache_memory", "cached_volumes", "extract",
-           "release_cache", "surface_mesh", "trim_cache"]
+           "keyed_surface_mesh", "release_cache", "surface_mesh", "trim_cache"]

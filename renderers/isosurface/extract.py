@@ -37,6 +37,7 @@ back to ``FUNC_ADD``), uses texture units 0 and 1, and rebinds the framebuffer t
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -498,16 +499,25 @@ def surface_mesh(ctx: moderngl.Context, volume: np.ndarray, affine: np.ndarray, 
     the disk cache (``renderers.isosurface.mesh_cache``): read when there, else extracted and
     stored. Cached on ``ctx`` like ``extract``'s meshes; ``trim_cache`` and ``release_cache``
     cover both. ``timings`` holds ``cpu_extract`` or ``disk_cache`` (ms)."""
+    return keyed_surface_mesh(ctx, None, lambda: (volume, affine), iso, stride)
+
+
+def keyed_surface_mesh(ctx: moderngl.Context, source_key: tuple[bytes, ...] | None,
+                       voxels: Callable[[], tuple[np.ndarray, np.ndarray]], iso: float,
+                       stride: int = 1) -> GpuMesh:
+    """``surface_mesh`` of the (data, affine) ``voxels()`` returns, called only when needed:
+    with a ``source_key`` (what produces the voxels: ``base.SourcedVolumeSurface``) a mesh in
+    the memory or disk cache is found without them; None keys by the voxels' content."""
     from renderers.isosurface import cpu, mesh_cache
 
     if not cpu.use_cpu(str(ctx.info["GL_RENDERER"])):
-        return extract(ctx, volume, affine, iso, stride)
+        return extract(ctx, *voxels(), iso, stride)
     if stride not in STRIDES:
         raise RendererError(f"iso-surface stride must be one of {STRIDES}, got {stride}")
     if not np.isfinite(iso):
         raise RendererError(f"iso-value must be finite, got {iso}")
     cache = _context_cache(ctx)
-    digest = volume_key(volume, affine)
+    digest = (b"source", *source_key) if source_key is not None else volume_key(*voxels())
     key = (digest, float(np.float32(iso)), int(stride))
     mesh = cache.cpu.pop(key, None)
     if mesh is None or mesh.released:
@@ -518,7 +528,7 @@ def surface_mesh(ctx: moderngl.Context, volume: np.ndarray, affine: np.ndarray, 
             data, count, bounds = hit
             timings, source = {"disk_cache": 1e3 * (time.perf_counter() - start)}, "the disk cache"
         else:
-            data, count, bounds, ms = cpu.cpu_mesh_bytes(volume, affine, iso, stride)
+            data, count, bounds, ms = cpu.cpu_mesh_bytes(*voxels(), iso, stride)
             mesh_cache.write(disk_key, data, count, bounds)
             timings, source = {"cpu_extract": ms}, "scikit-image's marching cubes (CPU)"
         vbo = ctx.buffer(data) if data else ctx.buffer(reserve=VERTEX_BYTES)

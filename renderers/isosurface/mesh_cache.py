@@ -7,7 +7,10 @@ temporary folder.
 Key: a BLAKE2 digest of what decides the mesh: the voxel array's content (the same digest as
 ``extract.volume_key``: a label mask's content is its label set, a re-saved file with the same
 voxels shares the entry), its shape and dtype, the affine, the iso-value as float32, the stride
-and ``cpu.VERSION``. One file per mesh: a 32-byte header (magic, version, vertex count, bounds)
+and ``cpu.VERSION``; for a ``SourcedVolumeSurface`` (a scene's label mask or volume file) its
+``source_key`` (the file's bytes, labels, smoothing, crop) stands for the voxel digest, so a
+cached start finds its meshes before any voxel is read.
+One file per mesh: a 32-byte header (magic, version, vertex count, bounds)
 then the vbo bytes as drawn (``MESH_LAYOUT``, 16 B a vertex); written to a temporary name in
 the same folder and renamed (``touchframe.atomic``), so a crash or a second process never
 leaves a half mesh under a key. A file that does not parse is ignored (and overwritten).

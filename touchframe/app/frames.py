@@ -124,8 +124,9 @@ class FrameMaker:
         self.gl.ctx.finish()
         self.render_scene = scene
         self.stage += 1
-        self.timings[f"load:stride{stride}"] = loaded - started
-        self.timings[f"prepare:stride{stride}"] = time.perf_counter() - loaded
+        made = sum(getattr(s, "made_s", 0.0) for s in (*scene.surfaces, scene.slice_surface))  # lazy voxels
+        self.timings[f"load:stride{stride}"] = loaded - started + made
+        self.timings[f"prepare:stride{stride}"] = time.perf_counter() - loaded - made
         return f"iso-surfaces ready ({self.detail}) in {time.perf_counter() - started:.1f} s"
 
     def _report_reads(self) -> None:
