@@ -4,7 +4,7 @@ Why a grid and not the thesis's octree (Blass et al. 2005): fiber segments are a
 the same size (the tracking step), so an adaptive tree buys nothing over a uniform grid,
 and a grid is what numpy does fast: cell numbers are one floor per axis, the cells a box
 covers are (nx × ny) contiguous runs of the z-ordered cell list, and the whole build is
-one sort of 64-bit keys (cell << 32 | entry).
+a counting sort of 64-bit keys by cell.
 
 Why runs (issue 14): a streamline stays in a 4 mm cell for ~3 of its 1 mm steps, so listing
 each segment in each cell (1.4 entries a segment, the first design) sorted and stored 3x more
@@ -19,9 +19,9 @@ point at 1 mm steps in 4 mm cells.
 Layout: ``cell_start`` (C + 1,) int64 into three parallel entry arrays: ``point`` (int32, P <
 2^31: the run's first segment, named by its first point), ``count`` (uint8: segments in the
 run, longer runs split) and ``streamline`` (int32): 9 bytes per run, ~4 bytes per point. The
-build sorts one int64 key per run, ``cell << 39 | point << 8 | count``, and decodes point and
-count from it; the streamline is one gather from a per-point table (a random gather of 4·10^7
-entries costs ~1 s, so one, not three). A box query's
+build makes one int64 key per run, ``cell << 39 | point << 8 | count``, sorted within each chunk
+of streamlines and counted per cell; the cells' counts place every chunk's entries (point and
+count decoded from the key, the streamline from the chunk's own per-point table). A box query's
 candidates (the runs of the cells it covers, expanded to segments) are a superset of the
 segments whose bounding box overlaps it, and ``segments_hit`` first requires that overlap, so
 the grid never loses a hit. The cell numbers come from the same float32 floor on both sides
@@ -137,8 +137,9 @@ class SegmentGrid:
         float32): rounding, the subtraction and the scaling are each monotone, so a point inside
         a box never gets a cell outside the box's cells (the grid stays conservative), and the
         float32 pass over 10^8 points costs half of the float64 one."""
-        a = np.array(xyz, dtype=np.float32)  # a copy: worked on in place
-        a -= self.origin.astype(np.float32)
+        xyz = np.asarray(xyz)
+        a = np.empty(xyz.shape, np.float32)  # worked on in place
+        np.subtract(xyz, self.origin.astype(np.float32), out=a, dtype=np.float32)
         a *= np.float32(1.0 / self.cell_mm)
         np.floor(a, out=a)
         return a.astype(dtype)  # int32 for the build's points (inside the grid: < 2^24 cells)
@@ -186,68 +187,46 @@ class SegmentGrid:
 
     # build ---------------------------------------------------------------------------------
 
-    def _point_cells(self, pts: np.ndarray) -> np.ndarray:
-        """(P,) int32 flat cell of every point (x-major: (ix * ny + iy) * nz + iz), in chunks."""
+    def _point_cells(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(P,) int32 flat cell of every point (x-major: (ix * ny + iy) * nz + iz) and the
+        (P, 3) int32 cell numbers per axis, in chunks."""
         ny, nz = self.dims[1], self.dims[2]
         out = np.empty(len(pts), dtype=np.int32)
+        ijk = np.empty((len(pts), 3), dtype=np.int32)
         for start in range(0, len(pts), BUILD_CHUNK):
             c = self.cells_of(pts[start: start + BUILD_CHUNK], np.int32)
+            ijk[start: start + len(c)] = c
             out[start: start + len(c)] = (c[:, 0] * ny + c[:, 1]) * nz + c[:, 2]
-        return out
+        return out, ijk
 
     def _crossing_extras(self, before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(cells, which crossing) of the cells a segment's bounding box overlaps besides its two
-        end cells (a step across an edge or a corner of the grid, or longer than a cell).
-
-        int32 arithmetic on every crossing (cells < 2^24), the box's cells only for the few
-        crossings whose box has more than the two end cells."""
+        end cells, for crossings (flat cells ``before`` -> ``after``) whose box has more than
+        those two: a step across an edge or a corner of the grid, or longer than a cell
+        (``_chunk_runs`` picks them: the per-axis steps add up to 2 or more)."""
         ny, nz = self.dims[1], self.dims[2]
-        # most crossings step one cell along one axis: flat difference 1, nz or ny*nz, where
-        # 1 and nz are a single step unless the lower cell sits at the end of its z row or y
-        # column (a wrap: really a diagonal step); the rest get the full test
-        d = np.abs(after - before)
-        low = np.minimum(after, before)
-        maybe = np.flatnonzero(d != ny * nz)
-        dm, lm = d[maybe], low[maybe]
-        z_step = dm == 1
-        y_step = dm == nz
-        single = np.zeros(len(maybe), dtype=bool)
-        single[z_step] = lm[z_step] % nz != nz - 1
-        single[y_step] = (lm[y_step] // nz) % ny != ny - 1
-        multi = maybe[~single]
-        if not multi.size:
+        if not len(before):
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
-        bm, am = before[multi], after[multi]
-        bq, aq = bm // nz, am // nz
-        dz = np.abs(am - aq * nz - (bm - bq * nz)) + 1
-        bx, ax = bq // ny, aq // ny
-        dy = np.abs(aq - ax * ny - (bq - bx * ny)) + 1
-        dx = np.abs(ax - bx) + 1
-        count = (dx * dy * dz).astype(np.int64)
-        keep_multi = count > 2
-        multi, count = multi[keep_multi], count[keep_multi]
-        if not multi.size:
-            return np.zeros(0, np.int64), np.zeros(0, np.int64)
-        b, a = before[multi].astype(np.int64), after[multi].astype(np.int64)
+        b, a = before.astype(np.int64), after.astype(np.int64)
         ijk_b = np.stack([b // (ny * nz), (b // nz) % ny, b % nz], axis=1)
         ijk_a = np.stack([a // (ny * nz), (a // nz) % ny, a % nz], axis=1)
         lo = np.minimum(ijk_a, ijk_b)
         span = np.abs(ijk_a - ijk_b) + 1
-        cnt = count
-        rep = np.repeat(np.arange(len(multi)), cnt)
+        cnt = span[:, 0] * span[:, 1] * span[:, 2]
+        rep = np.repeat(np.arange(len(b)), cnt)
         k = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
         sx, sy = span[rep, 0], span[rep, 1]
         base = (lo[rep, 0] * ny + lo[rep, 1]) * nz + lo[rep, 2]
         cells = base + ((k % sx) * ny + (k // sx) % sy) * nz + k // (sx * sy)
         keep = (cells != b[rep]) & (cells != a[rep])
-        return cells[keep], multi[rep[keep]]
+        return cells[keep], rep[keep]
 
     def _chunk_runs(self, pts: np.ndarray, offsets: np.ndarray, s0: int, s1: int) -> np.ndarray:
         """Keys ``cell << 39 | first segment << 8 | count`` of the runs of streamlines s0..s1-1
         (split into runs of at most ``MAX_RUN`` segments) and of the extra cells of their
         crossings: sorting them sorts by cell, and the key is the whole entry."""
         p0, p1 = int(offsets[s0]), int(offsets[s1])
-        cell = self._point_cells(pts[p0:p1])
+        cell, ijk = self._point_cells(pts[p0:p1])
         first = (offsets[s0:s1] - p0).astype(np.int64)
         is_start = np.empty(p1 - p0, dtype=bool)
         is_start[0] = True
@@ -262,8 +241,16 @@ class SegmentGrid:
         seg0 = starts - (~head).astype(np.int64)  # a continuing run lists the segment entering it
         run_cell = cell[starts]
         crossing = np.flatnonzero(~head)
-        extra_cell, which = self._crossing_extras(cell[starts[crossing] - 1], run_cell[crossing])
-        extra = crossing[which]
+        # a crossing's box holds more than its two end cells where the steps along the three
+        # axes add up to 2 or more ((dx+1)(dy+1)(dz+1) > 2): few, and no division on the rest
+        enter = starts[crossing]
+        step = np.zeros(len(crossing), np.int32)
+        for axis in range(3):
+            column = ijk[:, axis]
+            step += np.abs(column[enter] - column[enter - 1])
+        multi = crossing[step >= 2]
+        extra_cell, which = self._crossing_extras(cell[starts[multi] - 1], run_cell[multi])
+        extra = multi[which]
         cells = np.concatenate((run_cell.astype(np.int64), extra_cell))
         point = np.concatenate((seg0, starts[extra] - 1)) + p0
         count = np.concatenate((ends - seg0 + 1, np.ones(len(extra), np.int64)))
@@ -309,24 +296,45 @@ class SegmentGrid:
                    np.zeros(0, np.uint8), empty)
 
         # runs, chunk by chunk of whole streamlines (~BUILD_CHUNK points: the temporaries stay
-        # small and warm; one pass over 10^8 points in GB-sized arrays was 4x slower)
-        keys = []
+        # small and warm; one pass over 10^8 points in GB-sized arrays was 4x slower), each
+        # chunk's keys sorted (small, in cache) and counted per cell
+        chunks = []
+        per_cell = np.zeros(n_cells, np.int64)
         s0 = 0
         while s0 < n_lines:
             s1 = int(np.searchsorted(offsets, offsets[s0] + BUILD_CHUNK, side="right")) - 1
             s1 = min(max(s1, s0 + 1), n_lines)
-            keys.append(grid._chunk_runs(pts, offsets, s0, s1))
+            key = grid._chunk_runs(pts, offsets, s0, s1)
+            key.sort()
+            cell = key >> 39
+            group = np.flatnonzero(np.concatenate(([True], cell[1:] != cell[:-1])))
+            cells, sizes = cell[group], np.diff(np.append(group, len(key)))
+            per_cell[cells] += sizes  # cells are distinct within a chunk
+            chunks.append((s0, s1, key, cells, group, sizes))
             s0 = s1
-        key = np.concatenate(keys)
-        del keys
-        key.sort()  # by cell; the entry is decoded from the key itself: no gathers
-        cell_start = np.searchsorted(key, np.arange(n_cells + 1, dtype=np.int64) << 39)
-        point = ((key >> 8) & 0x7FFFFFFF).astype(np.int32)
-        count = (key & 0xFF).astype(np.uint8)
-        del key
-        # the streamline of each run: one gather from a per-point table (a lookup per query in
-        # the offsets instead cost 30 ms a drag query at 10^6 streamlines)
-        sid_of_point = np.repeat(np.arange(n_lines, dtype=np.int32), np.diff(offsets))
-        streamline = sid_of_point[point]
-        del sid_of_point
-        return cls(origin, float(cell_mm), dims, cell_start.astype(np.int64), point, count, streamline)
+        cell_start = np.zeros(n_cells + 1, np.int64)
+        np.cumsum(per_cell, out=cell_start[1:])
+        del per_cell
+        # a counting sort by cell: chunks hold ascending, disjoint point ranges, so each cell's
+        # entries in chunk order are its entries sorted by (point, count): the order one sort of
+        # all keys gave, without that sort of every key nor a gather from a table of every point
+        # (with the crossings' axis steps in ``_chunk_runs``: 10^6 streamlines, 10^8 points,
+        # 8.6-9.1 s against 10.4-10.6 s, same machine, run in turn)
+        n_entries = int(cell_start[-1])
+        point = np.empty(n_entries, np.int32)
+        count = np.empty(n_entries, np.uint8)
+        streamline = np.empty(n_entries, np.int32)
+        free = cell_start[:-1].copy()  # the next slot of each cell
+        while chunks:
+            s0, s1, key, cells, group, sizes = chunks.pop(0)
+            slot = np.repeat(free[cells] - group, sizes) + np.arange(len(key))
+            free[cells] += sizes
+            first = ((key >> 8) & 0x7FFFFFFF).astype(np.int32)
+            point[slot] = first
+            count[slot] = (key & 0xFF).astype(np.uint8)
+            # the streamline of each run, from this chunk's own per-point table (small, in cache;
+            # a lookup per query in the offsets instead cost 30 ms a drag query at 10^6 streamlines)
+            p0 = int(offsets[s0])
+            table = np.repeat(np.arange(s0, s1, dtype=np.int32), np.diff(offsets[s0: s1 + 1]))
+            streamline[slot] = table[first - p0]
+        return cls(origin, float(cell_mm), dims, cell_start, point, count, streamline)
