@@ -189,14 +189,25 @@ class SegmentGrid:
 
     def _point_cells(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(P,) int32 flat cell of every point (x-major: (ix * ny + iy) * nz + iz) and the
-        (P, 3) int32 cell numbers per axis, in chunks."""
-        ny, nz = self.dims[1], self.dims[2]
+        (P, 3) cell numbers per axis (float32, whole numbers), in chunks.
+
+        The flat number is formed in float32: whole numbers below 2^24 (``MAX_CELLS``) and
+        their sums and products below it are exact there, so it is ``cells_of``'s integers'
+        and one cast of (P,) replaces a cast of (P, 3)."""
+        ny, nz = np.float32(self.dims[1]), np.float32(self.dims[2])
         out = np.empty(len(pts), dtype=np.int32)
-        ijk = np.empty((len(pts), 3), dtype=np.int32)
+        ijk = np.empty((len(pts), 3), dtype=np.float32)
         for start in range(0, len(pts), BUILD_CHUNK):
-            c = self.cells_of(pts[start: start + BUILD_CHUNK], np.int32)
-            ijk[start: start + len(c)] = c
-            out[start: start + len(c)] = (c[:, 0] * ny + c[:, 1]) * nz + c[:, 2]
+            c = ijk[start: start + BUILD_CHUNK]
+            np.subtract(pts[start: start + BUILD_CHUNK], self.origin.astype(np.float32), out=c,
+                        dtype=np.float32)
+            c *= np.float32(1.0 / self.cell_mm)
+            np.floor(c, out=c)
+            flat = c[:, 0] * ny
+            flat += c[:, 1]
+            flat *= nz
+            flat += c[:, 2]
+            out[start: start + len(c)] = flat
         return out, ijk
 
     def _crossing_extras(self, before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -244,7 +255,7 @@ class SegmentGrid:
         # a crossing's box holds more than its two end cells where the steps along the three
         # axes add up to 2 or more ((dx+1)(dy+1)(dz+1) > 2): few, and no division on the rest
         enter = starts[crossing]
-        step = np.zeros(len(crossing), np.int32)
+        step = np.zeros(len(crossing), np.float32)
         for axis in range(3):
             column = ijk[:, axis]
             step += np.abs(column[enter] - column[enter - 1])
