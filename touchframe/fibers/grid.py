@@ -89,6 +89,13 @@ def _expand(first: np.ndarray, sid: np.ndarray, count: np.ndarray) -> tuple[np.n
     return np.cumsum(step, dtype=np.int32), np.repeat(sid, count)
 
 
+def _cell_groups(key: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(cells, first index, length) of the groups of one cell in sorted build keys."""
+    cell = key >> 39
+    group = np.flatnonzero(np.concatenate(([True], cell[1:] != cell[:-1])))
+    return cell[group], group, np.diff(np.append(group, len(key)))
+
+
 def default_cell_mm(tractogram: Tractogram) -> float:
     """Four typical steps: few cells per segment, few cells per 20 mm box (measured best)."""
     n = min(tractogram.n_points, 200_000)
@@ -317,11 +324,9 @@ class SegmentGrid:
             s1 = min(max(s1, s0 + 1), n_lines)
             key = grid._chunk_runs(pts, offsets, s0, s1)
             key.sort()
-            cell = key >> 39
-            group = np.flatnonzero(np.concatenate(([True], cell[1:] != cell[:-1])))
-            cells, sizes = cell[group], np.diff(np.append(group, len(key)))
+            cells, group, sizes = _cell_groups(key)
             per_cell[cells] += sizes  # cells are distinct within a chunk
-            chunks.append((s0, s1, key, cells, group, sizes))
+            chunks.append((s0, s1, key))  # only the keys are kept (the groups: recounted)
             s0 = s1
         cell_start = np.zeros(n_cells + 1, np.int64)
         np.cumsum(per_cell, out=cell_start[1:])
@@ -329,15 +334,18 @@ class SegmentGrid:
         # a counting sort by cell: chunks hold ascending, disjoint point ranges, so each cell's
         # entries in chunk order are its entries sorted by (point, count): the order one sort of
         # all keys gave, without that sort of every key nor a gather from a table of every point
-        # (with the crossings' axis steps in ``_chunk_runs``: 10^6 streamlines, 10^8 points,
-        # 8.6-9.1 s against 10.4-10.6 s, same machine, run in turn)
+        # (with the crossings' axis steps in ``_chunk_runs`` and the float32 flat cells: 10^6
+        # streamlines, 10^8 points, 10.2 s and +687 MB peak against 12.1 s and +890 MB, same
+        # loaded machine, run in turn; 8.6-9.1 s against 10.4-10.6 s on a quieter one)
         n_entries = int(cell_start[-1])
         point = np.empty(n_entries, np.int32)
         count = np.empty(n_entries, np.uint8)
         streamline = np.empty(n_entries, np.int32)
         free = cell_start[:-1].copy()  # the next slot of each cell
+        chunks.reverse()  # popped from the end: each chunk's keys are freed once placed
         while chunks:
-            s0, s1, key, cells, group, sizes = chunks.pop(0)
+            s0, s1, key = chunks.pop()
+            cells, group, sizes = _cell_groups(key)
             slot = np.repeat(free[cells] - group, sizes) + np.arange(len(key))
             free[cells] += sizes
             first = ((key >> 8) & 0x7FFFFFFF).astype(np.int32)
