@@ -2,19 +2,22 @@
 
 Coordinates: every format ends in RAS+ millimetres, the world of the NIfTI volumes.
 - ``.trk`` (TrackVis, DSI Studio, DIPY) stores points in "voxmm" (voxel indices times voxel
-  size, origin at a voxel corner); nibabel's ``streamlines.load`` applies the header's
-  ``vox_to_ras`` (and the half-voxel shift) and returns RAS+ mm. We rely on that and never
-  re-apply an affine here.
-- ``.tck`` (MRtrix) stores RAS+ mm ("scanner" space) already; nibabel passes it through.
+  size, origin at a voxel corner). nibabel parses the header; ``touchframe.data.trk`` reads
+  the points in chunks and applies nibabel's own ``get_affine_trackvis_to_rasmm`` (vox_to_ras
+  and the half-voxel shift) exactly as nibabel's load does, so the points equal nibabel's.
+- ``.tck`` (MRtrix) stores RAS+ mm ("scanner" space) already; read in chunks by
+  ``touchframe.data.tck`` from nibabel's parsed header.
 - ``.trx`` stores RAS+ mm; read with trx-python (a runtime dependency since issue 13; an
-  install without it still gets a one-line ``DataError`` naming the package). trx-python
-  unzips into a temporary folder and memory-maps it: we copy the points out and close it,
-  so no temporary folder outlives the read.
+  install without it still gets a one-line ``DataError`` naming the package). The float32
+  positions stay memory-mapped (``_trx_points``): our own read-only map of the same bytes,
+  then trx-python's ``TrxFile`` is closed at once, so a compressed .trx's temporary folder is
+  removed at the end of the read (the unlinked file lives on in the map until the points
+  are dropped; Linux semantics) and the user's file is never mapped writable by us.
 
-Why lazy: ``TractogramFile.from_path`` reads the header (format, streamline count where the
-header has one); the points are read once, on first use of ``tractogram``. nibabel's eager
-load gives packed ``ArraySequence`` arrays that become a ``Tractogram`` without copying;
-its lazy generators would cost a Python loop per streamline (minutes at 10^6 streamlines).
+Why lazy: ``TractogramFile.from_path`` reads the header (format, streamline count, and for
+.tck/.trk/.trx the point count from the header and the file size); the points are read once,
+on first use of ``tractogram``. ``scene check`` on a big file uses the header and a sample
+(``facts``, ``check_points``), never the full read.
 
 Checks, one line each: a file that cannot be read is a ``DataError``; an empty tractogram,
 single-point streamlines and points outside every volume of the scene (the classic
@@ -24,6 +27,7 @@ voxel-vs-mm mix-up) are warnings.
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
 import struct
 import zipfile
@@ -36,13 +40,14 @@ from typing import Any
 
 import nibabel as nib
 import numpy as np
-from nibabel.streamlines import ArraySequence
 from nibabel.streamlines.tractogram_file import DataError as NibabelDataError
 from nibabel.streamlines.tractogram_file import HeaderError
+from nibabel.streamlines.trk import TrkFile
 
 from touchframe.data.errors import DataError, library_warnings, warning
 from touchframe.data.tck import TckError, data_rows, read_tck_points, sample_tck_points
-from touchframe.fibers.tractogram import Tractogram, count_not_finite
+from touchframe.data.trk import TrkError, TrkLayout, read_trk_points, sample_trk_points
+from touchframe.fibers.tractogram import FINITE_CHUNK, Tractogram, count_not_finite, finite_rows
 from touchframe.progress import Progress, TerminalBar
 
 FORMATS = {".trk": "TRK", ".tck": "TCK", ".trx": "TRX"}
@@ -54,7 +59,7 @@ READ_ERRORS: tuple[type[BaseException], ...] = (
 """What nibabel, numpy and the OS raise on a bad file, turned into one ``DataError`` line."""
 
 CHECK_SAMPLE_POINTS = 100_000
-"""Points a check reads from a .tck bigger than this (else all): the inside-the-volumes share
+"""Points a check reads from a file bigger than this (else all): the inside-the-volumes share
 and the bounds of 10^5 points are good to a percent and a few mm, read in milliseconds."""
 CHECK_BLOCKS = 1024
 """Evenly spaced runs the sample is read in (each ~100 points: a streamline or two)."""
@@ -97,7 +102,12 @@ class TractogramFile:
             if not trx_available():
                 raise DataError(self.path, ".trx needs the trx-python package, a dependency of touchframe "
                                            "that is not installed (pip install trx-python)")
-            return {}
+            try:
+                return _trx_header(self.path)
+            except (*READ_ERRORS, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+                raise DataError(self.path, f"cannot read as TRX: {_describe(exc)}") from None
+        if self.format == "TRK":
+            return self._read_trk_header()
         try:
             with library_warnings(self.source, self.warnings):
                 lazy = nib.streamlines.load(self.path, lazy_load=True)
@@ -105,11 +115,33 @@ class TractogramFile:
             raise DataError(self.path, f"cannot read as {self.format}: {_describe(exc)}") from None
         return dict(lazy.header)
 
+    def _read_trk_header(self) -> dict[str, Any]:
+        """nibabel's parse of the 1000-byte header (``TrkFile._read_header``: endianness, counts,
+        vox_to_ras, voxel order, with its warnings) and nothing else: its lazy ``load`` would
+        also read the first streamline."""
+        if self.path.stat().st_size < TrkFile.HEADER_SIZE:
+            raise DataError(self.path, f"cannot read as TRK: the file ends too early (truncated?): "
+                                       f"{self.path.stat().st_size} bytes, the header alone is "
+                                       f"{TrkFile.HEADER_SIZE}")
+        try:
+            with open(self.path, "rb") as f:
+                if not TrkFile.is_correct_format(f):
+                    raise DataError(self.path, "cannot read as TRK: no 'TRACK' magic number (not a "
+                                               "TrackVis file?)")
+            with library_warnings(self.source, self.warnings):
+                header = TrkFile._read_header(str(self.path))
+            TrkLayout.from_header(header)
+        except TrkError as exc:
+            raise DataError(self.path, f"cannot read as TRK: {exc}") from None
+        except READ_ERRORS as exc:
+            raise DataError(self.path, f"cannot read as TRK: {_describe(exc)}") from None
+        return header
+
     @property
     def header_count(self) -> int | None:
         """Streamline count the header promises (None when it does not say)."""
         key = nib.streamlines.Field.NB_STREAMLINES
-        value = self.header.get(key, self.header.get("count"))
+        value = self.header.get(key, self.header.get("count", self.header.get("NB_STREAMLINES")))
         try:
             count = int(value)
         except (TypeError, ValueError):
@@ -121,7 +153,8 @@ class TractogramFile:
         """All streamlines in RAS+ mm, packed; read once. Warnings go to ``self.warnings``.
 
         ``self.progress`` (when set) is called with the done fraction while the points are read
-        (.tck in chunks; .trk and .trx in one go, so only 0 and 1). Without one, a read that
+        (.tck and .trk per chunk read, .trx per chunk of the finiteness scan that pages the
+        memory-mapped points in). Without one, a read that
         takes over a second draws a bar on stderr when it is a terminal (``TerminalBar``)."""
         bar = TerminalBar(f"reading {self.path.name}") if self.progress is None else None
         progress = self.progress or bar
@@ -165,56 +198,89 @@ class TractogramFile:
                 raise DataError(self.path, f"cannot read as TCK: {exc}") from None
             except READ_ERRORS as exc:
                 raise DataError(self.path, f"cannot read as TCK: {_describe(exc)}") from None
-            starts = np.concatenate(([0], np.cumsum(lengths)[:-1])) if lengths.size else lengths
-            return points, starts, lengths, True
-        sequence = self._read_streamlines()
-        return (np.asarray(sequence._data, dtype=np.float32), np.asarray(sequence._offsets, dtype=np.int64),
-                np.asarray(sequence._lengths, dtype=np.int64), False)
-
-    def _read_streamlines(self) -> ArraySequence:
-        if self.format == "TRX":
-            from trx.trx_file_memmap import load as load_trx
-
+        elif self.format == "TRK":
             try:
-                with library_warnings(self.source, self.warnings):
-                    trx = load_trx(str(self.path))
-            except (*READ_ERRORS, RuntimeError, zipfile.BadZipFile) as exc:
-                raise DataError(self.path, f"cannot read as TRX: {_describe(exc)}") from None
-            try:
-                return ArraySequence(trx.streamlines).copy()  # out of the memory map
-            finally:
-                trx.close()
+                points, lengths, ignored = read_trk_points(self.path, self.header, progress)
+            except TrkError as exc:
+                raise DataError(self.path, f"cannot read as TRK: {exc}") from None
+            except READ_ERRORS as exc:
+                raise DataError(self.path, f"cannot read as TRK: {_describe(exc)}") from None
+            if ignored:
+                self.warnings.append(warning(self.source, f"{ignored} bytes after the header's "
+                                                          f"{len(lengths)} streamlines are ignored"))
+        else:
+            return self._read_trx(progress)
+        starts = np.concatenate(([0], np.cumsum(lengths)[:-1])) if lengths.size else lengths
+        return points, starts, lengths, True
+
+    def _read_trx(self, progress: Progress | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """trx-python parses and validates the file; the points stay memory-mapped (float32) or
+        are converted once (float16/float64); the finiteness scan, chunk by chunk, is what
+        pages them in, so it reports the progress."""
+        from trx.trx_file_memmap import load as load_trx
+
         try:
             with library_warnings(self.source, self.warnings):
-                loaded = nib.streamlines.load(self.path, lazy_load=False)
+                trx = load_trx(str(self.path))
+        except (*READ_ERRORS, RuntimeError, zipfile.BadZipFile) as exc:
+            raise DataError(self.path, f"cannot read as TRX: {_describe(exc)}") from None
+        try:
+            sequence = trx.streamlines
+            points = _trx_points(sequence._data)
+            starts = np.array(sequence._offsets, dtype=np.int64).reshape(-1)
+            lengths = np.array(sequence._lengths, dtype=np.int64).reshape(-1)
         except READ_ERRORS as exc:
-            raise DataError(self.path, f"cannot read as {self.format}: {_describe(exc)}") from None
-        return loaded.streamlines
+            raise DataError(self.path, f"cannot read as TRX: {_describe(exc)}") from None
+        finally:
+            trx.close()  # our map (if any) stays valid; a compressed file's temporary folder goes
+        if len(points) == 0:
+            starts = lengths = np.zeros(0, np.int64)
+        bad = 0
+        for first in range(0, len(points), FINITE_CHUNK):
+            bad += int(np.count_nonzero(~finite_rows(points[first: first + FINITE_CHUNK])))
+            if progress is not None:
+                progress(min(first + FINITE_CHUNK, len(points)) / len(points))
+        if bad:
+            raise DataError(self.path, f"{bad} points are not finite (NaN/inf)")
+        return points, starts, lengths, True
 
     # -- what a check needs, from the header where the file is big -------------------------
 
     @property
     def header_points(self) -> int | None:
-        """Point count from the header and the file size (.tck: rows - delimiters - end), or None."""
+        """Point count from the header (and the file size), or None when it cannot tell.
+
+        .tck: data rows - delimiters - end marker; .trk: (data bytes - S * 4 * (1 +
+        n_properties)) / (4 * (3 + n_scalars)), when that is whole (``TrkLayout``); .trx: the
+        header's ``NB_VERTICES``."""
         count = self.header_count
-        if self.format != "TCK" or count is None:
+        if count is None:
             return None
-        rows = data_rows(self.path, int(self.header["_offset_data"]))
-        points = rows - count - 1
-        return points if points >= count else None
+        if self.format == "TCK":
+            rows = data_rows(self.path, int(self.header["_offset_data"]))
+            points = rows - count - 1
+            return points if points >= count else None
+        if self.format == "TRK":
+            return TrkLayout.from_header(self.header).points_from_size(self.path.stat().st_size)
+        points = self.header.get("NB_VERTICES")
+        return int(points) if isinstance(points, int) and points >= 0 else None
 
     @property
     def reads_sample(self) -> bool:
-        """A check samples the points instead of reading them: a .tck with more than
-        ``CHECK_SAMPLE_POINTS`` points (smaller files, and the formats without point counts in
-        the header, are read whole, as before). The same sample whether or not the points were
-        read since, so the checks and the framing do not depend on what ran first."""
+        """A check samples the points instead of reading them: a .tck, .trk or stored (not
+        deflated) .trx with more than ``CHECK_SAMPLE_POINTS`` points by its header. Smaller
+        files, a .trk without a streamline count and a compressed .trx (its points are reached
+        only by inflating the zip from the start) are read whole, as before. The same sample
+        whether or not the points were read since, so the checks and the framing do not depend
+        on what ran first."""
+        if self.format == "TRX" and self.header.get("_positions") is None:
+            return False
         points = self.header_points
         return points is not None and points > CHECK_SAMPLE_POINTS
 
     def facts(self) -> TractogramFacts:
         """Streamline and point counts and bounds for ``scene check``, header first: exact for a
-        file read whole, header counts and the bounds of ``check_points`` for a big .tck."""
+        file read whole, header counts and the bounds of ``check_points`` for a big file."""
         if not self.reads_sample:
             tractogram = self.tractogram
             return TractogramFacts(tractogram.n_streamlines, tractogram.n_points, tractogram.bounds, True)
@@ -225,15 +291,37 @@ class TractogramFile:
 
     def check_points(self) -> np.ndarray:
         """Points for the checks (inside the volumes, bounds, framing): every point, or for a big
-        .tck ``CHECK_SAMPLE_POINTS`` of them in ``CHECK_BLOCKS`` evenly spaced runs of the
-        file (a few ms; the points stay unread until something draws or selects them)."""
+        file about ``CHECK_SAMPLE_POINTS`` of them in ``CHECK_BLOCKS`` evenly spaced runs (a few
+        ms; the points stay unread until something draws or selects them). .trk: see
+        ``sample_trk_points`` for how the runs find their streamlines."""
         if not self.reads_sample:
             return self.tractogram.points
         if "_sample" not in self.__dict__:
-            self.__dict__["_sample"] = sample_tck_points(
-                self.path, int(self.header["_offset_data"]), self.header["_dtype"], CHECK_SAMPLE_POINTS,
-                CHECK_BLOCKS)
+            try:
+                self.__dict__["_sample"] = self._sample()
+            except (TrkError, *READ_ERRORS) as exc:
+                raise DataError(self.path, f"cannot read as {self.format}: {_describe(exc)}") from None
         return self.__dict__["_sample"]
+
+    def _sample(self) -> np.ndarray:
+        if self.format == "TCK":
+            return sample_tck_points(self.path, int(self.header["_offset_data"]), self.header["_dtype"],
+                                     CHECK_SAMPLE_POINTS, CHECK_BLOCKS)
+        if self.format == "TRK":
+            return sample_trk_points(self.path, self.header, CHECK_SAMPLE_POINTS, CHECK_BLOCKS)
+        offset, dtype = self.header["_positions"]  # a stored zip: the array's bytes, in place
+        dtype = np.dtype(dtype)
+        rows = int(self.header["NB_VERTICES"])
+        per = max(1, CHECK_SAMPLE_POINTS // CHECK_BLOCKS)
+        firsts = np.unique(np.linspace(0, max(rows - per, 0), num=CHECK_BLOCKS, dtype=np.int64))
+        runs = []
+        with open(self.path, "rb") as f:  # reads, not a map: the kernel maps 64 kB around each fault
+            for first in firsts.tolist():
+                f.seek(offset + first * 3 * dtype.itemsize)
+                raw = f.read(min(per, rows - first) * 3 * dtype.itemsize)
+                runs.append(np.frombuffer(raw, dtype=dtype).reshape(-1, 3).astype(np.float32))
+        points = np.concatenate(runs) if runs else np.zeros((0, 3), np.float32)
+        return points[finite_rows(points)]
 
     def _check(self, tractogram: Tractogram) -> None:
         if tractogram.n_streamlines == 0:
@@ -295,8 +383,60 @@ def check_inside_volumes(source: str, tractogram: Tractogram | np.ndarray,
                            f"{offset[0]:+.0f}, {offset[1]:+.0f}, {offset[2]:+.0f} mm): {hint}")
 
 
+def _trx_header(path: Path) -> dict[str, Any]:
+    """A .trx's ``header.json`` (counts, affine) read from the zip, without extracting anything.
+
+    ``_positions`` is (byte offset, dtype) of the positions array when the zip stores it
+    uncompressed (what trx-python memory-maps in place, and what a check samples), else None.
+    """
+    with zipfile.ZipFile(path) as zf:
+        header = json.loads(zf.read("header.json"))
+        if not isinstance(header, dict):
+            raise ValueError("header.json is not an object")
+        for key in ("NB_STREAMLINES", "NB_VERTICES"):
+            if not isinstance(header.get(key), int) or header[key] < 0:
+                raise ValueError(f"header.json has no valid {key}")
+        header["_positions"] = None
+        for info in zf.infolist():
+            name = info.filename
+            parts = name.split(".")
+            if "/" in name or len(parts) != 3 or parts[0] != "positions" or parts[1] != "3":
+                continue
+            if info.compress_type != zipfile.ZIP_STORED or parts[2] not in ("float16", "float32", "float64"):
+                break
+            zf.fp.seek(info.header_offset)
+            local = zf.fp.read(30)
+            if len(local) < 30 or local[:4] != b"PK\x03\x04":
+                break
+            name_len, extra_len = struct.unpack("<HH", local[26:30])
+            dtype = np.dtype(parts[2]).newbyteorder("<")
+            if info.file_size == header["NB_VERTICES"] * 3 * dtype.itemsize:
+                header["_positions"] = (info.header_offset + 30 + name_len + extra_len, dtype.str)
+            break
+    return header
+
+
+def _trx_points(positions: np.ndarray) -> np.ndarray:
+    """(P, 3) float32 points from trx-python's positions, without a copy where they are float32.
+
+    trx-python maps its arrays writable (``r+``) and removes a compressed file's temporary
+    folder on ``close()``. We map the same bytes read-only (``np.memmap`` keeps its ``mmap``
+    alive through the array's ``base``, as long as any view of the points is used), so the
+    ``TrxFile`` can be closed at once. float16/float64 become float32: a conversion, read once.
+    """
+    filename = getattr(positions, "filename", None)
+    if isinstance(positions, np.memmap) and filename and len(positions):
+        positions = np.memmap(filename, mode="r", dtype=positions.dtype, offset=positions.offset,
+                              shape=positions.shape)
+    if positions.dtype == np.float32 and positions.dtype.isnative:
+        return np.asarray(positions).reshape(-1, 3)
+    return np.asarray(positions, dtype=np.float32).reshape(-1, 3)
+
+
 def _describe(exc: BaseException) -> str:
-    if isinstance(exc, EOFError) or "buffer is too small" in str(exc) or "multiple of element" in str(exc):
+    text = str(exc)
+    if isinstance(exc, EOFError | struct.error) or any(
+            hint in text for hint in ("buffer is too small", "multiple of element")):
         return f"the file ends too early (truncated?): {exc}"
     if isinstance(exc, MemoryError):
         return "the header asks for more memory than there is (corrupt counts?)"
