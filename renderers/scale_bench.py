@@ -5,10 +5,12 @@ streamlines (``touchframe.fibers.synth``: 50-150 points at 1 mm in the sample's 
 written to a real .tck first, so loading is measured, then two fresh processes read it:
 
 - ours: ``load_s`` (``TractogramFile``: header + chunked points), ``index_s`` (the selection
-  grid), ``query_ms_median`` (a 20 mm box dragged past another, ``touchframe bench select``'s
-  drag), ``still_frame_ms`` / ``moving_frame_ms`` (the sample scene plus the tractogram,
-  illustrative renderer, ``--size``, median of ``--runs``; a big set draws its display
-  subset, ``touchframe.fibers.display``), ``gpu_mb`` (every GPU allocation of the frame,
+  grid, ``touchframe.fibers.grid_build``'s compiled walks; their one-time load from numba's
+  cache, or their compilation on the first run after an install, is ``index_warmup_s``,
+  timed first on a tiny tractogram), ``query_ms_median`` (a 20 mm box dragged past another,
+  ``touchframe bench select``'s drag), ``still_frame_ms`` / ``moving_frame_ms`` (the sample
+  scene plus the tractogram, illustrative renderer, ``--size``, median of ``--runs``; a big
+  set draws its display subset, ``touchframe.fibers.display``), ``gpu_mb`` (every GPU allocation of the frame,
   ``renderers.gl.memory_report``), ``drawn_streamlines``, and ``peak_rss_mb`` (the process's
   peak resident memory: Python, GL, the sample's volumes, the points, the index, everything);
 - nibabel: ``nibabel_load_s`` and ``nibabel_rss_mb`` (``nibabel.streamlines.load`` of the same
@@ -16,7 +18,8 @@ written to a real .tck first, so loading is measured, then two fresh processes r
 
 ``baseline_still_ms`` / ``baseline_moving_ms``: the same frames of the sample alone, timed in
 the same process as ours (so on the same machine load). Goals (issue 14, at 10^6 on a 2-core
-llvmpipe machine): load ≤ 1.5x nibabel's, peak memory ≤ 2x nibabel's, still frame ≤ 3x and
+llvmpipe machine): load ≤ 1.5x nibabel's, the index built no slower than our load,
+peak memory ≤ 2x nibabel's, still frame ≤ 3x and
 moving frame ≤ 1.5x the baseline's, query ≤ 16 ms; ``goals`` in the JSON says which hold.
 
 Why separate processes: peak RSS is a high-water mark, so each measurement needs a process of
@@ -44,8 +47,8 @@ from touchframe.console import UserError, print_json
 
 DEFAULT_STREAMLINES = 100_000
 """Modest on purpose (a minute on 2 cores); the issue's 10^6 is ``--streamlines 1000000``."""
-GOALS = {"load_over_nibabel": 1.5, "rss_over_nibabel": 2.0, "still_over_baseline": 3.0,
-         "moving_over_baseline": 1.5, "query_ms_median": 16.0}
+GOALS = {"load_over_nibabel": 1.5, "index_over_load": 1.0, "rss_over_nibabel": 2.0,
+         "still_over_baseline": 3.0, "moving_over_baseline": 1.5, "query_ms_median": 16.0}
 
 
 def _peak_rss_mb() -> float:
@@ -86,6 +89,7 @@ def measure_ours(path: str, size: tuple[int, int], runs: int) -> dict[str, Any]:
     from touchframe.data.tractograms import TractogramFile
     from touchframe.fibers.bench import _drag
     from touchframe.fibers.index import FiberIndex
+    from touchframe.fibers.synth import synthetic_tractogram
 
     spec = load_scene("sample")
     bounds = spec.bounds(include_tractograms=False)
@@ -96,6 +100,9 @@ def measure_ours(path: str, size: tuple[int, int], runs: int) -> dict[str, Any]:
         baseline_still, baseline_moving = _frames(gl, base, scene, bounds, size, runs)
     finally:
         base.release()
+    start = time.perf_counter()
+    FiberIndex(synthetic_tractogram(5)).build()
+    warmup_s = time.perf_counter() - start
     start = time.perf_counter()
     tractogram = TractogramFile(path).tractogram
     load_s = time.perf_counter() - start
@@ -114,6 +121,7 @@ def measure_ours(path: str, size: tuple[int, int], runs: int) -> dict[str, Any]:
         renderer.release()
     return {"streamlines": tractogram.n_streamlines, "points": tractogram.n_points,
             "file_mb": Path(path).stat().st_size / 1e6, "load_s": load_s, "index_s": index_s,
+            "index_warmup_s": warmup_s,
             "index_mb": index.nbytes / 1e6, "query_ms_median": 1e3 * statistics.median(drag),
             "still_frame_ms": still, "moving_frame_ms": moving, "baseline_still_ms": baseline_still,
             "baseline_moving_ms": baseline_moving, "gpu_mb": gpu, "drawn_streamlines": int(drawn),
@@ -167,6 +175,7 @@ def bench_scale(sizes: list[int], size: tuple[int, int] = (880, 720), runs: int 
             os.remove(path)
             row = {**ours, **theirs}
             ratios = {"load_over_nibabel": row["load_s"] / row["nibabel_load_s"],
+                      "index_over_load": row["index_s"] / row["load_s"],
                       "rss_over_nibabel": row["peak_rss_mb"] / row["nibabel_rss_mb"],
                       "still_over_baseline": row["still_frame_ms"] / row["baseline_still_ms"],
                       "moving_over_baseline": row["moving_frame_ms"] / row["baseline_moving_ms"],
@@ -189,8 +198,10 @@ def format_report(result: dict[str, Any]) -> str:
             f"x{q['load_over_nibabel']:.2f} ({ok['load_over_nibabel']})",
             f"  peak RSS  {r['peak_rss_mb']:7.0f} MB  nibabel {r['nibabel_rss_mb']:7.0f} MB  "
             f"x{q['rss_over_nibabel']:.2f} ({ok['rss_over_nibabel']})",
-            f"  index     {r['index_s']:7.2f} s   {r['index_mb']:.0f} MB; query "
-            f"{r['query_ms_median']:.2f} ms median ({ok['query_ms_median']})",
+            f"  index     {r['index_s']:7.2f} s   x{q['index_over_load']:.2f} of our load "
+            f"({ok['index_over_load']}), {r['index_mb']:.0f} MB, compiled code loaded in "
+            f"{r['index_warmup_s']:.2f} s",
+            f"  query     {r['query_ms_median']:7.2f} ms median ({ok['query_ms_median']})",
             f"  still     {r['still_frame_ms']:7.1f} ms  baseline {r['baseline_still_ms']:7.1f} ms  "
             f"x{q['still_over_baseline']:.2f} ({ok['still_over_baseline']})",
             f"  moving    {r['moving_frame_ms']:7.1f} ms  baseline {r['baseline_moving_ms']:7.1f} ms  "

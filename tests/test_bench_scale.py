@@ -8,7 +8,7 @@ from renderers.scale_bench import GOALS, _sizes, bench_scale, format_report
 from touchframe.console import UserError
 
 KEYS = {"load_s", "nibabel_load_s", "index_s", "peak_rss_mb", "nibabel_rss_mb", "gpu_mb", "still_frame_ms",
-        "moving_frame_ms", "query_ms_median", "baseline_still_ms", "baseline_moving_ms"}
+        "moving_frame_ms", "query_ms_median", "baseline_still_ms", "baseline_moving_ms", "index_warmup_s"}
 
 
 @pytest.mark.gl
@@ -21,7 +21,7 @@ def test_bench_scale_reports_every_key_at_20000_streamlines(tmp_path):
     assert row["drawn_streamlines"] < 20_000  # a display subset, not everything
     assert list(tmp_path.iterdir()) == []  # the .tck is removed
     text = format_report(result)
-    assert "N = 20000 streamlines" in text and "nibabel" in text
+    assert "N = 20000 streamlines" in text and "nibabel" in text and "of our load" in text
 
 
 def test_sizes_are_checked():

@@ -131,14 +131,78 @@ def test_runs_cover_long_and_diagonal_steps_exactly():
 
 
 def test_runs_longer_than_a_key_holds_are_split():
-    from touchframe.fibers import grid as grid_module
+    from touchframe.fibers.grid_build import MAX_RUN
 
     t = np.linspace(0.0, 1.0, 700)[:, None]
     slow = np.hstack([t * 3.0, np.sin(40 * t), np.zeros_like(t)])  # 700 points in one 50 mm cell
     tr = Tractogram.from_arrays([slow, slow + 60.0, np.array([[0.0, 0.0, 0.0]])])
     index = FiberIndex(tr, cell_mm=50.0)
-    assert index.grid.count.max() == grid_module.MAX_RUN
+    assert index.grid.count.max() == MAX_RUN
     assert index.grid.n_segments_listed >= tr.n_points
     for box in (Box((1.5, 0.0, 0.0), (0.2, 0.2, 0.2)), Box((62.9, 60.5, 60.0), (0.5, 1.0, 1.0)),
                 Box((0.0, 0.0, 0.0), (0.01, 0.01, 0.01))):
         assert index.query([box]).tolist() == reference(tr, [box]).tolist()
+
+
+def _grid_arrays(grid):
+    return (grid.origin, grid.cell_start, grid.point, grid.count, grid.streamline)
+
+
+def test_threaded_build_equals_one_walk(monkeypatch):
+    """The streamlines split over threads (each with its own counts and slots) give the same
+    arrays, entry for entry, as one walk over all of them; long diagonal steps included."""
+    from touchframe.fibers import grid as grid_module
+    from touchframe.fibers.synth import decimate
+
+    for tr, cell_mm in ((synthetic_tractogram(1500, seed=7), None),
+                        (decimate(synthetic_tractogram(600, seed=8), 5), 2.0)):
+        monkeypatch.setattr(grid_module, "BUILD_THREAD_POINTS", 1 << 40)
+        one = SegmentGrid.build(tr, cell_mm)
+        monkeypatch.setattr(grid_module, "BUILD_THREAD_POINTS", 0)
+        monkeypatch.setattr(grid_module.os, "cpu_count", lambda: 3)
+        assert len(grid_module._thread_ranges(tr.offsets, 3)) == 3
+        threaded = SegmentGrid.build(tr, cell_mm)
+        assert one.dims == threaded.dims and one.cell_mm == threaded.cell_mm
+        for a, b in zip(_grid_arrays(one), _grid_arrays(threaded), strict=True):
+            assert np.array_equal(a, b)
+        # every cell's runs in ascending first segment (the order the queries' batches read)
+        starts = one.cell_start
+        for k in np.flatnonzero(np.diff(starts) > 1)[:200]:
+            assert np.all(np.diff(one.point[starts[k]: starts[k + 1]]) > 0)
+
+
+def test_thread_ranges_split_points_evenly():
+    from touchframe.fibers.grid import _thread_ranges
+
+    offsets = np.concatenate(([0], np.cumsum(np.full(1000, 10))))
+    ranges = _thread_ranges(offsets, 4)
+    assert ranges == [(0, 250), (250, 500), (500, 750), (750, 1000)]
+    assert _thread_ranges(np.array([0, 5]), 4) == [(0, 1)]  # one streamline: one range
+
+
+def test_build_releases_the_gil(monkeypatch):
+    """The explorer builds the index on a background thread while its window thread keeps
+    drawing: the compiled walks must not hold the GIL (nogil), or the window freezes for the
+    whole walk (one walk is half the build; with the GIL released the longest wait is a few
+    switch intervals)."""
+    import threading
+    import time
+
+    from touchframe.fibers import grid as grid_module
+
+    monkeypatch.setattr(grid_module, "BUILD_THREAD_POINTS", 1 << 40)  # one walk per phase
+    tr = synthetic_tractogram(30_000, seed=9)  # ~3 10^6 points
+    SegmentGrid.build(synthetic_tractogram(5))  # compiled code loaded before timing
+    done = threading.Event()
+    worker = threading.Thread(target=lambda: (SegmentGrid.build(tr), done.set()))
+    start = time.perf_counter()
+    worker.start()
+    ticks, longest, last = 0, 0.0, time.perf_counter()
+    while not done.is_set():
+        sum(range(2000))  # Python work: needs the GIL
+        now = time.perf_counter()
+        longest, last, ticks = max(longest, now - last), now, ticks + 1
+    worker.join()
+    duration = time.perf_counter() - start
+    assert ticks > 20
+    assert longest < 0.25 * duration, (longest, duration)

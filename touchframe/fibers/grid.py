@@ -2,9 +2,9 @@
 
 Why a grid and not the thesis's octree (Blass et al. 2005): fiber segments are all about
 the same size (the tracking step), so an adaptive tree buys nothing over a uniform grid,
-and a grid is what numpy does fast: cell numbers are one floor per axis, the cells a box
-covers are (nx × ny) contiguous runs of the z-ordered cell list, and the whole build is
-a counting sort of 64-bit keys by cell.
+and a grid is simple and fast: cell numbers are one floor per axis, the cells a box covers
+are (nx × ny) contiguous runs of the z-ordered cell list, and the whole build is a counting
+sort of runs by cell (``grid_build``: two compiled walks over the points).
 
 Why runs (issue 14): a streamline stays in a 4 mm cell for ~3 of its 1 mm steps, so listing
 each segment in each cell (1.4 entries a segment, the first design) sorted and stored 3x more
@@ -13,15 +13,13 @@ of one streamline in one cell, listed as the segments from the one that enters t
 the previous point, in the previous cell) to the one that leaves it (or the last point's own
 zero-length segment). A segment between two cells is so in both cells' runs; when its bounding
 box overlaps more cells than its two end cells (a step across an edge or a corner, or longer
-than a cell: ``_crossing_extras``) it is listed once more in each of those. Entries: ~0.42 a
+than a cell) it is listed once more in each of those. Entries: ~0.42 a
 point at 1 mm steps in 4 mm cells.
 
 Layout: ``cell_start`` (C + 1,) int64 into three parallel entry arrays: ``point`` (int32, P <
 2^31: the run's first segment, named by its first point), ``count`` (uint8: segments in the
-run, longer runs split) and ``streamline`` (int32): 9 bytes per run, ~4 bytes per point. The
-build makes one int64 key per run, ``cell << 39 | point << 8 | count``, sorted within each chunk
-of streamlines and counted per cell; the cells' counts place every chunk's entries (point and
-count decoded from the key, the streamline from the chunk's own per-point table). A box query's
+run, longer runs split) and ``streamline`` (int32): 9 bytes per run, ~4 bytes per point; a
+cell's entries in ascending first segment. A box query's
 candidates (the runs of the cells it covers, expanded to segments) are a superset of the
 segments whose bounding box overlaps it, and ``segments_hit`` first requires that overlap, so
 the grid never loses a hit. The cell numbers come from the same float32 floor on both sides
@@ -32,18 +30,18 @@ floor are each monotone, so the filter is conservative without any epsilon.
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
+import itertools
+import os
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from touchframe.fibers.tractogram import Tractogram
 
-BUILD_CHUNK = 1 << 18
-"""Points per build chunk: small enough that the scratch stays in cache and in the heap (2x
-faster than 4M-point chunks, measured). Two threads were measured slower on 2 cores."""
-MAX_RUN = 255
-"""Segments per entry at most (the count is 8 bits of the sort key)."""
+BUILD_THREAD_POINTS = 1 << 20
+"""Below this many points a build walks on the calling thread alone."""
 BATCH_ENTRIES = 1 << 21
 """Candidates per query batch: a box covering everything is processed in bounded memory."""
 MAX_CELLS = 1 << 24
@@ -89,11 +87,30 @@ def _expand(first: np.ndarray, sid: np.ndarray, count: np.ndarray) -> tuple[np.n
     return np.cumsum(step, dtype=np.int32), np.repeat(sid, count)
 
 
-def _cell_groups(key: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(cells, first index, length) of the groups of one cell in sorted build keys."""
-    cell = key >> 39
-    group = np.flatnonzero(np.concatenate(([True], cell[1:] != cell[:-1])))
-    return cell[group], group, np.diff(np.append(group, len(key)))
+def _build_threads(n_points: int) -> int:
+    """Threads for a build: one per core up to 4, one for small tractograms (a thread's start
+    costs more than walking 10^6 points)."""
+    if n_points < BUILD_THREAD_POINTS:
+        return 1
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+def _thread_ranges(offsets: np.ndarray, threads: int) -> list[tuple[int, int]]:
+    """``threads`` contiguous streamline ranges of about the same number of points."""
+    n_lines = len(offsets) - 1
+    cuts = np.searchsorted(offsets, np.linspace(0, offsets[-1], threads + 1)[1:-1])
+    bounds = [0, *np.clip(cuts, 0, n_lines).tolist(), n_lines]
+    return [(a, b) for a, b in itertools.pairwise(bounds) if b > a] or [(0, n_lines)]
+
+
+def _run_threads(job: Callable[[int], None], n: int) -> None:
+    """``job(0) … job(n - 1)``, on threads when n > 1 (exceptions re-raised here)."""
+    if n == 1:
+        job(0)
+        return
+    with ThreadPoolExecutor(max_workers=n, thread_name_prefix="grid-build") as pool:
+        for future in [pool.submit(job, t) for t in range(n)]:
+            future.result()
 
 
 def default_cell_mm(tractogram: Tractogram) -> float:
@@ -194,92 +211,6 @@ class SegmentGrid:
 
     # build ---------------------------------------------------------------------------------
 
-    def _point_cells(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(P,) int32 flat cell of every point (x-major: (ix * ny + iy) * nz + iz) and the
-        (P, 3) cell numbers per axis (float32, whole numbers), in chunks.
-
-        The flat number is formed in float32: whole numbers below 2^24 (``MAX_CELLS``) and
-        their sums and products below it are exact there, so it is ``cells_of``'s integers'
-        and one cast of (P,) replaces a cast of (P, 3)."""
-        ny, nz = np.float32(self.dims[1]), np.float32(self.dims[2])
-        out = np.empty(len(pts), dtype=np.int32)
-        ijk = np.empty((len(pts), 3), dtype=np.float32)
-        for start in range(0, len(pts), BUILD_CHUNK):
-            c = ijk[start: start + BUILD_CHUNK]
-            np.subtract(pts[start: start + BUILD_CHUNK], self.origin.astype(np.float32), out=c,
-                        dtype=np.float32)
-            c *= np.float32(1.0 / self.cell_mm)
-            np.floor(c, out=c)
-            flat = c[:, 0] * ny
-            flat += c[:, 1]
-            flat *= nz
-            flat += c[:, 2]
-            out[start: start + len(c)] = flat
-        return out, ijk
-
-    def _crossing_extras(self, before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(cells, which crossing) of the cells a segment's bounding box overlaps besides its two
-        end cells, for crossings (flat cells ``before`` -> ``after``) whose box has more than
-        those two: a step across an edge or a corner of the grid, or longer than a cell
-        (``_chunk_runs`` picks them: the per-axis steps add up to 2 or more)."""
-        ny, nz = self.dims[1], self.dims[2]
-        if not len(before):
-            return np.zeros(0, np.int64), np.zeros(0, np.int64)
-        b, a = before.astype(np.int64), after.astype(np.int64)
-        ijk_b = np.stack([b // (ny * nz), (b // nz) % ny, b % nz], axis=1)
-        ijk_a = np.stack([a // (ny * nz), (a // nz) % ny, a % nz], axis=1)
-        lo = np.minimum(ijk_a, ijk_b)
-        span = np.abs(ijk_a - ijk_b) + 1
-        cnt = span[:, 0] * span[:, 1] * span[:, 2]
-        rep = np.repeat(np.arange(len(b)), cnt)
-        k = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-        sx, sy = span[rep, 0], span[rep, 1]
-        base = (lo[rep, 0] * ny + lo[rep, 1]) * nz + lo[rep, 2]
-        cells = base + ((k % sx) * ny + (k // sx) % sy) * nz + k // (sx * sy)
-        keep = (cells != b[rep]) & (cells != a[rep])
-        return cells[keep], rep[keep]
-
-    def _chunk_runs(self, pts: np.ndarray, offsets: np.ndarray, s0: int, s1: int) -> np.ndarray:
-        """Keys ``cell << 39 | first segment << 8 | count`` of the runs of streamlines s0..s1-1
-        (split into runs of at most ``MAX_RUN`` segments) and of the extra cells of their
-        crossings: sorting them sorts by cell, and the key is the whole entry."""
-        p0, p1 = int(offsets[s0]), int(offsets[s1])
-        cell, ijk = self._point_cells(pts[p0:p1])
-        first = (offsets[s0:s1] - p0).astype(np.int64)
-        is_start = np.empty(p1 - p0, dtype=bool)
-        is_start[0] = True
-        np.not_equal(cell[1:], cell[:-1], out=is_start[1:])
-        is_start[first] = True
-        starts = np.flatnonzero(is_start)
-        ends = np.empty_like(starts)  # last point of each run
-        ends[:-1] = starts[1:] - 1
-        ends[-1] = p1 - p0 - 1
-        head = np.zeros(len(starts), dtype=bool)  # the run starts a streamline
-        head[np.searchsorted(starts, first)] = True
-        seg0 = starts - (~head).astype(np.int64)  # a continuing run lists the segment entering it
-        run_cell = cell[starts]
-        crossing = np.flatnonzero(~head)
-        # a crossing's box holds more than its two end cells where the steps along the three
-        # axes add up to 2 or more ((dx+1)(dy+1)(dz+1) > 2): few, and no division on the rest
-        enter = starts[crossing]
-        step = np.zeros(len(crossing), np.float32)
-        for axis in range(3):
-            column = ijk[:, axis]
-            step += np.abs(column[enter] - column[enter - 1])
-        multi = crossing[step >= 2]
-        extra_cell, which = self._crossing_extras(cell[starts[multi] - 1], run_cell[multi])
-        extra = multi[which]
-        cells = np.concatenate((run_cell.astype(np.int64), extra_cell))
-        point = np.concatenate((seg0, starts[extra] - 1)) + p0
-        count = np.concatenate((ends - seg0 + 1, np.ones(len(extra), np.int64)))
-        if count.max() > MAX_RUN:  # a streamline lingering in one cell: split its run
-            parts = -(-count // MAX_RUN)
-            rep = np.repeat(np.arange(len(count)), parts)
-            k = np.arange(len(rep)) - np.repeat(np.cumsum(parts) - parts, parts)
-            cells, point = cells[rep], point[rep] + MAX_RUN * k
-            count = np.minimum(count[rep] - MAX_RUN * k, MAX_RUN)
-        return (cells << 39) | (point << 8) | count
-
     @classmethod
     def build(cls, tractogram: Tractogram, cell_mm: float | None = None) -> SegmentGrid:
         """Grid over every segment of ``tractogram``; ``cell_mm`` None = ``default_cell_mm``."""
@@ -293,16 +224,18 @@ class SegmentGrid:
         if not (np.isfinite(cell_mm) and cell_mm > 0):
             raise ValueError(f"cell size must be a positive number of mm, got {cell_mm}")
         pts, offsets = tractogram.points, tractogram.offsets
-        n_points, n_lines = tractogram.n_points, tractogram.n_streamlines
+        n_points = tractogram.n_points
         empty = np.zeros(0, np.int32)
         if n_points == 0:
             return cls(np.zeros(3), float(cell_mm), (1, 1, 1), np.zeros(2, np.int64), empty,
                        np.zeros(0, np.uint8), empty)
         if n_points >= 2**31:
             raise ValueError(f"tractogram too large to index ({n_points} points; the grid counts in int32)")
-        # per column: numpy's axis-0 reduction of an (P, 3) array is ~4x slower
-        origin = np.array([pts[:, k].min() for k in range(3)], dtype=np.float64)
-        top = np.array([pts[:, k].max() for k in range(3)], dtype=np.float64)
+        # numba (and its LLVM) is imported on the first build, not with the package: most
+        # commands never build an index
+        from touchframe.fibers.grid_build import BUCKET_BITS, extent, sort_buckets, walk
+
+        origin, top = extent(pts)
         while True:  # grow the cells until the grid is of sane size
             dims_arr = np.floor((top - origin) / cell_mm).astype(np.int64) + 1
             if int(np.prod(dims_arr)) <= MAX_CELLS:
@@ -310,50 +243,52 @@ class SegmentGrid:
             cell_mm *= 1.5
         dims = (int(dims_arr[0]), int(dims_arr[1]), int(dims_arr[2]))
         n_cells = dims[0] * dims[1] * dims[2]
-        grid = cls(origin, float(cell_mm), dims, np.zeros(n_cells + 1, np.int64), empty,
-                   np.zeros(0, np.uint8), empty)
 
-        # runs, chunk by chunk of whole streamlines (~BUILD_CHUNK points: the temporaries stay
-        # small and warm; one pass over 10^8 points in GB-sized arrays was 4x slower), each
-        # chunk's keys sorted (small, in cache) and counted per cell
-        chunks = []
-        per_cell = np.zeros(n_cells, np.int64)
-        s0 = 0
-        while s0 < n_lines:
-            s1 = int(np.searchsorted(offsets, offsets[s0] + BUILD_CHUNK, side="right")) - 1
-            s1 = min(max(s1, s0 + 1), n_lines)
-            key = grid._chunk_runs(pts, offsets, s0, s1)
-            key.sort()
-            cells, group, sizes = _cell_groups(key)
-            per_cell[cells] += sizes  # cells are distinct within a chunk
-            chunks.append((s0, s1, key))  # only the keys are kept (the groups: recounted)
-            s0 = s1
+        # two compiled walks (grid_build): count the entries of each cell; write each entry at
+        # the next slot of its bucket of 256 cells (a few hundred write fronts stay in cache,
+        # where one front per cell, ~10^5 of them, missed it on every store: 2x slower); then
+        # order each bucket by cell. The walks release the GIL, so the streamlines are split
+        # into one contiguous range per thread, each with its own counts and slots (a cell's
+        # entries stay in streamline order: range 0's first); the explorer's window keeps
+        # drawing while this runs on its background thread.
+        ranges = _thread_ranges(offsets, _build_threads(n_points))
+        origin32 = origin.astype(np.float32)
+        inv_cell = np.float32(1.0 / cell_mm)
+        dims_i = np.array(dims, np.int64)
+        n_buckets = -(-n_cells // (1 << BUCKET_BITS))
+        per_thread = np.zeros((len(ranges), n_buckets << BUCKET_BITS), np.int64)
+        no_i32, no_u8, no_i64 = empty, np.zeros(0, np.uint8), np.zeros(0, np.int64)
+
+        def count_range(t: int) -> None:
+            walk(pts, offsets, ranges[t][0], ranges[t][1], origin32, inv_cell, dims_i, False,
+                 per_thread[t], no_i64, no_i32, no_u8, no_i32, no_u8)
+
+        _run_threads(count_range, len(ranges))
         cell_start = np.zeros(n_cells + 1, np.int64)
-        np.cumsum(per_cell, out=cell_start[1:])
-        del per_cell
-        # a counting sort by cell: chunks hold ascending, disjoint point ranges, so each cell's
-        # entries in chunk order are its entries sorted by (point, count): the order one sort of
-        # all keys gave, without that sort of every key nor a gather from a table of every point
-        # (with the crossings' axis steps in ``_chunk_runs`` and the float32 flat cells: 10^6
-        # streamlines, 10^8 points, 10.2 s and +687 MB peak against 12.1 s and +890 MB, same
-        # loaded machine, run in turn; 8.6-9.1 s against 10.4-10.6 s on a quieter one)
+        np.cumsum(per_thread.sum(axis=0)[:n_cells], out=cell_start[1:])
+        # thread t's first slot in a bucket: the bucket's start + the entries of the ranges
+        # before it
+        in_bucket = per_thread.reshape(len(ranges), n_buckets, -1).sum(axis=2)
+        bucket_free = (cell_start[np.arange(n_buckets) << BUCKET_BITS]
+                       + np.cumsum(in_bucket, axis=0) - in_bucket)
         n_entries = int(cell_start[-1])
         point = np.empty(n_entries, np.int32)
         count = np.empty(n_entries, np.uint8)
         streamline = np.empty(n_entries, np.int32)
-        free = cell_start[:-1].copy()  # the next slot of each cell
-        chunks.reverse()  # popped from the end: each chunk's keys are freed once placed
-        while chunks:
-            s0, s1, key = chunks.pop()
-            cells, group, sizes = _cell_groups(key)
-            slot = np.repeat(free[cells] - group, sizes) + np.arange(len(key))
-            free[cells] += sizes
-            first = ((key >> 8) & 0x7FFFFFFF).astype(np.int32)
-            point[slot] = first
-            count[slot] = (key & 0xFF).astype(np.uint8)
-            # the streamline of each run, from this chunk's own per-point table (small, in cache;
-            # a lookup per query in the offsets instead cost 30 ms a drag query at 10^6 streamlines)
-            p0 = int(offsets[s0])
-            table = np.repeat(np.arange(s0, s1, dtype=np.int32), np.diff(offsets[s0: s1 + 1]))
-            streamline[slot] = table[first - p0]
+        low = np.empty(n_entries, np.uint8)
+
+        def place_range(t: int) -> None:
+            walk(pts, offsets, ranges[t][0], ranges[t][1], origin32, inv_cell, dims_i, True,
+                 no_i64, bucket_free[t], point, count, streamline, low)
+
+        _run_threads(place_range, len(ranges))
+        # buckets split between the threads by entries
+        bucket_end = cell_start[np.minimum((np.arange(n_buckets) + 1) << BUCKET_BITS, n_cells)]
+        cuts = np.searchsorted(bucket_end, np.linspace(0, n_entries, len(ranges) + 1)[1:-1])
+        splits = [0, *cuts.tolist(), n_buckets]
+
+        def sort_range(t: int) -> None:
+            sort_buckets(cell_start, splits[t], splits[t + 1], point, count, streamline, low)
+
+        _run_threads(sort_range, len(ranges))
         return cls(origin, float(cell_mm), dims, cell_start, point, count, streamline)

@@ -1,0 +1,148 @@
+"""The segment grid's build as two compiled walks over the points (numba).
+
+Why compiled code (issue 14: the index must build no slower than the file reads): the grid is a
+counting sort of runs by cell, and every step of it is one look at a point and its
+predecessor. numpy had to do each step as a pass over 10^8-element temporaries (flat cells,
+run starts, crossings, keys, a sort per chunk, a scatter): 8.6-10.4 s at 10^6 streamlines
+against a 5 s read. One loop per point does the same work in registers, twice: the first walk
+counts the entries of every cell, the second writes each entry into its cell's next free slot.
+Both walks visit the points in the same order, and the entries of a cell come out in
+ascending first segment (a run is written when it ends, before any later run or crossing), the
+order the sorted keys gave: the same arrays, entry for entry.
+
+The arithmetic is the query's (``SegmentGrid.cells_of``): float32 ``(p - origin) * (1 /
+cell)`` floored, so the filter stays conservative. ``fastmath`` stays off: reassociation would
+break that equality. Compiled once per install (``cache=True``: next to this file, or numba's
+user cache directory where that is read-only).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+MAX_RUN = 255
+"""Segments per entry at most (``count`` is uint8)."""
+BUCKET_BITS = 8
+"""Cells per bucket: 2^8, so an entry's cell within its bucket fits a byte."""
+BUCKET_MASK = (1 << BUCKET_BITS) - 1
+
+
+@njit(cache=True, nogil=True)
+def extent(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(min, max) per axis of (P, 3) float32 points, in one pass, as float64."""
+    lo = np.empty(3, np.float64)
+    hi = np.empty(3, np.float64)
+    for k in range(3):
+        lo[k] = np.inf
+        hi[k] = -np.inf
+    for i in range(pts.shape[0]):
+        for k in range(3):
+            v = pts[i, k]
+            if v < lo[k]:
+                lo[k] = v
+            if v > hi[k]:
+                hi[k] = v
+    return lo, hi
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _emit(cell, first, n, sid, place, per_cell, bucket_free, point, count, streamline, low):
+    """One entry per ``MAX_RUN`` segments of a run of ``n`` segments from ``first``: counted in
+    its cell, or written at its bucket's next slot with the cell's low bits."""
+    while n > 0:
+        m = min(n, MAX_RUN)
+        if place:
+            b = cell >> BUCKET_BITS
+            slot = bucket_free[b]
+            bucket_free[b] = slot + 1
+            point[slot] = first
+            count[slot] = m
+            streamline[slot] = sid
+            low[slot] = cell & BUCKET_MASK
+        else:
+            per_cell[cell] += 1
+        first += m
+        n -= m
+
+
+@njit(cache=True, nogil=True)
+def walk(pts: np.ndarray, offsets: np.ndarray, s_begin: int, s_end: int, origin32: np.ndarray,
+         inv_cell: np.float32, dims: np.ndarray, place: bool, per_cell: np.ndarray,
+         bucket_free: np.ndarray, point: np.ndarray, count: np.ndarray, streamline: np.ndarray,
+         low: np.ndarray) -> None:
+    """Count (``place`` False: ``per_cell`` += entries) or write (``place`` True: each entry at
+    its bucket's ``bucket_free`` slot, advanced) the runs of streamlines ``s_begin``..``s_end -
+    1`` and the extra cells of their crossings.
+
+    A run is a streamline's consecutive points in one cell, listed from the segment entering the
+    cell (none at the streamline's first point) to the one leaving it, or the last point's own
+    zero-length segment. A segment whose bounding box overlaps more cells than its two end cells
+    is also listed (count 1) in each of those."""
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    ox, oy, oz = origin32[0], origin32[1], origin32[2]
+    for s in range(s_begin, s_end):
+        p0, p1 = offsets[s], offsets[s + 1]
+        px = py = pz = 0
+        cur = -1
+        seg0 = p0
+        for p in range(p0, p1):
+            # (p - origin) >= 0 exactly (the origin is the minimum), so truncation is the floor
+            ix = min(int((pts[p, 0] - ox) * inv_cell), nx - 1)
+            iy = min(int((pts[p, 1] - oy) * inv_cell), ny - 1)
+            iz = min(int((pts[p, 2] - oz) * inv_cell), nz - 1)
+            cell = (ix * ny + iy) * nz + iz
+            if p == p0:
+                cur, seg0 = cell, p
+            elif cell != cur:
+                # the run in the previous cell ends with the segment p-1 -> p leaving it
+                _emit(cur, seg0, p - seg0, s, place, per_cell, bucket_free, point, count,
+                      streamline, low)
+                if abs(ix - px) + abs(iy - py) + abs(iz - pz) >= 2:
+                    for cx in range(min(ix, px), max(ix, px) + 1):
+                        for cy in range(min(iy, py), max(iy, py) + 1):
+                            for cz in range(min(iz, pz), max(iz, pz) + 1):
+                                c = (cx * ny + cy) * nz + cz
+                                if c != cur and c != cell:
+                                    _emit(c, p - 1, 1, s, place, per_cell, bucket_free, point,
+                                          count, streamline, low)
+                cur, seg0 = cell, p - 1
+            px, py, pz = ix, iy, iz
+        if p1 > p0:
+            _emit(cur, seg0, p1 - seg0, s, place, per_cell, bucket_free, point, count,
+                  streamline, low)
+
+
+@njit(cache=True, nogil=True)
+def sort_buckets(cell_start: np.ndarray, b_begin: int, b_end: int, point: np.ndarray,
+                 count: np.ndarray, streamline: np.ndarray, low: np.ndarray) -> None:
+    """Within each bucket ``b_begin``..``b_end - 1``, order the entries by cell, stably (a
+    counting sort through a scratch copy of the bucket: a few hundred kB, in cache)."""
+    n_cells = cell_start.shape[0] - 1
+    widest = 0
+    for b in range(b_begin, b_end):
+        c0, c1 = b << BUCKET_BITS, min((b + 1) << BUCKET_BITS, n_cells)
+        widest = max(widest, cell_start[c1] - cell_start[c0])
+    s_point = np.empty(widest, np.int32)
+    s_count = np.empty(widest, np.uint8)
+    s_line = np.empty(widest, np.int32)
+    s_low = np.empty(widest, np.uint8)
+    free = np.empty(BUCKET_MASK + 1, np.int64)
+    for b in range(b_begin, b_end):
+        c0, c1 = b << BUCKET_BITS, min((b + 1) << BUCKET_BITS, n_cells)
+        e0, e1 = cell_start[c0], cell_start[c1]
+        n = e1 - e0
+        for i in range(n):
+            s_point[i] = point[e0 + i]
+            s_count[i] = count[e0 + i]
+            s_line[i] = streamline[e0 + i]
+            s_low[i] = low[e0 + i]
+        for j in range(c1 - c0):
+            free[j] = cell_start[c0 + j]
+        for i in range(n):
+            j = s_low[i]
+            slot = free[j]
+            free[j] = slot + 1
+            point[slot] = s_point[i]
+            count[slot] = s_count[i]
+            streamline[slot] = s_line[i]
