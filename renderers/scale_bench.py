@@ -141,12 +141,11 @@ def measure_nibabel(path: str) -> dict[str, Any]:
 
 def write_file(path: str, n: int, seed: int) -> dict[str, Any]:
     """Write the synthetic tractogram of ``n`` streamlines to ``path`` (.tck), in this process."""
-    from touchframe.data.tck import write_tck
-    from touchframe.fibers.synth import synthetic_tractogram
+    from touchframe.data.tck import write_tck_blocks
+    from touchframe.fibers.synth import synthetic_blocks
 
     start = time.perf_counter()
-    tractogram = synthetic_tractogram(n, seed=seed)
-    write_tck(path, tractogram.points, tractogram.offsets)
+    write_tck_blocks(path, n, synthetic_blocks(n, seed=seed))  # block by block: 10^7 is 12 GB
     return {"write_s": time.perf_counter() - start}
 
 

@@ -165,3 +165,20 @@ def test_a_terminal_gets_a_bar_for_a_slow_read_and_it_is_cleared(tmp_path, monke
     bar(0.5)
     bar.close()
     assert quiet.getvalue() == ""
+
+
+def test_blocks_writer_is_the_packed_writer(tmp_path):
+    """bench scale writes 10^7 streamlines block by block (12 GB never in memory): the same
+    bytes as the packed writer, and a block count that disagrees with the header is refused
+    with no file left behind."""
+    from touchframe.data.tck import write_tck_blocks
+    from touchframe.fibers.synth import synthetic_blocks
+
+    n = 70_000  # two of synth's blocks
+    tractogram = synthetic_tractogram(n, seed=4, min_points=2, max_points=6)
+    write_tck(tmp_path / "packed.tck", tractogram.points, tractogram.offsets)
+    write_tck_blocks(tmp_path / "blocks.tck", n, synthetic_blocks(n, seed=4, min_points=2, max_points=6))
+    assert (tmp_path / "packed.tck").read_bytes() == (tmp_path / "blocks.tck").read_bytes()
+    with pytest.raises(ValueError, match="header says 5"):
+        write_tck_blocks(tmp_path / "bad.tck", 5, synthetic_blocks(3, seed=1))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["blocks.tck", "packed.tck"]

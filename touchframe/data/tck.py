@@ -20,6 +20,7 @@ files and on files written by nibabel (tests/test_data_tck.py).
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -118,27 +119,46 @@ def write_tck(path: str | os.PathLike[str], points: np.ndarray, offsets: np.ndar
     benchmarks and tests need big real files fast. Written to a temporary name and renamed,
     so a reader never sees half a file.
     """
-    path = Path(path)
     offsets = np.asarray(offsets, dtype=np.int64)
     n = len(offsets) - 1
-    lines = ["mrtrix tracks", f"count: {n:010d}", "datatype: Float32LE"]
+
+    def blocks() -> Iterator[tuple[np.ndarray, np.ndarray]]:
+        for first in range(0, n, WRITE_CHUNK):
+            o = offsets[first: min(first + WRITE_CHUNK, n) + 1]
+            yield points[o[0]: o[-1]], np.diff(o)
+
+    write_tck_blocks(path, n, blocks())
+
+
+def write_tck_blocks(path: str | os.PathLike[str], n_streamlines: int,
+                     blocks: Iterable[tuple[np.ndarray, np.ndarray]]) -> None:
+    """``write_tck`` from (points, lengths) blocks, so a file bigger than memory can be written
+    (``touchframe bench scale`` at 10^7 streamlines: 12 GB); the count, in the header, must be
+    known first. Raises ValueError (and leaves no file) if the blocks hold another count."""
+    path = Path(path)
+    lines = ["mrtrix tracks", f"count: {n_streamlines:010d}", "datatype: Float32LE"]
     body = "\n".join(lines) + "\nfile: . {offset}\nEND\n"
     offset = len(body.format(offset=0))
     while len(body.format(offset=offset)) != offset:
         offset = len(body.format(offset=offset))
     tmp = path.with_name(path.name + ".part")
-    with open(tmp, "wb") as f:
-        f.write(body.format(offset=offset).encode("ascii"))
-        for first in range(0, n, WRITE_CHUNK):
-            last = min(first + WRITE_CHUNK, n)
-            o = offsets[first: last + 1]
-            lengths = np.diff(o)
-            block = np.full((int(o[-1] - o[0]) + len(lengths), 3), np.nan, dtype="<f4")
-            rows = np.arange(o[0], o[-1]) - o[0] + np.repeat(np.arange(len(lengths)), lengths)
-            block[rows] = points[o[0]: o[-1]]
-            f.write(block.tobytes())
-        f.write(np.full(3, np.inf, dtype="<f4").tobytes())
-    os.replace(tmp, path)
+    written = 0
+    try:
+        with open(tmp, "wb") as f:
+            f.write(body.format(offset=offset).encode("ascii"))
+            for points, lengths in blocks:
+                lengths = np.asarray(lengths, dtype=np.int64)
+                block = np.full((len(points) + len(lengths), 3), np.nan, dtype="<f4")
+                rows = np.arange(len(points)) + np.repeat(np.arange(len(lengths)), lengths)
+                block[rows] = points
+                f.write(block.tobytes())
+                written += len(lengths)
+            f.write(np.full(3, np.inf, dtype="<f4").tobytes())
+        if written != n_streamlines:
+            raise ValueError(f"{written} streamlines written, the header says {n_streamlines}")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def sample_tck_points(path: str | os.PathLike[str], offset: int, dtype: np.dtype, n_points: int,

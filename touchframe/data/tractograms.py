@@ -47,7 +47,7 @@ from nibabel.streamlines.trk import TrkFile
 from touchframe.data.errors import DataError, library_warnings, warning
 from touchframe.data.tck import TckError, data_rows, read_tck_points, sample_tck_points
 from touchframe.data.trk import TrkError, TrkLayout, read_trk_points, sample_trk_points
-from touchframe.fibers.tractogram import FINITE_CHUNK, Tractogram, count_not_finite, finite_rows
+from touchframe.fibers.tractogram import FINITE_CHUNK, Tractogram, finite_rows
 from touchframe.progress import Progress, TerminalBar
 
 FORMATS = {".trk": "TRK", ".tck": "TCK", ".trx": "TRX"}
@@ -161,7 +161,7 @@ class TractogramFile:
         try:
             if progress is not None:
                 progress(0.0)
-            data, starts, lengths, checked = self._read_packed(progress)
+            data, starts, lengths = self._read_packed(progress)
             if progress is not None:
                 progress(1.0)
         finally:
@@ -172,10 +172,6 @@ class TractogramFile:
             self.warnings.append(warning(self.source, f"{int(empty.sum())} streamlines have no "
                                                       "points; dropped"))
             starts, lengths = starts[~empty], lengths[~empty]
-        if not checked and len(data) and lengths.size:
-            bad = count_not_finite(data)
-            if bad:
-                raise DataError(self.path, f"{bad} points are not finite (NaN/inf)")
         try:
             tractogram = Tractogram.from_packed(data.reshape(-1, 3), starts, lengths)
         except ValueError as exc:
@@ -188,8 +184,8 @@ class TractogramFile:
         """The points have been read (``tractogram`` was used)."""
         return "tractogram" in self.__dict__
 
-    def _read_packed(self, progress: Progress | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-        """(points float32, starts, lengths, finite already checked) in RAS+ mm."""
+    def _read_packed(self, progress: Progress | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(points float32, starts, lengths) in RAS+ mm; every reader refuses non-finite points."""
         if self.format == "TCK":
             try:
                 points, lengths = read_tck_points(self.path, int(self.header["_offset_data"]),
@@ -211,9 +207,9 @@ class TractogramFile:
         else:
             return self._read_trx(progress)
         starts = np.concatenate(([0], np.cumsum(lengths)[:-1])) if lengths.size else lengths
-        return points, starts, lengths, True
+        return points, starts, lengths
 
-    def _read_trx(self, progress: Progress | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    def _read_trx(self, progress: Progress | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """trx-python parses and validates the file; the points stay memory-mapped (float32) or
         are converted once (float16/float64); the finiteness scan, chunk by chunk, is what
         pages them in, so it reports the progress."""
@@ -242,7 +238,7 @@ class TractogramFile:
                 progress(min(first + FINITE_CHUNK, len(points)) / len(points))
         if bad:
             raise DataError(self.path, f"{bad} points are not finite (NaN/inf)")
-        return points, starts, lengths, True
+        return points, starts, lengths
 
     # -- what a check needs, from the header where the file is big -------------------------
 

@@ -15,6 +15,8 @@ of ``_BLOCK`` streamlines has its own spawned random stream).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 
 from touchframe.fibers.tractogram import Tractogram
@@ -71,23 +73,33 @@ def synthetic_tractogram(n_streamlines: int, seed: int = 0, min_points: int = 50
     ``bend`` is the per-step direction noise (radians, roughly): 0.12 gives curves that turn
     through ~90° over 100 mm, like long association and projection tracts.
     """
-    if n_streamlines < 0:
-        raise ValueError(f"n_streamlines must be >= 0, got {n_streamlines}")
-    if not 1 <= min_points <= max_points:
-        raise ValueError(f"need 1 <= min_points <= max_points, got {min_points}, {max_points}")
-    n_blocks = -(-n_streamlines // _BLOCK)
-    seqs = np.random.SeedSequence(seed).spawn(max(n_blocks, 1))
     parts, lengths = [], []
-    for b in range(n_blocks):
-        n = min(_BLOCK, n_streamlines - b * _BLOCK)
-        pts, lens = _block(np.random.default_rng(seqs[b]), n, min_points, max_points, step_mm,
-                           bend, bounds)
+    for pts, lens in synthetic_blocks(n_streamlines, seed, min_points, max_points, step_mm, bend,
+                                      bounds):
         parts.append(pts)
         lengths.append(lens)
     if not parts:
         return Tractogram(np.zeros((0, 3), np.float32), np.zeros(1, np.int64))
     lens = np.concatenate(lengths)
     return Tractogram(np.concatenate(parts), np.concatenate(([0], np.cumsum(lens))))
+
+
+def synthetic_blocks(n_streamlines: int, seed: int = 0, min_points: int = 50,
+                     max_points: int = 150, step_mm: float = 1.0, bend: float = 0.12,
+                     bounds: tuple[tuple[float, float], ...] = MNI_BOUNDS
+                     ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """``synthetic_tractogram``'s streamlines as (points, lengths) blocks of ``_BLOCK``, the same
+    curves: a tractogram bigger than memory can be written to a file block by block."""
+    if n_streamlines < 0:
+        raise ValueError(f"n_streamlines must be >= 0, got {n_streamlines}")
+    if not 1 <= min_points <= max_points:
+        raise ValueError(f"need 1 <= min_points <= max_points, got {min_points}, {max_points}")
+    n_blocks = -(-n_streamlines // _BLOCK)
+    seqs = np.random.SeedSequence(seed).spawn(max(n_blocks, 1))
+    for b in range(n_blocks):
+        n = min(_BLOCK, n_streamlines - b * _BLOCK)
+        yield _block(np.random.default_rng(seqs[b]), n, min_points, max_points, step_mm, bend,
+                     bounds)
 
 
 def decimate(tractogram: Tractogram, every: int) -> Tractogram:

@@ -50,13 +50,6 @@ def first_not_finite(points: np.ndarray) -> int | None:
     return None
 
 
-def count_not_finite(points: np.ndarray) -> int:
-    """Rows of ``points`` (P, 3) with a NaN or inf, in bounded scratch."""
-    if not np.issubdtype(points.dtype, np.floating):
-        return 0
-    return sum(int(np.count_nonzero(~ok)) for _, ok in _finite_rows(points))
-
-
 @dataclass(frozen=True, eq=False)
 class Tractogram:
     """Streamlines in RAS+ millimetres.
