@@ -33,6 +33,7 @@ from touchframe.fibers.regions import (
     region_keys,
     segments_hit_region,
 )
+from touchframe.fibers.spheres import SphereBounds
 from touchframe.fibers.tractogram import Tractogram
 
 CACHE_BOXES = 8
@@ -95,6 +96,14 @@ class FiberIndex:
         tr = self.tractogram
         lo, hi = candidate_box(bounds)
         out = np.zeros(tr.n_streamlines, dtype=bool)
+        if not isinstance(bounds, SphereBounds):  # boxes: one compiled loop over the runs
+            from touchframe.fibers.grid_query import box_hits
+
+            starts, stops = grid.covered_runs(lo, hi)
+            box_hits(starts, stops, grid.point, grid.count, grid.streamline, tr.points, tr.offsets,
+                     np.array(lo, np.float64), np.array(hi, np.float64), vertex_only,
+                     restrict if restrict is not None else np.zeros(0, bool), out)
+            return out
         for p, sid in grid.candidate_batches(lo, hi):
             if restrict is not None:
                 keep = np.flatnonzero(restrict[sid])
