@@ -6,6 +6,8 @@
     regions.py     boxes or spheres behind one interface: validated keys, candidate box, test
     select.py      select_bruteforce: every segment in numpy, the reference and the baseline
     grid.py        SegmentGrid: uniform grid, CSR lists per cell of runs (a streamline's points there)
+    grid_build.py  the grid's build: two compiled walks over the points (numba, without the GIL)
+    grid_query.py  a box query as one compiled loop over the covered cells' runs (same predicate)
     index.py       FiberIndex: lazy grid (or built in the background) + cached per-box answers
     display.py     the display subset of a big tractogram: one stratified order, a budget per image
     clip.py        clip: the parts of selected streamlines inside or between the boxes

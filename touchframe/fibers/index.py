@@ -1,11 +1,12 @@
 """Box and sphere queries on a tractogram at interactive rates: ``FiberIndex(tractogram).query(boxes)``.
 
 Built once per tractogram, lazily on the first query (a scene that never selects never pays
-for it). A query gathers the candidate segments of each box from the grid
-(``touchframe.fibers.grid``), converts only those to float64 and runs the same
-``segments_hit`` as the brute-force reference, so the answer is exactly the reference's.
-Spheres (``touchframe.fibers.spheres``) work the same way: their candidates are those of the
-box [c − r, c + r], tested with ``segments_hit_sphere``; "box" below means either region.
+for it). A box query walks the runs of the cells the box covers in one compiled loop
+(``touchframe.fibers.grid_query``), converting only those segments to float64 and testing them
+with ``segments_hit``'s own operations, so the answer is exactly the brute-force reference's.
+Spheres (``touchframe.fibers.spheres``) take the numpy path: their candidate segments (those of
+the box [c − r, c + r]) are gathered from the grid in batches and tested with
+``segments_hit_sphere``; "box" below means either region.
 
 Why it stays interactive while one box is dragged:
   * the full answer of each box (which streamlines pass through it) is cached, keyed by the
