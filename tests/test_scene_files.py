@@ -215,3 +215,21 @@ def test_scene_new_prints_without_out_and_refuses_a_scene(subject, cli):
     refused = cli("scene", "new", "sample")
     assert refused.returncode == 2 and refused.stderr.count("\n") == 1
     assert "scene new takes data files and folders" in refused.stderr
+
+
+def test_labels_between_the_files_on_the_command_line(tmp_path, subject, capsys):
+    """``scene check T1.mgz --labels aseg.mgz tracts.tck``: the files after the option belong to
+    the scene too (argparse alone left them unrecognized); an unknown option is still one error."""
+    from touchframe.cli import build_parser, main
+    from touchframe.data.scene_args import merge_scene_items
+
+    tck = write_fibers(tmp_path / "af.tck", bundle())
+    t1, aseg = str(subject / "mri" / "T1.mgz"), str(subject / "mri" / "aseg.mgz")
+    args, extra = build_parser().parse_known_args(["scene", "check", t1, "--labels", aseg, str(tck)])
+    assert extra == [str(tck)] and merge_scene_items(args, extra)
+    assert args.scene_file == SceneRequest((t1, str(tck)), (aseg,))
+    assert main(["scene", "check", t1, "--labels", aseg, str(tck)]) == 0
+    assert "tractogram af" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as stop:
+        main(["scene", "check", t1, "--labels", aseg, str(tck), "--bogus"])
+    assert stop.value.code == 2 and "unrecognized arguments: " in capsys.readouterr().err

@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from devices.base import DeviceError
 from touchframe.console import EXIT_USAGE, UserError
 from touchframe.data.errors import DataError
+from touchframe.data.scene_args import merge_scene_items
 from touchframe.touchlog import TouchLogError
 
 
@@ -188,7 +189,9 @@ def _command_key(args: argparse.Namespace) -> tuple[str, ...]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra and not merge_scene_items(args, extra):
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
     module_name, _, function = COMMANDS[_command_key(args)].partition(":")
     try:
         handler = getattr(importlib.import_module(module_name), function)

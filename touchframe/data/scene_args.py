@@ -75,6 +75,24 @@ class _View(argparse.Action):
         setattr(namespace, self.dest, dataclasses.replace(request, view=str(values)))
 
 
+def merge_scene_items(args: argparse.Namespace, extra: Sequence[str]) -> bool:
+    """Scene items that argparse left over, appended to the command's scene (True if taken).
+
+    Why: the scene positional (``nargs='*'``) takes the files before the first option, so
+    ``explore T1.nii.gz --labels aparc+aseg.mgz tracts.tck`` left ``tracts.tck`` unrecognized;
+    argparse's intermixed parsing does not work with subcommands. Options left over are not
+    taken (argparse's own error follows)."""
+    if not extra or any(item.startswith("-") for item in extra):
+        return False
+    for dest in ("scene", "scene_file"):
+        request = getattr(args, dest, None)
+        if isinstance(request, SceneRequest):
+            items = () if request.items == ("sample",) else request.items
+            setattr(args, dest, dataclasses.replace(request, items=(*items, *extra)))
+            return True
+    return False
+
+
 def add_scene_arguments(parser: argparse.ArgumentParser, dest: str = "scene",
                         default: Sequence[str] = ("sample",), nargs: str = "*", view: bool = False) -> None:
     """The scene positional and ``--labels`` (and ``--view`` with ``view``) on one parser."""
