@@ -92,17 +92,17 @@ def test_grid_memory_and_lazy_build():
     assert grid.cell_start[-1] == grid.n_entries
 
 
-def test_huge_box_is_processed_in_batches(monkeypatch):
-    import touchframe.fibers.grid as grid_module
-
-    monkeypatch.setattr(grid_module, "BATCH_ENTRIES", 500)
+def test_huge_box_covers_every_cell():
+    """A box covering the whole grid walks every run in place (no candidate arrays): every
+    streamline, and the same as brute force with an exclude box."""
     tr = synthetic_tractogram(200, seed=4)
     huge = Box((0.0, 0.0, 0.0), (1e4, 1e4, 1e4))
     index = FiberIndex(tr)
-    batches = list(index.grid.candidate_batches((-5e3, -5e3, -5e3), (5e3, 5e3, 5e3)))
-    assert len(batches) > 10
+    starts, stops = index.grid.covered_runs((-5e3, -5e3, -5e3), (5e3, 5e3, 5e3))
+    assert int((stops - starts).sum()) == index.grid.n_entries
     assert index.query([huge]).tolist() == list(range(200))
-
+    small = Box((0.0, 0.0, 0.0), (20.0, 20.0, 20.0))
+    assert index.query([huge], [small]).tolist() == reference(tr, [huge], [small]).tolist()
 
 def test_empty_and_bad_cell_size():
     empty = Tractogram.from_arrays([])

@@ -42,8 +42,6 @@ from touchframe.fibers.tractogram import Tractogram
 
 BUILD_THREAD_POINTS = 1 << 20
 """Below this many points a build walks on the calling thread alone."""
-BATCH_ENTRIES = 1 << 21
-"""Candidates per query batch: a box covering everything is processed in bounded memory."""
 MAX_CELLS = 1 << 24
 
 
@@ -72,19 +70,6 @@ def no_hugepage_advice() -> Iterator[None]:
         yield
     finally:
         setter(previous)
-
-
-def _expand(first: np.ndarray, sid: np.ndarray, count: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Runs (first segment, streamline, count) -> one (segment, streamline) per segment."""
-    total = int(count.sum())
-    if total == len(count):  # every run one segment long (or none)
-        return first, sid
-    step = np.ones(total, dtype=np.int32)
-    heads = np.cumsum(count)[:-1]
-    step[0] = first[0]
-    if len(heads):
-        step[heads] = first[1:] - (first[:-1] + count[:-1] - 1)
-    return np.cumsum(step, dtype=np.int32), np.repeat(sid, count)
 
 
 def _build_threads(n_points: int) -> int:
@@ -186,28 +171,6 @@ class SegmentGrid:
         stops = self.cell_start[base + chi[2] + 1]
         keep = stops > starts
         return starts[keep], stops[keep]
-
-    def candidate_batches(self, lo: tuple[float, ...], hi: tuple[float, ...]
-                          ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-        """(segment, streamline) arrays of the candidate segments (the runs of the covered cells
-        expanded), from at most ~BATCH_ENTRIES runs each."""
-        starts, stops = self.covered_runs(lo, hi)
-        i, n = 0, len(starts)
-        while i < n:
-            j, total = i, 0
-            while j < n and (total == 0 or total + stops[j] - starts[j] <= BATCH_ENTRIES):
-                total += stops[j] - starts[j]
-                j += 1
-            if j == i + 1:
-                s, e = int(starts[i]), int(stops[i])
-                first, sid, count = self.point[s:e], self.streamline[s:e], self.count[s:e]
-            else:
-                runs = list(zip(starts[i:j].tolist(), stops[i:j].tolist(), strict=True))
-                first = np.concatenate([self.point[s:e] for s, e in runs])
-                sid = np.concatenate([self.streamline[s:e] for s, e in runs])
-                count = np.concatenate([self.count[s:e] for s, e in runs])
-            yield _expand(first, sid, count.astype(np.int32))
-            i = j
 
     # build ---------------------------------------------------------------------------------
 

@@ -1,12 +1,11 @@
 """Box and sphere queries on a tractogram at interactive rates: ``FiberIndex(tractogram).query(boxes)``.
 
 Built once per tractogram, lazily on the first query (a scene that never selects never pays
-for it). A box query walks the runs of the cells the box covers in one compiled loop
+for it). A query walks the runs of the cells its box covers in one compiled loop
 (``touchframe.fibers.grid_query``), converting only those segments to float64 and testing them
 with ``segments_hit``'s own operations, so the answer is exactly the brute-force reference's.
-Spheres (``touchframe.fibers.spheres``) take the numpy path: their candidate segments (those of
-the box [c − r, c + r]) are gathered from the grid in batches and tested with
-``segments_hit_sphere``; "box" below means either region.
+Spheres (``touchframe.fibers.spheres``) work the same way: their candidates are those of the
+box [c − r, c + r], tested as ``segments_hit_sphere`` does; "box" below means either region.
 
 Why it stays interactive while one box is dragged:
   * the full answer of each box (which streamlines pass through it) is cached, keyed by the
@@ -32,7 +31,6 @@ from touchframe.fibers.regions import (
     RegionKey,
     candidate_box,
     region_keys,
-    segments_hit_region,
 )
 from touchframe.fibers.spheres import SphereBounds
 from touchframe.fibers.tractogram import Tractogram
@@ -93,33 +91,19 @@ class FiberIndex:
         return self._box_mask(bounds, restrict, vertex_only)
 
     def _box_mask(self, bounds: RegionKey, restrict: np.ndarray | None, vertex_only: bool) -> np.ndarray:
+        from touchframe.fibers.grid_query import region_hits
+
         grid = self.grid
         tr = self.tractogram
         lo, hi = candidate_box(bounds)
         out = np.zeros(tr.n_streamlines, dtype=bool)
-        if not isinstance(bounds, SphereBounds):  # boxes: one compiled loop over the runs
-            from touchframe.fibers.grid_query import box_hits
-
-            starts, stops = grid.covered_runs(lo, hi)
-            box_hits(starts, stops, grid.point, grid.count, grid.streamline, tr.points, tr.offsets,
-                     np.array(lo, np.float64), np.array(hi, np.float64), vertex_only,
-                     restrict if restrict is not None else np.zeros(0, bool), out)
-            return out
-        for p, sid in grid.candidate_batches(lo, hi):
-            if restrict is not None:
-                keep = np.flatnonzero(restrict[sid])
-                p, sid = p[keep], sid[keep]
-            else:  # skip candidates of streamlines already found in an earlier batch
-                keep = np.flatnonzero(~out[sid])
-                p, sid = p[keep], sid[keep]
-            if not len(p):
-                continue
-            # the segment's end: the next point, or the point itself for a single-point streamline
-            q = np.minimum(p.astype(np.int64) + 1, tr.offsets[sid.astype(np.int64) + 1] - 1)
-            a = tr.points[p].astype(np.float64)
-            b = tr.points[q].astype(np.float64)
-            hit = segments_hit_region(bounds, a, b, vertex_only)
-            out[sid[hit]] = True
+        sphere = isinstance(bounds, SphereBounds)
+        center, radius = (bounds.center, bounds.radius) if sphere else ((0.0, 0.0, 0.0), 0.0)
+        starts, stops = grid.covered_runs(lo, hi)
+        region_hits(starts, stops, grid.point, grid.count, grid.streamline, tr.points, tr.offsets,
+                    sphere, np.array(lo, np.float64), np.array(hi, np.float64),
+                    np.array(center, np.float64), float(radius), vertex_only,
+                    restrict if restrict is not None else np.zeros(0, bool), out)
         return out
 
     # queries -------------------------------------------------------------------------------
