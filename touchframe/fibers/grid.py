@@ -13,18 +13,18 @@ of one streamline in one cell, listed as the segments from the one that enters t
 the previous point, in the previous cell) to the one that leaves it (or the last point's own
 zero-length segment). A segment between two cells is so in both cells' runs; when its bounding
 box overlaps more cells than its two end cells (a step across an edge or a corner, or longer
-than a cell) it is listed once more in each of those. Entries: ~0.42 a
-point at 1 mm steps in 4 mm cells.
+than a cell) it is listed once more in each of those. Entries: ~0.42 a point at 1 mm steps
+in 4 mm cells.
 
 Layout: ``cell_start`` (C + 1,) int64 into three parallel entry arrays: ``point`` (int32, P <
 2^31: the run's first segment, named by its first point), ``count`` (uint8: segments in the
 run, longer runs split) and ``streamline`` (int32): 9 bytes per run, ~4 bytes per point; a
-cell's entries in ascending first segment. A box query's
-candidates (the runs of the cells it covers, expanded to segments) are a superset of the
-segments whose bounding box overlaps it, and ``segments_hit`` first requires that overlap, so
-the grid never loses a hit. The cell numbers come from the same float32 floor on both sides
-(points at build, box corners rounded to float32 at query); rounding, subtraction, scaling and
-floor are each monotone, so the filter is conservative without any epsilon.
+cell's entries in ascending first segment. A box query's candidates (the segments of the runs
+of the cells it covers, ``grid_query``) are a superset of the segments whose bounding box
+overlaps it, and ``segments_hit`` first requires that overlap, so the grid never loses a hit.
+The cell numbers come from the same float32 floor on both sides (points at build, box corners
+rounded to float32 at query); rounding, subtraction, scaling and floor are each monotone, so
+the filter is conservative without any epsilon.
 """
 
 from __future__ import annotations
@@ -139,19 +139,19 @@ class SegmentGrid:
 
     # cells ---------------------------------------------------------------------------------
 
-    def cells_of(self, xyz: np.ndarray, dtype: type = np.int64) -> np.ndarray:
+    def cells_of(self, xyz: np.ndarray) -> np.ndarray:
         """Cell numbers per axis of points (K, 3) (unclipped), in float32 arithmetic.
 
-        The same function for the points (float32 already) and the box corners (rounded to
-        float32): rounding, the subtraction and the scaling are each monotone, so a point inside
-        a box never gets a cell outside the box's cells (the grid stays conservative), and the
-        float32 pass over 10^8 points costs half of the float64 one."""
+        The build's walk (``grid_build.walk``) does the same float32 operations on the points;
+        here they apply to box corners rounded to float32: rounding, the subtraction and the
+        scaling are each monotone, so a point inside a box never gets a cell outside the box's
+        cells (the grid stays conservative)."""
         xyz = np.asarray(xyz)
         a = np.empty(xyz.shape, np.float32)  # worked on in place
         np.subtract(xyz, self.origin.astype(np.float32), out=a, dtype=np.float32)
         a *= np.float32(1.0 / self.cell_mm)
         np.floor(a, out=a)
-        return a.astype(dtype)  # int32 for the build's points (inside the grid: < 2^24 cells)
+        return a.astype(np.int64)
 
     def covered_runs(self, lo: tuple[float, ...], hi: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
         """Entry ranges [starts, stops) of the cells a box overlaps (one run per (x, y) column)."""
