@@ -206,3 +206,26 @@ def test_build_releases_the_gil(monkeypatch):
     duration = time.perf_counter() - start
     assert ticks > 20
     assert longest < 0.25 * duration, (longest, duration)
+
+
+def test_extreme_coordinates_stay_exact():
+    """Finite garbage at float32's edges: a span of 6e38 mm (its float32 difference is inf),
+    denormal coordinates, a point at the top corner. The grid's size is counted in float64
+    (the integer cast overflowed before), inf cells clamp into the last cell on both sides
+    (build and query), so the index still equals brute force, corner boxes included."""
+    big = np.float32(3e38)
+    tr = Tractogram.from_arrays([np.array([[-big, 0, 0], [big, 0, 0]], np.float32),
+                                 np.array([[0, 0, 0], [1, 1, 1]], np.float32),
+                                 np.array([[1e-40, 1e-40, 0], [2e-40, 0, 0]], np.float32),
+                                 np.array([[big, big, big]], np.float32)])
+    index = FiberIndex(tr)
+    assert np.prod(index.grid.dims) <= 1 << 24
+    boxes = [Box((0.0, 0.0, 0.0), (1.0, 1.0, 1.0)), Box((1e38, 0.0, 0.0), (1.0, 1.0, 1.0)),
+             Box((0.0, 0.0, 0.0), (1e-39, 1e-39, 1e-39)), Box((3e38, 3e38, 3e38), (1e37, 1e37, 1e37)),
+             Box((float(big),) * 3, (0.0, 0.0, 0.0)), Box((0.0, 0.0, 0.0), (1e39, 1e39, 1e39)),
+             Box((-3e38, -1.0, -1.0), (1.0, 1.0, 1.0)), Box((-3.4e38, 0.0, 0.0), (1e36, 1.0, 1.0))]
+    for box in boxes:
+        for vertex_only in (False, True):
+            assert index.query([box], vertex_only=vertex_only).tolist() == \
+                reference(tr, [box], vertex_only=vertex_only).tolist(), box
+    assert index.query([boxes[3]]).tolist() == [3]  # the point at the top corner

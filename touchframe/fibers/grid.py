@@ -148,20 +148,31 @@ class SegmentGrid:
         cells (the grid stays conservative)."""
         xyz = np.asarray(xyz)
         a = np.empty(xyz.shape, np.float32)  # worked on in place
-        np.subtract(xyz, self.origin.astype(np.float32), out=a, dtype=np.float32)
+        with np.errstate(over="ignore"):  # inf beyond float32's range: clipped below
+            np.subtract(xyz, self.origin.astype(np.float32), out=a, dtype=np.float32)
         a *= np.float32(1.0 / self.cell_mm)
         np.floor(a, out=a)
+        # beyond the grid on either side is all the same to the callers (they clamp), and a
+        # corner 10^38 mm away (an inf in float32) must not wrap around in the integer cast
+        np.clip(a, -1.0, float(MAX_CELLS), out=a)
         return a.astype(np.int64)
 
     def covered_runs(self, lo: tuple[float, ...], hi: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
-        """Entry ranges [starts, stops) of the cells a box overlaps (one run per (x, y) column)."""
+        """Entry ranges [starts, stops) of the cells a box overlaps (one run per (x, y) column).
+
+        Corners beyond the grid's top are clamped into its last cells, as the build clamps the
+        points there, never declared outside: float32 rounding may put the top point's own
+        cell one past the last (or at inf, for a span beyond float32's range), and a box
+        touching that point must still find it. Below the origin, a corner's cell is < 0 only
+        when the corner is below every point (rounding to float32 is monotone and the origin
+        is a float32 value)."""
         dims = np.array(self.dims)
         clo = self.cells_of(np.array([lo]))[0]
         chi = self.cells_of(np.array([hi]))[0]
-        if (clo > dims - 1).any() or (chi < 0).any():
+        if (chi < 0).any():
             empty = np.zeros(0, dtype=np.int64)
             return empty, empty
-        clo = np.maximum(clo, 0)
+        clo = np.minimum(np.maximum(clo, 0), dims - 1)
         chi = np.minimum(chi, dims - 1)
         ny, nz = self.dims[1], self.dims[2]
         ix = np.arange(clo[0], chi[0] + 1)
@@ -199,11 +210,11 @@ class SegmentGrid:
         from touchframe.fibers.grid_build import BUCKET_BITS, extent, sort_buckets, walk
 
         origin, top = extent(pts)
-        while True:  # grow the cells until the grid is of sane size
-            dims_arr = np.floor((top - origin) / cell_mm).astype(np.int64) + 1
-            if int(np.prod(dims_arr)) <= MAX_CELLS:
-                break
+        # grow the cells until the grid is of sane size; counted in float64 first, so a span
+        # of 10^38 mm (garbage, but finite) cannot overflow the integer cast
+        while np.prod(np.floor((top - origin) / cell_mm) + 1.0) > MAX_CELLS:
             cell_mm *= 1.5
+        dims_arr = np.floor((top - origin) / cell_mm).astype(np.int64) + 1
         dims = (int(dims_arr[0]), int(dims_arr[1]), int(dims_arr[2]))
         n_cells = dims[0] * dims[1] * dims[2]
 

@@ -92,10 +92,14 @@ def walk(pts: np.ndarray, offsets: np.ndarray, s_begin: int, s_end: int, origin3
         cur = -1
         seg0 = p0
         for p in range(p0, p1):
-            # (p - origin) >= 0 exactly (the origin is the minimum), so truncation is the floor
-            ix = min(int((pts[p, 0] - ox) * inv_cell), nx - 1)
-            iy = min(int((pts[p, 1] - oy) * inv_cell), ny - 1)
-            iz = min(int((pts[p, 2] - oz) * inv_cell), nz - 1)
+            # (p - origin) >= 0 exactly (the origin is the minimum), so truncation is the floor;
+            # compared as floats first: a span over float32's range gives inf, clamped here
+            fx = (pts[p, 0] - ox) * inv_cell
+            fy = (pts[p, 1] - oy) * inv_cell
+            fz = (pts[p, 2] - oz) * inv_cell
+            ix = int(fx) if fx < nx else nx - 1
+            iy = int(fy) if fy < ny else ny - 1
+            iz = int(fz) if fz < nz else nz - 1
             cell = (ix * ny + iy) * nz + iz
             if p == p0:
                 cur, seg0 = cell, p
