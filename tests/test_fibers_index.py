@@ -229,3 +229,26 @@ def test_extreme_coordinates_stay_exact():
             assert index.query([box], vertex_only=vertex_only).tolist() == \
                 reference(tr, [box], vertex_only=vertex_only).tolist(), box
     assert index.query([boxes[3]]).tolist() == [3]  # the point at the top corner
+
+
+def test_queries_split_over_threads_equal_brute_force(monkeypatch):
+    """Big queries walk disjoint slices of the covered runs on several threads into one mask:
+    the same answers, boxes and spheres, cold and restricted (a drag)."""
+    from touchframe.fibers import index as index_module
+    from touchframe.scene import Sphere
+
+    monkeypatch.setattr(index_module, "QUERY_SPLIT_ENTRIES", 0)
+    monkeypatch.setattr(index_module.os, "cpu_count", lambda: 3)
+    starts, stops = np.arange(0, 60, 10), np.arange(10, 70, 10)  # six runs of 10 entries
+    parts = index_module._split_runs(starts, stops, 3)
+    assert [len(a) for a, _ in parts] == [2, 2, 2]
+    assert np.array_equal(np.concatenate([b for _, b in parts]), stops)
+    tr = synthetic_tractogram(3000, seed=11)
+    index = FiberIndex(tr)
+    a = Box((-20.0, -18.0, 18.0), (30.0, 30.0, 30.0))
+    for dy in (-6.0, 0.0, 6.0):
+        b = Box((20.0, -18.0 + dy, 18.0), (30.0, 30.0, 30.0))
+        s = Sphere((0.0, dy, 10.0), 18.0)
+        for include in ([a, b], [a, s], [s]):
+            assert index.query(include).tolist() == reference(tr, include).tolist()
+    assert len(index.query([a])) > 0
