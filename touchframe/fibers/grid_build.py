@@ -126,7 +126,8 @@ def walk(pts: np.ndarray, offsets: np.ndarray, s_begin: int, s_end: int, origin3
 def sort_buckets(cell_start: np.ndarray, b_begin: int, b_end: int, point: np.ndarray,
                  count: np.ndarray, streamline: np.ndarray, low: np.ndarray) -> None:
     """Within each bucket ``b_begin``..``b_end - 1``, order the entries by cell, stably (a
-    counting sort through a scratch copy of the bucket: a few hundred kB, in cache)."""
+    counting sort through a scratch copy of the widest bucket: a few hundred kB, in cache, for
+    a brain; as big as the entries themselves only when everything lies in 256 cells)."""
     n_cells = cell_start.shape[0] - 1
     widest = 0
     for b in range(b_begin, b_end):
