@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fiber_strategies import cells, centre, tractograms
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -14,20 +15,9 @@ from touchframe.fibers.synth import synthetic_tractogram
 from touchframe.fibers.tractogram import Tractogram
 from touchframe.scene import Box
 
-# coordinates on a coarse lattice make exact touches (vertex on a face, segment in a face
-# plane, through an edge or a corner) common; the floats in between cover the rest
-lattice = st.sampled_from([-4.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0])
-coord = st.one_of(lattice, st.floats(-5.0, 5.0, allow_nan=False, width=32))
-point = st.tuples(coord, coord, coord)
-streamline = st.lists(point, min_size=1, max_size=8)
-tractograms = st.lists(streamline, min_size=0, max_size=12).map(
-    lambda ss: Tractogram.from_arrays([np.array(s, dtype=np.float32) for s in ss]))
 size = st.one_of(st.just(0.0), st.sampled_from([0.5, 1.0, 2.0, 3.0]), st.floats(0.0, 12.0),
                  st.just(1000.0))
-centre = st.one_of(st.tuples(lattice, lattice, lattice), point,
-                   st.just((50.0, 0.0, 0.0)))  # outside the data
 boxes = st.builds(lambda c, s: Box(c, s), centre, st.tuples(size, size, size))
-cells = st.sampled_from([None, 0.25, 0.7, 1.0, 3.0, 20.0])
 
 
 def reference(tr, include, exclude=(), vertex_only=False):

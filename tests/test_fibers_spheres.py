@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from fiber_strategies import cells, centre, point, tractograms
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -23,18 +24,10 @@ from touchframe.fibers.synth import synthetic_tractogram
 from touchframe.fibers.tractogram import Tractogram
 from touchframe.scene import Box, Sphere
 
-lattice = st.sampled_from([-4.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0])
-coord = st.one_of(lattice, st.floats(-5.0, 5.0, allow_nan=False, width=32))
-point = st.tuples(coord, coord, coord)
-streamline = st.lists(point, min_size=1, max_size=8)
-tractograms = st.lists(streamline, min_size=0, max_size=12).map(
-    lambda ss: Tractogram.from_arrays([np.array(s, dtype=np.float32) for s in ss]))
 radius = st.one_of(st.just(0.0), st.sampled_from([0.5, 1.0, 2.0, 3.0]), st.floats(0.0, 8.0),
                    st.just(1000.0))
-centre = st.one_of(st.tuples(lattice, lattice, lattice), point, st.just((50.0, 0.0, 0.0)))
 spheres = st.builds(Sphere, centre, radius)
 boxes = st.builds(lambda c, s: Box(c, (s, s, s)), centre, st.sampled_from([0.0, 1.0, 3.0, 12.0]))
-cells = st.sampled_from([None, 0.25, 0.7, 1.0, 3.0, 20.0])
 
 
 def _exact_hit(a: np.ndarray, b: np.ndarray, c: np.ndarray, r: float) -> bool:
