@@ -142,6 +142,7 @@ def test_threaded_build_equals_one_walk(monkeypatch):
     """The streamlines split over threads (each with its own counts and slots) give the same
     arrays, entry for entry, as one walk over all of them; long diagonal steps included."""
     from touchframe.fibers import grid as grid_module
+    from touchframe.fibers import parallel
     from touchframe.fibers.synth import decimate
 
     for tr, cell_mm in ((synthetic_tractogram(1500, seed=7), None),
@@ -149,8 +150,8 @@ def test_threaded_build_equals_one_walk(monkeypatch):
         monkeypatch.setattr(grid_module, "BUILD_THREAD_POINTS", 1 << 40)
         one = SegmentGrid.build(tr, cell_mm)
         monkeypatch.setattr(grid_module, "BUILD_THREAD_POINTS", 0)
-        monkeypatch.setattr(grid_module.os, "cpu_count", lambda: 3)
-        assert len(grid_module._thread_ranges(tr.offsets, 3)) == 3
+        monkeypatch.setattr(parallel.os, "cpu_count", lambda: 3)
+        assert len(parallel.even_slices(tr.offsets[1:], 3)) == 3
         threaded = SegmentGrid.build(tr, cell_mm)
         assert one.dims == threaded.dims and one.cell_mm == threaded.cell_mm
         for a, b in zip(_grid_arrays(one), _grid_arrays(threaded), strict=True):
@@ -162,12 +163,12 @@ def test_threaded_build_equals_one_walk(monkeypatch):
 
 
 def test_thread_ranges_split_points_evenly():
-    from touchframe.fibers.grid import _thread_ranges
+    from touchframe.fibers.parallel import even_slices
 
     offsets = np.concatenate(([0], np.cumsum(np.full(1000, 10))))
-    ranges = _thread_ranges(offsets, 4)
+    ranges = even_slices(offsets[1:], 4)  # streamlines by their cumulative points
     assert ranges == [(0, 250), (250, 500), (500, 750), (750, 1000)]
-    assert _thread_ranges(np.array([0, 5]), 4) == [(0, 1)]  # one streamline: one range
+    assert even_slices(np.array([5]), 4) == [(0, 1)]  # one streamline: one range
 
 
 def test_build_releases_the_gil(monkeypatch):
@@ -225,14 +226,14 @@ def test_queries_split_over_threads_equal_brute_force(monkeypatch):
     """Big queries walk disjoint slices of the covered runs on several threads into one mask:
     the same answers, boxes and spheres, cold and restricted (a drag)."""
     from touchframe.fibers import index as index_module
+    from touchframe.fibers import parallel
     from touchframe.scene import Sphere
 
     monkeypatch.setattr(index_module, "QUERY_SPLIT_ENTRIES", 0)
-    monkeypatch.setattr(index_module.os, "cpu_count", lambda: 3)
+    monkeypatch.setattr(parallel.os, "cpu_count", lambda: 3)
     starts, stops = np.arange(0, 60, 10), np.arange(10, 70, 10)  # six runs of 10 entries
-    parts = index_module._split_runs(starts, stops, 3)
-    assert [len(a) for a, _ in parts] == [2, 2, 2]
-    assert np.array_equal(np.concatenate([b for _, b in parts]), stops)
+    parts = parallel.even_slices(np.cumsum(stops - starts), 3)
+    assert parts == [(0, 2), (2, 4), (4, 6)]  # two runs each, every run once
     tr = synthetic_tractogram(3000, seed=11)
     index = FiberIndex(tr)
     a = Box((-20.0, -18.0, 18.0), (30.0, 30.0, 30.0))

@@ -7,7 +7,8 @@
     select.py      select_bruteforce: every segment in numpy, the reference and the baseline
     grid.py        SegmentGrid: uniform grid, CSR lists per cell of runs (a streamline's points there)
     grid_build.py  the grid's build: two compiled walks over the points (numba, without the GIL)
-    grid_query.py  a box query as one compiled loop over the covered cells' runs (same predicate)
+    grid_query.py  a box or sphere query as one compiled loop over the covered cells' runs
+    parallel.py    threads for those compiled loops: how many, an even split, run and wait
     index.py       FiberIndex: lazy grid (or built in the background) + cached per-box answers
     display.py     the display subset of a big tractogram: one stratified order, a budget per image
     clip.py        clip: the parts of selected streamlines inside or between the boxes

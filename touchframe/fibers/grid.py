@@ -30,18 +30,17 @@ the filter is conservative without any epsilon.
 from __future__ import annotations
 
 import contextlib
-import itertools
-import os
-from collections.abc import Callable, Iterator
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
+from touchframe.fibers import parallel
 from touchframe.fibers.tractogram import Tractogram
 
 BUILD_THREAD_POINTS = 1 << 20
-"""Below this many points a build walks on the calling thread alone."""
+"""Below this many points a build walks on the calling thread alone (a thread's start costs
+more than walking them)."""
 MAX_CELLS = 1 << 24
 
 
@@ -70,32 +69,6 @@ def no_hugepage_advice() -> Iterator[None]:
         yield
     finally:
         setter(previous)
-
-
-def _build_threads(n_points: int) -> int:
-    """Threads for a build: one per core up to 4, one for small tractograms (a thread's start
-    costs more than walking 10^6 points)."""
-    if n_points < BUILD_THREAD_POINTS:
-        return 1
-    return max(1, min(4, os.cpu_count() or 1))
-
-
-def _thread_ranges(offsets: np.ndarray, threads: int) -> list[tuple[int, int]]:
-    """``threads`` contiguous streamline ranges of about the same number of points."""
-    n_lines = len(offsets) - 1
-    cuts = np.searchsorted(offsets, np.linspace(0, offsets[-1], threads + 1)[1:-1])
-    bounds = [0, *np.clip(cuts, 0, n_lines).tolist(), n_lines]
-    return [(a, b) for a, b in itertools.pairwise(bounds) if b > a] or [(0, n_lines)]
-
-
-def _run_threads(job: Callable[[int], None], n: int) -> None:
-    """``job(0) … job(n - 1)``, on threads when n > 1 (exceptions re-raised here)."""
-    if n == 1:
-        job(0)
-        return
-    with ThreadPoolExecutor(max_workers=n, thread_name_prefix="grid-build") as pool:
-        for future in [pool.submit(job, t) for t in range(n)]:
-            future.result()
 
 
 def default_cell_mm(tractogram: Tractogram) -> float:
@@ -225,7 +198,7 @@ class SegmentGrid:
         # into one contiguous range per thread, each with its own counts and slots (a cell's
         # entries stay in streamline order: range 0's first); the explorer's window keeps
         # drawing while this runs on its background thread.
-        ranges = _thread_ranges(offsets, _build_threads(n_points))
+        ranges = parallel.even_slices(offsets[1:], parallel.threads(n_points, BUILD_THREAD_POINTS))
         origin32 = origin.astype(np.float32)
         inv_cell = np.float32(1.0 / cell_mm)
         dims_i = np.array(dims, np.int64)
@@ -237,7 +210,7 @@ class SegmentGrid:
             walk(pts, offsets, ranges[t][0], ranges[t][1], origin32, inv_cell, dims_i, False,
                  per_thread[t], no_i64, no_i32, no_u8, no_i32, no_u8)
 
-        _run_threads(count_range, len(ranges))
+        parallel.run(count_range, len(ranges), "grid-build")
         cell_start = np.zeros(n_cells + 1, np.int64)
         np.cumsum(per_thread.sum(axis=0)[:n_cells], out=cell_start[1:])
         # thread t's first slot in a bucket: the bucket's start + the entries of the ranges
@@ -255,14 +228,13 @@ class SegmentGrid:
             walk(pts, offsets, ranges[t][0], ranges[t][1], origin32, inv_cell, dims_i, True,
                  no_i64, bucket_free[t], point, count, streamline, low)
 
-        _run_threads(place_range, len(ranges))
+        parallel.run(place_range, len(ranges), "grid-build")
         # buckets split between the threads by entries
         bucket_end = cell_start[np.minimum((np.arange(n_buckets) + 1) << BUCKET_BITS, n_cells)]
-        cuts = np.searchsorted(bucket_end, np.linspace(0, n_entries, len(ranges) + 1)[1:-1])
-        splits = [0, *cuts.tolist(), n_buckets]
+        buckets = parallel.even_slices(bucket_end, len(ranges))
 
         def sort_range(t: int) -> None:
-            sort_buckets(cell_start, splits[t], splits[t + 1], point, count, streamline, low)
+            sort_buckets(cell_start, buckets[t][0], buckets[t][1], point, count, streamline, low)
 
-        _run_threads(sort_range, len(ranges))
+        parallel.run(sort_range, len(buckets), "grid-build")
         return cls(origin, float(cell_mm), dims, cell_start, point, count, streamline)

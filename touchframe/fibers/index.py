@@ -19,15 +19,13 @@ cached) first, so starting to drag the other box pays the full cost once, not pe
 
 from __future__ import annotations
 
-import itertools
-import os
 import threading
 from collections import OrderedDict
 from collections.abc import Iterable
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from touchframe.fibers import parallel
 from touchframe.fibers.grid import SegmentGrid
 from touchframe.fibers.regions import (
     Region,
@@ -40,28 +38,13 @@ from touchframe.fibers.tractogram import Tractogram
 
 QUERY_SPLIT_ENTRIES = 1 << 15
 """Covered entries above which a query's runs are split over the cores (~5 ms of work, where a
-thread's start is noise; below it, the calling thread alone). Measured at 10^6 streamlines: a
-cold 20 mm box 21.9 -> 12.7 ms on 2 cores. A restricted query (the dragged box, among the
+thread's start is noise; below it, the calling thread alone). Measured at 10^6 streamlines,
+interleaved in one process: two cold 20 mm boxes 28.0 -> 23.4 ms median on 2 cores (the walk
+waits on memory more than on a core). A restricted query (the dragged box, among the
 other box's streamlines) mostly skips an entry after one lookup, so it splits only above 8x
 as many (a split drag step was 0.3 ms slower at 10^6, and is faster at 10^7)."""
 CACHE_BOXES = 8
 """Full per-box answers kept (one bool per streamline each: 1 MB at 10^6 streamlines)."""
-
-
-def _query_threads(entries: int) -> int:
-    if entries < QUERY_SPLIT_ENTRIES:
-        return 1
-    return max(1, min(4, os.cpu_count() or 1))
-
-
-def _split_runs(starts: np.ndarray, stops: np.ndarray, parts: int) -> list[tuple[np.ndarray, np.ndarray]]:
-    """``parts`` slices of the runs with about the same number of entries each (whole runs)."""
-    if parts == 1 or len(starts) < 2:
-        return [(starts, stops)]
-    done = np.cumsum(stops - starts)
-    cuts = np.searchsorted(done, np.linspace(0, done[-1], parts + 1)[1:-1], side="right")
-    bounds = [0, *cuts.tolist(), len(starts)]
-    return [(starts[a:b], stops[a:b]) for a, b in itertools.pairwise(bounds) if b > a]
 
 
 class FiberIndex:
@@ -128,16 +111,18 @@ class FiberIndex:
         fixed = (grid.point, grid.count, grid.streamline, tr.points, tr.offsets, sphere,
                  np.array(lo, np.float64), np.array(hi, np.float64), np.array(center, np.float64),
                  float(radius), vertex_only, restrict if restrict is not None else np.zeros(0, bool), out)
-        entries = int((stops - starts).sum())
-        parts = _split_runs(starts, stops, _query_threads(entries if restrict is None else entries // 8))
-        if len(parts) == 1:
-            region_hits(starts, stops, *fixed)
-            return out
+        done = np.cumsum(stops - starts)
+        entries = int(done[-1]) if len(done) else 0
+        parts = parallel.even_slices(done, parallel.threads(
+            entries if restrict is None else entries // 8, QUERY_SPLIT_ENTRIES))
+
         # the compiled loop releases the GIL: the cores walk disjoint runs into one mask (each
         # writes only True; a streamline's skip test may read a stale False: more work, same answer)
-        with ThreadPoolExecutor(max_workers=len(parts), thread_name_prefix="fiber-query") as pool:
-            for future in [pool.submit(region_hits, a, b, *fixed) for a, b in parts]:
-                future.result()
+        def walk_part(t: int) -> None:
+            a, b = parts[t]
+            region_hits(starts[a:b], stops[a:b], *fixed)
+
+        parallel.run(walk_part, len(parts), "fiber-query")
         return out
 
     # queries -------------------------------------------------------------------------------
