@@ -349,3 +349,14 @@ def test_bad_trx_headers_are_one_line(tmp_path):
             TractogramFile.from_path(tmp_path / name)
         message = str(info.value)
         assert "cannot read as TRX" in message and "\n" not in message, message
+
+
+def test_trx_with_a_nan_point_is_one_line(tmp_path):
+    """The reader's finiteness scan is the only one (the Tractogram is told the points are
+    checked): a NaN in a .trx is still refused, naming the file, in one line."""
+    pytest.importorskip("trx")
+    path = write_trx(tmp_path, "nan.trx", [np.array([[0, 0, 0], [np.nan, 1, 2], [1, 1, 1]], np.float32)])
+    with pytest.raises(DataError) as info:
+        TractogramFile.from_path(path).tractogram  # noqa: B018
+    message = str(info.value)
+    assert message.startswith(f"{path}: ") and "1 points are not finite" in message and "\n" not in message

@@ -163,15 +163,24 @@ def write_tck_blocks(path: str | os.PathLike[str], n_streamlines: int,
 
 def sample_tck_points(path: str | os.PathLike[str], offset: int, dtype: np.dtype, n_points: int,
                       blocks: int) -> np.ndarray:
-    """About ``n_points`` finite points (float32) of a .tck in ``blocks`` evenly spaced runs.
+    """About ``n_points`` finite points (float32) of a .tck in ``blocks`` evenly spaced runs
+    (``sample_rows``); delimiters and the end marker are dropped with the other non-finite rows,
+    and malformed data is not diagnosed here (the full read does that)."""
+    dtype = np.dtype(dtype)
+    return sample_rows(path, offset, dtype, data_rows(path, offset, dtype.itemsize), n_points, blocks)
+
+
+def sample_rows(path: str | os.PathLike[str], offset: int, dtype: np.dtype, rows: int, n_points: int,
+                blocks: int) -> np.ndarray:
+    """About ``n_points`` finite (x, y, z) rows (float32) of the ``rows`` packed ``dtype`` triplets
+    at byte ``offset`` of a file, in ``blocks`` evenly spaced runs: a .tck's data section, or a
+    stored .trx's positions array inside its zip.
 
     Why runs and not single rows: each run is one read of ~``n_points / blocks`` rows, so a
-    sample of a 1.2 GB file costs ``blocks`` small reads. Delimiters and the end marker are
-    dropped; malformed data is not diagnosed here (the full read does that).
+    sample of a 1.2 GB file costs ``blocks`` small reads. A run never reads past ``rows``.
     """
     dtype = np.dtype(dtype)
     row_bytes = 3 * dtype.itemsize
-    rows = data_rows(path, offset, dtype.itemsize)
     per = max(1, n_points // max(blocks, 1))
     starts = np.unique(np.linspace(0, max(rows - per, 0), num=max(1, min(blocks, rows // per or 1)),
                                    dtype=np.int64))
@@ -179,7 +188,7 @@ def sample_tck_points(path: str | os.PathLike[str], offset: int, dtype: np.dtype
     with open(path, "rb") as f:
         for start in starts.tolist():
             f.seek(offset + start * row_bytes)
-            raw = f.read(per * row_bytes)
+            raw = f.read(max(0, min(per, rows - start)) * row_bytes)
             block = np.frombuffer(raw[: len(raw) // row_bytes * row_bytes], dtype=dtype).reshape(-1, 3)
             parts.append(block[finite_rows(block)].astype(np.float32))
     return np.concatenate(parts) if parts else np.zeros((0, 3), np.float32)

@@ -45,9 +45,9 @@ from nibabel.streamlines.tractogram_file import HeaderError
 from nibabel.streamlines.trk import TrkFile
 
 from touchframe.data.errors import DataError, library_warnings, warning
-from touchframe.data.tck import TckError, data_rows, read_tck_points, sample_tck_points
+from touchframe.data.tck import TckError, data_rows, read_tck_points, sample_rows, sample_tck_points
 from touchframe.data.trk import TrkError, TrkLayout, read_trk_points, sample_trk_points
-from touchframe.fibers.tractogram import FINITE_CHUNK, Tractogram, finite_rows
+from touchframe.fibers.tractogram import Tractogram, count_not_finite
 from touchframe.progress import Progress, TerminalBar
 
 FORMATS = {".trk": "TRK", ".tck": "TCK", ".trx": "TRX"}
@@ -173,7 +173,8 @@ class TractogramFile:
                                                       "points; dropped"))
             starts, lengths = starts[~empty], lengths[~empty]
         try:
-            tractogram = Tractogram.from_packed(data.reshape(-1, 3), starts, lengths)
+            # every reader refused non-finite points while reading: not scanned again
+            tractogram = Tractogram.from_packed(data.reshape(-1, 3), starts, lengths, finite=True)
         except ValueError as exc:
             raise DataError(self.path, f"inconsistent streamline data: {exc}") from None
         self._check(tractogram)
@@ -231,11 +232,7 @@ class TractogramFile:
             trx.close()  # our map (if any) stays valid; a compressed file's temporary folder goes
         if len(points) == 0:
             starts = lengths = np.zeros(0, np.int64)
-        bad = 0
-        for first in range(0, len(points), FINITE_CHUNK):
-            bad += int(np.count_nonzero(~finite_rows(points[first: first + FINITE_CHUNK])))
-            if progress is not None:
-                progress(min(first + FINITE_CHUNK, len(points)) / len(points))
+        bad = count_not_finite(points, progress)
         if bad:
             raise DataError(self.path, f"{bad} points are not finite (NaN/inf)")
         return points, starts, lengths
@@ -306,18 +303,8 @@ class TractogramFile:
         if self.format == "TRK":
             return sample_trk_points(self.path, self.header, CHECK_SAMPLE_POINTS, CHECK_BLOCKS)
         offset, dtype = self.header["_positions"]  # a stored zip: the array's bytes, in place
-        dtype = np.dtype(dtype)
-        rows = int(self.header["NB_VERTICES"])
-        per = max(1, CHECK_SAMPLE_POINTS // CHECK_BLOCKS)
-        firsts = np.unique(np.linspace(0, max(rows - per, 0), num=CHECK_BLOCKS, dtype=np.int64))
-        runs = []
-        with open(self.path, "rb") as f:  # reads, not a map: the kernel maps 64 kB around each fault
-            for first in firsts.tolist():
-                f.seek(offset + first * 3 * dtype.itemsize)
-                raw = f.read(min(per, rows - first) * 3 * dtype.itemsize)
-                runs.append(np.frombuffer(raw, dtype=dtype).reshape(-1, 3).astype(np.float32))
-        points = np.concatenate(runs) if runs else np.zeros((0, 3), np.float32)
-        return points[finite_rows(points)]
+        return sample_rows(self.path, offset, dtype, int(self.header["NB_VERTICES"]), CHECK_SAMPLE_POINTS,
+                           CHECK_BLOCKS)
 
     def _check(self, tractogram: Tractogram) -> None:
         if tractogram.n_streamlines == 0:

@@ -13,8 +13,8 @@ matters and memory is not doubled where it does not.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import InitVar, dataclass
 
 import numpy as np
 
@@ -50,6 +50,17 @@ def first_not_finite(points: np.ndarray) -> int | None:
     return None
 
 
+def count_not_finite(points: np.ndarray, progress: Callable[[float], None] | None = None) -> int:
+    """Rows of ``points`` (P, 3) with a NaN or inf, in bounded scratch; ``progress`` is told the
+    done fraction after each chunk (scanning a memory-mapped file is what pages it in)."""
+    bad = 0
+    for start, ok in _finite_rows(points):
+        bad += len(ok) - int(np.count_nonzero(ok))
+        if progress is not None:
+            progress((start + len(ok)) / len(points))
+    return bad
+
+
 @dataclass(frozen=True, eq=False)
 class Tractogram:
     """Streamlines in RAS+ millimetres.
@@ -63,8 +74,12 @@ class Tractogram:
 
     points: np.ndarray
     offsets: np.ndarray
+    finite: InitVar[bool] = False
+    """True: the caller has found every point finite already (the file readers check each chunk
+    as they read it), so the points are not scanned a second time (0.42 s at 10^8 points, a
+    sixth of a 10^6-streamline .tck read). Every other check still runs."""
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, finite: bool) -> None:
         points = np.asarray(self.points)
         offsets = np.asarray(self.offsets)
         if points.ndim != 2 or points.shape[1] != 3:
@@ -87,7 +102,7 @@ class Tractogram:
             bad = int(np.flatnonzero(lengths < 1)[0])
             raise ValueError(f"streamline {bad} has {lengths[bad]} points (offsets must increase; "
                              f"a streamline needs at least one point)")
-        row = first_not_finite(points)
+        row = None if finite else first_not_finite(points)
         if row is not None:
             raise ValueError(f"tractogram point {row} is not finite: {points[row].tolist()}")
         object.__setattr__(self, "points", points)
@@ -110,7 +125,7 @@ class Tractogram:
 
     @classmethod
     def from_packed(cls, data: np.ndarray, offsets_or_lengths: np.ndarray | None = None,
-                    lengths: np.ndarray | None = None) -> Tractogram:
+                    lengths: np.ndarray | None = None, *, finite: bool = False) -> Tractogram:
         """From nibabel's packed form without copying float32 points.
 
         ``from_packed(seq._data, seq._offsets, seq._lengths)`` (an ``ArraySequence``: its
@@ -118,6 +133,7 @@ class Tractogram:
         decide), ``from_packed(data, offsets)`` with S + 1 offsets (our own form), or
         ``from_packed(data, lengths=lengths)``. When starts and lengths are given and the
         streamlines are not stored back to back, the points are gathered into a new array.
+        ``finite``: as for the constructor.
         """
         data = np.asarray(data)
         if data.ndim != 2 or data.shape[1:] != (3,):
@@ -125,7 +141,7 @@ class Tractogram:
         if lengths is None:
             if offsets_or_lengths is None:
                 raise ValueError("from_packed needs offsets (S + 1) or lengths (S)")
-            return cls(data, np.asarray(offsets_or_lengths, dtype=np.int64))
+            return cls(data, np.asarray(offsets_or_lengths, dtype=np.int64), finite)
         lengths = np.asarray(lengths, dtype=np.int64).reshape(-1)
         if offsets_or_lengths is None:
             starts = np.concatenate(([0], np.cumsum(lengths)[:-1])) if lengths.size else lengths
@@ -139,9 +155,9 @@ class Tractogram:
                              f"({len(data)} points) or a streamline is empty")
         ends = np.concatenate(([0], np.cumsum(lengths)))
         if np.array_equal(starts, ends[:-1]):
-            return cls(data[: ends[-1]], ends)
+            return cls(data[: ends[-1]], ends, finite)
         index = np.repeat(starts - ends[:-1], lengths) + np.arange(ends[-1])
-        return cls(data[index], ends)
+        return cls(data[index], ends, finite)
 
     # queries ------------------------------------------------------------------------------
 
