@@ -7,7 +7,7 @@ written to a real .tck first, so loading is measured, then two fresh processes r
 - ours: ``load_s`` (``TractogramFile``: header + chunked points), ``index_s`` (the selection
   grid, ``touchframe.fibers.grid_build``'s compiled walks; their one-time load from numba's
   cache, or their compilation on the first run after an install, is ``index_warmup_s``,
-  timed first on a tiny tractogram), ``query_ms_median`` (a 20 mm box dragged past another,
+  ``FiberIndex.warm_up``, timed first), ``query_ms_median`` (a 20 mm box dragged past another,
   ``touchframe bench select``'s drag), ``still_frame_ms`` / ``moving_frame_ms`` (the sample
   scene plus the tractogram, illustrative renderer, ``--size``, median of ``--runs``; a big
   set draws its display subset, ``touchframe.fibers.display``), ``gpu_mb`` (every GPU allocation of the frame,
@@ -89,7 +89,6 @@ def measure_ours(path: str, size: tuple[int, int], runs: int) -> dict[str, Any]:
     from touchframe.data.tractograms import TractogramFile
     from touchframe.fibers.bench import _drag
     from touchframe.fibers.index import FiberIndex
-    from touchframe.fibers.synth import synthetic_tractogram
 
     spec = load_scene("sample")
     bounds = spec.bounds(include_tractograms=False)
@@ -101,7 +100,7 @@ def measure_ours(path: str, size: tuple[int, int], runs: int) -> dict[str, Any]:
     finally:
         base.release()
     start = time.perf_counter()
-    FiberIndex(synthetic_tractogram(5)).build()
+    FiberIndex.warm_up()
     warmup_s = time.perf_counter() - start
     start = time.perf_counter()
     tractogram = TractogramFile(path).tractogram

@@ -84,8 +84,7 @@ def merge_scene_items(args: argparse.Namespace, extra: Sequence[str]) -> bool:
     taken (argparse's own error follows)."""
     if not extra or any(item.startswith("-") for item in extra):
         return False
-    for dest in ("scene", "scene_file"):
-        request = getattr(args, dest, None)
+    for dest, request in vars(args).items():  # the one scene a command has (add_scene_arguments)
         if isinstance(request, SceneRequest):
             items = () if request.items == ("sample",) else request.items
             setattr(args, dest, dataclasses.replace(request, items=(*items, *extra)))

@@ -65,7 +65,7 @@ def measure(n_streamlines: int, runs: int, seed: int = 0) -> dict[str, Any]:
     gen_s, tr = _timed(synthetic_tractogram, n_streamlines, seed)
     # the compiled build and query code loaded (or compiled, once after an install) first, as
     # bench scale does: build_s is the build
-    FiberIndex(synthetic_tractogram(5)).query([_box(0.0, 0.0)])
+    FiberIndex.warm_up()
     index = FiberIndex(tr)
     build_s, _ = _timed(index.build)
     grid = index.grid
