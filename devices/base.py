@@ -14,14 +14,15 @@ from __future__ import annotations
 import math
 from typing import NamedTuple, Protocol, runtime_checkable
 
+from touchframe.console import UserError
 from touchframe.events import Contact
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 LOST = "lost"
 BACK = "back"
 
 
-class DeviceError(RuntimeError):
+class DeviceError(UserError):
     """A device that cannot be opened or understood; ``str()`` is one line for the user."""
 
 

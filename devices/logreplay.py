@@ -11,7 +11,7 @@ import math
 import os
 
 from touchframe.events import Contact
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 from touchframe.touchlog import TouchLog, read_touchlog
 
 

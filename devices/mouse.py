@@ -30,7 +30,7 @@ import math
 
 from touchframe.events import DOWN, MOVE, UP, Contact
 from touchframe.settings import Settings
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 LEFT = 1
 MIDDLE = 2

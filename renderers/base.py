@@ -11,7 +11,7 @@ A renderer's life, driven by ``renderers.frame.render_image`` (offscreen) or by 
 
 Why ``RenderScene`` and not ``SceneSpec``: a renderer should not open files or know TOML; it
 gets arrays (a volume with its affine and iso-value, a mesh, a tractogram) and colours, so a
-test can hand it an icosphere and a two-point fiber. ``renderers.scene_inputs`` turns a
+test can hand it an icosphere and a two-point fiber. ``touchframe.commands.scene_inputs`` turns a
 ``SceneSpec`` into one.
 
 Who owns what: the *frame* (``renderers.gl.RenderTargets``, one table for the whole frame)
@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, TypeVar, runtime_ch
 import numpy as np
 
 from renderers.mesh_normal import MESH_LAYOUT, pack_vertices
+from touchframe.console import UserError
 
 if TYPE_CHECKING:
     import moderngl
@@ -51,7 +52,7 @@ Color = tuple[float, float, float, float]
 """Linear RGBA in 0..1 (alpha < 1: drawn translucent, after everything opaque)."""
 
 
-class RendererError(Exception):
+class RendererError(UserError):
     """A renderer cannot do what was asked (missing feature, GL limit); one line for the user."""
 
 

@@ -9,7 +9,7 @@ the illustrative renderer's pen and ink) draws a gray picture in a quarter of th
 ``resolved`` then always runs the down-sampling (``MONO``: rgb = r), at ssaa 1 as a 1:1 copy,
 so everything after it — overlays, anaglyph, read-back, tiles — sees RGB in ``resolve``.
 ``resolved`` is the one place that says where a renderer's finished RGB image is: the frame,
-``touchframe bench render`` (``renderers.bench._Resolve``) and the explorer's frames use it.
+``touchframe bench render`` (``touchframe.commands.bench.render._Resolve``) and the explorer's frames use it.
 
 Tiling: a GL implementation caps a render target's width and height (16384 on llvmpipe;
 ``renderers.gl.max_target_size``). Bigger images (print, with supersampling), or any image

@@ -71,7 +71,7 @@ TARGETS: dict[str, TargetSpec] = {
     "gb_texel16": TargetSpec("u4", 2, "gb_texel with the depth rounded to float16 before it is stored "
                                      "(IllustrativeRenderer(position_bits=16)): the same bytes, the "
                                      "precision of 16 bits; only for the precision trade-off "
-                                     "(renderers.trades), never the default"),
+                                     "(touchframe.commands.bench.render_trades), never the default"),
     "gb_depth": TargetSpec("depth24", 1, "G-buffer depth test, then cleared and reused by the fibers "
                                          "among themselves; never sampled (the passes read the "
                                          "linear depth in gb_texel)", texture=False),

@@ -1,5 +1,5 @@
 """Small analytic meshes (icosphere), no data files needed; the scenes built from them are in
-``renderers.phantoms``."""
+``touchframe.commands.bench.phantoms``."""
 
 from __future__ import annotations
 

@@ -16,8 +16,9 @@ from typing import Any
 from renderers.base import Renderer, RendererError
 
 GROUP = "touchframe.renderers"
-DEFAULT = "shaded"
-"""What ``touchframe render`` uses without ``--renderer`` (until the illustrative one lands)."""
+DEFAULT = "illustrative"
+"""What every command draws with unless ``--renderer`` names another (the explorer, ``render``,
+``batch``, ``bench render``): the pen-and-ink product; ``shaded`` is the plain one."""
 
 BUILTIN: dict[str, str] = {
     "shaded": "renderers.shaded:ShadedRenderer",

@@ -14,11 +14,11 @@ Why here and not in the bench: production code (the renderers) must not import t
 which brings argument parsing, floors and reports along. This module imports nothing of the
 project, so any renderer can use it, and without a timer the hook costs one attribute read.
 What a pass is compared to (its floor) is the bench's knowledge, not the renderer's
-(``renderers.bench.PASS_FLOORS``).
+(``touchframe.commands.bench.render.PASS_FLOORS``).
 
 Clocks: wall time between two ``ctx.finish()`` fences. GL timer queries are not used: on Mesa
 llvmpipe a query around a full-screen clear reports ~0.6 us while the fenced clear takes ~0.3 ms
-(llvmpipe rasterises at the flush, after the query has ended); see ``renderers.bench``.
+(llvmpipe rasterises at the flush, after the query has ended); see ``touchframe.commands.bench.render``.
 """
 
 from __future__ import annotations

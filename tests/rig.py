@@ -11,7 +11,7 @@ from touchframe.events import DOWN, MOVE, UP, TouchEvent
 from touchframe.gestures import GestureMachine, State, Transition
 from touchframe.scene import Scene, apply
 from touchframe.settings import Settings
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 SETTINGS = Settings()
 W_MM, H_MM = 1600.0, 900.0

@@ -145,8 +145,8 @@ def test_mono_output_is_unchanged_when_anaglyph_is_off(gl):
 def run(*argv: str) -> int:
     import argparse
 
-    from renderers.render_cli import add_arguments, run_render
-
+    from touchframe.commands.render import add_arguments
+    from touchframe.commands.render import run as run_render
     parser = argparse.ArgumentParser()
     add_arguments(parser)
     return run_render(parser.parse_args(list(argv)))
@@ -172,7 +172,7 @@ def test_cli_anaglyph_flag(tmp_path, capsys):
 
 @pytest.mark.gl
 def test_scene_style_turns_anaglyph_on(tmp_path):
-    from touchframe.data.scene_file import sample_path
+    from touchframe.data.from_toml import sample_path
 
     mask = sample_path().parent / "brain_mask.nii.gz"
     scene_file = tmp_path / "stereo.toml"

@@ -1,4 +1,4 @@
-"""renderers.ao_reference: ray-traced AO on analytic cases, and on a rendered view."""
+"""touchframe.commands.bench.ao_reference: ray-traced AO on analytic cases, and on a rendered view."""
 
 from __future__ import annotations
 
@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 from render_rig import gl_context, projection, scene, sphere_mesh
 
-from renderers.ao_reference import (
+from renderers.base import TriangleMesh
+from renderers.meshes import icosphere
+from touchframe.commands.bench.ao_reference import (
     TriangleSet,
     compare,
     hemisphere_directions,
@@ -17,8 +19,6 @@ from renderers.ao_reference import (
     ssao_against_reference,
     view_reference,
 )
-from renderers.base import TriangleMesh
-from renderers.meshes import icosphere
 
 R = 5.0
 UP = (0.0, 0.0, 1.0)

@@ -7,10 +7,10 @@ import pytest
 from conftest import RECORDINGS, ROOT
 
 from devices.logreplay import LogReplay
-from touchframe.app import keys
-from touchframe.app.headless import _transitions, bundled_tour
-from touchframe.app.loop import Driver, ReplayClock, key_moments
-from touchframe.app.recording import Recording
+from touchframe.commands.explorer import keys
+from touchframe.commands.explorer.headless import _transitions, bundled_tour
+from touchframe.commands.explorer.loop import Driver, ReplayClock, key_moments
+from touchframe.commands.explorer.recording import Recording
 from touchframe.events import DOWN, MOVE, UP, Contact
 from touchframe.replay import Session, replay
 from touchframe.scene import Bounds, Scene
@@ -123,7 +123,7 @@ def test_bundled_tour_is_the_recordings_tour():
 def test_display_check(tmp_path):
     import socket
 
-    from touchframe.app.display import no_display_reason
+    from touchframe.commands.explorer.window_system import no_display_reason
 
     unset = no_display_reason({}, "linux", str(tmp_path))
     assert unset == "no display (DISPLAY and WAYLAND_DISPLAY are not set)"
@@ -156,8 +156,8 @@ def test_explore_rejects_bad_arguments_in_one_line(cli):
 
 def test_pointer_events_become_contacts():
     from devices.mouse import MouseEmulator
-    from touchframe.app.pointer import pointer_contacts
-    from touchframe.surface import Surface
+    from touchframe.commands.explorer.pointer import pointer_contacts
+    from touchframe.touch_surface import Surface
 
     emu = MouseEmulator(Surface(880, 720))
     down = pointer_contacts(emu, True, "left", 0, DOWN, 0.02, 0.5, 1.0)

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-from touchframe.app.bench import FrameNumbers
-from touchframe.app.loop import Snapshot
-from touchframe.app.worker import Rendered
+from touchframe.commands.bench.app import FrameNumbers
+from touchframe.commands.explorer.loop import Snapshot
+from touchframe.commands.explorer.worker import Rendered
 from touchframe.gestures.overlay import Overlay
 from touchframe.scene import Scene
 

@@ -7,13 +7,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from touchframe.app.frames import FrameMaker
-from touchframe.app.loop import Snapshot
+from touchframe.commands.bench.tractogram_synth import synthetic_tractogram
+from touchframe.commands.explorer.frames import FrameMaker
+from touchframe.commands.explorer.loop import Snapshot
 from touchframe.data import tck
-from touchframe.data.scene_file import load_scene
+from touchframe.data.from_toml import load_scene
 from touchframe.data.tck import write_tck
 from touchframe.fibers.select import select_bruteforce
-from touchframe.fibers.synth import synthetic_tractogram
 from touchframe.scene import Box, Scene
 
 pytestmark = pytest.mark.gl

@@ -14,15 +14,15 @@ from conftest import RECORDINGS, ROOT
 
 from devices.logreplay import LogReplay
 from renderers.png import read_png
-from touchframe.app.explorer import STATUS_S, Explorer, build, write_print
-from touchframe.app.hold import DRAW_TICKS, FULL_DETAIL, SnapshotHold
-from touchframe.app.loop import ReplayClock
-from touchframe.app.options import ExploreOptions
-from touchframe.app.recording import Recorder
 from touchframe.camera import Camera
-from touchframe.data.scene_file import load_scene
+from touchframe.commands.explorer.explorer import STATUS_S, Explorer, build, write_print
+from touchframe.commands.explorer.hold import DRAW_TICKS, FULL_DETAIL, SnapshotHold
+from touchframe.commands.explorer.loop import ReplayClock
+from touchframe.commands.explorer.options import ExploreOptions
+from touchframe.commands.explorer.recording import Recorder
+from touchframe.data.from_toml import load_scene
 from touchframe.events import DOWN, MOVE, UP, Contact
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 from touchframe.touchlog import read_touchlog
 
 TOUR = RECORDINGS / "tour.jsonl"
@@ -205,14 +205,15 @@ def test_snapshot_and_print_files(sample, tmp_path):
 def test_help_and_the_app_modules_do_not_load_kivy():
     code = """
 import sys
-from touchframe.cli import main
+from touchframe.commands.main import main
 for argv in (["--help"], ["explore", "--help"], ["bench", "app", "--help"]):
     try:
         main(argv)
     except SystemExit:
         pass
-import touchframe.app.bench, touchframe.app.cli, touchframe.app.explorer, touchframe.app.headless
-import touchframe.app.hold, touchframe.app.window
+import touchframe.commands.bench.app, touchframe.commands.explore, touchframe.commands.explorer.explorer,
+touchframe.commands.explorer.headless
+import touchframe.commands.explorer.hold, touchframe.commands.explorer.window
 print(sorted(m for m in sys.modules if m.split(".")[0] == "kivy"))
 """
     result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,

@@ -10,10 +10,10 @@ import pytest
 from conftest import RECORDINGS
 
 from devices.logreplay import LogReplay
-from touchframe.app.frames import FrameMaker
-from touchframe.app.loop import Driver
-from touchframe.app.worker import RenderWorker
-from touchframe.data.scene_file import load_scene
+from touchframe.commands.explorer.frames import FrameMaker
+from touchframe.commands.explorer.loop import Driver
+from touchframe.commands.explorer.worker import RenderWorker
+from touchframe.data.from_toml import load_scene
 from touchframe.replay import Session
 from touchframe.scene import Scene
 from touchframe.settings import Settings

@@ -28,9 +28,10 @@ W, H = 880, 720
 TIMES = (0.3, 1.0, 9.0, 10.5, 11.3)
 CHILD = """
 import json, sys
-from touchframe.app.options import ExploreOptions
-from touchframe.app.window import run_window, leaked_threads
+from touchframe.commands.explorer.options import ExploreOptions
+from touchframe.commands.explorer.window import run_window
 
+from touchframe.commands.explorer.window import leaked_threads
 def drag_the_mouse(app):  # a replay (like a HID device) is the input: the window's own is ignored
     from kivy.clock import Clock
     from kivy.core.window import Window
@@ -132,9 +133,10 @@ def test_plane_gesture_moves_the_plane_and_the_slice(run):
 
 MOUSE_CHILD = """
 import json, sys
-from touchframe.app.options import ExploreOptions
-from touchframe.app.window import run_window, leaked_threads
+from touchframe.commands.explorer.options import ExploreOptions
+from touchframe.commands.explorer.window import run_window
 
+from touchframe.commands.explorer.window import leaked_threads
 out = sys.argv[1]
 plan = [("shot", "before"), ("down", 20), ("move", 60), ("move", 110), ("move", 160), ("move", 210),
         ("until", "Translate"), ("shot", "drag"), ("up", 210), ("until", "Idle"), ("shot", "after"),

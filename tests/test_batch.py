@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from renderers.png import read_png
-from touchframe.cli import main
+from touchframe.commands.main import main
 
 SAMPLE = Path(__file__).resolve().parents[1] / "touchframe" / "sample"
 FAST = ("--size", "96x72", "--ssaa", "1")
@@ -138,7 +138,7 @@ def test_usage_errors_are_one_line_and_exit_2_before_any_cluster(tmp_path, capsy
 
 
 def test_a_participants_tsv_with_a_pattern_names_each_subjects_files(tmp_path):
-    from renderers.batch.manifest import read_manifest
+    from touchframe.commands.cohort.manifest import read_manifest
 
     (tmp_path / "participants.tsv").write_text("participant_id\tage\tsex\nsub-01\t31\tF\nsub-02\t40\tM\n")
     subjects = read_manifest(tmp_path / "participants.tsv",
@@ -203,7 +203,7 @@ def test_an_existing_scheduler_on_the_loopback_gets_the_tasks(tmp_path, capsys):
 def test_an_unreachable_scheduler_is_a_usage_error(tmp_path, capsys):
     manifest = tmp_path / "m.csv"
     manifest.write_text("subject,scene\ns1,sample\n")
-    from renderers.batch import cluster
+    from touchframe.commands.cohort import cluster
 
     timeout, cluster.CONNECT_TIMEOUT_S = cluster.CONNECT_TIMEOUT_S, 1.0
     try:
@@ -272,7 +272,7 @@ def _gone_soon(session: int) -> bool:
 
 @pytest.mark.slow  # two local clusters, ~10 s on 2 cores
 def test_bench_batch_reports_rates_efficiency_overhead_and_the_cohort_model(capsys):
-    from renderers.batch.bench import MODEL
+    from touchframe.commands.bench.batch import MODEL
 
     assert main(["bench", "batch", "--subjects", "2", "--workers", "2,1", "--size", "64x48", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import json
 
-from touchframe.bench.input import RETAIN_MS, retain_trade
-from touchframe.bench.synth import labelled_lifts, long_session
+from touchframe.commands.bench.input import RETAIN_MS, retain_trade
+from touchframe.commands.bench.touch_streams import labelled_lifts, long_session
 from touchframe.events import DOWN, UP
 
 

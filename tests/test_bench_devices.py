@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from devices.bench import HID_CASES, fixture
+from touchframe.commands.bench.devices import HID_CASES, fixture
 
 
 def test_bench_devices_json_has_every_rate(cli):

@@ -11,8 +11,8 @@ from contextlib import nullcontext
 import pytest
 from render_rig import gl_context
 
-from renderers.bench import run_bench_render
 from renderers.timing import pass_scope
+from touchframe.commands.bench.render import run as run_bench_render
 from touchframe.console import UserError
 
 pytestmark = pytest.mark.gl
@@ -86,7 +86,7 @@ def test_pass_scope_is_free_without_a_timer():
 def test_gyroid_mesh_has_about_the_asked_triangle_count(gl):
     """``--mesh-triangles`` compares with anchors quoted per triangle count: the count must hold."""
     from renderers.isosurface import IsoVolume
-    from renderers.phantoms import gyroid_surface
+    from touchframe.commands.bench.phantoms import gyroid_surface
 
     for target in (20_000, 60_000):
         surface = gyroid_surface(target, (0.0, 0.0, 0.0))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from renderers.scale_bench import GOALS, _sizes, bench_scale, format_report
+from touchframe.commands.bench.scale import GOALS, _sizes, bench_scale, format_report
 from touchframe.console import UserError
 
 KEYS = {"load_s", "nibabel_load_s", "index_s", "peak_rss_mb", "nibabel_rss_mb", "gpu_mb", "still_frame_ms",

@@ -15,7 +15,7 @@ import pytest
 from conftest import ROOT
 
 from renderers.png import read_png
-from renderers.vtk_compare import VTK_MISSING, weld
+from touchframe.commands.bench.vtk import VTK_MISSING, weld
 from touchframe.console import UserError
 
 
@@ -23,7 +23,8 @@ def test_without_vtk_one_line_and_exit_2():
     """With every VTK module unimportable (``sys.modules[name] = None`` makes ``import`` raise
     ImportError), the command says how to install it, on one line, exit 2, no traceback."""
     code = ("import sys; sys.modules['vtkmodules'] = None; sys.modules['vtk'] = None; "
-            "from touchframe.cli import main; sys.exit(main(['bench', 'vtk', '--size', '160x120']))")
+            "from touchframe.commands.main import main; "
+            "sys.exit(main(['bench', 'vtk', '--size', '160x120']))")
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert done.stderr == VTK_MISSING + "\n"
@@ -54,7 +55,7 @@ def test_small_real_run(tmp_path):
     """160x120, 2 runs, the ~20k-triangle gyroid: positive medians, VTK got exactly our
     triangles, and its SSAO frame is not blank (in the result and in the PNG it wrote)."""
     _vtk()
-    from renderers.vtk_compare import bench_vtk
+    from touchframe.commands.bench.vtk import bench_vtk
 
     out = tmp_path / "vtk.png"
     r = bench_vtk((160, 120), runs=2, mesh_triangles=20_000, out=str(out))
@@ -78,7 +79,7 @@ def test_small_real_run(tmp_path):
                                          ({"mesh_triangles": 10}, "1000")])
 def test_bad_arguments_are_one_line_user_errors(kw, message):
     _vtk()
-    from renderers.vtk_compare import run_bench_vtk
+    from touchframe.commands.bench.vtk import run as run_bench_vtk
 
     base = {"size": "160x120", "runs": 2, "mesh_triangles": 0, "out": None, "json": True}
     with pytest.raises(UserError, match=message) as info:

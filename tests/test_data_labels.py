@@ -10,8 +10,8 @@ from skimage.filters import threshold_otsu
 
 from touchframe.data import freesurfer_lut as lut
 from touchframe.data.errors import DataError
+from touchframe.data.from_toml import load_scene, sample_path
 from touchframe.data.iso import otsu_threshold
-from touchframe.data.scene_file import load_scene, sample_path
 
 
 def test_names_resolve_to_freesurfer_numbers():

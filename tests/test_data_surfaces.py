@@ -1,4 +1,4 @@
-"""Surface files (``touchframe.data.surfaces``) against nibabel's own reading: nibabel's and
+"""Surface files (``touchframe.data.mesh_files``) against nibabel's own reading: nibabel's and
 nilearn's packaged GIfTI surfaces, FreeSurfer geometry written from them (with and without the
 c_ras footer), and one-line errors."""
 
@@ -12,7 +12,7 @@ import pytest
 from data_files import NIBABEL_GIFTI, write_freesurfer_surface, write_gifti_surface
 
 from touchframe.data.errors import DataError
-from touchframe.data.surfaces import SurfaceFile
+from touchframe.data.mesh_files import SurfaceFile
 
 nilearn = pytest.importorskip("nilearn")
 FSAVERAGE5 = Path(nilearn.__file__).parent / "datasets" / "data" / "fsaverage5"

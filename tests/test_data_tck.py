@@ -10,11 +10,11 @@ import pytest
 from nibabel.streamlines import TckFile
 from nibabel.streamlines import Tractogram as NibTractogram
 
+from touchframe.commands.bench.tractogram_synth import synthetic_tractogram
 from touchframe.data import tck
 from touchframe.data.errors import DataError
 from touchframe.data.tck import read_tck_points, write_tck
 from touchframe.data.tractograms import TractogramFile
-from touchframe.fibers.synth import synthetic_tractogram
 
 NIBABEL_DATA = Path(nib.__file__).parent / "tests" / "data"
 PACKAGED = sorted(p.name for p in NIBABEL_DATA.glob("*.tck"))
@@ -120,7 +120,7 @@ def test_read_tck_points_raw_tail_bytes(tmp_path):
 def test_scene_check_of_a_big_tck_reads_headers_and_a_sample(tmp_path, monkeypatch, capsys):
     """scene check on a .tck over CHECK_SAMPLE_POINTS points: header counts, sampled bounds, and
     the points are never read (58 s and 8.4 GB at 10^6 streamlines before, 0.5 s and 53 MB now)."""
-    from touchframe.cli import main
+    from touchframe.commands.main import main
     from touchframe.data import tractograms
 
     monkeypatch.setattr(tractograms, "CHECK_SAMPLE_POINTS", 500)
@@ -171,8 +171,8 @@ def test_blocks_writer_is_the_packed_writer(tmp_path):
     """bench scale writes 10^7 streamlines block by block (12 GB never in memory): the same
     bytes as the packed writer, and a block count that disagrees with the header is refused
     with no file left behind."""
+    from touchframe.commands.bench.tractogram_synth import synthetic_blocks
     from touchframe.data.tck import write_tck_blocks
-    from touchframe.fibers.synth import synthetic_blocks
 
     n = 70_000  # two of synth's blocks
     tractogram = synthetic_tractogram(n, seed=4, min_points=2, max_points=6)

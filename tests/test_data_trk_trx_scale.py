@@ -20,10 +20,10 @@ from nibabel.streamlines.trk import TrkFile, header_2_dtype
 from nibabel.testing import data_path
 
 import touchframe.data.trk as trk_module
+from touchframe.commands.bench.tractogram_synth import synthetic_tractogram
 from touchframe.data.errors import DataError
 from touchframe.data.tractograms import CHECK_SAMPLE_POINTS, TractogramFile
 from touchframe.data.trk import read_trk_points, record_starts, write_trk
-from touchframe.fibers.synth import synthetic_tractogram
 
 PACKAGED = ["standard.trk", "standard.LPS.trk", "simple.trk", "complex.trk", "complex_big_endian.trk",
             "empty.trk"]

@@ -10,7 +10,7 @@ import pytest
 from data_files import ball_mesh
 from skimage.measure import marching_cubes
 
-from touchframe.data.surfaces import SurfaceFile
+from touchframe.data.mesh_files import SurfaceFile
 from touchframe.data.voxelize import surfaces_mask
 
 

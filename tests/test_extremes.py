@@ -29,7 +29,6 @@ from rig import ASPECT, H_MM, SETTINGS, SURFACE, UNITS_PER_MM, W_MM, Rig, comman
 
 from touchframe import quaternion as qt
 from touchframe.camera import touch_to_view
-from touchframe.commands import MovePlane, Pan, PlaceBoxes, Rotate, RotateZ, Zoom
 from touchframe.events import DOWN, MOVE, UP, Contact, TouchEvent
 from touchframe.gestures import GestureMachine, State, Transition
 from touchframe.gestures.planes import plane_lines
@@ -37,7 +36,8 @@ from touchframe.gestures.regions import CORNER, EDGE, INSIDE, classify
 from touchframe.picking import pick_box, ray_box, ray_planes
 from touchframe.replay import Session
 from touchframe.scene import MNI_BRAIN, Bounds, Box, Scene, apply
-from touchframe.surface import Surface
+from touchframe.scene_commands import MovePlane, Pan, PlaceBoxes, Rotate, RotateZ, Zoom
+from touchframe.touch_surface import Surface
 
 B = SETTINGS.border_mm
 
@@ -794,9 +794,9 @@ def test_degenerate_volumes_through_the_data_layer_and_gpu_marching_cubes(gl, tm
 def test_an_all_zero_context_renders_white_with_one_warning(gl, tmp_path):
     from renderers.frame import OffscreenFrame
     from renderers.illustrative import IllustrativeRenderer
-    from renderers.scene_inputs import render_scene
     from touchframe.camera import Camera, Projection
-    from touchframe.data.scene_file import load_scene
+    from touchframe.commands.scene_inputs import render_scene
+    from touchframe.data.from_toml import load_scene
 
     _nifti(tmp_path, "zero", np.zeros((12, 12, 12)))
     (tmp_path / "zero.toml").write_text('[scene]\nname = "zero"\n\n[[context]]\nname = "v"\n'
@@ -858,8 +858,8 @@ def test_hatching_10_5_mm_from_the_origin_matches_the_origin(gl, zoom):
     hundredths of a mm, so a plane test on raw world coordinates would lose the lines. The
     strokes far away must look like the strokes at the origin: same ink, same count of strokes
     across the image, no more jagged."""
-    from renderers.trades import jaggedness
     from touchframe.camera import Camera
+    from touchframe.commands.bench.render_trades import jaggedness
 
     near = _ink(gl, _ball_scene((0.0, 0.0, 0.0)), Camera(zoom=zoom))
     far = _ink(gl, _ball_scene((1e5, -1e5, 3e4)), Camera(zoom=zoom))

@@ -1,4 +1,4 @@
-"""Display subsets of big tractograms (touchframe.fibers.display) and how the illustrative
+"""Display subsets of big tractograms (touchframe.fibers.display_subset) and how the illustrative
 renderer draws them: a prefix of one order sized to the image, the selection exactly."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from renderers.base import FiberSet, FrameState
 from renderers.frame import OffscreenFrame
 from renderers.illustrative import IllustrativeRenderer
 from renderers.illustrative.fibers import FiberStyle
-from touchframe.fibers import display
-from touchframe.fibers.display import DisplaySubset, budget_segments, coverage, display_order, strata
-from touchframe.fibers.synth import synthetic_tractogram
+from touchframe.commands.bench.tractogram_synth import synthetic_tractogram
+from touchframe.fibers import display_subset as display
+from touchframe.fibers.display_subset import DisplaySubset, budget_segments, coverage, display_order, strata
 from touchframe.fibers.tractogram import Tractogram
 
 gl = pytest.fixture(scope="module", name="gl")(gl_context)
@@ -103,7 +103,7 @@ def test_a_big_set_draws_a_prefix_at_rest_less_moving_and_the_selection_exactly(
 
 @pytest.mark.gl
 def test_display_trade_rows_grow_towards_drawing_all(gl):
-    from renderers.illustrative.display_trade import trade_rows
+    from touchframe.commands.bench.display_trade import trade_rows
 
     rows = trade_rows(gl, 3_000, (440, 360), 1, (0.5, 1.0, None))
     assert [r["density"] for r in rows] == [0.5, 1.0, "all"]

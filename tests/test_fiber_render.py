@@ -249,7 +249,7 @@ def test_fibers_show_in_the_cut_octant(gl):
 
 
 def test_trade_rows_tiny(gl):
-    from renderers.illustrative.fiber_trade import trade_rows
+    from touchframe.commands.bench.fiber_trade import trade_rows
 
     rows = trade_rows(gl, tolerances=(0.0, 0.5), n_streamlines=100, size=(64, 48), runs=1)
     assert [r["tolerance_mm"] for r in rows] == [0.0, 0.5]
@@ -260,7 +260,7 @@ def test_trade_rows_tiny(gl):
 def test_bench_render_rejects_negative_fibers():
     import argparse
 
-    from renderers.bench import run_bench_render
+    from touchframe.commands.bench.render import run as run_bench_render
 
     args = argparse.Namespace(size="160x120", ssaa=1, renderer=None, runs=1, json=True, fibers=-5, full=False)
     with pytest.raises(UserError, match="--fibers"):

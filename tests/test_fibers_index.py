@@ -8,10 +8,10 @@ from fiber_strategies import cells, centre, tractograms
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from touchframe.commands.bench.tractogram_synth import synthetic_tractogram
 from touchframe.fibers.grid import SegmentGrid
 from touchframe.fibers.index import FiberIndex
 from touchframe.fibers.select import select_bruteforce
-from touchframe.fibers.synth import synthetic_tractogram
 from touchframe.fibers.tractogram import Tractogram
 from touchframe.scene import Box
 
@@ -104,7 +104,7 @@ def test_empty_and_bad_cell_size():
 def test_runs_cover_long_and_diagonal_steps_exactly():
     """Steps longer than a cell and across cell edges/corners: a run lists the segment entering
     its cell, and the cells a step's box overlaps besides its two end cells get it as extras."""
-    from touchframe.fibers.synth import decimate
+    from touchframe.commands.bench.tractogram_synth import decimate
 
     tr = decimate(synthetic_tractogram(400, seed=5), 7)  # ~7 mm steps
     rng = np.random.default_rng(5)
@@ -141,9 +141,9 @@ def _grid_arrays(grid):
 def test_threaded_build_equals_one_walk(monkeypatch):
     """The streamlines split over threads (each with its own counts and slots) give the same
     arrays, entry for entry, as one walk over all of them; long diagonal steps included."""
+    from touchframe.commands.bench.tractogram_synth import decimate
     from touchframe.fibers import grid as grid_module
     from touchframe.fibers import parallel
-    from touchframe.fibers.synth import decimate
 
     for tr, cell_mm in ((synthetic_tractogram(1500, seed=7), None),
                         (decimate(synthetic_tractogram(600, seed=8), 5), 2.0)):

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from touchframe.commands.bench.tractogram_synth import MNI_BOUNDS, decimate, synthetic_tractogram
 from touchframe.fibers.boxes import box_bounds, segments_hit
 from touchframe.fibers.clip import clip
 from touchframe.fibers.index import FiberIndex
 from touchframe.fibers.select import select_bruteforce
-from touchframe.fibers.synth import MNI_BOUNDS, decimate, synthetic_tractogram
 from touchframe.fibers.tractogram import Tractogram
 from touchframe.scene import Box
 

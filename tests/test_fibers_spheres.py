@@ -11,6 +11,7 @@ from fiber_strategies import cells, centre, point, tractograms
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from touchframe.commands.bench.tractogram_synth import synthetic_tractogram
 from touchframe.fibers.index import FiberIndex
 from touchframe.fibers.regions import region_key
 from touchframe.fibers.select import select_bruteforce
@@ -20,7 +21,6 @@ from touchframe.fibers.spheres import (
     segments_hit_sphere,
     sphere_bounds,
 )
-from touchframe.fibers.synth import synthetic_tractogram
 from touchframe.fibers.tractogram import Tractogram
 from touchframe.scene import Box, Sphere
 
@@ -171,10 +171,10 @@ def test_clip_between_and_inside_two_spheres():
 
 
 def test_the_explorer_selects_through_the_scene_s_regions():
-    """``touchframe.app.frames.select_fibers`` asks the index for the regions that select:
+    """``touchframe.commands.explorer.frames.select_fibers`` asks the index for the regions that select:
     spheres in a sphere scene, boxes otherwise (what both renderers then draw)."""
     from renderers.base import FiberSet, RenderScene
-    from touchframe.app.frames import select_fibers
+    from touchframe.commands.explorer.frames import select_fibers
     from touchframe.scene import Bounds, Scene
 
     tr = Tractogram.from_arrays([np.array([[-30, 0, 0], [30, 0, 0]], np.float32),     # both

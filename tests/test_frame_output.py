@@ -8,7 +8,6 @@ import pytest
 from render_rig import BOUNDS, RED, fiber, gl_context, projection, scene, sphere_mesh
 
 from renderers.base import FrameState, RendererError, RenderScene
-from renderers.bench import _Resolve
 from renderers.frame import OffscreenFrame, needs_resolve
 from renderers.gl import TARGETS
 from renderers.illustrative import IllustrativeRenderer
@@ -16,6 +15,7 @@ from renderers.illustrative.fibers import FiberStyle
 from renderers.illustrative.output import monochrome, output_target
 from touchframe import quaternion as qt
 from touchframe.camera import Camera
+from touchframe.commands.bench.render import Resolve
 from touchframe.gestures.overlay import Overlay, PlaneLine
 
 TURNED = Camera(qt.normalize((0.9, 0.3, 0.25, 0.1)))
@@ -164,8 +164,8 @@ def test_bench_resolve_copies_ink_at_ssaa_1_and_nothing_for_rgb(gl):
     gl.targets.release()
     r = IllustrativeRenderer(output="ink")
     r.prepare(gl, s)
-    assert _Resolve.wanted(gl, IllustrativeRenderer(output="color", scene=s), 1) is None
-    resolve = _Resolve.wanted(gl, r, 1)
+    assert Resolve.wanted(gl, IllustrativeRenderer(output="color", scene=s), 1) is None
+    resolve = Resolve.wanted(gl, r, 1)
     assert resolve is not None
     gl.targets.resize((64, 48), (64, 48))
     fbo = gl.targets.framebuffer(r.output_targets)
@@ -186,8 +186,9 @@ def test_render_memory_lists_ink_not_color(tmp_path, capsys):
     import argparse
 
     from renderers.png import read_png
-    from renderers.render_cli import add_arguments, run_render
-    from touchframe.data.scene_file import sample_path
+    from touchframe.commands.render import add_arguments
+    from touchframe.commands.render import run as run_render
+    from touchframe.data.from_toml import sample_path
 
     folder = sample_path().parent
     toml = tmp_path / "fibers.toml"

@@ -21,7 +21,12 @@ from rig import ASPECT, H_MM, SETTINGS, UNITS_PER_MM, W_MM, Rig, commands, trans
 
 from touchframe import quaternion as qt
 from touchframe.camera import touch_to_view
-from touchframe.commands import (
+from touchframe.events import CANCEL, DOUBLE_TAP, MOVE, TAP, UP, TouchEvent
+from touchframe.gestures import State, Transition
+from touchframe.gestures import states as states_module
+from touchframe.gestures.planes import plane_lines
+from touchframe.scene import Scene, apply
+from touchframe.scene_commands import (
     MoveBox,
     MovePlane,
     Pan,
@@ -31,12 +36,7 @@ from touchframe.commands import (
     ToggleSelection,
     Zoom,
 )
-from touchframe.events import CANCEL, DOUBLE_TAP, MOVE, TAP, UP, TouchEvent
-from touchframe.gestures import State, Transition
-from touchframe.gestures import states as states_module
-from touchframe.gestures.planes import plane_lines
-from touchframe.scene import Scene, apply
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 DESIGN_MD = Path(__file__).resolve().parents[1].parent / "shared" / "DESIGN.md"
 

@@ -17,9 +17,9 @@ from renderers.illustrative import HatchStyle, IllustrativeRenderer, SsaoStyle
 from renderers.illustrative.gbuffer import read_ao
 from renderers.illustrative.styles import DISTANCES
 from renderers.passes import targets_of
-from renderers.trades import jaggedness
 from renderers.view import View
 from touchframe.camera import Camera
+from touchframe.commands.bench.render_trades import jaggedness
 
 pytestmark = pytest.mark.gl
 gl = pytest.fixture(scope="module", name="gl")(gl_context)

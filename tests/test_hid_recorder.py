@@ -250,13 +250,14 @@ def test_bad_reports_are_warned_about_skipped_and_the_log_stays_valid(cli, tmp_p
 
 
 def test_warnings_are_capped(tmp_path):
-    from devices.hid.recorder import MAX_WARNINGS, _print_warnings
+    from devices.hid.recorder import MAX_WARNINGS
+    from touchframe.commands.devices.decode import print_warnings
 
     rec = fixture()
     events = "\n".join(format_event(e.t, e.data[:10]) for e in rec.events)
     decoded = decode_recording(read_recordings(io.StringIO(hid_text(events)), "many.hid")[0])
     out = io.StringIO()
-    _print_warnings(decoded, "many.hid", out)
+    print_warnings(decoded, "many.hid", out)
     lines = out.getvalue().splitlines()
     assert len(lines) == MAX_WARNINGS + 2
     assert f"{len(rec.events) - MAX_WARNINGS} more warnings not shown" in lines[-2]

@@ -21,7 +21,8 @@ from devices.base import BACK, LOST, DeviceError, DeviceStatus, Transport
 from devices.hid import transport as transport_module
 from devices.hid.digitizer import DigitizerDecoder
 from devices.hid.recorder import HidRecording, decode_recording, record_hid
-from devices.hid.transport import HidTransport, enumerate_digitizers, hid_module, run_list
+from devices.hid.transport import HidTransport, enumerate_digitizers, hid_module
+from touchframe.commands.devices.list import run as run_list
 from touchframe.console import UserError
 from touchframe.events import Contact
 from touchframe.replay import Session, trace_json

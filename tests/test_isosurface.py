@@ -15,7 +15,7 @@ from renderers.isosurface.reference import block_order, cell_grid, reference_mes
 from renderers.isosurface.tables import FACES, edge_corners, max_triangles, triangle_table
 from renderers.isosurface.texture import choose_format
 from renderers.mesh_normal import MESH_LAYOUT, VERTEX_BYTES, decode_normals, encode_normals
-from touchframe.data.scene_file import sample_path
+from touchframe.data.from_toml import sample_path
 from touchframe.data.volumes import Volume
 
 gl = pytest.fixture(scope="module", name="gl")(gl_context)
@@ -433,7 +433,7 @@ def test_gpu_mesh_is_a_mesh_buffer_for_the_renderers(gl):
 
 
 def test_point_triangle_distance():
-    from renderers.geometry import point_triangle_distance
+    from touchframe.commands.bench.distances import point_triangle_distance
 
     a, b, c = np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
     points = np.array([[0.2, 0.2, 0.5], [2, 0, 0], [-1, -1, 0], [0.5, 0.5, 0], [1, 1, 0]], float)
@@ -443,8 +443,8 @@ def test_point_triangle_distance():
 
 @pytest.mark.gl
 def test_bench_rows(gl):
-    from renderers.isosurface.bench import bench_isosurface, format_table
-    from renderers.phantoms import sphere_case
+    from touchframe.commands.bench.isosurface_trade import bench_isosurface, format_table
+    from touchframe.commands.bench.phantoms import sphere_case
 
     rows = bench_isosurface(gl.ctx, [sphere_case(32, 12.0)], strides=(1, 2, 4), repeats=1)
     assert [r["stride"] for r in rows] == [1, 2, 4]

@@ -1,10 +1,16 @@
-"""DESIGN's dependency rule and no import cycles, read from the source (nothing is imported, no GL).
+"""The layers of docs/architecture.md and no import cycles, read from the source (nothing is
+imported, no GL).
 
-The rule: ``devices`` and ``renderers`` may import ``touchframe`` types; ``touchframe`` core
-never reaches a device or a renderer, not even through another module, except the composition
-roots below, which exist to wire the three packages together. And no two project modules import
-each other, directly or round a loop: a cycle makes the import order matter (a half-initialised
-module), and it ties together what DESIGN keeps apart.
+The layers, and what each may not reach, directly or through any other module:
+
+- the core, ``touchframe`` outside ``touchframe.commands``: no device, no renderer, no command;
+- ``devices`` (bytes in): no renderer, no command;
+- ``renderers`` (pictures out): no device, no command;
+- the application layer, ``touchframe.commands`` (and ``python -m touchframe``, its other door):
+  anything; it is the one place where the three are put together.
+
+And no two project modules import each other, directly or round a loop: a cycle makes the
+import order matter (a half-initialised module), and it ties together what the layers keep apart.
 
 Every way the project imports counts, wherever it sits (module top or inside a function: a lazy
 import is still a dependency, only a later one):
@@ -13,9 +19,9 @@ import is still a dependency, only a later one):
   to ``a``); relative imports resolved;
 - ``importlib.import_module("a.b")`` with a literal name;
 - string literals that are a project module's dotted name, ``"a.b"``, or a lazy reference into
-  one, ``"a.b:name"``: the CLI's ``COMMANDS`` table, the renderer and device registries'
-  ``BUILTIN`` tables, the trade-off report's optional trades, ``importlib.resources.files("a.b")``
-  (which imports the package too).
+  one, ``"a.b:name"``: the command table, the renderer and device registries' ``BUILTIN``
+  tables, the trade-off report's optional trades, ``importlib.resources.files("a.b")`` (which
+  imports the package too).
 
 Left out: imports under ``if TYPE_CHECKING:`` (they never run; they are how a module names a type
 whose module would otherwise close a loop), and the package ``__init__`` files that importing
@@ -39,18 +45,28 @@ from pathlib import Path
 from conftest import ROOT
 
 PACKAGES = ("touchframe", "renderers", "devices")
-OUTER = ("renderers", "devices")
-"""What the core must not reach."""
+APPLICATION = "touchframe.commands"
+"""The application layer: the commands, the explorer, the benches."""
 
-COMPOSITION_ROOTS: dict[str, str] = {
+DOORS: dict[str, str] = {
     "touchframe.__main__": "``python -m touchframe``: the command line's other door",
-    "touchframe.cli": "the command line: its COMMANDS table names each command's handler, in all "
-                      "three packages, and it catches DeviceError next to the core's errors",
-    "touchframe.app": "the explorer (the package and everything in it) opens a device, runs the core "
-                      "and draws with a renderer",
-    "touchframe.bench.tradeoffs": "the trade-off report runs every package's speed/accuracy trades",
 }
-"""touchframe modules allowed to reach ``renderers``/``devices`` (a name covers its submodules)."""
+"""Modules outside ``touchframe.commands`` that belong to the application layer, and why."""
+
+MAY_NOT_REACH: dict[str, tuple[str, ...]] = {
+    "touchframe": ("devices", "renderers", "application"),
+    "devices": ("renderers", "application"),
+    "renderers": ("devices", "application"),
+}
+"""Layer -> the layers it must not reach (the application layer may reach every layer)."""
+
+
+def layer(module: str) -> str:
+    """``application``, ``touchframe`` (the core), ``devices`` or ``renderers``."""
+    if module == APPLICATION or module.startswith(APPLICATION + ".") or module in DOORS:
+        return "application"
+    return module.split(".")[0]
+
 
 OPTIONAL_IMPORTS: dict[str, str] = {
     "vtkmodules": "the vtk extra, for `touchframe bench vtk` only (one line without it)",
@@ -169,12 +185,8 @@ def _graph() -> dict[str, dict[str, Edge]]:
     return graph
 
 
-def _is_root(module: str) -> bool:
-    return any(module == root or module.startswith(root + ".") for root in COMPOSITION_ROOTS)
-
-
-def _path_to_outer(graph: dict[str, dict[str, Edge]], start: str) -> list[Edge] | None:
-    """The shortest import chain from ``start`` to a device or renderer module (breadth first)."""
+def _path_to(graph: dict[str, dict[str, Edge]], start: str, layers: tuple[str, ...]) -> list[Edge] | None:
+    """The shortest import chain from ``start`` to a module of one of ``layers`` (breadth first)."""
     came: dict[str, Edge | None] = {start: None}
     queue = [start]
     for module in queue:
@@ -182,7 +194,7 @@ def _path_to_outer(graph: dict[str, dict[str, Edge]], start: str) -> list[Edge] 
             if target in came:
                 continue
             came[target] = edge
-            if target.split(".")[0] in OUTER:
+            if layer(target) in layers:
                 chain = []
                 while came[target] is not None:
                     chain.append(came[target])
@@ -196,31 +208,30 @@ def _chain(edges: list[Edge]) -> str:
     return " -> ".join([edges[0].source] + [f"{e.target} ({e.where()})" for e in edges])
 
 
-def test_the_core_reaches_devices_and_renderers_only_through_the_composition_roots():
+def test_each_layer_reaches_only_what_it_may():
     graph = _graph()
     problems = []
     for module in MODULES:
-        if module.split(".")[0] == "touchframe" and not _is_root(module):
-            chain = _path_to_outer(graph, module)
-            if chain:
-                problems.append(_chain(chain))
-    assert not problems, "the core must not reach a device or a renderer:\n" + "\n".join(problems)
+        forbidden = MAY_NOT_REACH.get(layer(module), ())
+        chain = _path_to(graph, module, forbidden) if forbidden else None
+        if chain:
+            problems.append(f"{layer(module)} reaches {layer(chain[-1].target)}: {_chain(chain)}")
+    assert not problems, "a layer reaches what it must not:\n" + "\n".join(problems)
 
 
-def test_each_composition_root_exists_and_needs_its_place():
-    """A stale allowlist entry hides nothing today but would excuse a violation tomorrow."""
-    graph = _graph()
-    for root in COMPOSITION_ROOTS:
-        assert root in MODULES, root
-        members = [m for m in MODULES if m == root or m.startswith(root + ".")]
-        assert any(_path_to_outer(graph, m) for m in members), f"{root} no longer needs the exception"
+def test_the_application_layer_and_its_doors_exist():
+    """A stale name here would excuse a violation tomorrow."""
+    assert APPLICATION in MODULES
+    for door in DOORS:
+        assert door in MODULES, door
+        assert _path_to(_graph(), door, ("application",)), f"{door} no longer leads to {APPLICATION}"
 
 
 def test_only_the_entry_point_imports_the_command_line_module():
-    """touchframe.cli imports every layer; a handler that imported it back (for UserError, say)
+    """touchframe.commands.main imports every layer; a handler that imported it back (for UserError, say)
     would hang a device's or a renderer's import chain on all of them: touchframe.console is
     the leaf for that."""
-    importers = sorted({e.where() for e in EDGES if e.target == "touchframe.cli"
+    importers = sorted({e.where() for e in EDGES if e.target == "touchframe.commands.main"
                         and e.source != "touchframe.__main__"})
     assert not importers, importers
 
@@ -323,11 +334,12 @@ def test_the_reader_sees_every_kind_of_import():
             importlib.import_module("renderers.registry")
             return {"x": "renderers.shaded:ShadedRenderer", "y": "devices.hid", "z": "touchframe"}
         """)
-    found = {name for node in _walk(ast.parse(source)) for name in _imported("touchframe.cli", node)}
+    found = {name for node in _walk(ast.parse(source)) for name in _imported("touchframe.replay", node)}
     assert {_project(name) for name in found} - {None} == {
         "renderers.png", "touchframe.scene", "touchframe.console", "touchframe.settings",
         "devices.base", "renderers.registry", "renderers.shaded", "devices.hid"}
-    assert ("touchframe.cli", "renderers.render_cli") in {(e.source, e.target) for e in EDGES}
+    edges = {(e.source, e.target) for e in EDGES}
+    assert ("touchframe.commands.table", "touchframe.commands.render") in edges
 
 
 def _distribution(name: str) -> str:

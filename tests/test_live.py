@@ -14,7 +14,7 @@ from touchframe.live import run_live
 from touchframe.replay import Session, replay
 from touchframe.scene import Scene
 from touchframe.settings import Settings
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 
 class FakeClock:

@@ -8,7 +8,7 @@ import pytest
 
 from devices.logreplay import LogReplay
 from touchframe.events import Contact
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 from touchframe.touchlog import make_header, write_touchlog
 
 

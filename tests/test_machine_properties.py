@@ -34,7 +34,7 @@ from touchframe.gestures import GestureMachine, State, Transition
 from touchframe.replay import Session
 from touchframe.scene import Scene, apply
 from touchframe.settings import Settings
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 SETTINGS = Settings()
 SURFACE = Surface(1920, 1080, 1150.0, 650.0)

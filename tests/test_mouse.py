@@ -12,7 +12,7 @@ from touchframe.pipeline import Pipeline
 from touchframe.replay import Session, trace_json
 from touchframe.scene import Scene
 from touchframe.settings import Settings
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 SURFACE = Surface()  # a 1920 x 1080 desktop window of unknown size: 1155.6 x 650 mm assumed
 EDGE_X = 0.02  # 23 mm from the left side: on the 50 mm frame

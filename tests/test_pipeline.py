@@ -26,7 +26,7 @@ from hypothesis import strategies as st
 from touchframe.events import CANCEL, DOUBLE_TAP, DOWN, MOVE, TAP, UP, Contact, TouchEvent
 from touchframe.pipeline import Pipeline
 from touchframe.settings import Settings
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 from touchframe.touchlog import make_header, parse_touchlog
 
 S = Settings()

@@ -13,7 +13,7 @@ import pytest
 from conftest import ROOT
 
 from renderers.png import read_png
-from touchframe.cli import COMMANDS
+from touchframe.commands.table import COMMANDS
 
 
 def _setup_commands() -> list[str]:
@@ -65,7 +65,7 @@ def _smoke_module():
 
 def test_the_smoke_has_a_case_for_every_command(tmp_path):
     cases = _smoke_module()._cases(tmp_path)
-    assert {case.command for case in cases} == set(COMMANDS)
+    assert {case.command for case in cases} == {c.words for c in COMMANDS}
 
 
 def test_the_smoke_fails_a_traceback_a_wrong_exit_code_and_a_long_error():

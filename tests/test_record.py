@@ -12,7 +12,7 @@ from fakes import ScriptedTransport
 
 from devices.base import LOST, DeviceError, DeviceStatus
 from devices.open import open_device
-from devices.record import device_header, record_transport
+from touchframe.commands.record import device_header, record_transport
 from touchframe.events import Contact
 from touchframe.replay import replay
 from touchframe.touchlog import read_touchlog
@@ -189,8 +189,8 @@ class TinyBoard:
     """Just enough of a hidapi device: the SMART descriptor and a few reports, then silence."""
 
     def __init__(self) -> None:
-        from devices.bench import fixture
         from devices.hid.digitizer import make_stream
+        from touchframe.commands.bench.devices import fixture
 
         self.rdesc = fixture("smart_0b8c_0092.rdesc.hex")
         self.reports = make_stream(self.rdesc, 30, 2)
@@ -231,7 +231,7 @@ def test_raw_records_a_hid_device_as_a_hid_recorder_file(tmp_path, monkeypatch, 
     import devices.open as opening
     from devices.hid.recorder import HidRecording
     from devices.hid.transport import HidTransport
-    from devices.record import run_record
+    from touchframe.commands.record import run as run_record
 
     board = TinyBoard()
     sent = list(board.reports)

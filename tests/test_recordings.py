@@ -215,7 +215,7 @@ def test_recording_has_a_well_formed_expectation(path: Path):
 
 def _cli() -> list[str]:
     exe = shutil.which("touchframe")
-    return [exe] if exe else [sys.executable, "-m", "touchframe.cli"]
+    return [exe] if exe else [sys.executable, "-m", "touchframe.commands.main"]
 
 
 @pytest.mark.parametrize("name", ["tour", "glitch_id_swap", "back_invalid_to_translate", "sphere_resize"])

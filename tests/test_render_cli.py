@@ -1,4 +1,4 @@
-"""``touchframe render`` through ``renderers.render_cli.run_render`` (the lead wires argparse)."""
+"""``touchframe render`` through ``touchframe.commands.render.run_render`` (the lead wires argparse)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ import pytest
 from conftest import RECORDINGS
 
 from renderers import png
-from renderers.render_cli import add_arguments, camera_from_json, parse_size, run_render
+from touchframe.commands.render import add_arguments, camera_from_json, parse_size
+from touchframe.commands.render import run as run_render
 from touchframe.console import UserError
 
 pytestmark = pytest.mark.gl
@@ -31,7 +32,7 @@ def shaded(*argv: str) -> argparse.Namespace:
 @pytest.fixture
 def fibers_scene(tmp_path):
     """The sample's three tractograms without its volumes: no iso-surface extraction needed."""
-    from touchframe.data.scene_file import sample_path
+    from touchframe.data.from_toml import sample_path
 
     folder = sample_path().parent
     path = tmp_path / "fibers.toml"

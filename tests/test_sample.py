@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from touchframe.data.scene_file import load_scene, sample_path
+from touchframe.data.from_toml import load_scene, sample_path
 
 SAMPLE_DIR = sample_path().parent
 LIMIT_BYTES = 10 * 1024 * 1024

@@ -8,8 +8,17 @@ import dataclasses
 import pytest
 
 from touchframe.camera import Camera
-from touchframe.commands import MoveBox, MovePlane, Pan, PlaceBoxes, Rotate, RotateZ, ToggleSelection, Zoom
 from touchframe.scene import Bounds, Scene, apply, apply_all, clamp
+from touchframe.scene_commands import (
+    MoveBox,
+    MovePlane,
+    Pan,
+    PlaceBoxes,
+    Rotate,
+    RotateZ,
+    ToggleSelection,
+    Zoom,
+)
 from touchframe.settings import Settings
 
 S = Settings()

@@ -10,7 +10,7 @@ from nibabel.streamlines import TckFile
 from nibabel.streamlines import Tractogram as NibTractogram
 
 from touchframe.data.errors import DataError
-from touchframe.data.scene_file import load_scene
+from touchframe.data.from_toml import load_scene
 
 AFFINE = np.array([[1.0, 0, 0, -10], [0, 1.0, 0, -20], [0, 0, 2.0, -30], [0, 0, 0, 1]])
 

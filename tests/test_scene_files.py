@@ -1,4 +1,4 @@
-"""Data files as a scene (``touchframe.data.scene_files``): recognition, what each file kind
+"""Data files as a scene (``touchframe.data.from_files``): recognition, what each file kind
 becomes, the FreeSurfer subject folder, one-line errors, and ``scene new`` / ``scene check``
 sharing the one files -> SceneSpec path."""
 
@@ -14,10 +14,10 @@ from data_files import CRAS, NIBABEL_DATA, NIBABEL_GIFTI, bundle, write_fibers, 
 
 from touchframe.data import freesurfer_lut as lut
 from touchframe.data.errors import DataError
+from touchframe.data.from_files import kind_of, scene_from_files
+from touchframe.data.from_toml import load_scene, sample_path
 from touchframe.data.scene_args import SceneRequest
-from touchframe.data.scene_file import load_scene, sample_path
-from touchframe.data.scene_files import kind_of, scene_from_files
-from touchframe.data.scene_toml import scene_toml
+from touchframe.data.to_toml import scene_toml
 
 SAMPLE = sample_path().parent
 
@@ -220,7 +220,7 @@ def test_scene_new_prints_without_out_and_refuses_a_scene(subject, cli):
 def test_labels_between_the_files_on_the_command_line(tmp_path, subject, capsys):
     """``scene check T1.mgz --labels aseg.mgz tracts.tck``: the files after the option belong to
     the scene too (argparse alone left them unrecognized); an unknown option is still one error."""
-    from touchframe.cli import build_parser, main
+    from touchframe.commands.main import build_parser, main
     from touchframe.data.scene_args import merge_scene_items
 
     tck = write_fibers(tmp_path / "af.tck", bundle())

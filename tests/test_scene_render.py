@@ -16,14 +16,15 @@ from render_rig import gl_context
 
 from renderers import png
 from renderers.base import TriangleMesh, VolumeSurface
-from renderers.render_cli import add_arguments, run_render
-from renderers.scene_inputs import render_scene
 from touchframe import quaternion as qt
 from touchframe.camera import Projection
-from touchframe.data.scene_file import load_scene
+from touchframe.commands.render import add_arguments
+from touchframe.commands.render import run as run_render
+from touchframe.commands.scene_inputs import render_scene
+from touchframe.data.from_toml import load_scene
 from touchframe.data.shown import shown_points
-from touchframe.framing import FILL, VIEWS, extent, frame, start_camera, view_rotation
-from touchframe.framing_names import VIEWS as VIEW_NAMES
+from touchframe.view_framing import FILL, VIEWS, extent, frame, start_camera, view_rotation
+from touchframe.view_names import VIEWS as VIEW_NAMES
 
 nilearn = pytest.importorskip("nilearn")
 FSAVERAGE5 = Path(nilearn.__file__).parent / "datasets" / "data" / "fsaverage5"

@@ -13,7 +13,8 @@ import time
 
 import pytest
 
-from devices.serial import elo, synth, w8001
+from devices.serial import elo, w8001
+from devices.serial import encode as synth
 from devices.serial.elo import EloDecoder, EloDriver, EloFramer, EloPacket, EloTouch
 from devices.serial.w8001 import (
     Control,

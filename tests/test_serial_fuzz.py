@@ -17,7 +17,7 @@ from __future__ import annotations
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from devices.serial import synth
+from devices.serial import encode as synth
 from devices.serial.elo import EloDecoder, EloFramer, EloPacket, EloTouch
 from devices.serial.w8001 import (
     CONTROL_BIT,

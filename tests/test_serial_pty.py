@@ -18,7 +18,8 @@ from collections.abc import Callable, Iterator
 import pytest
 
 from devices.base import BACK, LOST, DeviceStatus
-from devices.serial import SerialTransport, elo, synth
+from devices.serial import SerialTransport, elo
+from devices.serial import encode as synth
 from touchframe.events import DOWN, MOVE, UP, Contact
 
 tty = pytest.importorskip("tty", reason="pseudo-terminals are POSIX-only")

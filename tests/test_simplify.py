@@ -11,6 +11,7 @@ from hypothesis import given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
+from touchframe.commands.bench.tractogram_synth import synthetic_tractogram
 from touchframe.fibers import simplify as simplify_module
 from touchframe.fibers.simplify import (
     _errors_general,
@@ -19,7 +20,6 @@ from touchframe.fibers.simplify import (
     simplify_indices,
     simplify_tractogram,
 )
-from touchframe.fibers.synth import synthetic_tractogram
 from touchframe.fibers.tractogram import Tractogram
 
 coordinate = st.floats(-50, 50, allow_nan=False, width=32)

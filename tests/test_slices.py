@@ -150,9 +150,9 @@ def test_nothing_for_planes_or_stipples_that_the_frame_or_scene_lacks(gl):
 
 
 def test_whole_sample_renders_with_planes_and_stipples(gl):
-    from renderers.scene_inputs import render_scene
     from touchframe.camera import Projection
-    from touchframe.data.scene_file import load_scene
+    from touchframe.commands.scene_inputs import render_scene
+    from touchframe.data.from_toml import load_scene
 
     spec = load_scene("sample")
     bounds = spec.bounds(include_tractograms=False)
@@ -175,7 +175,7 @@ def test_whole_sample_renders_with_planes_and_stipples(gl):
 
 
 def test_stipple_pass_gpu_time_is_measured(gl):
-    from renderers.stipple.trade import gpu_ms
+    from touchframe.commands.bench.stipple_trade import gpu_ms
 
     timed = gpu_ms((0.012, 0.024), (160, 120), repeat=2, gl=gl)
     assert timed is not None and all(0.0 < ms < 1000.0 for ms in timed.values()), timed

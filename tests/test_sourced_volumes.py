@@ -1,4 +1,4 @@
-"""Label masks keyed by their source (renderers.scene_inputs, base.SourcedVolumeSurface,
+"""Label masks keyed by their source (touchframe.commands.scene_inputs, base.SourcedVolumeSurface,
 renderers.voxel_cache): a cached start makes no voxels for its meshes and reads the smoothed
 volume back exactly; a changed file misses both caches."""
 
@@ -13,9 +13,9 @@ from renderers import voxel_cache
 from renderers.base import SourcedVolumeSurface
 from renderers.isosurface import mesh_cache, release_cache
 from renderers.isosurface.cpu import use_cpu
-from renderers.scene_inputs import MASK_SMOOTH_VOXELS, cropped_mask, render_scene
 from renderers.surfaces import extract_surface
-from touchframe.data.scene_file import load_scene
+from touchframe.commands.scene_inputs import MASK_SMOOTH_VOXELS, cropped_mask, render_scene
+from touchframe.data.from_toml import load_scene
 from touchframe.data.shown import volume_mask
 from touchframe.data.smooth import smooth_mask
 

@@ -14,9 +14,9 @@ import pytest
 from tests.rig import ASPECT, SETTINGS, Rig, commands, transitions
 from touchframe import quaternion as qt
 from touchframe.camera import Camera
-from touchframe.commands import MoveSphere, PlaceSpheres, ResizeSphere
 from touchframe.gestures import State
 from touchframe.scene import Scene, Sphere, apply
+from touchframe.scene_commands import MoveSphere, PlaceSpheres, ResizeSphere
 
 CENTER = (0.5, 0.5)
 TURNED = Camera(qt.normalize(qt.compose(qt.from_axis_angle((1.0, 0.0, 0.0), 0.7),
@@ -201,7 +201,7 @@ def _cli(*args: str):
     import subprocess
     import sys
 
-    return subprocess.run([sys.executable, "-m", "touchframe.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "touchframe.commands.main", *args], capture_output=True,
                           text=True, timeout=60)
 
 

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from renderers.stipple import default_tiles, generate
-from renderers.stipple.measure import (
+from renderers.stipple.tiles import DEFAULT_POINTS, SEED, package_path, tile_colors
+from renderers.stipple.walk import Face, WalkStats, root_tiles, walk_face
+from touchframe.commands.bench.stipple_measure import (
     count_deviation,
     frontal,
     nn_stats,
@@ -17,9 +19,7 @@ from renderers.stipple.measure import (
     walk_ms,
     zoom_sweep,
 )
-from renderers.stipple.tiles import DEFAULT_POINTS, SEED, package_path, tile_colors
-from renderers.stipple.trade import trade_rows
-from renderers.stipple.walk import Face, WalkStats, root_tiles, walk_face
+from touchframe.commands.bench.stipple_trade import trade_rows
 
 DENSITY = 0.012
 

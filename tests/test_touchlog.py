@@ -20,7 +20,7 @@ from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
 from touchframe.events import Contact
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 from touchframe.touchlog import (
     TouchLogError,
     TouchLogWriter,
@@ -468,7 +468,7 @@ def test_round_trip_property(tmp_path_factory, samples):
 # --------------------------------------------------------------------------- CLI
 
 def run_replay(path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "touchframe.cli", "replay", str(path), *args],
+    return subprocess.run([sys.executable, "-m", "touchframe.commands.main", "replay", str(path), *args],
                           capture_output=True, text=True, timeout=60)
 
 

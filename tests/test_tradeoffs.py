@@ -7,9 +7,9 @@ import json
 import pytest
 
 from touchframe.atomic import check_out_dir
-from touchframe.bench import tradeoffs
-from touchframe.bench.report import write
-from touchframe.bench.trade import Trade, TradeSpec, num
+from touchframe.commands.bench import tradeoffs
+from touchframe.commands.bench.report import write
+from touchframe.commands.bench.trade import Trade, TradeSpec, num
 
 pytestmark = pytest.mark.gl
 
@@ -21,7 +21,7 @@ KEYS = ["iso_stride", "ssao_samples", "supersampling", "position_bits", "selecti
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("tradeoffs")
     lines: list[str] = []
-    result = tradeoffs.run("tiny", lines.append)
+    result = tradeoffs.run_trades("tiny", lines.append)
     paths = write(result, out)
     return result, out, paths, lines
 
@@ -120,7 +120,7 @@ def test_a_trade_that_raises_is_reported_not_fatal():
         raise RuntimeError("half built")
 
     specs = (TradeSpec("broken", "Broken", broken), next(s for s in tradeoffs.REGISTRY if s.key == "retain"))
-    result = tradeoffs.run("tiny", trades=specs)
+    result = tradeoffs.run_trades("tiny", trades=specs)
     first, second = result["trades"]
     assert first == {"key": "broken", "title": "Broken", "status": "failed: RuntimeError: half built",
                      "rows": [], "seconds": first["seconds"]}
@@ -141,8 +141,8 @@ def test_a_trade_with_rows_is_plotted(tmp_path):
 
 
 def test_a_number_an_optional_piece_could_not_give_reads_n_a(tmp_path):
-    """Without SciPy the brain's stride-2 distance is None (renderers.isosurface.bench): the why,
-    the table and the plot say n/a or '-' instead of crashing on a format string."""
+    """Without SciPy the brain's stride-2 distance is None (touchframe.commands.bench.isosurface_trade):
+    the why, the table and the plot say n/a or '-' instead of crashing on a format string."""
     rows = [{"volume": "brain_mask", "stride": s, "triangles": 1000 // s, "ms": 10.0 / s,
              "error_mean_mm": 0.0 if s == 1 else None, "error_max_mm": 0.0 if s == 1 else None,
              "error_kind": "needs scipy", "area_error_pct": -2.5 * (s - 1), "skimage_ms": None}

@@ -1,4 +1,5 @@
-"""renderers.trades at tiny sizes: the tables have their rows and the errors go the right way."""
+"""The renderer trades (touchframe.commands.bench.render_trades) at tiny sizes: the tables have
+their rows and the errors go the right way."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import itertools
 import pytest
 from render_rig import gl_context
 
-from renderers import trades
+from touchframe.commands.bench import render_trades as trades
 
 pytestmark = pytest.mark.gl
 gl = pytest.fixture(scope="module", name="gl")(gl_context)

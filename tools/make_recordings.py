@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from touchframe.events import DOWN, MOVE, UP, Contact
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 from touchframe.touchlog import make_header, write_touchlog
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -10,7 +10,7 @@ process, a scratch folder as working directory, no display) and must end with it
 code and no traceback; a user error (exit 2) must be exactly one line on stderr. One line per
 command with its time; exit 1 if any failed.
 
-Every sub-command of ``touchframe.cli.COMMANDS`` must have a case below (and gets a ``--help``
+Every sub-command of ``touchframe.commands.table.COMMANDS`` must have a case below (and gets a ``--help``
 run too), so a new command cannot skip the smoke.
 """
 
@@ -136,16 +136,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", default=None, help="run only the cases whose command line has WORD")
     args = parser.parse_args(argv)
 
-    from touchframe.cli import COMMANDS  # the installed package: the venv this script runs in
+    from touchframe.commands.table import COMMANDS  # the installed package: the venv this script runs in
 
     with tempfile.TemporaryDirectory(prefix="touchframe-smoke-") as scratch:
         cwd = Path(scratch)
         cases = _cases(cwd)
-        missing = set(COMMANDS) - {case.command for case in cases}
+        missing = {c.words for c in COMMANDS} - {case.command for case in cases}
         if missing:
             print(f"FAIL no smoke case for: {', '.join(' '.join(k) for k in sorted(missing))}")
             return 1
-        helps = [Case((), ("--help",))] + [Case(key, (*key, "--help")) for key in sorted(COMMANDS)]
+        words = sorted(c.words for c in COMMANDS)
+        helps = [Case((), ("--help",))] + [Case(key, (*key, "--help")) for key in words]
         cases = helps + cases
         if args.only:
             cases = [c for c in cases if args.only in " ".join(c.args)]

@@ -2,6 +2,6 @@
 
 import sys
 
-from touchframe.cli import main
+from touchframe.commands.main import main
 
 sys.exit(main())

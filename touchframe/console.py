@@ -2,8 +2,8 @@
 
 A leaf on purpose: standard library only, no project imports. Any layer (the core, a device, a
 renderer) may raise ``UserError`` or print JSON from the handler of its command without its
-import chain reaching ``touchframe.cli``, which imports every layer (it is a composition root);
-``touchframe.cli.main`` catches ``UserError`` and turns it into one line on stderr.
+import chain reaching ``touchframe.commands.main``, which imports every layer (it is a composition root);
+``touchframe.commands.main.main`` catches ``UserError`` and turns it into one line on stderr.
 """
 
 from __future__ import annotations
@@ -15,8 +15,9 @@ EXIT_USAGE = 2
 """The exit code of a user error (argparse's own, so a bad flag and a bad file read the same)."""
 
 
-class UserError(Exception):
-    """A problem with what the user gave us; printed as one line, exit code 2."""
+class UserError(ValueError):
+    """A problem with what the user gave us (a flag, a file, a log, a device): printed as one line,
+    exit code 2. Every error that is the user's to fix is one of these (``touchframe.commands.main``)."""
 
 
 def print_json(obj: object) -> None:

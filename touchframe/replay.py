@@ -10,14 +10,14 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from touchframe.commands import Command, command_json
 from touchframe.events import Contact, TouchEvent
 from touchframe.gestures import GestureMachine, Transition
 from touchframe.pipeline import Pipeline
 from touchframe.pipeline.chain import PipelineStats
 from touchframe.scene import Bounds, Scene, apply_all
+from touchframe.scene_commands import Command, command_json
 from touchframe.settings import Settings
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 TraceItem = dict[str, Any]
 

@@ -17,7 +17,8 @@ from typing import Any
 
 from touchframe import quaternion as qt
 from touchframe.camera import Camera, Projection
-from touchframe.commands import (
+from touchframe.quaternion import Vec3
+from touchframe.scene_commands import (
     Command,
     MoveBox,
     MovePlane,
@@ -31,7 +32,6 @@ from touchframe.commands import (
     ToggleSelection,
     Zoom,
 )
-from touchframe.quaternion import Vec3
 from touchframe.settings import Settings
 
 AXES = ("x", "y", "z")

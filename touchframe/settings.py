@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 
 @dataclass(frozen=True, slots=True)

@@ -16,15 +16,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
+from touchframe.console import UserError
 from touchframe.events import CONTACT_TYPES, DOWN, MOVE, UP, Contact
-from touchframe.surface import Surface
 from touchframe.textlines import utf8_lines
+from touchframe.touch_surface import Surface
 
 FORMAT = "touchframe-touchlog"
 VERSION = 1
 
 
-class TouchLogError(ValueError):
+class TouchLogError(UserError):
     """A touch log that cannot be read; ``str()`` is one line: ``file:line: what``."""
 
     def __init__(self, source: str, line: int, message: str) -> None:

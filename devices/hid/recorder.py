@@ -25,7 +25,6 @@ descriptor declares a digitizer, saying which on stderr.
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import re
@@ -38,9 +37,9 @@ from typing import IO, Any, NamedTuple
 
 from touchframe.console import UserError
 from touchframe.events import Contact
-from touchframe.surface import Surface
 from touchframe.textlines import utf8_lines
-from touchframe.touchlog import format_contact, make_header
+from touchframe.touch_surface import Surface
+from touchframe.touchlog import make_header
 
 DEFAULT_SURFACE_PX = (1920, 1080)
 MAX_WARNINGS = 10
@@ -52,7 +51,7 @@ _INT = re.compile(r"\d{1,9}\Z")
 _HEX_ID = re.compile(r"[0-9A-Fa-f]{1,8}\Z")
 
 
-class HidRecordingError(ValueError):
+class HidRecordingError(UserError):
     """A hid-recorder file that cannot be read; ``str()`` is one line: ``file:line: what``."""
 
     def __init__(self, line: int, message: str, source: str = "<stream>") -> None:
@@ -456,41 +455,6 @@ def choose_device(recordings: list[HidRecording]) -> tuple[HidRecording, Any]:
     raise UserError(f"none of the {len(recordings)} recorded devices is a digitizer ({errors[0]})")
 
 
-def _print_warnings(decoded: Decoded, source: str, stream: IO[str]) -> None:
-    for text in decoded.warnings[:MAX_WARNINGS]:
-        print(f"touchframe: warning: {text}", file=stream)
-    hidden = len(decoded.warnings) - MAX_WARNINGS
-    if hidden > 0:
-        print(f"touchframe: warning: {source}: {hidden} more warnings not shown", file=stream)
-    if decoded.skipped:
-        print(f"touchframe: warning: {source}: {decoded.skipped} of {decoded.reports} reports "
-              f"skipped as bad", file=stream)
-    for what, count in sorted(decoded.decoder_warnings.items()):
-        print(f"touchframe: warning: {source}: decoder: {what} ({count}x)", file=stream)
-
-
-def run_decode(args: argparse.Namespace) -> int:
-    """``touchframe devices decode FILE.hid [--surface WxH]``: the touch log v1 on stdout."""
-    import json
-
-    surface_px = parse_surface(args.surface)
-    try:
-        recordings = read_recordings_path(args.file)
-    except HidRecordingError as exc:
-        raise UserError(str(exc)) from None
-    recording, decoder = choose_device(recordings)
-    if len(recordings) > 1:
-        print(f"touchframe: note: {args.file}: {len(recordings)} devices recorded; decoding "
-              f"D: {recording.index} ({recording.name or 'no name'})", file=sys.stderr)
-    decoded = decode_recording(recording, surface_px, decoder)
-    _print_warnings(decoded, str(args.file), sys.stderr)
-    out = sys.stdout
-    out.write(json.dumps(decoded.header) + "\n")
-    out.writelines(format_contact(c) + "\n" for c in decoded.contacts)
-    out.flush()
-    return 0
-
-
 # ------------------------------------------------------------------------ raw recording
 
 
@@ -563,4 +527,4 @@ def record_hid(transport: Any, out: Path, until: float | None,
 
 __all__ = ["Decoded", "HidEvent", "HidRecording", "HidRecordingError", "HidRecordingWriter",
            "decode_recording", "format_event", "format_header", "read_recordings",
-           "read_recordings_bytes", "read_recordings_path", "record_hid", "run_decode"]
+           "read_recordings_bytes", "read_recordings_path", "record_hid"]

@@ -21,7 +21,6 @@ when it is there again (Input Mode is sent again: a replugged board starts as a 
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import logging
 import math
@@ -37,7 +36,7 @@ from typing import Any
 
 from devices.base import BACK, LOST, DeviceError, DeviceStatus
 from touchframe.events import Contact
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 log = logging.getLogger(__name__)
 
@@ -126,19 +125,6 @@ def format_digitizers(digitizers: list[Digitizer]) -> list[str]:
     widths = [max(len(row[i]) for row in rows) for i in range(3)]
     return ["  ".join(cell.ljust(w) for cell, w in zip(row[:3], widths, strict=True)) + "  " + row[3]
             for row in rows]
-
-
-def run_list(args: argparse.Namespace, module: Any = None) -> int:
-    """``touchframe devices list``: attached digitizers, or one line saying there are none."""
-    digitizers = enumerate_digitizers(module)
-    if not digitizers:
-        print("no HID digitizers found")
-        print(f"hint: is the board plugged in (USB)? {UDEV_HINT}")
-        return 0
-    for line in format_digitizers(digitizers):
-        print(line)
-    print("open one with: touchframe record --device hid:VID:PID (or hid:PATH) …")
-    return 0
 
 
 # ---------------------------------------------------------------------------- transport

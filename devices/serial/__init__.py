@@ -7,7 +7,7 @@ documented serial touch protocols; each protocol module says where its facts com
   decoder (packets → ``Contact``), driver (open handshake + both).
 * ``transport``: ``SerialTransport`` (``serial:///dev/ttyUSB0?protocol=w8001``), the
   ``devices.base.Transport`` over pyserial.
-* ``synth``: what a controller would send (tests, bench).
+* ``encode``: what a controller would send (tests, bench).
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def bench_packets(n: int) -> float:
     reads (one ``time`` per read, as the reader thread stamps them).  For scale: a 38400
     baud line carries at most 3840 bytes/s, under 300 two-finger packets per second.
     """
-    from .synth import w8001_two_finger_stream
+    from .encode import w8001_two_finger_stream
 
     if n < 1:
         raise ValueError(f"bench_packets needs n >= 1, got {n}")

@@ -33,7 +33,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from touchframe.events import DOWN, MOVE, UP, Contact
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 from .framing import FramerStats, Link, Replies, clamp01
 

@@ -39,7 +39,7 @@ import serial
 
 from devices.base import BACK, LOST, DeviceError, DeviceStatus
 from touchframe.events import Contact
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 from .elo import EloDriver
 from .w8001 import W8001Driver

@@ -51,7 +51,7 @@ import re
 from typing import NamedTuple
 
 from touchframe.events import DOWN, MOVE, UP, Contact
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 from .framing import FramerStats, Link, Replies, drain
 

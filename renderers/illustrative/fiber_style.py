@@ -46,7 +46,7 @@ class FiberStyle:
     endpoint_lift_mm: float = 6.0
     """Dots are pulled this far towards the eye: end points just under the cortex show on it."""
     display_density: float | None = 0.5
-    """A tractogram of more than ``touchframe.fibers.display.MIN_BUDGET_SEGMENTS`` segments is
+    """A tractogram of more than ``touchframe.fibers.display_subset.MIN_BUDGET_SEGMENTS`` segments is
     drawn from a display subset of this many segments per image pixel (its selection whole);
     None: every streamline (decided at ``prepare``; ``bench tradeoffs``' reference)."""
 

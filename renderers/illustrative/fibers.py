@@ -54,7 +54,7 @@ from renderers.gl import TARGETS
 from renderers.illustrative.context import PassContext
 from renderers.illustrative.fiber_style import CONTEXT_MODES, FiberStyle, fiber_color
 from renderers.illustrative.output import monochrome
-from touchframe.fibers.display import (
+from touchframe.fibers.display_subset import (
     MIN_BUDGET_SEGMENTS,
     MOVING_FRACTION,
     DisplaySubset,
@@ -123,7 +123,7 @@ class _Level:
 class FiberBuffers:
     """A fiber set's levels: ``full`` (refined), ``moving`` (simplified), ``ends`` (2 per streamline).
 
-    A big set (``display`` not None, ``touchframe.fibers.display``) holds instead: ``full`` = the
+    A big set (``display`` not None, ``touchframe.fibers.display_subset``) holds instead: ``full`` = the
     first ``uploaded`` streamlines of its display order (a prefix is drawn: the budget at rest,
     ``MOVING_FRACTION`` of it while moving), ``selection`` = exactly the selected streamlines
     (uploaded when the mask changes), and ``ends`` for whichever of the two is drawn."""

@@ -198,7 +198,8 @@ class SsaoStyle:
     """Cap on the disc in render pixels: also the tile overlap."""
     strength: float = 2.0
     samples: int = 16
-    """Vogel-spiral samples per pixel (the shader's ``SAMPLES``); 16 measured in renderers.trades."""
+    """Vogel-spiral samples per pixel (the shader's ``SAMPLES``); 16 measured in
+    ``touchframe bench tradeoffs``."""
 
 
 @dataclass
@@ -233,7 +234,7 @@ class IllustrativeRenderer:
     position_bits: int = 32
     """32: the ``gb_texel``'s view depth is float32; 16: ``gb_texel16`` (the depth rounded to float16,
     the same bytes), only to measure the misplaced, broken strokes that 32 bits avoid
-    (``renderers.trades``). Read by ``prepare``."""
+    (``touchframe.commands.bench.render_trades``). Read by ``prepare``."""
     pass_timer: Any = None
     """Set by ``touchframe bench render``: each pass runs inside ``pass_timer(name)``
     (``renderers.timing``)."""

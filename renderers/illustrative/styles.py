@@ -22,7 +22,8 @@ centre is removed here in float64 (``u_offset`` is only its fraction). So the in
 shader rounds is |c| / spacing with |c| <~ the scene radius, wherever the scene is, and the
 rebuilt position is as exact as float32 at the eye distance: ~2^-24 D per pixel.
 Measured (tests/test_hatching_styles.py, a plane 1e5 mm from the origin, 160 px, 8 px slanted
-strokes; jaggedness = std/mean of ink run lengths, ``renderers.trades.jaggedness``): at the
+strokes; jaggedness = std/mean of ink run lengths, ``touchframe.commands.bench.render_trades.jaggedness``):
+at the
 origin 0.47 at every zoom up to 3x10^4; 1e5 mm away 0.47 up to zoom 3000, 0.48 at 10^4, 0.53 at
 3x10^4 (the limit: the mesh's own float32 vertices, 0.008 mm apart at 1e5 mm). With positions
 stored (RGBA32F, before depth-only) and the view transform in float32 it was 0.49 at 10^4 and

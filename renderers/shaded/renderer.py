@@ -50,7 +50,7 @@ from renderers.shaders import DEFAULT as SHADERS
 from renderers.surfaces import surface_buffer
 from renderers.timing import pass_scope
 from renderers.view import View
-from touchframe.fibers.display import (
+from touchframe.fibers.display_subset import (
     MIN_BUDGET_SEGMENTS,
     MOVING_FRACTION,
     DisplaySubset,
@@ -251,7 +251,7 @@ class ShadedRenderer:
 
     def _big_draws(self, f: _Fibers, view: View) -> None:
         """A big set's draw list for this frame: exactly the selection, or the prefix of the
-        display order the image's budget allows (``touchframe.fibers.display``)."""
+        display order the image's budget allows (``touchframe.fibers.display_subset``)."""
         assert self.gl is not None
         mask = selection_mask(view, f.source)
         if mask is not None:

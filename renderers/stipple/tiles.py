@@ -34,7 +34,7 @@ the nesting decides only which of the children's points a tile takes.
 
 What it costs: candidates come from the children's points instead of free random darts, so
 the first ranks have fewer choices (rank 1: 9 candidates); the blue-noise statistics stay those
-of the unnested set (``renderers.stipple.trade``: nn ratio ~1.6, nn cv ~0.12 vs 1.0 / 0.52 for
+of the unnested set (``touchframe.commands.bench.stipple_trade``: nn ratio ~1.6, nn cv ~0.12 vs 1.0 / 0.52 for
 random points). Below the root a tile always shows its ``m`` inherited dots even where
 perspective gives it less area than that (a far corner of a slanted slice just after a switch):
 there the count runs slightly over the density until the tile's area catches up.

@@ -3,7 +3,7 @@
 Why on the CPU and per frame: the number of dots follows the slice's area on the screen, which
 changes with every zoom, turn and plane drag; the walk touches only the tiles in the view
 frustum (a few hundred at 880x720), so it costs well under a millisecond to a few ms (measured
-in ``renderers.stipple.trade``) and the GPU gets just the dots it draws.
+in ``touchframe.commands.bench.stipple_trade``) and the GPU gets just the dots it draws.
 
 Density on paper: a tile of the set whose projected area is ``a`` render px keeps its points of
 rank < ``round(density * a)``. When that exceeds the tile's points (and ``depth`` allows), the

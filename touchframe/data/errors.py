@@ -14,8 +14,10 @@ import os
 import warnings
 from collections.abc import Iterator
 
+from touchframe.console import UserError
 
-class DataError(ValueError):
+
+class DataError(UserError):
     """A data or scene file that cannot be used; ``str()`` is one line: ``path: what``."""
 
     def __init__(self, path: str | os.PathLike[str], message: str) -> None:

@@ -4,9 +4,9 @@ Wherever a scene is expected (``explore``, ``render``, ``scene check``, ``scene 
 may give ``sample``, one ``SCENE.toml``, or data files and folders, plus ``--labels FILE`` for a
 label map that its name does not give away, and (``explore``, ``render``) ``--view NAME`` for
 the start view. All land in one ``SceneRequest`` on the namespace (``dest``), which
-``touchframe.data.scene_file.load_scene`` takes as it is (the view becomes ``SceneSpec.view``),
+``touchframe.data.from_toml.load_scene`` takes as it is (the view becomes ``SceneSpec.view``),
 so the command handlers pass it on unchanged. This module imports nothing but the standard library:
-``touchframe.cli`` builds its parser from it without loading numpy or nibabel.
+``touchframe.commands.main`` builds its parser from it without loading numpy or nibabel.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from touchframe.framing_names import VIEWS
+from touchframe.view_names import VIEWS
 
 SCENE_HELP = ("scene: 'sample' (default), a SCENE.toml, or data files and folders: volumes (NIfTI, "
               "MGH/MGZ), surfaces (lh.pial, .gii), tractograms (.trk, .tck, .trx), a FreeSurfer subject")

@@ -1,9 +1,9 @@
 """What a scene shows, as voxel masks and points, without a renderer: for framing the camera.
 
-``label_mask`` is the one rule for "voxels with these labels" (``renderers.scene_inputs``
+``label_mask`` is the one rule for "voxels with these labels" (``touchframe.commands.scene_inputs``
 smooths it into the surface it extracts); ``shown_points`` gives points on or inside every
 shown thing (surface-file vertices, the voxels at or above a context's iso-value or inside
-its labels, on a grid of every other voxel, and fiber points), so ``touchframe.framing``
+its labels, on a grid of every other voxel, and fiber points), so ``touchframe.view_framing``
 frames what will be drawn, the same for ``render`` and ``explore``; ``shown_box`` bounds a
 framed scene (``SceneSpec.bounds``). The unsmoothed masks differ from the drawn, smoothed
 surfaces by under a voxel.

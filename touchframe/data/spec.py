@@ -12,8 +12,8 @@ from pathlib import Path
 from typing import Any
 
 from touchframe.data.iso import otsu_threshold
+from touchframe.data.mesh_files import SurfaceFile, is_freesurfer_geometry, is_gifti_name
 from touchframe.data.shown import shown_box
-from touchframe.data.surfaces import SurfaceFile, is_freesurfer_geometry, is_gifti_name
 from touchframe.data.tractograms import TractogramFile, check_inside_volumes
 from touchframe.data.volumes import Volume
 
@@ -109,12 +109,12 @@ class SceneSpec:
     tractograms: tuple[TractogramSpec, ...] = ()
     style: StyleSpec = field(default_factory=StyleSpec)
     view: str | None = None
-    """The named view a session starts from (``touchframe.framing_names.VIEWS``: framed to fit),
+    """The named view a session starts from (``touchframe.view_names.VIEWS``: framed to fit),
     from ``--view`` or the TOML's ``[scene] view``; None: data files start ``oblique``, a TOML
     scene from ``Camera()``."""
     from_files: bool = False
     """Built from data files named on the command line (``scene_files``), not read from TOML:
-    ``render`` frames such a scene to fit (``touchframe.framing``)."""
+    ``render`` frames such a scene to fit (``touchframe.view_framing``)."""
     _cache: dict[Any, Any] = field(default_factory=dict, compare=False, repr=False)
 
     # -- what the scene names --------------------------------------------------------------

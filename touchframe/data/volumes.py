@@ -2,7 +2,7 @@
 
 MGH/MGZ (FreeSurfer's ``T1.mgz``, ``aseg.mgz``…): nibabel's ``MGHImage``, whose ``affine`` is the
 header's vox2ras (scanner RAS, the space of the subject's NIfTIs and tractograms), not the
-"tkregister" vox2ras of FreeSurfer's surfaces (``touchframe.data.surfaces`` adds the offset).
+"tkregister" vox2ras of FreeSurfer's surfaces (``touchframe.data.mesh_files`` adds the offset).
 
 Why nibabel decides the affine: FSL, SPM, MRtrix and ANTs write the sform and the qform with
 different codes and sometimes disagree; nibabel's ``img.affine`` (the sform when its code is

@@ -73,17 +73,9 @@ class FiberIndex:
                     self._grid = SegmentGrid.build(self.tractogram, self.cell_mm)
         return self._grid
 
-    @staticmethod
-    def warm_up() -> None:
-        """Load the compiled build and query code now (numba's cache; compiled once after an
-        install), so a benchmark times the work, not the load."""
-        from touchframe.fibers.synth import synthetic_tractogram
-
-        FiberIndex(synthetic_tractogram(5)).query([((-1e3, -1e3, -1e3), (1e3, 1e3, 1e3))])
-
     def build(self) -> FiberIndex:
         """Build now (the benchmark times this; the explorer calls it in a background thread
-        after its first frame, ``touchframe.app.frames.FrameMaker``)."""
+        after its first frame, ``touchframe.commands.explorer.frames.FrameMaker``)."""
         _ = self.grid
         return self
 

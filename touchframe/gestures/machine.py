@@ -20,7 +20,14 @@ from typing import NamedTuple
 
 from touchframe import quaternion as qt
 from touchframe.camera import Projection, mm_per_unit_at_zoom_1, touch_to_view
-from touchframe.commands import (
+from touchframe.events import CANCEL, DOUBLE_TAP, DOWN, MOVE, UP, TouchEvent, record
+from touchframe.gestures.overlay import Overlay, PlaneLine
+from touchframe.gestures.planes import choose_plane, plane_lines
+from touchframe.gestures.regions import CORNER, EDGE, Region, classify
+from touchframe.gestures.states import State
+from touchframe.picking import FaceHit, SphereHit, pick_box, pick_sphere, ray_planes, ray_view_plane
+from touchframe.scene import AXES, Scene, clamp
+from touchframe.scene_commands import (
     Command,
     MoveBox,
     MovePlane,
@@ -34,15 +41,8 @@ from touchframe.commands import (
     ToggleSelection,
     Zoom,
 )
-from touchframe.events import CANCEL, DOUBLE_TAP, DOWN, MOVE, UP, TouchEvent, record
-from touchframe.gestures.overlay import Overlay, PlaneLine
-from touchframe.gestures.planes import choose_plane, plane_lines
-from touchframe.gestures.regions import CORNER, EDGE, Region, classify
-from touchframe.gestures.states import State
-from touchframe.picking import FaceHit, SphereHit, pick_box, pick_sphere, ray_planes, ray_view_plane
-from touchframe.scene import AXES, Scene, clamp
 from touchframe.settings import Settings, Thresholds
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 _TINY = 1e-12
 log = logging.getLogger(__name__)

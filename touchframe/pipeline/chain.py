@@ -11,7 +11,7 @@ from touchframe.pipeline.dejitter import Dejitter
 from touchframe.pipeline.ghosts import Ghosts
 from touchframe.pipeline.retain import Retain
 from touchframe.settings import Settings
-from touchframe.surface import Surface
+from touchframe.touch_surface import Surface
 
 
 @dataclass(frozen=True, slots=True)

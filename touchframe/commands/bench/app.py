@@ -1,0 +1,166 @@
+"""``touchframe bench app``: touch-to-frame latency and frames per second of the explorer.
+
+The explorer replays a recording (the bundled tour) in a real kivy window (SDL's offscreen
+driver where there is no display) at real speed, 880x720. For every frame put on screen that
+shows a new scene state, the latency is the source time at which it was put on screen minus the
+time stamp of the newest sample behind it (``Snapshot.input_t``): the wait for the next tick
+(<= 16.7 ms), for the render thread to finish the frame it is busy with, the frame itself, and
+the blit. fps counts frames on screen while the scene changes from frame to frame (a finger is
+moving); where the time goes: ``pipeline_ms`` (``Driver.advance``: poll, debounce, gestures,
+scene, per tick), ``select_ms``, ``render_ms``, ``hints_read_ms`` (overlay + read-back, render
+thread), ``blit_ms`` (texture upload, window thread). The same-run baseline is the render
+thread's own frame time: latency can be no better than one frame plus half a tick.
+
+Measured here (2 cores shared with other jobs; Mesa llvmpipe, no GPU; illustrative renderer
+with slices, stipples and fibers; sample scene; tour, 14 s; 880x720):
+
+    load ~3.5  --moving-scale 0.5 (default)  latency median  268 ms, p90  666 ms, 4.6 fps
+               --moving-scale 1              latency median  852 ms, p90 1401 ms, 1.65 fps
+    load ~7    --moving-scale 0.5            latency median  956 ms, p90 2314 ms, 0.97 fps
+               --moving-scale 1              latency median 2193 ms, p90 2926 ms, 0.67 fps
+
+Where it goes (load ~3.5, default): frame 214 ms = render 203 + overlay and read-back 5 (render
+thread); blit 0.5 ms and pipeline + gestures 0.1 ms per tick (window thread): input costs
+nothing, the picture is all of it. Latency is about one frame and a bit: the frame in
+progress when the touch arrives, then the one that shows it. The window thread's tick rate
+falls to ~16-25 Hz while the render thread runs (moderngl holds the GIL in GL calls).
+Goal on a GPU: <= 1 frame + 8 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+from dataclasses import dataclass, field
+from typing import Any
+
+from touchframe.commands.sizes import DEFAULT_SIZE, add_size_argument
+from touchframe.console import UserError, print_json
+
+
+def _median_ms(values: list[float]) -> float | None:
+    return round(1000 * statistics.median(values), 2) if values else None
+
+
+PARTS = ("select", "render", "hints+read")
+"""``worker.Rendered.parts``: the render thread's frame, part by part."""
+
+
+@dataclass
+class FrameNumbers:
+    """The numbers ``measure`` reports of the frames put on screen, taken as each frame comes.
+
+    Why not keep the frames and count at the end: each ``worker.Rendered`` holds its image
+    (1.9 MB at 880x720, a quarter of it at ``--moving-scale 0.5``), so memory grew with every
+    frame shown: measured, a 70 s replay at 880x720 ended holding 91.5 MB of images after 112
+    frames (0.8 MB a frame; 2-core llvmpipe machine under load, 1.9 fps). Here a frame leaves
+    five floats."""
+
+    frames: int = 0
+    latencies: list[float] = field(default_factory=list)
+    """Source seconds from the newest sample behind a new scene state to its frame on screen."""
+    intervals: list[float] = field(default_factory=list)
+    """Seconds between frames on screen while the scene changes from frame to frame."""
+    frame_s: list[float] = field(default_factory=list)
+    blit_s: list[float] = field(default_factory=list)
+    parts: dict[str, list[float]] = field(default_factory=lambda: {key: [] for key in PARTS})
+    _last_seq: int | None = None
+    _last_t: float | None = None
+    _changing: bool = False
+
+    def add(self, rendered: Any, shown_t: float, blit_s: float) -> None:
+        """One frame on screen (``ExploreOptions.on_frame``): ``rendered`` is not kept."""
+        self.frames += 1
+        snap = rendered.snapshot
+        new = snap.seq != self._last_seq
+        if new and snap.input_t is not None and self._last_seq is not None:
+            self.latencies.append(shown_t - snap.input_t)
+        if new and self._changing and self._last_t is not None:
+            self.intervals.append(shown_t - self._last_t)
+        self._changing, self._last_seq, self._last_t = new, snap.seq, shown_t
+        self.frame_s.append(rendered.render_s)
+        self.blit_s.append(blit_s)
+        for key in PARTS:
+            if key in rendered.parts:
+                self.parts[key].append(rendered.parts[key])
+
+
+def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, seconds: float = 14.0,
+            renderer: str | None = None, moving_scale: float = 0.5) -> dict[str, Any]:
+    from touchframe.commands.explorer.headless import bundled_tour
+    from touchframe.commands.explorer.options import ExploreOptions
+    from touchframe.commands.explorer.window import run_window
+
+    if not any(os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")):
+        os.environ["SDL_VIDEODRIVER"] = "offscreen"
+    numbers = FrameNumbers()
+    ticks: list[float] = []
+    apps: list[Any] = []
+    options = ExploreOptions(replay=str(replay or bundled_tour()), size=size, renderer=renderer,
+                             seconds=seconds, quit_after_replay=True, wait_full_detail=True,
+                             moving_scale=moving_scale, on_frame=numbers.add, on_tick=ticks.append,
+                             on_start=apps.append)
+    rc = run_window(options)
+    app = apps[0] if apps else None
+    latencies = numbers.latencies
+    median_interval = statistics.median(numbers.intervals) if numbers.intervals else None
+    return {
+        "rc": rc,
+        "size": list(size),
+        "moving_scale": moving_scale,
+        "seconds": seconds,
+        "frames": numbers.frames,
+        "latency_ms_median": _median_ms(latencies),
+        "latency_ms_p90": round(1000 * sorted(latencies)[int(0.9 * (len(latencies) - 1))], 2)
+        if latencies else None,
+        "fps_median": round(1.0 / median_interval, 2) if median_interval else None,
+        "frame_ms_median": _median_ms(numbers.frame_s),
+        "pipeline_ms_median": _median_ms(ticks),
+        "select_ms_median": _median_ms(numbers.parts["select"]),
+        "render_ms_median": _median_ms(numbers.parts["render"]),
+        "hints_read_ms_median": _median_ms(numbers.parts["hints+read"]),
+        "blit_ms_median": _median_ms(numbers.blit_s),
+        "first_frame_s": round(app.first_frame_s, 2) if app and app.first_frame_s else None,
+        "full_detail_s": round(app.full_detail_s, 2) if app and app.full_detail_s else None,
+        "samples": {"latency": len(latencies), "fps_intervals": len(numbers.intervals), "ticks": len(ticks)},
+    }
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--replay", default=None, help="touch log to replay (default: the bundled tour)")
+    add_size_argument(parser, "window size")
+    parser.add_argument("--seconds", type=float, default=14.0, help="source seconds to replay (default 14)")
+    parser.add_argument("--moving-scale", type=float, default=0.5,
+                        help="render size during a gesture, fraction of the window (default 0.5)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def run(args: argparse.Namespace) -> int:
+    from touchframe.commands.render import parse_size
+
+    if not (args.seconds > 0 and 0.1 <= args.moving_scale <= 1):
+        raise UserError(f"--seconds must be > 0 and --moving-scale in 0.1..1, got {args.seconds}, "
+                        f"{args.moving_scale}")
+    if args.replay and not os.path.isfile(args.replay):
+        raise UserError(f"--replay {args.replay}: no such file")
+    result = measure(args.replay, parse_size(args.size), args.seconds, moving_scale=args.moving_scale)
+    if args.json:
+        print_json(result)
+        return 0 if result["rc"] == 0 else 1
+    w, h = result["size"]
+    print(f"explorer replay, {w}x{h} (x{result['moving_scale']:g} during gestures), "
+          f"{result['seconds']:g} s of the log, "
+          f"{result['frames']} frames on screen")
+    print(f"  touch-to-frame latency  median {result['latency_ms_median']} ms, p90 "
+          f"{result['latency_ms_p90']} ms ({result['samples']['latency']} frames)")
+    print(f"  frames per second       median {result['fps_median']} (while the scene changes)")
+    print(f"  where the time goes (median ms): frame {result['frame_ms_median']} = select "
+          f"{result['select_ms_median']} + render {result['render_ms_median']} + hints/read-back "
+          f"{result['hints_read_ms_median']} (render thread); blit {result['blit_ms_median']}, pipeline "
+          f"{result['pipeline_ms_median']} per tick (window thread)")
+    print(f"  start: first frame (preview) after {result['first_frame_s']} s, full detail after "
+          f"{result['full_detail_s']} s")
+    print("  baseline: latency >= one frame + half a 60 Hz tick "
+          f"= {(result['frame_ms_median'] or 0) + 8.3:.1f} ms")
+    return 0 if result["rc"] == 0 else 1

@@ -1,0 +1,249 @@
+"""``touchframe bench scale``: a whole-brain-like tractogram at real sizes, from file to frame.
+
+Per N (``--streamlines``, default ``DEFAULT_STREAMLINES``): a synthetic tractogram of N
+streamlines (``touchframe.commands.bench.tractogram_synth``: 50-150 points at 1 mm in the sample's MNI brain)
+is
+written to a real .tck first, so loading is measured, then two fresh processes read it:
+
+- ours: ``load_s`` (``TractogramFile``: header + chunked points), ``index_s`` (the selection
+  grid, ``touchframe.fibers.grid_build``'s compiled walks; their one-time load from numba's
+  cache, or their compilation on the first run after an install, is ``index_warmup_s``,
+  ``select.warm_up_index``, timed first), ``query_ms_median`` (a 20 mm box dragged past another,
+  ``touchframe bench select``'s drag), ``still_frame_ms`` / ``moving_frame_ms`` (the sample
+  scene plus the tractogram, illustrative renderer, ``--size``, median of ``--runs``; a big
+  set draws its display subset, ``touchframe.fibers.display_subset``), ``gpu_mb`` (every GPU allocation of
+  the frame,
+  ``renderers.gl.memory_report``), ``drawn_streamlines``, and ``peak_rss_mb`` (the process's
+  peak resident memory: Python, GL, the sample's volumes, the points, the index, everything);
+- nibabel: ``nibabel_load_s`` and ``nibabel_rss_mb`` (``nibabel.streamlines.load`` of the same
+  file, eagerly, in its own process: its peak includes Python, numpy and nibabel).
+
+``baseline_still_ms`` / ``baseline_moving_ms``: the same frames of the sample alone, timed in
+the same process as ours (so on the same machine load). Goals (issue 14, at 10^6 on a 2-core
+llvmpipe machine): load ≤ 1.5x nibabel's, the index built no slower than our load,
+peak memory ≤ 2x nibabel's, still frame ≤ 3x and
+moving frame ≤ 1.5x the baseline's, query ≤ 16 ms; ``goals`` in the JSON says which hold.
+
+Why separate processes: peak RSS is a high-water mark, so each measurement needs a process of
+its own, and one that does not inherit it: Linux keeps ``ru_maxrss`` through fork and exec, so
+the file is written by a third child and the parent never holds the points (when it did, both
+children reported the parent's peak: 2366 MB for nibabel at 10^6, against 1256 MB measured
+alone).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from touchframe.commands.sizes import DEFAULT_SIZE, add_size_argument
+from touchframe.console import UserError, print_json
+
+DEFAULT_STREAMLINES = 100_000
+"""Modest on purpose (a minute on 2 cores); the issue's 10^6 is ``--streamlines 1000000``."""
+GOALS = {"load_over_nibabel": 1.5, "index_over_load": 1.0, "rss_over_nibabel": 2.0,
+         "still_over_baseline": 3.0, "moving_over_baseline": 1.5, "query_ms_median": 16.0}
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: KiB
+
+
+def _frames(gl: Any, renderer: Any, scene: Any, bounds: Any, size: tuple[int, int], runs: int
+            ) -> tuple[float, float]:
+    """(still ms, moving ms) medians of ``scene`` at ``size`` (``fenced_ms``)."""
+    from renderers.base import FrameState
+    from renderers.timing import fenced_ms
+    from renderers.view import View
+    from touchframe.camera import Camera, Projection
+    from touchframe.settings import Settings
+
+    width, height = size
+    renderer.prepare(gl, scene)
+    gl.targets.resize((width, height), (width, height))
+    renderer.resize(width, height)
+    projection = Projection(Camera(), bounds.center, bounds.radius, width / height, Settings().fov_deg)
+    fbo = gl.targets.framebuffer(renderer.output_targets)
+    still = View.from_projection(projection, width, height, state=FrameState())
+    moving = View.from_projection(projection, width, height, state=FrameState(moving=True))
+    still_ms = fenced_ms(gl.ctx, lambda: renderer.render(still, fbo), runs)
+    moving_ms = fenced_ms(gl.ctx, lambda: renderer.render(moving, fbo), runs)
+    return still_ms, moving_ms
+
+
+def measure_ours(path: str, size: tuple[int, int], runs: int) -> dict[str, Any]:
+    """Ours, in this process: load, index, query drag, frames (with the baseline's), memory."""
+    from dataclasses import replace
+
+    from renderers.base import FiberSet
+    from renderers.gl import GLContext, memory_report
+    from renderers.illustrative import IllustrativeRenderer
+    from touchframe.commands.bench.select import drag_queries, warm_up_index
+    from touchframe.commands.scene_inputs import render_scene
+    from touchframe.data.from_toml import load_scene
+    from touchframe.data.tractograms import TractogramFile
+    from touchframe.fibers.index import FiberIndex
+
+    spec = load_scene("sample")
+    bounds = spec.bounds(include_tractograms=False)
+    scene = render_scene(spec, bounds)
+    gl = GLContext.create()
+    base = IllustrativeRenderer()
+    try:
+        baseline_still, baseline_moving = _frames(gl, base, scene, bounds, size, runs)
+    finally:
+        base.release()
+    start = time.perf_counter()
+    warm_up_index()
+    warmup_s = time.perf_counter() - start
+    start = time.perf_counter()
+    tractogram = TractogramFile(path).tractogram
+    load_s = time.perf_counter() - start
+    start = time.perf_counter()
+    index = FiberIndex(tractogram).build()
+    index_s = time.perf_counter() - start
+    drag, _ = drag_queries(index, 1)
+    renderer = IllustrativeRenderer()
+    big = replace(scene, fibers=(*scene.fibers, FiberSet("whole_brain", tractogram, (0.3, 0.3, 0.3, 1.0))))
+    try:
+        still, moving = _frames(gl, renderer, big, bounds, size, runs)
+        gpu = sum(e.bytes for e in memory_report(gl, renderer)) / 1e6
+        sets = renderer.fiber_layer.sets
+        drawn = sets[-1].uploaded if sets and sets[-1].display is not None else tractogram.n_streamlines
+    finally:
+        renderer.release()
+    return {"streamlines": tractogram.n_streamlines, "points": tractogram.n_points,
+            "file_mb": Path(path).stat().st_size / 1e6, "load_s": load_s, "index_s": index_s,
+            "index_warmup_s": warmup_s,
+            "index_mb": index.nbytes / 1e6, "query_ms_median": 1e3 * statistics.median(drag),
+            "still_frame_ms": still, "moving_frame_ms": moving, "baseline_still_ms": baseline_still,
+            "baseline_moving_ms": baseline_moving, "gpu_mb": gpu, "drawn_streamlines": int(drawn),
+            "peak_rss_mb": _peak_rss_mb()}
+
+
+def measure_nibabel(path: str) -> dict[str, Any]:
+    """nibabel's eager load of ``path``, in this process."""
+    import nibabel as nib
+
+    start = time.perf_counter()
+    loaded = nib.streamlines.load(path, lazy_load=False)
+    seconds = time.perf_counter() - start
+    return {"nibabel_load_s": seconds, "nibabel_streamlines": len(loaded.streamlines),
+            "nibabel_rss_mb": _peak_rss_mb()}
+
+
+def write_file(path: str, n: int, seed: int) -> dict[str, Any]:
+    """Write the synthetic tractogram of ``n`` streamlines to ``path`` (.tck), in this process."""
+    from touchframe.commands.bench.tractogram_synth import synthetic_blocks
+    from touchframe.data.tck import write_tck_blocks
+
+    start = time.perf_counter()
+    write_tck_blocks(path, n, synthetic_blocks(n, seed=seed))  # block by block: 10^7 is 12 GB
+    return {"write_s": time.perf_counter() - start}
+
+
+def _child(call: str) -> dict[str, Any]:
+    """Run ``touchframe.commands.bench.scale.<call>`` in a fresh Python; its last stdout line is JSON."""
+    code = f"import json, touchframe.commands.bench.scale as b; print(json.dumps(b.{call}))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        raise UserError(f"bench scale: a measuring process failed: {tail}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def bench_scale(sizes: list[int], size: tuple[int, int] = DEFAULT_SIZE, runs: int = 5,
+                seed: int = 0, folder: str | None = None) -> dict[str, Any]:
+    """Every N of ``sizes``: write the .tck, measure ours and nibabel's (see the module)."""
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="touchframe-scale-", dir=folder) as tmp:
+        for n in sizes:
+            path = os.path.join(tmp, f"whole_brain_{n}.tck")
+            # written by a child too: a process's peak RSS is inherited through fork and exec
+            # (getrusage(2)), so a parent that held the points would lend its peak to both
+            _child(f"write_file({path!r}, {n}, {seed})")
+            ours = _child(f"measure_ours({path!r}, {tuple(size)!r}, {runs})")
+            theirs = _child(f"measure_nibabel({path!r})")
+            os.remove(path)
+            row = {**ours, **theirs}
+            ratios = {"load_over_nibabel": row["load_s"] / row["nibabel_load_s"],
+                      "index_over_load": row["index_s"] / row["load_s"],
+                      "rss_over_nibabel": row["peak_rss_mb"] / row["nibabel_rss_mb"],
+                      "still_over_baseline": row["still_frame_ms"] / row["baseline_still_ms"],
+                      "moving_over_baseline": row["moving_frame_ms"] / row["baseline_moving_ms"],
+                      "query_ms_median": row["query_ms_median"]}
+            row["ratios"] = ratios
+            row["goals"] = {k: bool(v <= GOALS[k]) for k, v in ratios.items()}
+            rows.append(row)
+    return {"size": list(size), "runs": runs, "goals": GOALS, "rows": rows}
+
+
+def format_report(result: dict[str, Any]) -> str:
+    w, h = result["size"]
+    lines = [f"bench scale: illustrative frames at {w}x{h}, median of {result['runs']}"]
+    for r in result["rows"]:
+        ok = {k: "ok" if v else "MISSED" for k, v in r["goals"].items()}
+        q = r["ratios"]
+        lines += [
+            f"N = {r['streamlines']} streamlines, {r['points']} points, {r['file_mb']:.0f} MB .tck",
+            f"  load      {r['load_s']:7.2f} s   nibabel {r['nibabel_load_s']:7.2f} s   "
+            f"x{q['load_over_nibabel']:.2f} ({ok['load_over_nibabel']})",
+            f"  peak RSS  {r['peak_rss_mb']:7.0f} MB  nibabel {r['nibabel_rss_mb']:7.0f} MB  "
+            f"x{q['rss_over_nibabel']:.2f} ({ok['rss_over_nibabel']})",
+            f"  index     {r['index_s']:7.2f} s   x{q['index_over_load']:.2f} of our load "
+            f"({ok['index_over_load']}), {r['index_mb']:.0f} MB, compiled code loaded in "
+            f"{r['index_warmup_s']:.2f} s",
+            f"  query     {r['query_ms_median']:7.2f} ms median ({ok['query_ms_median']})",
+            f"  still     {r['still_frame_ms']:7.1f} ms  baseline {r['baseline_still_ms']:7.1f} ms  "
+            f"x{q['still_over_baseline']:.2f} ({ok['still_over_baseline']})",
+            f"  moving    {r['moving_frame_ms']:7.1f} ms  baseline {r['baseline_moving_ms']:7.1f} ms  "
+            f"x{q['moving_over_baseline']:.2f} ({ok['moving_over_baseline']})",
+            f"  GPU       {r['gpu_mb']:7.1f} MB, {r['drawn_streamlines']} streamlines drawn at rest",
+        ]
+    return "\n".join(lines)
+
+
+def _sizes(text: str) -> list[int]:
+    try:
+        sizes = [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise UserError(f"--streamlines takes N[,N...] (integers), got {text!r}") from None
+    if not sizes or min(sizes) < 1:
+        raise UserError(f"--streamlines takes positive counts, got {text!r}")
+    return sizes
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise UserError(f"--size takes WxH in px, got {text!r}") from None
+    if w < 1 or h < 1:
+        raise UserError(f"--size must be positive, got {text!r}")
+    return w, h
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--streamlines", default="100000",
+                        help="tractogram sizes N[,N...] (default 100000; the issue's 1000000 takes minutes)")
+    add_size_argument(parser, "frame size")
+    parser.add_argument("--runs", type=int, default=5, help="frames per measurement (median)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def run(args: argparse.Namespace) -> int:
+    result = bench_scale(_sizes(args.streamlines), _size(args.size), args.runs)
+    if args.json:
+        print_json(result)
+    else:
+        print(format_report(result))
+    return 0

@@ -1,0 +1,1 @@
+"""``touchframe devices …``: the digitizers attached, and hid-recorder files decoded."""

@@ -1,0 +1,248 @@
+"""Frames of the explorer, offscreen on EGL: progressive preparation, one image per snapshot.
+
+Why progressive: extracting the sample's iso-surfaces at full resolution takes ~1.1 s on
+llvmpipe (2 cores), reading its volumes ~0.7-1.4 s. The first frame should not wait for all
+of it, so ``FrameMaker.stages`` first prepares the scene at voxel stride 2 (an 8x smaller
+grid: ~0.6 s), then at full detail; ``prepare_next`` runs one stage at a time and whoever drives
+it (the render thread, the headless replay) draws frames in between.
+
+Big tractograms (issue 14): their points are read during the first stage with the read's
+progress in ``on_progress`` (the window's progress line); the selection index of each fiber set
+is built in a background thread started after the first frame (``start_indexes``; numpy
+releases the GIL, so the explorer stays usable while it builds), and a selection asked for
+before it is done waits for that build with ``index_progress`` on the progress line.
+
+One frame (``frame``) is the renderer's picture at 1x plus the gesture hints drawn over it by
+``renderers.overlay`` (the frame band, icons, plane lines, boxes);
+the print image (``print_image``) is ``touchframe render``'s: 2x supersampling, no hints.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from renderers import registry
+from renderers.base import FrameState, RendererError, RenderScene
+from renderers.frame import OffscreenFrame
+from renderers.gl import GLContext
+from renderers.overlay import OverlayPainter
+from renderers.view import View
+from touchframe.camera import Projection
+from touchframe.commands.explorer.loop import Snapshot
+from touchframe.commands.render_job import draw
+from touchframe.commands.scene_inputs import render_scene
+from touchframe.commands.sizes import DEFAULT_SIZE
+from touchframe.data.from_toml import SceneSpec
+from touchframe.scene import Bounds, Scene
+from touchframe.settings import Settings
+
+PREVIEW_STRIDE = 2
+"""Voxel stride of the first, quick preparation (full detail follows)."""
+
+
+def select_fibers(scene: Scene, render: RenderScene, indexes: dict[str, Any]) -> dict[str, np.ndarray] | None:
+    """Streamline masks through both boxes (or spheres: ``Scene.regions``), per fiber set, in
+    selection mode (else None).
+
+    ``indexes`` caches one ``FiberIndex`` per set (built lazily by the first query, in the
+    thread that calls this: never the window's)."""
+    if not scene.selection_mode or not render.fibers:
+        return None
+    from touchframe.fibers.index import FiberIndex
+
+    out = {}
+    for fs in render.fibers:
+        index = indexes.get(fs.name)
+        if index is None:
+            index = indexes[fs.name] = FiberIndex(fs.tractogram)
+        out[fs.name] = index.select(scene.regions or ())
+    return out
+
+
+@dataclass
+class FrameMaker:
+    """A renderer on its own EGL context, drawing snapshots of one scene spec."""
+
+    spec: SceneSpec
+    bounds: Bounds
+    renderer_name: str = registry.DEFAULT
+    settings: Settings = field(default_factory=Settings)
+    stages: tuple[int, ...] = (PREVIEW_STRIDE, 1)
+    gl: GLContext | None = None
+    renderer: Any = None
+    keep_preview: bool = False
+    """Keep the preview level's renderer for frames during a gesture (``frame(coarse=True)``)."""
+    preview: Any = None
+    painter: Any = None
+    render_scene: RenderScene | None = None
+    stage: int = 0
+    """How many of ``stages`` are prepared (0: nothing to draw yet)."""
+    timings: dict[str, float] = field(default_factory=dict)
+    """Seconds per preparation stage (``prepare:stride2``, …) and of the last frame's parts."""
+    _indexes: dict[str, Any] = field(default_factory=dict)
+    _print_frame: OffscreenFrame | None = None
+    on_progress: Callable[[str], None] | None = None
+    """Told what a long step is doing (reading a tractogram: its percentage); the worker puts it
+    on the progress line."""
+    _index_threads: dict[str, threading.Thread] = field(default_factory=dict)
+
+    def open(self) -> None:
+        """The context and the renderer (an unknown name is a one-line ``RendererError``)."""
+        self.renderer = registry.create(self.renderer_name)
+        self.gl = GLContext.create()
+        self.painter = OverlayPainter(self.gl)
+
+    @property
+    def detail(self) -> str:
+        if self.stage == 0:
+            return "loading"
+        stride = self.stages[self.stage - 1]
+        return "full detail" if stride == 1 else f"preview (voxel stride {stride})"
+
+    @property
+    def done(self) -> bool:
+        return self.stage >= len(self.stages)
+
+    def prepare_next(self) -> str:
+        """Prepare the next stage; returns what it did (for the progress line)."""
+        assert self.gl is not None, "open() first"
+        stride = self.stages[self.stage]
+        started = time.perf_counter()
+        self._report_reads()
+        scene = render_scene(self.spec, self.bounds, stride=stride)
+        loaded = time.perf_counter()
+        if self.keep_preview and self.stage > 0 and self.preview is None:
+            # the coarse level stays for frames during a gesture; the full one is a second renderer
+            self.preview, self.renderer = self.renderer, registry.create(self.renderer_name)
+        self.renderer.prepare(self.gl, scene)
+        self.gl.ctx.finish()
+        self.render_scene = scene
+        self.stage += 1
+        made = sum(getattr(s, "made_s", 0.0) for s in (*scene.surfaces, scene.slice_surface))  # lazy voxels
+        self.timings[f"load:stride{stride}"] = loaded - started + made
+        self.timings[f"prepare:stride{stride}"] = time.perf_counter() - loaded - made
+        return f"iso-surfaces ready ({self.detail}) in {time.perf_counter() - started:.1f} s"
+
+    def _report_reads(self) -> None:
+        """Route each tractogram file's read progress to ``on_progress`` (once per file)."""
+        if self.on_progress is None:
+            return
+        for t in self.spec.tractograms:
+            opened = self.spec.tractogram_file(t.path)
+            if opened.progress is None and not opened.loaded:
+                opened.progress = lambda f, name=t.path.name, say=self.on_progress: say(
+                    f"reading {name}: {100 * f:.0f} %")
+
+    def start_indexes(self) -> None:
+        """Build each fiber set's selection index in a background thread (once per set)."""
+        if self.render_scene is None:
+            return
+        from touchframe.fibers.index import FiberIndex
+
+        for fs in self.render_scene.fibers:
+            if fs.name in self._indexes or not fs.tractogram.n_streamlines:
+                continue
+            index = self._indexes[fs.name] = FiberIndex(fs.tractogram)
+            thread = threading.Thread(target=index.build, name=f"touchframe-index-{fs.name}", daemon=True)
+            self._index_threads[fs.name] = thread
+            thread.start()
+
+    @property
+    def index_progress(self) -> str | None:
+        """The progress line while a selection index builds in the background, else None."""
+        building = [name for name, t in self._index_threads.items() if t.is_alive()]
+        if not building:
+            return None
+        n = sum(self._indexes[name].tractogram.n_streamlines for name in building)
+        return f"building the selection index ({n:,} streamlines; a selection waits for it)…"
+
+    def projection(self, scene: Scene, size: tuple[int, int]) -> Projection:
+        return Projection(scene.camera, self.bounds.center, self.bounds.radius, size[0] / size[1],
+                          self.settings.fov_deg)
+
+    def state(self, snap: Snapshot, hints: bool = True) -> FrameState:
+        assert self.render_scene is not None
+        t0 = time.perf_counter()
+        waiting = self.index_progress
+        if waiting is not None and snap.scene.selection_mode and self.on_progress is not None:
+            self.on_progress(waiting)
+        selected = select_fibers(snap.scene, self.render_scene, self._indexes)
+        self.timings["select"] = time.perf_counter() - t0
+        return FrameState.from_scene(snap.scene, overlay=snap.overlay if hints else None, selected=selected,
+                                     moving=hints and snap.state != "Idle")  # a gesture runs
+
+    def frame(self, snap: Snapshot, size: tuple[int, int], top_first: bool = True, coarse: bool = False
+              ) -> np.ndarray:
+        """(H, W, 3) uint8: the snapshot at 1x with the gesture hints; rows top first, or in GL's
+        order (bottom first, what a kivy texture takes without a copy) with ``top_first=False``.
+        ``coarse``: draw the preview level when there is one (during a gesture)."""
+        assert self.gl is not None and self.render_scene is not None, "prepare_next() first"
+        w, h = size
+        state = self.state(snap)
+        t0 = time.perf_counter()
+        renderer = self.preview if coarse and self.preview is not None else self.renderer
+        targets = self.gl.targets
+        targets.resize((w, h), (w, h))
+        renderer.resize(w, h)
+        view = View.from_projection(self.projection(snap.scene, size), w, h, 1.0, state)
+        framebuffer = targets.framebuffer(renderer.output_targets)
+        try:
+            renderer.render(view, framebuffer)
+        except RendererError:
+            if renderer is self.renderer:
+                raise
+            self.preview = None  # its meshes were evicted from the extractor's cache: full level only
+            renderer.release()
+            return self.frame(snap, size, top_first)
+        t1 = time.perf_counter()
+        if self._print_frame is None:
+            self._print_frame = OffscreenFrame(self.gl)
+        framebuffer, _ = self._print_frame.resolved(renderer, framebuffer, 1, size)  # one-channel ink -> RGB
+        if self.painter is not None:
+            self.painter.draw(view, framebuffer)
+        data = bytearray(w * h * 3)  # writable: kivy's blit_buffer takes a writable buffer only
+        framebuffer.read_into(data, viewport=(0, 0, w, h), components=3, alignment=1)
+        t2 = time.perf_counter()
+        self.timings["render"] = t1 - t0
+        self.timings["hints+read"] = t2 - t1
+        self.start_indexes()  # after the first frame: the index never delays it
+        image = np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)
+        return image[::-1] if top_first else image
+
+    def print_image(self, snap: Snapshot, size: tuple[int, int] = DEFAULT_SIZE, ssaa: int = 2) -> np.ndarray:
+        """``touchframe render``'s picture of the snapshot: supersampled, without hints, red/cyan
+        when the scene's ``[style] anaglyph`` asks for it: ``touchframe.commands.render_job.draw``, the step
+        of
+        ``touchframe render`` after loading and preparing (both eyes through ``OffscreenFrame.render``,
+        so they share the cyclopean decisions)."""
+        assert self.gl is not None and self.render_scene is not None, "prepare_next() first"
+        if self._print_frame is None:
+            self._print_frame = OffscreenFrame(self.gl)
+        return draw(self._print_frame, self.renderer, self.render_scene, self.projection(snap.scene, size),
+                    size, ssaa, self.state(snap, hints=False))
+
+    def warnings(self) -> list[str]:
+        scene_warnings = self.render_scene.warnings if self.render_scene is not None else []
+        return list(dict.fromkeys([*scene_warnings, *getattr(self.renderer, "warnings", [])]))
+
+    def release(self) -> None:
+        if self._print_frame is not None:
+            self._print_frame.release()
+            self._print_frame = None
+        if self.painter is not None:
+            self.painter.release()
+            self.painter = None
+        if self.renderer is not None:
+            self.renderer.release()
+        if self.preview is not None:
+            self.preview.release()
+            self.preview = None
+        if self.gl is not None:
+            self.gl.release()
+            self.gl = None

@@ -1,0 +1,219 @@
+"""The kivy side of the explorer window: the App and its picture widget, at module level.
+
+Importing this module *is* opening the window: kivy reads its ``Config`` and creates the
+window when ``kivy.core.window`` is first imported. So only ``window.run_window`` imports it,
+after ``window.configure_kivy`` has set the size and the rest, and nothing else in the package
+does: the headless path, ``--help`` and the tests of the logic never load kivy. That is also why
+the kivy imports stand at this module's top, not inside functions: the module boundary is the
+lazy import, and the classes can be plain module-level classes that take their collaborators
+(an ``explorer.Explorer``: loop, worker, recorder, snapshot hold, mouse emulator) as arguments.
+
+What is left here needs kivy: the widgets, the 60 Hz Clock tick, window and key events, the
+texture (``gl_bridge``) and reading the window's pixels for a snapshot.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from kivy.app import App
+from kivy.clock import Clock
+from kivy.core.window import Keyboard, Window
+from kivy.graphics import Color, Rectangle
+from kivy.uix.floatlayout import FloatLayout
+from kivy.uix.label import Label
+from kivy.uix.widget import Widget
+
+from touchframe.commands.explorer import keys
+from touchframe.commands.explorer.explorer import Explorer
+from touchframe.commands.explorer.gl_bridge import FrameTexture
+from touchframe.commands.explorer.hold import FULL_DETAIL
+from touchframe.events import DOWN, MOVE, UP
+
+TICK_HZ = 60.0
+
+
+def window_size() -> tuple[int, int]:
+    """The window's size in px now (the configured one, or the screen's when fullscreen)."""
+    return tuple(Window.size)  # type: ignore[return-value]
+
+
+class Surface3D(Widget):  # type: ignore[misc]
+    """The picture; its touches go to ``on_touch(touch, kind)`` (the app, which may ignore them)."""
+
+    def __init__(self, on_touch: Callable[[Any, str], bool], **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self._on_touch = on_touch
+
+    def on_touch_down(self, touch: Any) -> bool:
+        return self._on_touch(touch, DOWN)
+
+    def on_touch_move(self, touch: Any) -> bool:
+        return self._on_touch(touch, MOVE)
+
+    def on_touch_up(self, touch: Any) -> bool:
+        return self._on_touch(touch, UP)
+
+
+class ExplorerApp(App):  # type: ignore[misc]
+    """Not a dataclass: kivy's ``EventDispatcher`` must stay hashable and keep its __init__."""
+
+    def __init__(self, explorer: Explorer) -> None:
+        super().__init__()
+        self.explorer = explorer
+        self.options = explorer.options
+        self.failure: str | None = None
+        self.shown_seq = -1
+        """``seq`` of the snapshot whose frame is on screen (-1: none yet)."""
+        self._shown_detail = ""
+        self._t0 = time.monotonic()
+        self._tex = FrameTexture()
+        self._event: Any = None
+        self.first_frame_s: float | None = None
+        """Seconds from the app's start to its first frame on screen, and to full detail."""
+        self.full_detail_s: float | None = None
+        self.title = "touchframe explore"
+
+    def now(self) -> float:
+        """Source time now."""
+        return self.explorer.now(time.monotonic())
+
+    # -- kivy ----------------------------------------------------------------------------------
+    def build(self) -> Widget:
+        root = FloatLayout()
+        self.picture = Surface3D(self.touch)
+        with self.picture.canvas:
+            Color(1, 1, 1, 1)
+            self.rect = Rectangle(pos=(0, 0), size=Window.size)
+        root.add_widget(self.picture)
+        self.info = Label(text="", color=(0.1, 0.1, 0.1, 1), font_size="14sp", halign="left",
+                          valign="bottom", size_hint=(1, None), height=60, pos=(10, 4))
+        self.info.bind(size=lambda w, s: setattr(w, "text_size", s))
+        root.add_widget(self.info)
+        self.help = Label(text=keys.help_text(self.explorer.emulator is not None), color=(0, 0, 0, 1),
+                          font_name="RobotoMono-Regular", font_size="13sp", halign="left",
+                          valign="top", opacity=0)
+        self.help.bind(size=lambda w, s: setattr(w, "text_size", (s[0] - 40, s[1] - 40)))
+        root.add_widget(self.help)
+        Window.bind(on_key_down=self._key, on_resize=self._resized)
+        return root
+
+    def on_start(self) -> None:
+        self.explorer.start(time.monotonic())
+        self._event = Clock.schedule_interval(self._tick, 1.0 / TICK_HZ)
+        if self.options.on_start is not None:
+            self.options.on_start(self)
+
+    def on_stop(self) -> None:
+        self.shutdown()
+
+    def shutdown(self) -> None:
+        """Idempotent: render thread joined, device stopped, recording closed."""
+        ev = getattr(self, "_event", None)
+        if ev is not None:
+            ev.cancel()
+            self._event = None
+        self.explorer.close(time.monotonic())
+
+    # -- the frame loop ------------------------------------------------------------------------
+    def _tick(self, _dt: float) -> None:
+        ex, options = self.explorer, self.options
+        started = time.perf_counter()
+        t = ex.hold.source_time(self.now())
+        if ex.hold.held is not None and ex.clock is not None:
+            ex.clock.pause(time.monotonic())
+        if options.seconds is not None and t >= options.seconds:
+            self.stop()
+            return
+        ex.driver.advance(t)
+        snap = ex.driver.snapshot(t)
+        if options.on_tick is not None:
+            options.on_tick(time.perf_counter() - started)
+        ex.worker.submit(snap, window_size())
+        rendered = ex.worker.take()
+        if rendered is not None:
+            blit = self._tex.blit(rendered.image)
+            self.rect.texture = self._tex.texture
+            self.rect.size = Window.size
+            self.shown_seq = rendered.snapshot.seq
+            if self.first_frame_s is None:
+                self.first_frame_s = time.monotonic() - self._t0
+            if self.full_detail_s is None and rendered.detail == FULL_DETAIL:
+                self.full_detail_s = time.monotonic() - self._t0
+            if rendered.detail == FULL_DETAIL or not options.wait_full_detail:
+                ex.start_replay(time.monotonic())  # a replay starts now (else: already running)
+            if options.on_frame is not None and ex.clock is not None:
+                options.on_frame(rendered, self.now(), blit)
+            self._shown_detail = rendered.detail
+        shot = ex.hold.after_frame(self.shown_seq, self._shown_detail, snap.seq)
+        if shot is not None:
+            self.save_snapshot(shot)
+            if ex.clock is not None:
+                ex.clock.resume(time.monotonic())
+        if ex.worker.error:
+            self.failure = ex.worker.error
+            self.stop()
+            return
+        if options.quit_after_replay and ex.is_replay and ex.driver.finished and not ex.hold.pending:
+            self.stop()
+            return
+        text = ex.info_text(time.monotonic())
+        if self.info.text != text:
+            self.info.text = text
+
+    def save_snapshot(self, t: float) -> None:
+        """The window's pixels as they are now, saved as the picture of source time ``t``."""
+        from kivy.graphics.opengl import GL_RGB, GL_UNSIGNED_BYTE, glReadPixels
+
+        w, h = Window.size
+        data = glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE)
+        self.explorer.write_snapshot(t, np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)[::-1])
+
+    # -- input ---------------------------------------------------------------------------------
+    def touch(self, touch: Any, kind: str) -> bool:
+        w, h = Window.size
+        is_mouse = "button" in touch.profile or touch.device == "mouse"
+        self.explorer.pointer(is_mouse, getattr(touch, "button", "left"), int(touch.uid), kind,
+                              touch.x / max(w, 1), 1.0 - touch.y / max(h, 1), time.monotonic())
+        return True  # taken even when ignored (a device or a replay is the input)
+
+    def _key(self, _window: Any, key: int, _scancode: int, codepoint: str | None, _mods: list) -> bool:
+        name = codepoint or Keyboard.keycode_to_string(Keyboard, key) or ""
+        action = keys.action_for(name) or keys.action_for(Keyboard.keycode_to_string(Keyboard, key) or "")
+        if action is None:
+            return False
+        getattr(self, f"action_{action}")()
+        return True
+
+    def _resized(self, _window: Any, width: int, height: int) -> None:
+        self.explorer.resize_mouse(width, height, time.monotonic())
+
+    # -- actions (keys.BINDINGS) ---------------------------------------------------------------
+    def action_help(self) -> None:
+        self.help.opacity = 0 if self.help.opacity else 1
+
+    def action_reset(self) -> None:
+        self.explorer.reset_view()
+
+    def action_selection(self) -> None:
+        self.explorer.toggle_selection()
+
+    def action_print(self) -> None:
+        say = self.explorer.status.say
+
+        def report(line: str) -> None:  # on the render thread: say it on the window's
+            Clock.schedule_once(lambda _dt: say(line))
+
+        self.explorer.request_print(time.monotonic(), window_size(), report)
+
+    def action_record(self) -> None:
+        self.explorer.toggle_record(time.monotonic())
+
+    def action_pause(self) -> None:
+        self.explorer.toggle_pause(time.monotonic())
+
+    def action_quit(self) -> None:
+        self.stop()

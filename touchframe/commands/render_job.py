@@ -1,0 +1,267 @@
+"""One render, as a function: a scene, a camera and the output options in, a PNG and what happened out.
+
+Why one function: DESIGN's "one render function, called by ``render``, the explorer's print key
+and each batch task". ``touchframe render`` (``touchframe.commands.render.run_render``) is a thin
+argparse wrapper around ``render``; each ``touchframe batch`` task calls it in a worker process
+with a ``RenderRequest`` it built from a manifest row, so a cohort's figures are exactly the
+pictures ``render`` makes of the same scene with the same flags.
+
+Each call creates its own GL context (``GLContext.create``: EGL, offscreen) and releases it before
+it returns, so a process may call it again and again (a Dask worker does) without leaking GPU
+memory or inheriting another context. Lines meant for the user (a replay's warnings, the
+iso-value notes, the scene's and renderer's warnings) go to ``report`` as they happen, and come
+back in the result as well, for a batch's ``results.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from touchframe.commands.sizes import DEFAULT_SIZE
+from touchframe.console import UserError
+from touchframe.data.scene_args import SceneRequest
+
+DEFAULT_SSAA = 2
+DEFAULT_DPI = 300.0
+
+
+@dataclass(frozen=True)
+class RenderRequest:
+    """Everything one picture depends on, as plain values (picklable: a batch ships it to a worker).
+
+    ``scene`` carries the scene items, ``--labels`` and ``--view``; ``camera`` (the JSON of
+    ``replay --final``) and ``replay`` (a touch log) exclude each other."""
+
+    out: Path
+    scene: SceneRequest = field(default_factory=SceneRequest)
+    size: tuple[int, int] = DEFAULT_SIZE
+    ssaa: int = DEFAULT_SSAA
+    dpi: float = DEFAULT_DPI
+    bw: bool = False
+    renderer: str | None = None
+    camera: str | None = None
+    replay: str | None = None
+    tile: int | None = None
+    anaglyph: bool = False
+
+    def problem(self) -> str | None:
+        """Why these options cannot make a picture (one line), or None; checked before any work."""
+        from renderers.frame import MAX_SSAA
+
+        if not 1 <= self.ssaa <= MAX_SSAA:
+            return f"--ssaa must be 1..{MAX_SSAA}, got {self.ssaa}"
+        if not (math.isfinite(self.dpi) and self.dpi > 0):
+            return f"--dpi must be positive, got {self.dpi}"
+        if self.tile is not None and self.tile < 16:
+            return f"--tile must be at least 16 px, got {self.tile}"
+        if self.camera and self.replay:
+            return "--camera and --replay exclude each other"
+        return None
+
+
+@dataclass(frozen=True)
+class RenderResult:
+    """What one ``render`` made: the file, how long it took, and what the user should hear."""
+
+    path: Path
+    size: tuple[int, int]
+    ssaa: int
+    dpi: float
+    bw: bool
+    renderer: str
+    tiles: int
+    anaglyph: bool
+    seconds: float
+    warnings: tuple[str, ...] = ()
+    """The replay's, the scene's and the renderer's warnings, in the order they came."""
+    notes: tuple[str, ...] = ()
+    """Informational lines (the iso-values chosen by Otsu, …)."""
+    memory: tuple[Any, ...] = ()
+    """Every GPU buffer and texture with its bytes (``renderers.gl.memory_report``)."""
+
+    def summary(self) -> str:
+        """The ``wrote …`` line ``touchframe render`` prints."""
+        width, height = self.size
+        return (f"wrote {self.path}: {width}x{height} px{' 1-bit' if self.bw else ''}, {self.dpi:g} dpi, "
+                f"ssaa {self.ssaa}, renderer {self.renderer}, {self.tiles} tile{'s' * (self.tiles != 1)}, "
+                f"{'anaglyph, ' * self.anaglyph}{self.seconds:.2f} s")
+
+
+def _stderr(line: str) -> None:
+    print(line, file=sys.stderr)
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def camera_from_json(obj: Any, source: str):
+    """A ``Camera`` from ``replay --final`` output or its ``camera`` object."""
+    from touchframe import quaternion as qt
+    from touchframe.camera import Camera
+
+    if isinstance(obj, dict) and isinstance(obj.get("camera"), dict):
+        obj = obj["camera"]
+    if not isinstance(obj, dict):
+        raise UserError(f"{source}: camera must be a JSON object with rotation, pan, zoom")
+    rotation, pan, zoom = obj.get("rotation"), obj.get("pan", [0.0, 0.0]), obj.get("zoom", 1.0)
+    if not (isinstance(rotation, list) and len(rotation) == 4 and all(map(_number, rotation))
+            and any(rotation)):
+        raise UserError(f"{source}: camera.rotation must be 4 finite numbers (w, x, y, z), got {rotation!r}")
+    if not (isinstance(pan, list) and len(pan) == 2 and all(map(_number, pan))):
+        raise UserError(f"{source}: camera.pan must be 2 finite numbers (mm), got {pan!r}")
+    if not (_number(zoom) and zoom > 0):
+        raise UserError(f"{source}: camera.zoom must be a positive number, got {zoom!r}")
+    return Camera(qt.normalize(tuple(float(c) for c in rotation)), (float(pan[0]), float(pan[1])),
+                  float(zoom))
+
+
+def _camera(request: RenderRequest, bounds, framed, warn: Callable[[str], None]):
+    """(camera, final scene JSON or None): the JSON carries planes and boxes when given;
+    ``framed()`` makes the start camera (``touchframe.view_framing.start_camera``) otherwise."""
+    if request.camera:
+        try:
+            text = Path(request.camera).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise UserError(f"{request.camera}: cannot read: {exc.strerror or exc}") from None
+        lines = [line for line in text.splitlines() if line.strip()]
+        try:  # replay --trace --final prints the final object last
+            obj = json.loads(text) if len(lines) <= 1 else json.loads(lines[-1])
+        except json.JSONDecodeError as exc:
+            raise UserError(f"{request.camera}: not JSON: {exc}") from None
+        return camera_from_json(obj, request.camera), obj if isinstance(obj, dict) else None
+    if request.replay:
+        from devices.logreplay import LogReplay
+        from touchframe.replay import replay
+
+        source = LogReplay.from_path(request.replay)
+        for warning in source.log.warnings:
+            warn(warning)
+        source.start()
+        _, final, _ = replay(source.poll(), source.surface, bounds=bounds, max_contacts=source.max_contacts)
+        return camera_from_json(final, request.replay), final
+    return framed(), None
+
+
+def frame_state(final: dict | None, bounds, source: str = "camera"):
+    """The ``FrameState`` (planes, boxes, selection mode) of ``replay --final`` JSON; without
+    one (or where it lacks them), the start scene's: planes at the bounds' centre, two boxes."""
+    from renderers.base import FrameState
+    from touchframe.scene import AXES, SELECTIONS, Box, Scene, Sphere
+
+    scene = Scene(bounds=bounds)
+    planes, boxes, selection = scene.planes, scene.boxes, False
+    spheres, shape = scene.spheres, scene.selection
+    if final:
+        p = final.get("planes")
+        if isinstance(p, dict) and all(_number(p.get(a)) for a in AXES):
+            planes = tuple(bounds.clamp(i, float(p[a])) for i, a in enumerate(AXES))
+        b = final.get("boxes")
+        if isinstance(b, list) and b:
+            try:
+                boxes = tuple(Box(tuple(map(float, x["center"])), tuple(map(float, x["size"]))) for x in b)
+            except (KeyError, TypeError, ValueError):
+                raise UserError(f"{source}: boxes must be a list of "
+                                "{center: [x,y,z], size: [...]}") from None
+        selection = bool(final.get("selection_mode", False))
+        sp = final.get("spheres")
+        if isinstance(sp, list) and sp:
+            try:
+                spheres = tuple(Sphere(tuple(map(float, x["center"])), float(x["radius"])) for x in sp)
+            except (KeyError, TypeError, ValueError):
+                raise UserError(f"{source}: spheres must be a list of "
+                                "{center: [x,y,z], radius: r}") from None
+        if final.get("selection") in SELECTIONS:
+            shape = final["selection"]
+    return FrameState(planes, boxes, selection, spheres=spheres, selection=shape)
+
+
+def draw(frame, renderer, scene, projection, size: tuple[int, int], ssaa: int, state, *,
+         tile: int | None = None, anaglyph: bool = False):
+    """The picture of a prepared renderer: supersampled, tiled past ``tile`` px, red/cyan when asked
+    or when the scene's ``[style] anaglyph`` is on. The step ``render`` and the explorer's print key
+    (``touchframe.commands.explorer.frames.FrameMaker.print_image``, which has the scene prepared already)
+    share.
+
+    ``frame``: a ``renderers.frame.OffscreenFrame`` on the renderer's context; ``scene``: the
+    ``RenderScene`` it was prepared with; ``state``: the ``FrameState`` (planes, boxes)."""
+    return frame.render(renderer, projection, size, ssaa, max_tile=tile, state=state,
+                        anaglyph=bool(anaglyph or scene.style.anaglyph))
+
+
+def render(request: RenderRequest, report: Callable[[str], None] | None = None) -> RenderResult:
+    """Render ``request`` into its PNG (atomically: a finished file or none) and say how it went.
+
+    Raises ``UserError`` (bad options, a renderer that cannot draw the scene) and the data
+    layer's ``DataError`` (a missing or unreadable file), each one line for the user."""
+    from renderers import registry
+    from renderers.base import RendererError
+    from renderers.frame import OffscreenFrame
+    from renderers.gl import GLContext, memory_report
+    from renderers.png import to_bw, write_png
+    from touchframe.camera import Projection
+    from touchframe.commands.scene_inputs import iso_notes, render_scene
+    from touchframe.data.from_toml import load_scene
+    from touchframe.settings import Settings
+    from touchframe.view_framing import start_camera
+
+    say = report or _stderr
+    problem = request.problem()
+    if problem:
+        raise UserError(problem)
+    width, height = request.size
+    out = Path(request.out)
+    if not out.parent.is_dir():
+        raise UserError(f"{out}: folder {out.parent} does not exist")
+    warnings: list[str] = []
+    notes: list[str] = []
+
+    def warn(text: str) -> None:
+        warnings.append(text)
+        say(f"touchframe: warning: {text}")
+
+    started = time.perf_counter()
+    spec = load_scene(request.scene)
+    bounds = spec.bounds(include_tractograms=False)
+    scene = render_scene(spec, bounds)
+    settings = Settings()
+
+    def framed():
+        return start_camera(spec, bounds, width / height, settings)
+
+    camera, final = _camera(request, bounds, framed, warn)
+    state = frame_state(final, bounds, request.camera or request.replay or "camera")
+    projection = Projection(camera, bounds.center, bounds.radius, width / height, settings.fov_deg)
+    for note in iso_notes(spec):
+        notes.append(note)
+        say(f"touchframe: {note}")
+    try:
+        renderer = registry.create(request.renderer or registry.DEFAULT)
+        gl = GLContext.create()
+        try:
+            renderer.prepare(gl, scene)
+            frame = OffscreenFrame(gl)
+            anaglyph = bool(request.anaglyph or scene.style.anaglyph)
+            image = draw(frame, renderer, scene, projection, (width, height), request.ssaa, state,
+                         tile=request.tile, anaglyph=request.anaglyph)
+            entries = memory_report(gl, renderer) + frame.memory()
+            for warning in [*scene.warnings, *getattr(renderer, "warnings", [])]:
+                warn(warning)
+            frame.release()
+            renderer.release()
+        finally:
+            gl.release()
+    except RendererError as exc:
+        raise UserError(str(exc)) from None
+    write_png(out, to_bw(image) if request.bw else image, dpi=request.dpi)
+    plan = frame.last_plan
+    return RenderResult(out, (width, height), request.ssaa, request.dpi, request.bw, renderer.name,
+                        len(plan.origins()) if plan else 1, anaglyph, time.perf_counter() - started,
+                        tuple(warnings), tuple(notes), tuple(entries))

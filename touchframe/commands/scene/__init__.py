@@ -1,0 +1,1 @@
+"""``touchframe scene …``: scene files, checked and written."""
