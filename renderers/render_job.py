@@ -1,6 +1,6 @@
 """One render, as a function: a scene, a camera and the output options in, a PNG and what happened out.
 
-Why one function: DESIGN's "one render function, called by ``render``, the explorer's print key
+Why one function: docs/architecture.md's "one render function, called by ``render``, the explorer's print key
 and each batch task". ``touchframe render`` (``renderers.render_cli.run_render``) is a thin
 argparse wrapper around ``render``; each ``touchframe batch`` task calls it in a worker process
 with a ``RenderRequest`` it built from a manifest row, so a cohort's figures are exactly the

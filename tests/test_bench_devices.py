@@ -35,13 +35,9 @@ def test_bench_devices_rejects_silly_sizes_with_one_line(cli):
     assert result.stderr.count("\n") == 1 and "Traceback" not in result.stderr
 
 
-def test_the_packaged_smart_fixture_is_the_shared_one():
-    from conftest import ROOT
+def test_the_packaged_smart_fixture_is_found_in_the_package():
+    from devices.hid import fixture as fixture_by_path
 
-    shared = ROOT.parent / "shared" / "fixtures" / "smart_0b8c_0092.rdesc.hex"
     data = fixture("smart_0b8c_0092.rdesc.hex")
     assert len(data) == 1334
-    if shared.exists():  # the shared folder is beside the checkout here, not in an install
-        from devices.hid.descriptor import parse_hex
-
-        assert parse_hex(shared.read_text()) == data
+    assert data == fixture_by_path("smart")  # the file tests/test_hid_descriptor.py pins

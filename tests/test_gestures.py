@@ -6,7 +6,8 @@ checked here (pan in mm, angles in radians, zoom factors, plane positions) are t
 replay produces.  The surface is 1600 x 900 mm with 1 px = 1 mm (aspect 16:9), so a finger
 travel of ``d`` mm is ``d * 2 / 900`` view units on both axes.
 
-The spec is the diagram in ``touchframe/gestures/states.py`` and DESIGN.md "Gesture machine".
+The spec is the diagram in ``touchframe/gestures/states.py`` and docs/architecture.md "Gesture
+machine" (``tests/test_architecture_doc.py`` checks that one against ``State``).
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import replace
-from pathlib import Path
 
 import pytest
 from rig import ASPECT, H_MM, SETTINGS, UNITS_PER_MM, W_MM, Rig, commands, transitions
@@ -37,8 +37,6 @@ from touchframe.gestures import states as states_module
 from touchframe.gestures.planes import plane_lines
 from touchframe.scene import Scene, apply
 from touchframe.surface import Surface
-
-DESIGN_MD = Path(__file__).resolve().parents[1].parent / "shared" / "DESIGN.md"
 
 # Where touches land (normalized surface coordinates): 20 mm into a band, or well inside.
 IN_X, IN_Y = 20.0 / W_MM, 20.0 / H_MM
@@ -139,28 +137,6 @@ def _diagram_words() -> set[str]:
     return set(re.findall(r"\b[A-Z][A-Za-z]*\b", _diagram()))
 
 
-def _design_states() -> list[tuple[int, str]]:
-    """(indent, name) of every line of DESIGN.md's "Hierarchical states" block."""
-    text = DESIGN_MD.read_text(encoding="utf-8")
-    section = text.split("## Gesture machine", 1)[1].split("\n## ", 1)[0]
-    block = section.split("Hierarchical states", 1)[1]
-    names: list[tuple[int, str]] = []
-    started = False
-    for line in block.splitlines()[1:]:
-        if not line.strip():
-            continue
-        indent = len(line) - len(line.lstrip(" "))
-        if indent < 4:
-            if started:
-                break
-            continue
-        started = True
-        word = line.split()[0]
-        if indent < 12 and re.fullmatch(r"[A-Z][A-Za-z]*", word):
-            names.append((indent, word))
-    return names
-
-
 def test_every_state_appears_in_the_diagram():
     words = _diagram_words()
     missing = [s.value for s in State if s.value not in words]
@@ -178,30 +154,6 @@ def test_state_like_words_in_the_diagram_are_states():
 
 def test_state_values_are_their_names():
     assert all(s.name == s.value for s in State)
-
-
-def test_design_md_state_names_are_states():
-    if not DESIGN_MD.is_file():
-        pytest.skip(f"{DESIGN_MD} is not present")
-    entries = _design_states()
-    names = {name for _, name in entries}
-    assert {"Idle", "Trackball", "Border", "PlaneChoose", "Invalid"} <= names  # parsed it
-    groups = {s.parent for s in State} - {None}
-    state_names = {s.value for s in State}
-    # every DESIGN.md name is a State, or one of the hierarchy levels State.parent reports
-    assert sorted(names - state_names - groups) == []
-    assert groups <= names
-    # the hierarchy agrees: leaves under OneTouch / TwoTouch report that parent
-    top = None
-    for indent, name in entries:
-        if indent == 4:
-            top = name
-            if name in state_names:
-                assert State(name).parent is None, name
-        elif name in state_names:
-            assert State(name).parent == top, (name, top)
-    # the diagram's words that DESIGN.md calls states are States
-    assert sorted((_diagram_words() & names) - state_names - groups) == []
 
 
 # ============================================================================ Idle

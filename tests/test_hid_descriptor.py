@@ -1,11 +1,12 @@
 """The report-descriptor parser, checked against a real SMART board's descriptor read by hand.
 
-Expected values below come from reading ``../shared/fixtures/smart_0b8c_0092.rdesc.hex``
+Expected values below come from reading ``devices/hid/fixtures/smart_0b8c_0092.rdesc.hex``
 item by item (the comments quote the items), not from the parser's own output.
 """
 
 from __future__ import annotations
 
+import hashlib
 import io
 from pathlib import Path
 
@@ -38,7 +39,9 @@ from devices.hid.usages import (
     usage_name,
 )
 
-SHARED_SMART = ROOT.parent / "shared" / "fixtures" / "smart_0b8c_0092.rdesc.hex"
+SMART_HEX = ROOT / "devices" / "hid" / "fixtures" / "smart_0b8c_0092.rdesc.hex"
+SMART_SHA256 = "edbcee0766ab11e164c14cdc1913143657c0e8b17ebabe6655734384d6b2962e"
+"""Of the descriptor's 1334 bytes as hid-tools publishes them (``SmartTechDigitizer``)."""
 
 
 def parse(hex_text: str) -> ReportDescriptor:
@@ -53,11 +56,10 @@ def smart() -> ReportDescriptor:
 # ----------------------------------------------------------------------------- the SMART board
 
 
-def test_packaged_smart_fixture_is_the_shared_one():
-    if not SHARED_SMART.exists():
-        pytest.skip("../shared/fixtures not present")
-    assert parse_hex(SHARED_SMART.read_text()) == fixture("smart")
+def test_packaged_smart_fixture_is_the_published_descriptor():
+    assert parse_hex(SMART_HEX.read_text()) == fixture("smart")
     assert len(fixture("smart")) == 1334
+    assert hashlib.sha256(fixture("smart")).hexdigest() == SMART_SHA256
 
 
 def test_smart_report_sizes(smart):

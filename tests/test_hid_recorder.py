@@ -31,8 +31,7 @@ from touchframe.replay import replay
 from touchframe.touchlog import parse_touchlog
 
 FIXTURE = ROOT / "devices" / "hid" / "fixtures" / "smart_two_fingers.hid"
-SHARED_RDESC = ROOT.parent / "shared" / "fixtures" / "smart_0b8c_0092.rdesc.hex"
-LOCAL_RDESC = ROOT / "devices" / "hid" / "fixtures" / "smart_0b8c_0092.rdesc.hex"
+RDESC = ROOT / "devices" / "hid" / "fixtures" / "smart_0b8c_0092.rdesc.hex"
 GENERATOR = ROOT / "tools" / "make_hid_recording.py"
 LOGICAL_MAX = 4095
 BOARD_MM = (1428.0, 804.0)  # physical X/Y extents declared by the descriptor (cm, exponent -2)
@@ -65,12 +64,9 @@ def test_fixture_is_the_smart_board_with_its_real_descriptor():
     assert len(rec.events) == 212 and rec.events[0].t == 0.0
     assert all(len(e.data) == 50 and e.data[0] == 3 for e in rec.events)
     assert all(a.t < b.t for a, b in zip(rec.events, rec.events[1:], strict=False))
-    for copy in (SHARED_RDESC, LOCAL_RDESC):
-        if copy.exists():
-            assert rec.rdesc == bytes.fromhex(copy.read_text())
+    assert rec.rdesc == bytes.fromhex(RDESC.read_text())
 
 
-@pytest.mark.skipif(not (SHARED_RDESC.exists() or LOCAL_RDESC.exists()), reason="no SMART descriptor")
 def test_fixture_is_what_the_generator_writes():
     assert load_generator().generate() == FIXTURE.read_text(encoding="utf-8")
 

@@ -1,10 +1,10 @@
-"""DESIGN's dependency rule and no import cycles, read from the source (nothing is imported, no GL).
+"""docs/architecture.md's import rule and no import cycles, read from the source (nothing is imported, no GL).
 
 The rule: ``devices`` and ``renderers`` may import ``touchframe`` types; ``touchframe`` core
 never reaches a device or a renderer, not even through another module, except the composition
 roots below, which exist to wire the three packages together. And no two project modules import
 each other, directly or round a loop: a cycle makes the import order matter (a half-initialised
-module), and it ties together what DESIGN keeps apart.
+module), and it ties together what docs/architecture.md keeps apart.
 
 Every way the project imports counts, wherever it sits (module top or inside a function: a lazy
 import is still a dependency, only a later one):

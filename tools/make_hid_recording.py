@@ -4,10 +4,10 @@
     python tools/make_hid_recording.py [--out FILE]
 
 The file is what ``hid-recorder`` would write for the real SMART Technologies board
-(USB 0b8c:0092): its ``R:`` line is the board's own report descriptor, copied from
-``../shared/fixtures/smart_0b8c_0092.rdesc.hex`` (published with hid-tools' kernel tests,
-class ``SmartTechDigitizer``; its verbatim copy in ``devices/hid/fixtures/`` where ../shared
-is absent), and every ``E:`` line is a report ID 3 input report packed
+(USB 0b8c:0092): its ``R:`` line is the board's own report descriptor, read from
+``devices/hid/fixtures/smart_0b8c_0092.rdesc.hex`` (published with hid-tools' kernel tests,
+class ``SmartTechDigitizer``; ``devices/hid/fixtures/README.md`` says where it comes from),
+and every ``E:`` line is a report ID 3 input report packed
 *by hand* here from that descriptor's report-3 layout, read item by item below — not with
 the project's descriptor parser, so the fixture checks the parser instead of echoing it.
 
@@ -27,9 +27,7 @@ import struct
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED_RDESC = ROOT.parent / "shared" / "fixtures" / "smart_0b8c_0092.rdesc.hex"
-LOCAL_RDESC = ROOT / "devices" / "hid" / "fixtures" / "smart_0b8c_0092.rdesc.hex"  # a verbatim copy
-RDESC_HEX = SHARED_RDESC if SHARED_RDESC.exists() else LOCAL_RDESC
+RDESC_HEX = ROOT / "devices" / "hid" / "fixtures" / "smart_0b8c_0092.rdesc.hex"
 OUT = ROOT / "devices" / "hid" / "fixtures" / "smart_two_fingers.hid"
 NAME = "SMART Technologies Inc. SMART Board"
 BUS, VENDOR, PRODUCT = 0x3, 0x0B8C, 0x0092  # USB (linux/input.h BUS_USB), SMART, the board
@@ -157,6 +155,7 @@ def generate(rdesc: bytes | None = None) -> str:
     lines = [
         f"# {NAME}",
         "# Synthetic session made by tools/make_hid_recording.py (do not edit by hand).",
+        # names the descriptor's original source: the committed fixture stays byte-identical
         "# R: is the real descriptor of a SMART Technologies board (USB 0b8c:0092) from",
         "# ../shared/fixtures/smart_0b8c_0092.rdesc.hex (hid-tools kernel tests, SmartTechDigitizer);",
         "# the E: reports are report ID 3 packed by hand from that descriptor's layout.",

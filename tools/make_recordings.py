@@ -6,7 +6,7 @@
 Every log is a synthetic SMART Board session (1920 x 1080 px, 1150 x 650 mm, two contacts,
 200 Hz samples, fingers at 100-400 mm/s on minimum-jerk paths with a 0.2 mm tremor), and
 carries in its header, under ``"expect"``, the outcome it must produce.  The expectations are
-derived *here*, from the geometry each log was drawn with and the documented model (DESIGN.md,
+derived *here*, from the geometry each log was drawn with and the documented model (docs/architecture.md,
 the Settings defaults, the camera model in ``touchframe/camera.py``'s docstring) — never by
 running the core and copying what it printed.  ``tests/test_recordings.py`` replays every log
 and checks it; the checking language is described in ``recordings/README.md`` (written by
@@ -34,7 +34,7 @@ from touchframe.touchlog import make_header, write_touchlog
 ROOT = Path(__file__).resolve().parents[1]
 GENERATOR = "tools/make_recordings.py"
 
-# --- the documented model (DESIGN.md, Settings defaults, camera.py docstring) ------------------
+# --- the documented model (docs/architecture.md, Settings defaults, camera.py docstring) --------
 RATE_HZ = 200
 BORDER_MM = 50.0          # Settings.border_mm
 BAND_MM = 25.0            # frame touches land in the middle of the band
@@ -257,7 +257,7 @@ class View:
         return best
 
     def plane_lines(self) -> list[tuple[str, float, float, bool]]:
-        """Screen line of each plane axis and whether it can be chosen (DESIGN.md rules)."""
+        """Screen line of each plane axis and whether it can be chosen (docs/architecture.md rules)."""
         lines = [q_rot(self.rot, axis)[:2] for axis in ((1, 0, 0), (0, 1, 0), (0, 0, 1))]
         lengths = [math.hypot(*line) for line in lines]
         enabled = [n >= math.sin(math.radians(PLANE_AXIS_MIN_DEG)) for n in lengths]

@@ -3,7 +3,7 @@
 User errors (a bad log, bad arguments) end with one line on stderr and exit code 2, never a
 traceback; the traceback of a real bug is kept (that is a report we want).
 
-A composition root (DESIGN's dependency rule, tests/test_layering.py): ``COMMANDS`` names each
+A composition root (docs/architecture.md's dependency rule, tests/test_layering.py): ``COMMANDS`` names each
 command's handler in any of the three packages, imported only when that command runs. Handlers
 raise ``touchframe.console.UserError`` and print with ``touchframe.console.print_json``; nothing
 of the project imports this module but ``touchframe.__main__`` (and the console script), so no

@@ -2,7 +2,7 @@
 
 It reads the log with the core's own reader (``touchframe.touchlog``), not through the
 ``devices.logreplay`` transport: a replay of a whole file needs no transport (that one paces a
-log in real time for the explorer), and the core never imports a device (DESIGN).
+log in real time for the explorer), and the core never imports a device (docs/architecture.md).
 """
 
 from __future__ import annotations

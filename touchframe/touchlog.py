@@ -1,4 +1,4 @@
-"""Touch logs, format version 1 (see DESIGN.md): strict reader, appending recorder.
+"""Touch logs, format version 1 (see docs/architecture.md): strict reader, appending recorder.
 
 A log is UTF-8 JSON Lines: a header line, then one raw contact sample per line.  The reader
 is strict because logs are test evidence: every malformed line is a ``TouchLogError`` that

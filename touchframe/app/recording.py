@@ -1,6 +1,6 @@
 """Start / stop recording in the explorer: the samples that reach the session, as a touch log v1.
 
-Why the samples and not the events: a log holds raw contacts *before* debounce (DESIGN.md),
+Why the samples and not the events: a log holds raw contacts *before* debounce (docs/architecture.md),
 so a recording made in the app replays through the same pipeline into the same gestures.
 Times are shifted to start at 0 at the moment recording starts; touches still down when it
 stops get their ``up`` (a log that ends with a finger down would replay into a gesture that

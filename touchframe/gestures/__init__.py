@@ -1,4 +1,4 @@
-"""The frame-border gesture machine (DESIGN.md "Gesture machine"; spec in states.py)."""
+"""The frame-border gesture machine (docs/architecture.md "Gesture machine"; spec in states.py)."""
 
 from touchframe.gestures.machine import GestureMachine, Transition
 from touchframe.gestures.states import State
