@@ -1,7 +1,7 @@
 """One render, as a function: a scene, a camera and the output options in, a PNG and what happened out.
 
-Why one function: DESIGN's "one render function, called by ``render``, the explorer's print key
-and each batch task". ``touchframe render`` (``touchframe.commands.render.run_render``) is a thin
+Why one function: ``render``, the explorer's print key and each batch task must make the same
+picture of the same scene. ``touchframe render`` (``touchframe.commands.render.run``) is a thin
 argparse wrapper around ``render``; each ``touchframe batch`` task calls it in a worker process
 with a ``RenderRequest`` it built from a manifest row, so a cohort's figures are exactly the
 pictures ``render`` makes of the same scene with the same flags.
