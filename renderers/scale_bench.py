@@ -86,7 +86,7 @@ def measure_ours(path: str, size: tuple[int, int], runs: int) -> dict[str, Any]:
     from renderers.illustrative import IllustrativeRenderer
     from renderers.scene_inputs import render_scene
     from touchframe.data.scene_file import load_scene
-    from touchframe.data.tractograms import TractogramFile
+    from touchframe.data.tractogram_files import TractogramFile
     from touchframe.fibers.bench import _drag
     from touchframe.fibers.index import FiberIndex
 
@@ -140,7 +140,7 @@ def measure_nibabel(path: str) -> dict[str, Any]:
 
 def write_file(path: str, n: int, seed: int) -> dict[str, Any]:
     """Write the synthetic tractogram of ``n`` streamlines to ``path`` (.tck), in this process."""
-    from touchframe.data.tck import write_tck_blocks
+    from touchframe.data.tractogram_formats.tck import write_tck_blocks
     from touchframe.fibers.synth import synthetic_blocks
 
     start = time.perf_counter()

@@ -9,9 +9,9 @@ import pytest
 
 from touchframe.app.frames import FrameMaker
 from touchframe.app.loop import Snapshot
-from touchframe.data import tck
 from touchframe.data.scene_file import load_scene
-from touchframe.data.tck import write_tck
+from touchframe.data.tractogram_formats import tck
+from touchframe.data.tractogram_formats.tck import write_tck
 from touchframe.fibers.select import select_bruteforce
 from touchframe.fibers.synth import synthetic_tractogram
 from touchframe.scene import Box, Scene

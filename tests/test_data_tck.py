@@ -10,10 +10,10 @@ import pytest
 from nibabel.streamlines import TckFile
 from nibabel.streamlines import Tractogram as NibTractogram
 
-from touchframe.data import tck
 from touchframe.data.errors import DataError
-from touchframe.data.tck import read_tck_points, write_tck
-from touchframe.data.tractograms import TractogramFile
+from touchframe.data.tractogram_files import TractogramFile
+from touchframe.data.tractogram_formats import tck
+from touchframe.data.tractogram_formats.tck import read_tck_points, write_tck
 from touchframe.fibers.synth import synthetic_tractogram
 
 NIBABEL_DATA = Path(nib.__file__).parent / "tests" / "data"
@@ -121,10 +121,10 @@ def test_scene_check_of_a_big_tck_reads_headers_and_a_sample(tmp_path, monkeypat
     """scene check on a .tck over CHECK_SAMPLE_POINTS points: header counts, sampled bounds, and
     the points are never read (58 s and 8.4 GB at 10^6 streamlines before, 0.5 s and 53 MB now)."""
     from touchframe.cli import main
-    from touchframe.data import tractograms
+    from touchframe.data import tractogram_files
 
-    monkeypatch.setattr(tractograms, "CHECK_SAMPLE_POINTS", 500)
-    monkeypatch.setattr(tractograms, "CHECK_BLOCKS", 10)
+    monkeypatch.setattr(tractogram_files, "CHECK_SAMPLE_POINTS", 500)
+    monkeypatch.setattr(tractogram_files, "CHECK_BLOCKS", 10)
     tractogram = synthetic_tractogram(200, seed=4, min_points=20, max_points=40)
     write_tck(tmp_path / "big.tck", tractogram.points, tractogram.offsets)
     opened = TractogramFile.from_path(tmp_path / "big.tck")
@@ -171,7 +171,7 @@ def test_blocks_writer_is_the_packed_writer(tmp_path):
     """bench scale writes 10^7 streamlines block by block (12 GB never in memory): the same
     bytes as the packed writer, and a block count that disagrees with the header is refused
     with no file left behind."""
-    from touchframe.data.tck import write_tck_blocks
+    from touchframe.data.tractogram_formats.tck import write_tck_blocks
     from touchframe.fibers.synth import synthetic_blocks
 
     n = 70_000  # two of synth's blocks

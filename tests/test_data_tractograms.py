@@ -12,7 +12,7 @@ from nibabel.streamlines import Field, TckFile, TrkFile
 from nibabel.streamlines import Tractogram as NibTractogram
 
 from touchframe.data.errors import DataError
-from touchframe.data.tractograms import TractogramFile, check_inside_volumes, trx_available
+from touchframe.data.tractogram_files import TractogramFile, check_inside_volumes, trx_available
 from touchframe.data.volumes import Volume
 from touchframe.fibers.tractogram import Tractogram
 

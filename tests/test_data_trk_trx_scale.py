@@ -19,10 +19,10 @@ from nibabel.streamlines import Tractogram as NibTractogram
 from nibabel.streamlines.trk import TrkFile, header_2_dtype
 from nibabel.testing import data_path
 
-import touchframe.data.trk as trk_module
+import touchframe.data.tractogram_formats.trk as trk_module
 from touchframe.data.errors import DataError
-from touchframe.data.tractograms import CHECK_SAMPLE_POINTS, TractogramFile
-from touchframe.data.trk import read_trk_points, record_starts, write_trk
+from touchframe.data.tractogram_files import CHECK_SAMPLE_POINTS, TractogramFile
+from touchframe.data.tractogram_formats.trk import read_trk_points, record_starts, write_trk
 from touchframe.fibers.synth import synthetic_tractogram
 
 PACKAGED = ["standard.trk", "standard.LPS.trk", "simple.trk", "complex.trk", "complex_big_endian.trk",

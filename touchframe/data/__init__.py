@@ -12,7 +12,7 @@ Modules, one job each, in the order the data flows:
   ``scene_toml`` (a ``SceneSpec`` written back as TOML: ``scene new``), ``scene_cli``
   (``touchframe scene check`` / ``new``);
 - the files: ``volumes`` (NIfTI-1/2, MGH/MGZ), ``surfaces`` (FreeSurfer geometry, GIfTI),
-  ``tractograms`` (.trk, .tck, .trx) with ``tck`` (chunked .tck points);
+  ``tractogram_files`` (.trk, .tck, .trx) with ``tractogram_formats`` (their readers);
 - what the scene derives: ``iso`` (Otsu's iso-value), ``freesurfer_lut`` (labels by name),
   ``smooth`` (label masks before marching cubes), ``voxelize`` (closed surfaces as the volume
   the planes cut), ``shown`` (what is shown, for framing);

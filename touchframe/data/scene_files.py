@@ -55,8 +55,8 @@ from touchframe.data.spec import (
     is_scene_path,
     is_surface_path,
 )
-from touchframe.data.tractograms import FORMATS as TRACTOGRAM_FORMATS
-from touchframe.data.tractograms import check_inside_volumes
+from touchframe.data.tractogram_files import FORMATS as TRACTOGRAM_FORMATS
+from touchframe.data.tractogram_files import check_inside_volumes
 from touchframe.data.volumes import Volume
 
 VOLUME_SUFFIXES = (".nii", ".nii.gz", ".mgz", ".mgh", ".img", ".hdr", ".img.gz")

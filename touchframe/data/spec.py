@@ -14,7 +14,7 @@ from typing import Any
 from touchframe.data.iso import otsu_threshold
 from touchframe.data.shown import shown_box
 from touchframe.data.surfaces import SurfaceFile, is_freesurfer_geometry, is_gifti_name
-from touchframe.data.tractograms import TractogramFile, check_inside_volumes
+from touchframe.data.tractogram_files import TractogramFile, check_inside_volumes
 from touchframe.data.volumes import Volume
 
 SAMPLE = "sample"

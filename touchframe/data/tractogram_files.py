@@ -2,11 +2,11 @@
 
 Coordinates: every format ends in RAS+ millimetres, the world of the NIfTI volumes.
 - ``.trk`` (TrackVis, DSI Studio, DIPY) stores points in "voxmm" (voxel indices times voxel
-  size, origin at a voxel corner). nibabel parses the header; ``touchframe.data.trk`` reads
+  size, origin at a voxel corner). nibabel parses the header; ``touchframe.data.tractogram_formats.trk`` reads
   the points in chunks and applies nibabel's own ``get_affine_trackvis_to_rasmm`` (vox_to_ras
   and the half-voxel shift) exactly as nibabel's load does, so the points equal nibabel's.
 - ``.tck`` (MRtrix) stores RAS+ mm ("scanner" space) already; read in chunks by
-  ``touchframe.data.tck`` from nibabel's parsed header.
+  ``touchframe.data.tractogram_formats.tck`` from nibabel's parsed header.
 - ``.trx`` stores RAS+ mm; read with trx-python (a runtime dependency since issue 13; an
   install without it still gets a one-line ``DataError`` naming the package). The float32
   positions stay memory-mapped (``_trx_points``): our own read-only map of the same bytes,
@@ -45,8 +45,14 @@ from nibabel.streamlines.tractogram_file import HeaderError
 from nibabel.streamlines.trk import TrkFile
 
 from touchframe.data.errors import DataError, library_warnings, warning
-from touchframe.data.tck import TckError, data_rows, read_tck_points, sample_rows, sample_tck_points
-from touchframe.data.trk import TrkError, TrkLayout, read_trk_points, sample_trk_points
+from touchframe.data.tractogram_formats.tck import (
+    TckError,
+    data_rows,
+    read_tck_points,
+    sample_rows,
+    sample_tck_points,
+)
+from touchframe.data.tractogram_formats.trk import TrkError, TrkLayout, read_trk_points, sample_trk_points
 from touchframe.fibers.tractogram import Tractogram, count_not_finite
 from touchframe.progress import Progress, TerminalBar
 

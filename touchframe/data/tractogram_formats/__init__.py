@@ -1,0 +1,1 @@
+"""Tractogram file formats, one module each (``trk``, ``tck``), each with its chunked reader."""
