@@ -12,7 +12,8 @@ from nibabel.streamlines import Field, TckFile, TrkFile
 from nibabel.streamlines import Tractogram as NibTractogram
 
 from touchframe.data.errors import DataError
-from touchframe.data.tractogram_files import TractogramFile, check_inside_volumes, trx_available
+from touchframe.data.tractogram_files import TractogramFile, check_inside_volumes
+from touchframe.data.tractogram_formats.trx import trx_available
 from touchframe.data.volumes import Volume
 from touchframe.fibers.tractogram import Tractogram
 

@@ -12,7 +12,8 @@ Modules, one job each, in the order the data flows:
   ``scene_toml`` (a ``SceneSpec`` written back as TOML: ``scene new``), ``scene_cli``
   (``touchframe scene check`` / ``new``);
 - the files: ``volumes`` (NIfTI-1/2, MGH/MGZ), ``surfaces`` (FreeSurfer geometry, GIfTI),
-  ``tractogram_files`` (.trk, .tck, .trx) with ``tractogram_formats`` (their readers);
+  ``tractogram_files`` (any tractogram file as ``Tractogram``) over ``tractogram_formats``
+  (one module per format, .trk, .tck, .trx, and the registry that tells them apart);
 - what the scene derives: ``iso`` (Otsu's iso-value), ``freesurfer_lut`` (labels by name),
   ``smooth`` (label masks before marching cubes), ``voxelize`` (closed surfaces as the volume
   the planes cut), ``shown`` (what is shown, for framing);

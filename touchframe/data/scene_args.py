@@ -6,7 +6,8 @@ label map that its name does not give away, and (``explore``, ``render``) ``--vi
 the start view. All land in one ``SceneRequest`` on the namespace (``dest``), which
 ``touchframe.data.scene_file.load_scene`` takes as it is (the view becomes ``SceneSpec.view``),
 so the command handlers pass it on unchanged. This module imports nothing but the standard library:
-``touchframe.cli`` builds its parser from it without loading numpy or nibabel.
+``touchframe.cli`` builds its parser from it without loading numpy or nibabel (the tractogram
+suffixes in the help come from their format registry only when the help is printed).
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ from typing import Any
 from touchframe.framing_names import VIEWS
 
 SCENE_HELP = ("scene: 'sample' (default), a SCENE.toml, or data files and folders: volumes (NIfTI, "
-              "MGH/MGZ), surfaces (lh.pial, .gii), tractograms (.trk, .tck, .trx), a FreeSurfer subject")
+              "MGH/MGZ), surfaces (lh.pial, .gii), tractograms ({tractograms}), a FreeSurfer subject")
+"""The scene positional's help; ``{tractograms}``: the registry's suffixes (``_SceneItems.help``)."""
 LABELS_HELP = "a label map (e.g. aparc+aseg.mgz): its cortex labels become the stippled gray matter"
 
 
@@ -47,6 +49,20 @@ class SceneRequest:
 
 class _SceneItems(argparse.Action):
     """The positional scene items (``nargs='*'``), merged with ``--labels`` given before them."""
+
+    @property
+    def help(self) -> str | None:
+        """The help with the tractogram suffixes filled in, asked for only when help is printed:
+        the format registry imports numpy and nibabel, building the parser does not."""
+        if not self._help or self._help == argparse.SUPPRESS:
+            return self._help
+        from touchframe.data import tractogram_formats
+
+        return self._help.format(tractograms=tractogram_formats.suffix_text())
+
+    @help.setter
+    def help(self, value: str | None) -> None:
+        self._help = value
 
     def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
                  values: Any, option_string: str | None = None) -> None:

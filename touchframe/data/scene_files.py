@@ -6,7 +6,8 @@ One way from files to a scene: this module builds the same ``SceneSpec`` a TOML 
 
 Each file is recognized by extension, and by content where the extension says nothing:
 
-- tractograms: ``.trk``, ``.tck``, ``.trx``;
+- tractograms: the suffixes of ``tractogram_formats`` (``.trk``, ``.tck``, ``.trx``), or their
+  magic bytes;
 - surfaces: GIfTI (``.gii``, ``.gii.gz``, ``.surf.gii``) and FreeSurfer geometry (``lh.pial``,
   ``rh.white``… recognized by their magic number whatever the name);
 - volumes: NIfTI-1/2 (``.nii``, ``.nii.gz``, ``.img``/``.hdr``) and MGH/MGZ; a volume is a
@@ -44,7 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-from touchframe.data import freesurfer_lut
+from touchframe.data import freesurfer_lut, tractogram_formats
 from touchframe.data.errors import DataError
 from touchframe.data.spec import (
     ContextSpec,
@@ -55,7 +56,6 @@ from touchframe.data.spec import (
     is_scene_path,
     is_surface_path,
 )
-from touchframe.data.tractogram_files import FORMATS as TRACTOGRAM_FORMATS
 from touchframe.data.tractogram_files import check_inside_volumes
 from touchframe.data.volumes import Volume
 
@@ -105,15 +105,17 @@ def kind_of(path: Path) -> str:
         raise DataError(path, "no such file or folder")
     if path.is_dir():
         return "folder"
-    if path.suffix.lower() in TRACTOGRAM_FORMATS:
+    if tractogram_formats.by_suffix(path) is not None:
         return "tractogram"
     if is_surface_path(path):
         return "surface"
     if _has_suffix(path, VOLUME_SUFFIXES) or _sniff_volume(path):
         return "volume"
+    if tractogram_formats.by_content(path) is not None:
+        return "tractogram"
     raise DataError(path, "unknown kind of file: expected a volume (.nii, .nii.gz, .mgz, .mgh), a surface "
-                          "(lh.pial, .gii), a tractogram (.trk, .tck, .trx), a FreeSurfer subject folder "
-                          "or a scene (.toml)")
+                          f"(lh.pial, .gii), a tractogram ({tractogram_formats.suffix_text()}), a FreeSurfer "
+                          "subject folder or a scene (.toml)")
 
 
 def subject_files(folder: Path) -> list[tuple[Path, str]]:
@@ -169,7 +171,7 @@ def distinct_labels(volume: Volume) -> set[int] | None:
 def _stem(path: Path) -> str:
     name = path.name
     for suffix in (".nii.gz", ".img.gz", ".surf.gii", ".gii.gz", ".gii", ".nii", ".mgz", ".mgh", ".img",
-                   ".hdr", *TRACTOGRAM_FORMATS):
+                   ".hdr", *tractogram_formats.suffixes()):
         if name.lower().endswith(suffix):
             return name[: -len(suffix)] or name
     return name

@@ -1,8 +1,12 @@
-"""MRtrix .tck points read in chunks with numpy, from the header's offset and datatype.
+"""MRtrix .tck: ``TckFormat``; its points read in chunks with numpy, where the header says they are.
+
+A .tck (a text header that begins ``mrtrix tracks``, then float32 triplets) stores RAS+ mm
+("scanner" space) already. ``scene check`` gets the point count from the header's streamline
+count and the file size (rows - delimiters - end marker), and the bounds from a sample.
 
 Why not nibabel's reader: ``nibabel.streamlines.load`` yields one array per streamline from
 a generator and packs them again (a Python step per streamline, and the points held twice
-while it packs): 14 s and 2.5 GB for 10^6 streamlines / 10^8 points. The file is already
+while it packs), slow and twice the memory for a whole-brain tractogram. The file is already
 packed: float32 triplets, a NaN row after each streamline, an ``inf`` row at the end. So we
 read fixed-size chunks into one output array, drop the delimiter rows and count the points
 between them: one pass, the points held once (plus one chunk), a progress callback per chunk.
@@ -22,9 +26,14 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable, Iterator
 from pathlib import Path
+from typing import Any
 
+import nibabel as nib
 import numpy as np
+from nibabel.streamlines.tck import TckFile
 
+from touchframe.data.errors import library_warnings
+from touchframe.data.tractogram_formats.base import Packed, TractogramFormat, packed_starts
 from touchframe.fibers.tractogram import finite_rows
 from touchframe.progress import Progress
 
@@ -192,3 +201,36 @@ def sample_rows(path: str | os.PathLike[str], offset: int, dtype: np.dtype, rows
             block = np.frombuffer(raw[: len(raw) // row_bytes * row_bytes], dtype=dtype).reshape(-1, 3)
             parts.append(block[finite_rows(block)].astype(np.float32))
     return np.concatenate(parts) if parts else np.zeros((0, 3), np.float32)
+
+
+class TckFormat(TractogramFormat):
+    """MRtrix .tck: nibabel's header parse, then ``read_tck_points`` and ``sample_tck_points``."""
+
+    name = "TCK"
+    suffixes = (".tck",)
+    magic = TckFile.MAGIC_NUMBER
+
+    def read_header(self) -> dict[str, Any]:
+        """nibabel's header (``count``, ``_offset_data``, ``_dtype``, with its warnings)."""
+        with self.reading(), library_warnings(self.source, self.warnings):
+            lazy = nib.streamlines.load(self.path, lazy_load=True)
+        return dict(lazy.header)
+
+    @property
+    def data(self) -> tuple[int, np.dtype]:
+        """Where the data section begins and its datatype (nibabel's ``_offset_data``, ``_dtype``)."""
+        return int(self.header["_offset_data"]), self.header["_dtype"]
+
+    def header_points(self, count: int) -> int | None:
+        """Data rows - delimiters - end marker."""
+        points = data_rows(self.path, self.data[0]) - count - 1
+        return points if points >= count else None
+
+    def sample(self, n_points: int, blocks: int) -> np.ndarray:
+        with self.reading():
+            return sample_tck_points(self.path, *self.data, n_points, blocks)
+
+    def read(self, progress: Progress | None) -> Packed:
+        with self.reading():
+            points, lengths = read_tck_points(self.path, *self.data, progress)
+        return points, packed_starts(lengths), lengths

@@ -1,4 +1,9 @@
-"""TrackVis .trk points read in chunks with numpy, from the header nibabel parses.
+"""TrackVis .trk (TrackVis, DSI Studio, DIPY): ``TrkFormat``, its points read in chunks with numpy.
+
+A .trk stores its points in "voxmm" (voxel indices times voxel size, origin at a voxel corner)
+after a 1000-byte header that begins with ``TRACK``. ``TrkFormat`` has nibabel parse the header
+(counts, byte order, vox_to_ras) and reads the points here, in RAS+ mm as nibabel's load gives
+them; ``scene check`` gets the point count from the header and the file size, and a sample.
 
 Why not nibabel's reader: ``nibabel.streamlines.load(lazy_load=False)`` reads a .trk one
 streamline at a time (a Python step and three small arrays per streamline) and packs the
@@ -15,9 +20,8 @@ words), a chain. Only a word whose int32 value is a count that fits in the chunk
 record: true starts, plus +0.0 and denormal floats (a coordinate in mm read as int32 is
 about +-10^9). For those few candidates we compute their ``next`` and keep the chain that
 begins at word 0 by pointer doubling (``log2`` rounds over the candidates, not over words).
-Measured at 10^6 streamlines (1.2 GB, warm cache): this walk over 16 MB chunks 0.56 s and
-90 MB peak; a bare Python loop over the prefixes of a memory map 0.53 s but 1.19 GB resident
-(every page touched) and still no points; nibabel's per-streamline reader 7-19 s in all.
+A Python loop over the prefixes of a memory map is as fast but touches every page (the whole
+file resident) and still yields no points; this walk holds the points and one chunk.
 
 nibabel's rules are kept: ``n_streamlines`` 0 in the header means "read to the end"; a
 header count stops the read there (bytes after it are ignored, as nibabel does; we report
@@ -36,8 +40,10 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from nibabel.streamlines import Field
-from nibabel.streamlines.trk import get_affine_trackvis_to_rasmm
+from nibabel.streamlines.trk import TrkFile, get_affine_trackvis_to_rasmm
 
+from touchframe.data.errors import library_warnings, warning
+from touchframe.data.tractogram_formats.base import Packed, TractogramFormat, packed_starts
 from touchframe.fibers.tractogram import finite_rows
 from touchframe.progress import Progress
 
@@ -387,7 +393,7 @@ def write_trk(path: str | os.PathLike[str], points: np.ndarray, offsets: np.ndar
     (``TrkFile.create_empty_header`` updated with ``header``), the points go to voxmm with
     nibabel's inverse affine, and the file is written to a temporary name and renamed.
     """
-    from nibabel.streamlines.trk import TrkFile, get_affine_rasmm_to_trackvis
+    from nibabel.streamlines.trk import get_affine_rasmm_to_trackvis
 
     path = Path(path)
     offsets = np.asarray(offsets, dtype=np.int64)
@@ -422,3 +428,44 @@ def write_trk(path: str | os.PathLike[str], points: np.ndarray, offsets: np.ndar
             drop[(prefix * 3)[:, None] + np.array([1, 2])] = True
             f.write(flat[~drop].tobytes())
     os.replace(tmp, path)
+
+
+class TrkFormat(TractogramFormat):
+    """TrackVis .trk: nibabel's header parse, then ``read_trk_points`` and ``sample_trk_points``."""
+
+    name = "TRK"
+    suffixes = (".trk",)
+    magic = TrkFile.MAGIC_NUMBER
+
+    def read_header(self) -> dict[str, Any]:
+        """nibabel's parse of the 1000-byte header (``TrkFile._read_header``: endianness, counts,
+        vox_to_ras, voxel order, with its warnings) and nothing else: its lazy ``load`` would
+        also read the first streamline."""
+        size = self.path.stat().st_size
+        if size < TrkFile.HEADER_SIZE:
+            raise self.error(f"the file ends too early (truncated?): {size} bytes, the header alone is "
+                             f"{TrkFile.HEADER_SIZE}")
+        with self.reading():
+            with open(self.path, "rb") as f:
+                if not TrkFile.is_correct_format(f):
+                    raise self.error("no 'TRACK' magic number (not a TrackVis file?)")
+            with library_warnings(self.source, self.warnings):
+                header = TrkFile._read_header(str(self.path))
+            TrkLayout.from_header(header)
+        return header
+
+    def header_points(self, count: int) -> int | None:
+        """(data bytes - S * 4 * (1 + n_properties)) / (4 * (3 + n_scalars)), when that is whole."""
+        return TrkLayout.from_header(self.header).points_from_size(self.path.stat().st_size)
+
+    def sample(self, n_points: int, blocks: int) -> np.ndarray:
+        with self.reading():
+            return sample_trk_points(self.path, self.header, n_points, blocks)
+
+    def read(self, progress: Progress | None) -> Packed:
+        with self.reading():
+            points, lengths, ignored = read_trk_points(self.path, self.header, progress)
+        if ignored:
+            self.warnings.append(warning(self.source, f"{ignored} bytes after the header's "
+                                                      f"{len(lengths)} streamlines are ignored"))
+        return points, packed_starts(lengths), lengths
