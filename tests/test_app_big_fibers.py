@@ -10,9 +10,9 @@ import pytest
 from touchframe.commands.bench.tractogram_synth import synthetic_tractogram
 from touchframe.commands.explorer.frames import FrameMaker
 from touchframe.commands.explorer.loop import Snapshot
-from touchframe.data import tck
 from touchframe.data.from_toml import load_scene
-from touchframe.data.tck import write_tck
+from touchframe.data.tractogram_formats import tck
+from touchframe.data.tractogram_formats.tck import write_tck
 from touchframe.fibers.select import select_bruteforce
 from touchframe.scene import Box, Scene
 

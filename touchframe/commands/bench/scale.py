@@ -90,7 +90,7 @@ def measure_ours(path: str, size: tuple[int, int], runs: int) -> dict[str, Any]:
     from touchframe.commands.bench.select import drag_queries, warm_up_index
     from touchframe.commands.scene_inputs import render_scene
     from touchframe.data.from_toml import load_scene
-    from touchframe.data.tractograms import TractogramFile
+    from touchframe.data.tractogram_files import TractogramFile
     from touchframe.fibers.index import FiberIndex
 
     spec = load_scene("sample")
@@ -144,7 +144,7 @@ def measure_nibabel(path: str) -> dict[str, Any]:
 def write_file(path: str, n: int, seed: int) -> dict[str, Any]:
     """Write the synthetic tractogram of ``n`` streamlines to ``path`` (.tck), in this process."""
     from touchframe.commands.bench.tractogram_synth import synthetic_blocks
-    from touchframe.data.tck import write_tck_blocks
+    from touchframe.data.tractogram_formats.tck import write_tck_blocks
 
     start = time.perf_counter()
     write_tck_blocks(path, n, synthetic_blocks(n, seed=seed))  # block by block: 10^7 is 12 GB
