@@ -211,8 +211,8 @@ for argv in (["--help"], ["explore", "--help"], ["bench", "app", "--help"]):
         main(argv)
     except SystemExit:
         pass
-import touchframe.commands.bench.app, touchframe.commands.explore, touchframe.commands.explorer.explorer,
-touchframe.commands.explorer.headless
+import touchframe.commands.bench.app, touchframe.commands.explore
+import touchframe.commands.explorer.explorer, touchframe.commands.explorer.headless
 import touchframe.commands.explorer.hold, touchframe.commands.explorer.window
 print(sorted(m for m in sys.modules if m.split(".")[0] == "kivy"))
 """

@@ -27,7 +27,8 @@ def bench_args(**kw) -> argparse.Namespace:
 def test_json_keys_and_floors():
     """Through the CLI, as a user runs it: one JSON object, positive times, floors <= the frame."""
     done = subprocess.run([sys.executable, "-m", "touchframe", "bench", "render", "--size", "160x120",
-                           "--runs", "3", "--json"], capture_output=True, text=True, timeout=300)
+                           "--runs", "3", "--json", "--renderer", "shaded"], capture_output=True, text=True,
+                          timeout=300)
     assert done.returncode == 0, done.stderr
     r = json.loads(done.stdout)
     for key in ("size", "ssaa", "triangles", "ms_median", "baseline_ms_median", "passes", "floors",

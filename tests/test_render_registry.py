@@ -73,3 +73,21 @@ def test_tile_plans():
     assert max(x for x, _ in tiles.origins()) < 1000 <= max(x for x, _ in tiles.origins()) + tiles.tile_w
     with pytest.raises(RendererError, match="cannot hold an overlap"):
         plan_tiles(1000, 1000, 4, 64, 40)
+
+
+def test_one_default_renderer_for_every_command():
+    """``render``, the explorer and ``bench render`` draw with the registry's default, the
+    pen-and-ink one, unless ``--renderer`` names another (no command keeps a default of its own)."""
+    import argparse
+
+    from touchframe.commands.bench import render as bench_render
+    from touchframe.commands.render import request_of
+
+    assert registry.DEFAULT == "illustrative"
+    assert registry.create().name == "illustrative"
+    parser = argparse.ArgumentParser()
+    bench_render.add_arguments(parser)
+    assert parser.parse_args([]).renderer is None
+    assert request_of(argparse.Namespace(out="x.png", scene=None, size="8x8", ssaa=1, dpi=300.0, bw=False,
+                                         renderer=None, camera=None, replay=None, tile=None,
+                                         anaglyph=False)).renderer is None
