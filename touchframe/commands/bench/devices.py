@@ -23,6 +23,7 @@ from collections.abc import Callable
 from importlib.resources import files
 from typing import Any
 
+from touchframe.commands.bench import add_runs_and_json
 from touchframe.console import UserError, print_json
 
 HID_CASES = (
@@ -95,8 +96,7 @@ def describe(result: dict[str, Any]) -> list[str]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--reports", type=int, default=200_000, help="reports per measurement")
-    parser.add_argument("--runs", type=int, default=5, help="runs per measurement (median)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_runs_and_json(parser, 5)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -21,6 +21,7 @@ import time
 from dataclasses import replace
 from typing import Any
 
+from touchframe.commands.bench import add_runs_and_json
 from touchframe.commands.bench.touch_streams import labelled_lifts, long_session
 from touchframe.console import UserError, print_json
 from touchframe.events import UP, Contact
@@ -112,8 +113,7 @@ def retain_trade(episodes: int = 400) -> list[dict[str, Any]]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--events", type=int, default=1_000_000, help="log length (default 10^6)")
-    parser.add_argument("--runs", type=int, default=5, help="runs per measurement (median)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_runs_and_json(parser, 5)
 
 
 def run(args: argparse.Namespace) -> int:

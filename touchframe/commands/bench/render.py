@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from renderers.timing import PassClock, fenced_ms
+from touchframe.commands.bench import add_runs_and_json
 from touchframe.commands.sizes import DEFAULT_SIZE_TEXT, add_size_argument, parse_size
 from touchframe.console import UserError
 
@@ -415,8 +416,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_size_argument(parser, "image size")
     parser.add_argument("--ssaa", type=int, default=1, help="supersampling factor 1-4 (default 1)")
     parser.add_argument("--renderer", default=None, help="renderer name (default: the registry's)")
-    parser.add_argument("--runs", type=int, default=10, help="frames per measurement (median)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_runs_and_json(parser, 10, per="frames per measurement")
     parser.add_argument("--fibers", type=int, default=0,
                         help="add a synthetic tractogram of N streamlines to the sample (e.g. 100000)")
     parser.add_argument("--full", action="store_true", help="every feature on: cut, fibers, stipples, halos")

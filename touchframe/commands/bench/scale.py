@@ -45,6 +45,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from touchframe.commands.bench import add_runs_and_json
 from touchframe.commands.sizes import DEFAULT_SIZE, add_size_argument
 from touchframe.console import UserError, print_json
 
@@ -236,8 +237,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--streamlines", default="100000",
                         help="tractogram sizes N[,N...] (default 100000; the issue's 1000000 takes minutes)")
     add_size_argument(parser, "frame size")
-    parser.add_argument("--runs", type=int, default=5, help="frames per measurement (median)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_runs_and_json(parser, 5, per="frames per measurement")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from touchframe.commands.bench import add_runs_and_json
 from touchframe.commands.bench.tractogram_synth import decimate, synthetic_tractogram
 from touchframe.console import UserError, print_json
 from touchframe.fibers.index import FiberIndex
@@ -138,8 +139,7 @@ def _pct(part: int, whole: int) -> str:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--streamlines", type=int, default=1_000_000, help="tractogram size")
-    parser.add_argument("--runs", type=int, default=5, help="runs per measurement (median)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_runs_and_json(parser, 5)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -53,6 +53,7 @@ from typing import Any
 
 import numpy as np
 
+from touchframe.commands.bench import add_runs_and_json
 from touchframe.commands.bench.phantoms import GYROID_MIN_TRIANGLES
 from touchframe.commands.sizes import DEFAULT_SIZE_TEXT, add_size_argument, parse_size
 from touchframe.console import EXIT_USAGE, UserError
@@ -396,11 +397,10 @@ def format_report(r: dict[str, Any]) -> str:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_size_argument(parser, "image size")
-    parser.add_argument("--runs", type=int, default=10, help="frames per measurement (median)")
     parser.add_argument("--mesh-triangles", type=int, default=0,
                         help="replace the sample's surfaces by a gyroid of about N triangles (e.g. 1000000)")
     parser.add_argument("--out", default=None, help="write one VTK SSAO frame to this PNG")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_runs_and_json(parser, 10, per="frames per measurement")
 
 
 def run(args: argparse.Namespace) -> int:
