@@ -25,7 +25,7 @@ def test_sample_scene_loads_lazily():
     assert [c.name for c in scene.contexts] == ["brain", "t1"]
     assert scene.objects[0].name == "ventricles" and scene.objects[0].labels == (1, 2)
     assert scene.objects[0].hatching != scene.contexts[0].hatching  # its own style
-    assert len(scene.tractograms) == 3 and scene._cache == {}
+    assert len(scene.tractograms) == 3 and scene.caches.empty
     bounds = scene.bounds(include_tractograms=False)
     assert bounds.ranges == ((-98.5, 98.5), (-134.5, 98.5), (-72.5, 116.5))
 

@@ -70,7 +70,7 @@ def test_scene_paths_are_relative_to_the_scene_file(scene_dir, monkeypatch):
 
 def test_nothing_is_read_until_used(scene_dir):
     scene = load_scene(scene_dir / "scene.toml")
-    assert scene._cache == {}
+    assert scene.caches.empty
     bounds = scene.bounds(include_tractograms=False)
     assert bounds.ranges == ((-10.5, 9.5), (-20.5, 9.5), (-31.0, -11.0))
     assert all("data" not in v.__dict__ for v in scene.volumes())  # headers only

@@ -45,10 +45,10 @@ def test_a_cached_start_makes_no_voxels_for_its_meshes(gl):
     again = render_scene(spec, stride=2)
     assert [extract_surface(gl, s).vertex_count for s in _masks(again)] == meshes
     assert not any(s.made for s in _masks(again))
-    assert not any(isinstance(k, tuple) and k[0] == "mask" for k in spec._cache)  # no label mask was made
+    assert not len(spec.caches.label_masks)  # no label mask was made
     brain = _masks(again)[0]  # the slice pass's volume: the smoothed mask, from the voxel cache
     made = brain.data
-    assert not any(isinstance(k, tuple) and k[0] == "mask" for k in spec._cache)
+    assert not len(spec.caches.label_masks)
     path = brain_path(spec)
     mask, affine = cropped_mask(volume_mask(spec, path, (1,)), spec.volume(path).affine)
     assert np.array_equal(made, smooth_mask(mask, MASK_SMOOTH_VOXELS)) and made.dtype == np.float32

@@ -91,14 +91,14 @@ are not found."""
 def _file_digest(spec: SceneSpec, path) -> bytes:
     """BLAKE2 of the file's bytes (a few ms for a .nii.gz of a few MB), once per scene: a
     changed file gets a new key even where its size and time stamp stay."""
-    key = ("file-digest", path)
-    if key not in spec._cache:
+    def make() -> bytes:
         h = hashlib.blake2b(digest_size=16)
         with open(path, "rb") as handle:
             for block in iter(lambda: handle.read(1 << 20), b""):
                 h.update(block)
-        spec._cache[key] = h.digest()
-    return spec._cache[key]
+        return h.digest()
+
+    return spec.caches.file_digests.get(path, make)
 
 
 def _smoothed(spec: SceneSpec, path, labels: tuple[int, ...], key: tuple[bytes, ...]
@@ -106,15 +106,15 @@ def _smoothed(spec: SceneSpec, path, labels: tuple[int, ...], key: tuple[bytes, 
     """The cropped, smoothed mask of ``labels`` in the file at ``path``, once per scene (both
     preparation stages and the slice pass share it), from ``renderers.voxel_cache`` when a
     launch before made it (``key``: its ``source_key``)."""
-    memo = ("smoothed", path, labels)
-    if memo not in spec._cache:
+    def make() -> tuple[np.ndarray, np.ndarray]:
         cached = voxel_cache.read(key)
         if cached is None:
             mask, affine = cropped_mask(volume_mask(spec, path, labels), spec.volume(path).affine)
             cached = (smooth_mask(mask, MASK_SMOOTH_VOXELS), affine)
             voxel_cache.write(key, *cached)
-        spec._cache[memo] = cached
-    return spec._cache[memo]
+        return cached
+
+    return spec.caches.smoothed.get((path, labels), make)
 
 
 def _sourced_mask(spec: SceneSpec, name: str, path, labels: tuple[int, ...], color: Color, stride: int,

@@ -292,7 +292,7 @@ class _Builder:
         spec = SceneSpec(source=self.source, name=self.name, contexts=tuple(contexts), objects=tuple(objects),
                          gray_matter=gray, tractograms=tractograms, from_files=True)
         for path, volume in self.volumes.items():
-            spec._cache[path] = volume  # opened here already: the spec reuses them
+            spec.caches.volumes.put(path, volume)  # opened here already: the spec reuses them
         self._check_tractograms(spec)
         return spec
 

@@ -40,12 +40,12 @@ def label_mask(data: np.ndarray, labels: tuple[int, ...]) -> np.ndarray:
 def volume_mask(spec: SceneSpec, path, labels: tuple[int, ...]) -> np.ndarray:
     """``label_mask`` of one of the scene's volumes, computed once per (file, labels): the
     framing, the bounds and the renderer's inputs all ask for the same masks."""
-    key = ("mask", path, labels)
-    if key not in spec._cache:
+    def make() -> np.ndarray:
         mask = label_mask(spec.volume(path).data, labels)
         mask.setflags(write=False)
-        spec._cache[key] = mask
-    return spec._cache[key]
+        return mask
+
+    return spec.caches.label_masks.get((path, labels), make)
 
 
 def _voxel_points(mask: np.ndarray, affine: np.ndarray) -> np.ndarray:
@@ -72,10 +72,8 @@ def shown_box(spec: SceneSpec, tractograms: bool = True) -> np.ndarray | None:
 
 
 def _all_points(spec: SceneSpec, tractograms: bool) -> np.ndarray:
-    """Every shown point, the anatomy's computed once per spec (``SceneSpec``'s cache)."""
-    if ("shown",) not in spec._cache:
-        spec._cache[("shown",)] = _anatomy(spec)
-    anatomy = spec._cache[("shown",)]
+    """Every shown point, the anatomy's computed once per spec (``SceneCaches.shown``)."""
+    anatomy = spec.caches.shown.get("anatomy", lambda: _anatomy(spec))
     fibers = [np.asarray(spec.tractogram_file(t.path).check_points(), dtype=np.float64)
               for t in spec.tractograms if t.show and tractograms]
     fibers = [f for f in fibers if len(f)]

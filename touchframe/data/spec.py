@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from touchframe.data.iso import otsu_threshold
 from touchframe.data.mesh_files import SurfaceFile, is_freesurfer_geometry, is_gifti_name
+from touchframe.data.scene_caches import SceneCaches
 from touchframe.data.shown import shown_box
 from touchframe.data.tractograms import TractogramFile, check_inside_volumes
 from touchframe.data.volumes import Volume
@@ -96,7 +96,7 @@ class TractogramSpec:
 class SceneSpec:
     """A validated scene: what to load, where from; files are opened on first use.
 
-    The cache (opened ``Volume`` / ``TractogramFile`` objects, keyed by path) is the only
+    ``caches`` (``SceneCaches``: opened files and what is derived from them) is the only
     mutable part: a volume named twice (a T1 as context and as something else) is opened once.
     """
 
@@ -115,7 +115,7 @@ class SceneSpec:
     from_files: bool = False
     """Built from data files named on the command line (``scene_files``), not read from TOML:
     ``render`` frames such a scene to fit (``touchframe.view_framing``)."""
-    _cache: dict[Any, Any] = field(default_factory=dict, compare=False, repr=False)
+    caches: SceneCaches = field(default_factory=SceneCaches, compare=False, repr=False)
 
     # -- what the scene names --------------------------------------------------------------
 
@@ -138,24 +138,19 @@ class SceneSpec:
         else Otsu's threshold of its histogram (reads the voxels; cached)."""
         if context.iso is not None:
             return float(context.iso), "from the scene"
-        key = ("iso", context.path)
-        if key not in self._cache:
-            self._cache[key] = otsu_threshold(self.volume(context.path).data)
-        return self._cache[key], "Otsu's threshold of its histogram"
+        path = context.path
+        threshold = self.caches.otsu.get(path, lambda: otsu_threshold(self.volume(path).data))
+        return threshold, "Otsu's threshold of its histogram"
 
     # -- lazy opening ------------------------------------------------------------------------
 
     def volume(self, path: Path) -> Volume:
         """The volume at ``path`` (one of this scene's), opened on first use (header only)."""
-        if path not in self._cache:
-            self._cache[path] = Volume.from_path(path)
-        return self._cache[path]
+        return self.caches.volumes.get(path, lambda: Volume.from_path(path))
 
     def surface_file(self, path: Path) -> SurfaceFile:
         """The surface file at ``path``, opened on first use (its triangles read when used)."""
-        if path not in self._cache:
-            self._cache[path] = SurfaceFile.from_path(path)
-        return self._cache[path]
+        return self.caches.surfaces.get(path, lambda: SurfaceFile.from_path(path))
 
     def surfaces(self) -> list[SurfaceFile]:
         """Every surface file of the scene, each once."""
@@ -163,9 +158,7 @@ class SceneSpec:
 
     def tractogram_file(self, path: Path) -> TractogramFile:
         """The tractogram file at ``path``, opened on first use (header only)."""
-        if path not in self._cache:
-            self._cache[path] = TractogramFile.from_path(path)
-        return self._cache[path]
+        return self.caches.tractograms.get(path, lambda: TractogramFile.from_path(path))
 
     def volumes(self) -> list[Volume]:
         """Every volume of the scene, opened (headers), each file once."""
