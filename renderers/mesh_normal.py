@@ -2,13 +2,13 @@
 2014, "A Survey of Efficient Representations for Independent Unit Vectors").
 
 Why: every triangle-mesh vertex the renderers draw (iso-surfaces from transform feedback,
-uploaded ``TriangleMesh``es) was position + normal as float32, 24 B; the normal's 12 B carried
-far more precision than anything reads (the G-buffer keeps 12 bits per octahedral coordinate).
-Position float32 x 3 + this code is 16 B a vertex (-33 %): 9.9 MB less for the sample's two
-surfaces. Why octahedral: a unit vector has two degrees of freedom, and the octahedron spreads
-the codes almost evenly over the sphere (max error < 0.005 degrees at 16 bits, see the test),
-with a decode of a few ALU operations and no trigonometry. Why snorm (-32767..32767) and not
-unorm: 0 is a code, so the axes and the octahedron's folds (x = 0, y = 0, z = 0) are exact.
+uploaded ``TriangleMesh``es) needs a normal, and three float32 (12 B) carry far more precision
+than anything reads (the G-buffer keeps 12 bits per octahedral coordinate); position float32 x 3
++ this code is 16 B a vertex, not 24. Why octahedral: a unit vector has two degrees of freedom,
+and the octahedron spreads the codes almost evenly over the sphere (max error < 0.005 degrees at
+16 bits, see the test), with a decode of a few ALU operations and no trigonometry. Why snorm
+(-32767..32767) and not unorm: 0 is a code, so the axes and the octahedron's folds (x = 0, y = 0,
+z = 0) are exact.
 
 Layout of the code: bits 0..15 = round(e.x * 32767), bits 16..31 = round(e.y * 32767), each
 two's complement, where ``e`` is the normal on the octahedron (the lower half folded out). A

@@ -28,9 +28,8 @@ What a frame does (``fibers.glsl``; the halo's depth rule is explained there):
   in a 5x5 window and reaches 0 at ``FiberStyle.vanish_count`` (thesis 5.2): strokes thin out
   and vanish around fibers. In ``context="gray"`` mode the strokes stay and turn gray there
   instead. The count is one bilinear fetch of ``fiber_near``, the covered fraction of each
-  6x6 image-px block, which this pass writes after drawing (``fibers_coverage.glsl``; the 25
-  fetches it replaced cost the ink pass 9 ms at 880x720 on llvmpipe, the fiber target's
-  mipmaps tried before it 12 ms at 3510x2136).
+  6x6 image-px block, which this pass writes after drawing (``fibers_coverage.glsl``: one fetch
+  instead of 25 in the ink pass, and cheaper than mipmapping the fiber target).
 
 GPU memory per fiber set: the points (12 B each, float32), an indirect draw buffer of
 (count, 1, first, 0, pad) uint32 per drawn streamline (as the shaded renderer), and the same

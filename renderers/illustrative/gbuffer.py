@@ -1,15 +1,15 @@
 """The G-buffer on the CPU: the numpy twins of ``gbuffer_pack.glsl`` and ``gbuffer_world.glsl``.
 
-Why one texel: the G-buffer was two targets (R32F view depth + RGBA8 normal and id), so every
-neighbour the hatching visits and every SSAO sample cost two fetches; it is one RG32UI
-(``gb_texel``, 8 B per render pixel, as the two were together), so one. Layout (``gbuffer_pack.glsl``):
+Why one texel: with two targets (view depth, normal and id) every neighbour the hatching
+visits and every SSAO sample would cost two fetches; one RG32UI (``gb_texel``, 8 B per render
+pixel) costs one. Layout (``gbuffer_pack.glsl``):
 r = the view depth's float32 bits (mm; 0 background; ``gb_texel16``: rounded to float16 first),
 g = octahedral x in bits 0..11 and y in bits 12..23 (0..4095 for -1..1), the object id as a
 signed byte in bits 24..31 (0 background, 1.. surfaces, -1..-3 the slice faces). An integer
 target because a float one need not keep every bit pattern.
 
-Why no positions: the position was RGBA32F (world xyz + view depth, 16 B per render pixel,
-120 MB at 1755x1068 with 2x supersampling); the depth and the pixel give the position back
+Why no positions: an RGBA32F position target would be 16 B more per render pixel (over 100 MB
+for a print at 2x supersampling); the depth and the pixel give the position back
 (``world_positions``). Tests, the AO reference and the trade tables read the G-buffer through
 this module only, so each layout lives in two places: here and its shader include.
 """

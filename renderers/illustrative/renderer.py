@@ -9,7 +9,7 @@ target):
   pixel and the depth, ``gbuffer_world.glsl``) and the view normal turned to the eye
   (octahedral 12+12 bits) + object id, so a neighbour costs the hatching and SSAO one fetch; and
   ``gb_depth`` (which the fibers then clear and reuse among themselves). 8 + 4 B per render
-  pixel (it was 16 + 8 + 4, and 4 more for a fiber depth buffer);
+  pixel;
   ``renderers.illustrative.gbuffer`` decodes it on the CPU.
 - ``slices``, ``stipple`` (only in frames with cutting planes; ``renderers.illustrative.slices``):
   the cut-away octant, the slice faces into the G-buffer (ids -1..-3) and ``slice``, the
@@ -26,16 +26,12 @@ target):
   hatched (no AO, no strokes).
 
 Why one ink pass, and why every optional part is a ``#define``: on llvmpipe, what a full-screen
-pass costs is its setup plus every instruction every fragment executes; a branch skips nothing
-(880x720, a 16-fetch body: run always 12.4 ms, behind an ``if`` never taken 13.0, behind a loop
-of 0 iterations 12.4, against 0.7 for a constant colour). The composition as a pass of its own
-cost 4.3 ms (x5.7 the trivial pass) for what is a few instructions at the end of the ink pass;
-the hatching ran the surface stipples' hashing on every pixel (8 of its 39 ms; now in the SSAO
-pass, ``stipple_surface.glsl``), a second silhouette ring, 4 fetched diagonals and 25 fiber
-fetches (now one bilinear fetch of a 6x6-block fiber coverage, ``fibers_coverage.glsl``).
-Measured on the sample (880x720, ssaa 1, ``touchframe bench render``): hatching 32.8 + compose
-4.3 ms (x2.5 and x5.7 their floors) before, the ink pass 17.2 ms (x1.32 of the 16-fetch pass)
-after; the frame 117.7 -> 98.9 ms.
+pass costs is its setup plus every instruction every fragment executes, and a branch skips
+nothing (a 16-fetch body behind an ``if`` never taken costs what it costs run always). So the
+composition is a few instructions at the end of the ink pass, not a pass of its own; the surface
+stipples' hashing runs in the SSAO pass only where a surface stipples
+(``stipple_surface.glsl``); and the fibers are one bilinear fetch of a 6x6-block coverage
+(``fibers_coverage.glsl``), not a fetch per fiber pixel around each fragment.
 
 Styles per surface and object, distance functions, far-away scenes: ``renderers.illustrative.styles``.
 

@@ -20,15 +20,11 @@ that depth, and the hatching rebuilds position - origin from the pixel and its d
 and measures distances from the scene centre; the plane index's integer part at the
 centre is removed here in float64 (``u_offset`` is only its fraction). So the index the
 shader rounds is |c| / spacing with |c| <~ the scene radius, wherever the scene is, and the
-rebuilt position is as exact as float32 at the eye distance: ~2^-24 D per pixel.
-Measured (tests/test_hatching_styles.py, a plane 1e5 mm from the origin, 160 px, 8 px slanted
-strokes; jaggedness = std/mean of ink run lengths, ``touchframe.commands.bench.render_trades.jaggedness``):
-at the
-origin 0.47 at every zoom up to 3x10^4; 1e5 mm away 0.47 up to zoom 3000, 0.48 at 10^4, 0.53 at
-3x10^4 (the limit: the mesh's own float32 vertices, 0.008 mm apart at 1e5 mm). With positions
-stored (RGBA32F, before depth-only) and the view transform in float32 it was 0.49 at 10^4 and
-0.57 at 3x10^4; without the origin (world mm stored as float32) the far plane is already 0.55
-at zoom 100 and 1.08 at zoom 300.
+rebuilt position is as exact as float32 at the eye distance: ~2^-24 D per pixel. Without the
+origin (world mm in float32) strokes on a plane 1e5 mm away turn jagged from zoom ~100; with
+it they stay as straight as at the world origin until the mesh's own float32 vertices are the
+limit (tests/test_hatching_styles.py; jaggedness:
+``touchframe.commands.bench.render_trades.jaggedness``).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Marching cubes on the CPU (scikit-image) for machines whose GL is a software rasterizer.
 
-Why: on llvmpipe the GPU passes are shaders run by the CPU: the sample's brain mask took
-909 ms there against 336 ms for scikit-image's marching cubes in the same run. Where
+Why: on llvmpipe the GPU passes are shaders run by the CPU, several times slower than
+scikit-image's marching cubes on the same grid. Where
 ``GL_RENDERER`` names a software rasterizer (llvmpipe, softpipe, swrast), ``surface_mesh``
 extracts with scikit-image and caches the result on disk (``mesh_cache``), so a second launch
 reads the mesh instead of extracting it; on a real GPU it stays with the GPU passes
@@ -9,8 +9,8 @@ reads the mesh instead of extracting it; on a real GPU it stays with the GPU pas
 default, decides by the renderer string).
 
 Same mesh as the GPU's, as near as the library allows: scikit-image's ``lorensen`` method is
-the classic case table the shaders use (the sample: 450 900 triangles either way; the default
-``lewiner`` method resolves ambiguous cells its own way, 451 804), vertices by the same linear
+the classic case table the shaders use (the same triangle count; the default ``lewiner``
+method resolves ambiguous cells its own way), vertices by the same linear
 interpolation along the same cell edges, on the same ``volume[::s, ::s, ::s]`` grid; normals
 are the GPU's: central differences over one stride at both ends of the vertex's edge,
 interpolated, down the gradient, through the inverse-transpose of the affine; triangles wound

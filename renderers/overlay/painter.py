@@ -1,9 +1,8 @@
 """Draws the overlay (``shapes.overlay_shapes``) on top of a finished image: one small program.
 
 Why one program and a CPU tessellation: the overlay is a hundred-odd segments; projecting the
-boxes and building the quads in numpy (float64) costs 1-2 ms per frame (measured: 73 strokes,
-750 vertices, 0.7 ms shapes + 1.0 ms triangles on a loaded 2-core CI machine) and keeps every
-number testable, while the GPU side stays one vertex format and one blend state. Nothing is
+boxes and building the quads in numpy (float64) costs a millisecond or two per frame and keeps
+every number testable, while the GPU side stays one vertex format and one blend state. Nothing is
 allocated until there is something to draw: a frame without hints builds no program, no buffer.
 """
 

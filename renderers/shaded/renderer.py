@@ -232,7 +232,7 @@ class ShadedRenderer:
         if tractogram.n_streamlines == 0:
             return None
         ctx = self.gl.ctx
-        display = None if drawn_whole(tractogram) else DisplaySubset(tractogram)  # issue 14
+        display = None if drawn_whole(tractogram) else DisplaySubset(tractogram)  # a big set: a subset
         drawn = tractogram if display is None else display.subset(display.count(MIN_BUDGET_SEGMENTS))
         vbo = ctx.buffer(np.ascontiguousarray(drawn.points, dtype=np.float32).tobytes())
         draws = DrawList()

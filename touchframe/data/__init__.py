@@ -7,11 +7,11 @@ asked for. World space is RAS+ millimetres throughout, as nibabel defines it.
 Modules, one job each, in the order the data flows:
 
 - what the user names: ``scene_args`` (the command line's scene items, ``--labels``, ``--view``),
-  ``scene_files`` (data files and FreeSurfer subject folders -> a scene), ``scene_file`` (the
-  TOML scene and the embedded ``sample``), ``spec`` (``SceneSpec``, what both end in),
-  ``scene_toml`` (a ``SceneSpec`` written back as TOML: ``scene new``), ``scene_cli``
-  (``touchframe scene check`` / ``new``);
-- the files: ``volumes`` (NIfTI-1/2, MGH/MGZ), ``surfaces`` (FreeSurfer geometry, GIfTI),
+  ``from_files`` (data files and FreeSurfer subject folders -> a scene), ``from_toml`` (the
+  TOML scene and the embedded ``sample``), ``spec`` (``SceneSpec``, what both end in) and
+  ``scene_caches`` (what a scene has opened), ``to_toml`` (a ``SceneSpec`` written back as TOML:
+  ``scene new``); the commands themselves are ``touchframe.commands.scene.check`` / ``new``;
+- the files: ``volumes`` (NIfTI-1/2, MGH/MGZ), ``mesh_files`` (FreeSurfer geometry, GIfTI),
   ``tractograms`` (.trk, .tck, .trx) with ``tck`` (chunked .tck points);
 - what the scene derives: ``iso`` (Otsu's iso-value), ``freesurfer_lut`` (labels by name),
   ``smooth`` (label masks before marching cubes), ``voxelize`` (closed surfaces as the volume

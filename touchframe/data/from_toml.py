@@ -124,7 +124,7 @@ def sample_path() -> Path:
 def load_scene(what: Any) -> SceneSpec:
     """The scene a command line names: ``"sample"``, a scene file (``.toml``: read and
     validated, no data opened), or data files and folders (one path, a list of paths, or a
-    ``touchframe.data.scene_args.SceneRequest`` with ``--labels``): ``scene_files.scene_from_files``."""
+    ``touchframe.data.scene_args.SceneRequest`` with ``--labels``): ``from_files.scene_from_files``."""
     from touchframe.data.scene_args import SceneRequest
 
     request = what if isinstance(what, SceneRequest) else SceneRequest.of(what)
@@ -148,7 +148,7 @@ def scene_from_path(path: Path, name_default: str | None = None) -> SceneSpec:
     if not path.exists():
         raise DataError(path, "no such scene file")
     if path.is_dir():
-        raise DataError(path, "is a directory, not a scene file (.toml)")  # folders: scene_files
+        raise DataError(path, "is a directory, not a scene file (.toml)")  # folders: from_files
     try:
         with open(path, "rb") as stream:
             return scene_from_stream(stream, str(path), path.resolve().parent, name_default)

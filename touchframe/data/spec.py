@@ -1,8 +1,8 @@
 """What a scene is, once read: ``SceneSpec`` and its entries, however the scene was given.
 
-A TOML file (``scene_file``) and data files on the command line (``scene_files``) both end
+A TOML file (``from_toml``) and data files on the command line (``from_files``) both end
 here; the spec names files and opens them lazily (headers first, voxels, triangles and
-points on first use), each once, through its cache.
+points on first use), each once, through its caches (``scene_caches``).
 """
 
 from __future__ import annotations
@@ -113,7 +113,7 @@ class SceneSpec:
     from ``--view`` or the TOML's ``[scene] view``; None: data files start ``oblique``, a TOML
     scene from ``Camera()``."""
     from_files: bool = False
-    """Built from data files named on the command line (``scene_files``), not read from TOML:
+    """Built from data files named on the command line (``from_files``), not read from TOML:
     ``render`` frames such a scene to fit (``touchframe.view_framing``)."""
     caches: SceneCaches = field(default_factory=SceneCaches, compare=False, repr=False)
 
@@ -210,7 +210,7 @@ class SceneSpec:
         lines: list[str] = []
         for spec in self.tractograms:
             opened = self.tractogram_file(spec.path)
-            points = opened.check_points()  # all points, or a sample of a big .tck (issue 14)
+            points = opened.check_points()  # all points, or a sample of a big .tck
             lines.extend(opened.warnings)
             outside = check_inside_volumes(str(spec.path), points, volumes)
             if outside:

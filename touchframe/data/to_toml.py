@@ -1,6 +1,6 @@
 """A ``SceneSpec`` written back as a commented TOML scene (``touchframe scene new``).
 
-The inverse of ``scene_file``'s parser for what ``scene_files`` builds: reading the text back
+The inverse of ``from_toml``'s parser for what ``from_files`` builds: reading the text back
 gives the same contexts, objects, tissue maps and tractograms (tests/test_scene_new.py), so
 ``scene new`` is the files' scene made editable, not a second description of it. Values the
 files did not fix are written as what they resolved to (Otsu's iso, with a comment saying so),

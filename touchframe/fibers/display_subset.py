@@ -1,10 +1,10 @@
 """Which streamlines a frame draws from a big tractogram: a prefix of one fixed order.
 
-Why: a million streamlines drawn as ink lines cover every pixel (the whole-brain picture was a
-black ellipse), cost 10^8 vertices per frame and 1.2 GB of GPU buffers. A picture needs only
+Why: a million streamlines drawn as ink lines cover every pixel (the whole-brain picture is a
+black ellipse), cost 10^8 vertices per frame and over a GB of GPU buffers. A picture needs only
 as many lines as it can show, so a frame draws a *display subset* sized to the image
 (``budget_segments``: segments per image pixel, with a floor that keeps every tractogram up
-to ``MIN_BUDGET_SEGMENTS`` whole: the sample and the tests draw exactly as before), and the
+to ``MIN_BUDGET_SEGMENTS`` whole: the sample and the tests draw every streamline), and the
 selection is drawn exactly, whatever its size.
 
 How the subset is picked (``display_order``): streamlines are grouped into *strata* by the

@@ -6,9 +6,9 @@ and a grid is simple and fast: cell numbers are one floor per axis, the cells a 
 are (nx × ny) contiguous runs of the z-ordered cell list, and the whole build is a counting
 sort of runs by cell (``grid_build``: two compiled walks over the points).
 
-Why runs (issue 14): a streamline stays in a 4 mm cell for ~3 of its 1 mm steps, so listing
-each segment in each cell (1.4 entries a segment, the first design) sorted and stored 3x more
-than needed: 22 s and 1.1 GB at 10^8 points. An entry is now a *run*: the consecutive points
+Why runs: a streamline stays in a 4 mm cell for ~3 of its 1 mm steps, so listing each segment
+in each cell (1.4 entries a segment) would sort and store 3x more than needed. An entry is a
+*run*: the consecutive points
 of one streamline in one cell, listed as the segments from the one that enters the cell (from
 the previous point, in the previous cell) to the one that leaves it (or the last point's own
 zero-length segment). A segment between two cells is so in both cells' runs; when its bounding

@@ -1,19 +1,17 @@
 """The segment grid's build as two compiled walks over the points (numba).
 
-Why compiled code (issue 14: the index must build no slower than the file reads): the grid is a
+Why compiled code (the index must build no slower than the file reads): the grid is a
 counting sort of runs by cell, and every step of it is one look at a point and its
-predecessor. numpy had to do each step as a pass over 10^8-element temporaries (flat cells,
-run starts, crossings, keys, a sort per chunk, a scatter): 8.6-10.4 s at 10^6 streamlines
-against a 5 s read. One loop per point does the same work in registers, twice: the first walk
+predecessor. numpy would do each step as a pass over 10^8-element temporaries (flat cells,
+run starts, crossings, keys, a sort per chunk, a scatter). One loop per point does the same
+work in registers, twice: the first walk
 counts the entries of every cell, the second writes each entry at the next slot of its
 *bucket* (256 consecutive cells) with the cell's low byte, and ``sort_buckets`` then orders
 each bucket by cell through a scratch copy that stays in cache. Why buckets: writing each
 entry straight to its cell's slot keeps ~10^5 write fronts (one per cell, three arrays) that
-do not fit the cache, and that pass was twice the bucketed one at 10^8 points. Both walks
-visit the points in the same order and every step is stable, so a cell's entries come out in
-ascending first segment (a run is written when it ends, before any later run or crossing):
-the order the previous numpy build's sorted keys gave, the same arrays entry for entry
-(checked when this replaced it). 10^6 streamlines: 1.74 s against a 2.58 s read.
+do not fit the cache. Both walks visit the points in the same order and every step is stable,
+so a cell's entries come out in ascending first segment (a run is written when it ends, before
+any later run or crossing).
 
 The arithmetic is the query's (``SegmentGrid.cells_of``): float32 ``(p - origin) * (1 /
 cell)`` floored, so the filter stays conservative. ``fastmath`` stays off: reassociation would

@@ -1,11 +1,10 @@
 """A region query over the grid's runs as one compiled loop (numba): candidates never materialize.
 
-Why (issue 14, 10^7 streamlines): the numpy query expands the covered cells' runs into arrays
-of candidate segments, gathers their points as float64 and runs ``boxes.segments_hit`` on
-them; a 20 mm box at 10^7 streamlines meets ~10^7 candidate segments, and those temporaries
-cost 176 ms a drag step. Here each run is walked in place: a streamline already found (or
-outside ``restrict``) is skipped before any point is read, and its remaining segments are
-skipped after its first hit.
+Why: a numpy query would expand the covered cells' runs into arrays of candidate segments and
+gather their points as float64; a 20 mm box at 10^7 streamlines meets ~10^7 candidate segments,
+temporaries too big for a drag step. Here each run is walked in place: a streamline already
+found (or outside ``restrict``) is skipped before any point is read, and its remaining segments
+are skipped after its first hit.
 
 The segment tests are ``boxes.segments_hit`` and ``spheres.segments_hit_sphere`` written per
 segment, with the same float64 operations in the same order (exact comparisons; the slab test

@@ -38,11 +38,10 @@ from touchframe.fibers.tractogram import Tractogram
 
 QUERY_SPLIT_ENTRIES = 1 << 15
 """Covered entries above which a query's runs are split over the cores (~5 ms of work, where a
-thread's start is noise; below it, the calling thread alone). Measured at 10^6 streamlines,
-interleaved in one process: two cold 20 mm boxes 28.0 -> 23.4 ms median on 2 cores (the walk
-waits on memory more than on a core). A restricted query (the dragged box, among the
-other box's streamlines) mostly skips an entry after one lookup, so it splits only above 8x
-as many (a split drag step was 0.3 ms slower at 10^6, and is faster at 10^7)."""
+thread's start is noise; below it, the calling thread alone). The gain is modest (the walk
+waits on memory more than on a core). A restricted query (the dragged box, among the other
+box's streamlines) mostly skips an entry after one lookup, so it splits only above 8x as many
+(splitting pays at 10^7 streamlines, not at 10^6)."""
 CACHE_BOXES = 8
 """Full per-box answers kept (one bool per streamline each: 1 MB at 10^6 streamlines)."""
 

@@ -1,4 +1,4 @@
-"""Ray-traced ambient occlusion: the reference the SSAO pass is measured against (issue 5, 8).
+"""Ray-traced ambient occlusion: the reference the SSAO pass is measured against.
 
 What it computes, per surface point p with unit normal n (the normal turned to the viewer):
 

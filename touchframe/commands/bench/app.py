@@ -9,22 +9,10 @@ the blit. fps counts frames on screen while the scene changes from frame to fram
 moving); where the time goes: ``pipeline_ms`` (``Driver.advance``: poll, debounce, gestures,
 scene, per tick), ``select_ms``, ``render_ms``, ``hints_read_ms`` (overlay + read-back, render
 thread), ``blit_ms`` (texture upload, window thread). The same-run baseline is the render
-thread's own frame time: latency can be no better than one frame plus half a tick.
-
-Measured here (2 cores shared with other jobs; Mesa llvmpipe, no GPU; illustrative renderer
-with slices, stipples and fibers; sample scene; tour, 14 s; 880x720):
-
-    load ~3.5  --moving-scale 0.5 (default)  latency median  268 ms, p90  666 ms, 4.6 fps
-               --moving-scale 1              latency median  852 ms, p90 1401 ms, 1.65 fps
-    load ~7    --moving-scale 0.5            latency median  956 ms, p90 2314 ms, 0.97 fps
-               --moving-scale 1              latency median 2193 ms, p90 2926 ms, 0.67 fps
-
-Where it goes (load ~3.5, default): frame 214 ms = render 203 + overlay and read-back 5 (render
-thread); blit 0.5 ms and pipeline + gestures 0.1 ms per tick (window thread): input costs
-nothing, the picture is all of it. Latency is about one frame and a bit: the frame in
-progress when the touch arrives, then the one that shows it. The window thread's tick rate
-falls to ~16-25 Hz while the render thread runs (moderngl holds the GIL in GL calls).
-Goal on a GPU: <= 1 frame + 8 ms.
+thread's own frame time: latency can be no better than one frame plus half a tick. Latency is
+about one frame and a bit (the frame in progress when the touch arrives, then the one that
+shows it); on a software rasterizer the picture is nearly all of it, input next to nothing.
+The goal on a GPU: at most one frame plus 8 ms.
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ Timing: every measurement is fenced by ``ctx.finish()`` before and after, wall c
 ``runs``. GL timer queries (``ctx.query(time=True)``) are not used: on Mesa llvmpipe a query
 around a full-screen clear reports ~0.6 us while the fenced clear takes ~0.3 ms (llvmpipe
 rasterises at the flush, after the query has ended), and the first query reads 2^32-1 (not
-available). Measured on llvmpipe (LLVM 15), 2 cores.
+available).
 
 Pass timings: through the one hook of ``renderers.timing``: a renderer with a ``pass_timer``
 attribute draws each pass inside ``pass_scope(self, name)``; here it is set to a ``PassClock``.
@@ -32,8 +32,8 @@ same streamlines as plain line strips); shaded ``surfaces`` / ``translucent`` ->
 draw of the surfaces that pass draws (``depth:surfaces``, ``depth:translucent``), ``fibers`` ->
 ``trivial``. Passes and floors are timed interleaved, round by round (one frame's passes, then
 each floor once), and a pass's ``ratio`` is the median over the rounds of its time over its
-floor's in the same round: the load of a shared machine moves absolute times by 1.5x within
-seconds, a ratio taken in one round much less. The per-pass rounds are separate from the
+floor's in the same round: the load of a shared machine moves absolute times within seconds,
+a ratio taken in one round much less. The per-pass rounds are separate from the
 whole-frame runs, since the fences inside a frame cost time.
 """
 

@@ -19,16 +19,15 @@ written to a real .tck first, so loading is measured, then two fresh processes r
   file, eagerly, in its own process: its peak includes Python, numpy and nibabel).
 
 ``baseline_still_ms`` / ``baseline_moving_ms``: the same frames of the sample alone, timed in
-the same process as ours (so on the same machine load). Goals (issue 14, at 10^6 on a 2-core
-llvmpipe machine): load ≤ 1.5x nibabel's, the index built no slower than our load,
+the same process as ours (so on the same machine load). Goals (at 10^6 on a 2-core llvmpipe
+machine): load ≤ 1.5x nibabel's, the index built no slower than our load,
 peak memory ≤ 2x nibabel's, still frame ≤ 3x and
 moving frame ≤ 1.5x the baseline's, query ≤ 16 ms; ``goals`` in the JSON says which hold.
 
 Why separate processes: peak RSS is a high-water mark, so each measurement needs a process of
 its own, and one that does not inherit it: Linux keeps ``ru_maxrss`` through fork and exec, so
-the file is written by a third child and the parent never holds the points (when it did, both
-children reported the parent's peak: 2366 MB for nibabel at 10^6, against 1256 MB measured
-alone).
+the file is written by a third child and the parent never holds the points (else both
+children would report the parent's peak).
 """
 
 from __future__ import annotations

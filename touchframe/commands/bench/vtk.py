@@ -2,12 +2,11 @@
 
     touchframe bench vtk [--size WxH] [--runs R] [--mesh-triangles N] [--out FILE.png] [--json]
 
-Why: issue 5's goal is "the whole illustrative frame of the sample (AO + hatching, 1x
-supersampling, 880x720) no slower than VTK's SSAO frame on a mesh of the same triangle
-count". A number quoted from another day says little on a shared 2-core machine; so this
-measures both in one process, frame by frame in turn, on the same device (Mesa llvmpipe on EGL
-for both: VTK's wheels carry ``vtkEGLRenderWindow``, chosen here directly, so no X server and
-no OSMesa is needed).
+Why: the goal is the whole illustrative frame of the sample (AO + hatching, 1x supersampling,
+880x720) no slower than VTK's SSAO frame on a mesh of the same triangle count, and a number
+quoted from another day says little on a shared machine; so this measures both in one process,
+frame by frame in turn, on the same device (Mesa llvmpipe on EGL for both: VTK's wheels carry
+``vtkEGLRenderWindow``, chosen here directly, so no X server and no OSMesa is needed).
 
 What is compared, on three EGL contexts alive together:
 
@@ -28,15 +27,14 @@ What is compared, on three EGL contexts alive together:
   bounding radius, 7.2 mm on the sample), bias 2 % of it (VTK's default ratio, 0.01 at radius
   0.5). Each timed frame nudges the camera azimuth by +-0.001 deg (so no cached image can stand
   in for a frame), then ``Render()`` and ``WaitForCompletion()`` (glFinish; a 1-pixel
-  ``GetPixelData`` instead gave the same SSAO median within 1 %).
+  ``GetPixelData`` would do as well).
 
 The three are timed in turn, round after round, after two warm-up frames each: on a shared
-2-core machine the load changes within seconds (medians of the same frame moved 1.5x between
-back-to-back runs), and interleaving makes a change hit all three alike. Medians are the
+machine the load changes within seconds, and interleaving makes a change hit all three alike. Medians are the
 result; minima are printed too (the least-disturbed frame of each).
 
 Our mesh is drawn unindexed (three vertices per triangle); VTK gets the indexed one, which runs
-its vertex shader about 6x less: if anything, the comparison favours VTK.
+its vertex shader several times less: if anything, the comparison favours VTK.
 """
 
 from __future__ import annotations

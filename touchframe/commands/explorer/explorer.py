@@ -187,7 +187,7 @@ class Explorer:
         lines = []
         if not self.worker.maker.done or self.worker.progress.startswith("render error"):
             lines.append(self.worker.progress)
-        elif self.worker.maker.index_progress is not None:  # issue 14: the index builds behind
+        elif self.worker.maker.index_progress is not None:  # the index builds behind
             lines.append(self.worker.maker.index_progress)
         if self.recorder.recording is not None:
             lines.append(f"● recording to {self.recorder.recording.path}")

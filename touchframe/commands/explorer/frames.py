@@ -6,7 +6,7 @@ of it, so ``FrameMaker.stages`` first prepares the scene at voxel stride 2 (an 8
 grid: ~0.6 s), then at full detail; ``prepare_next`` runs one stage at a time and whoever drives
 it (the render thread, the headless replay) draws frames in between.
 
-Big tractograms (issue 14): their points are read during the first stage with the read's
+Big tractograms: their points are read during the first stage with the read's
 progress in ``on_progress`` (the window's progress line); the selection index of each fiber set
 is built in a background thread started after the first frame (``start_indexes``; numpy
 releases the GIL, so the explorer stays usable while it builds), and a selection asked for

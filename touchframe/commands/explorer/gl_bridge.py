@@ -1,16 +1,12 @@
 """The rendered image into the kivy window: a kivy ``Texture`` updated with ``blit_buffer``.
 
-Two ways were measured to get moderngl's picture into kivy's window (880x720, Mesa llvmpipe,
-2 cores, SDL offscreen window; ``touchframe bench app`` re-measures both, ``blit_*`` keys):
+Two ways get moderngl's picture into kivy's window: a shared context (moderngl on kivy's
+context, render into an FBO, ``copy_framebuffer`` to the screen), or an offscreen EGL context
+on the render thread (``fb.read``, then ``Texture.blit_buffer`` on kivy's side);
+``touchframe bench app`` measures the blit (``blit_*`` keys).
 
-    shared context: moderngl.create_context() on kivy's context, render into an FBO,
-                    ctx.copy_framebuffer(screen, fbo)                       4.7 ms / frame
-    offscreen EGL:  render on the render thread's own EGL context, fb.read   2.6 ms
-                    + Texture.blit_buffer on kivy's side                     1.1 ms
-                                                                             3.7 ms / frame
-
-The offscreen path is the cheaper one here, and it is the one that keeps input alive: all GL
-work (the ~1.1 s marching cubes included) runs on the render thread's own context, and kivy's
+The offscreen path is no dearer on llvmpipe, and it is the one that keeps input alive: all GL
+work (the marching cubes included, about a second) runs on the render thread's own context, and kivy's
 GL state is never touched by moderngl, so there is nothing of kivy's (bound framebuffer,
 viewport, blend, depth) to restore. The price: one frame's read-back and upload (above).
 

@@ -10,10 +10,6 @@ dpi, no hints). The images have the recorded surface's aspect (the tour's wall i
 637x360 and 1274x720), so they show what the wall showed: a pan of 80 mm on a wide wall
 would push the brain half out of a narrower image. Every image is rendered before the first
 file is written, and each file is written atomically, so a failure leaves no partial output.
-
-Measured on this 2-core llvmpipe machine (sample scene, tour, the whole command): 3.5-5 s on a
-quiet machine, 11-15 s with the cores shared with two test suites; of it ~0.7-1.4 s reading
-volumes, ~1.1-2.4 s iso-surfaces, 0.1-0.3 s per frame, 0.4-3 s the final 2x image.
 """
 
 from __future__ import annotations

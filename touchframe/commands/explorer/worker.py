@@ -5,9 +5,8 @@ GL or numpy work — reading volumes (~1 s), GPU marching cubes (~1.1 s at full 
 llvmpipe), building a fiber index, a frame (~80-190 ms at 880x720) — and in the window's thread
 each would stop input for that long. Here the window thread only hands over snapshots
 (``submit``) and picks up finished images (``take``). moderngl keeps the GIL during a GL call,
-so the window thread still waits for the odd long call: measured worst gaps of its 5 ms loop
-~170 ms during the full-detail extraction and ~85 ms per frame (against 1.0 s and 190 ms if
-the same work ran in the window's thread).
+so the window thread still waits for the odd long call, but for a fraction of what the same
+work in the window's thread would stop it.
 
 Only the newest snapshot is kept: when frames are slower than input, intermediate states are
 skipped, never queued (the latency stays one frame, not a growing backlog). An image carries

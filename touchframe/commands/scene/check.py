@@ -70,7 +70,7 @@ def report(scene: SceneSpec) -> tuple[list[str], list[str]]:
     tractogram_warnings = scene.tractogram_warnings()
     for spec in scene.tractograms:
         opened = scene.tractogram_file(spec.path)
-        facts = opened.facts()  # a big .tck: header counts, bounds of a sample (issue 14)
+        facts = opened.facts()  # a big .tck: header counts, bounds of a sample
         box = facts.bounds
         where = f"bounds {_range(box)} mm" if box is not None else "no points"
         where += "" if facts.exact else " (header counts; bounds of a sample)"
