@@ -159,12 +159,16 @@ def test_an_unknown_file_is_one_line_naming_the_suffixes(tmp_path):
 
 def test_building_the_parser_leaves_the_formats_unimported():
     """The help names the registry's suffixes, but only ``--help`` imports the registry (numpy,
-    nibabel): every command line builds the parser first."""
-    code = ("import sys; from touchframe.commands.main import build_parser; build_parser(); "
-            "print(sorted(m for m in ('numpy', 'nibabel', 'touchframe.data.tractogram_formats') "
-            "if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]", out.stderr
+    nibabel): every command line builds the parser first (the table's, and each scene-taking
+    command's own flags)."""
+    for words in ((), ("render",), ("explore",), ("batch",)):
+        code = ("import sys; from touchframe.commands.main import build_parser; "
+                f"build_parser({words!r}); "
+                "print(sorted(m for m in ('numpy', 'nibabel', 'touchframe.data.tractogram_formats') "
+                "if m in sys.modules))")
+        out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                             check=True)
+        assert out.stdout.strip() == "[]", (words, out.stderr)
 
 
 def test_a_format_error_names_the_file_once(tmp_path):
