@@ -13,5 +13,6 @@ entry point group ``touchframe.renderers`` (``registry``). What is here:
 - around a frame: ``frame`` (offscreen, supersampled, tiled), ``anaglyph``, ``png``, ``render_job``
   (the one render function: request in, PNG out), ``render_cli`` (``touchframe render``), ``batch``
   (``touchframe batch``: a cohort, one ``render_job`` task per subject on Dask);
-- measurement: ``bench``, ``trades``, ``timing``, ``ao_reference``, ``vtk_compare``, ``meshes``.
+- measurement: only the hook, each renderer's ``observer`` (``touchframe.instrument``); the
+  benches and their fenced clocks are ``touchframe.commands.bench``'s.
 """

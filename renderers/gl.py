@@ -68,10 +68,6 @@ TARGETS: dict[str, TargetSpec] = {
                                    "which makes the strokes jagged; g = view normal (turned to the "
                                    "eye), octahedral 12+12 bits, + object id as a signed byte in the "
                                    "top 8 bits (renderers.illustrative.gbuffer decodes it)"),
-    "gb_texel16": TargetSpec("u4", 2, "gb_texel with the depth rounded to float16 before it is stored "
-                                     "(IllustrativeRenderer(position_bits=16)): the same bytes, the "
-                                     "precision of 16 bits; only for the precision trade-off "
-                                     "(touchframe.commands.bench.render_trades), never the default"),
     "gb_depth": TargetSpec("depth24", 1, "G-buffer depth test, then cleared and reused by the fibers "
                                          "among themselves; never sampled (the passes read the "
                                          "linear depth in gb_texel)", texture=False),
@@ -101,7 +97,7 @@ TARGETS: dict[str, TargetSpec] = {
 }
 """Every render target any pass may ask for. Add a row here, not a texture in a pass."""
 
-SAMPLER_UNITS: dict[str, int] = {"color": 0, "ink": 14, "gb_texel": 1, "gb_texel16": 1, "ao": 3,
+SAMPLER_UNITS: dict[str, int] = {"color": 0, "ink": 14, "gb_texel": 1, "ao": 3,
                                  # fibers (renderers/illustrative/fibers.py)
                                  "fiber_color": 8, "fiber_ink": 8, "fiber_near": 9,
                                  # cutting planes (renderers/illustrative/slices.py); the two

@@ -32,6 +32,20 @@ from touchframe.commands.explorer.options import ExploreOptions
 from touchframe.commands.explorer.window import run_window
 
 from touchframe.commands.explorer.window import leaked_threads
+from touchframe.instrument import START, EventLog
+
+
+class Watch(EventLog):  # the app's observer: what the loop reports, and the app at its start
+    def __init__(self, on_start):
+        super().__init__()
+        self.on_start = on_start
+
+    def mark(self, name, **values):
+        super().mark(name, **values)
+        if name == START:
+            self.on_start(values["app"])
+
+
 def drag_the_mouse(app):  # a replay (like a HID device) is the input: the window's own is ignored
     from kivy.clock import Clock
     from kivy.core.window import Window
@@ -49,9 +63,12 @@ def drag_the_mouse(app):  # a replay (like a HID device) is the input: the windo
 
 apps = []
 
+watch = Watch(drag_the_mouse)
 rc = run_window(ExploreOptions(replay=sys.argv[1], size=(880, 720), speed=8.0, snapshots={times},
-                               snapshot_dir=sys.argv[2], quit_after_replay=True, on_start=drag_the_mouse))
-print(json.dumps({{"rc": rc, "threads": leaked_threads(), "mouse_events": apps[0].mouse_events}}))
+                               snapshot_dir=sys.argv[2], quit_after_replay=True, observer=watch))
+reported = {{"spans": sorted(set(watch.names("span"))), "marks": sorted(set(watch.names("mark")))}}
+print(json.dumps({{"rc": rc, "threads": leaked_threads(), "mouse_events": apps[0].mouse_events,
+                  "reported": reported}}))
 """
 
 
@@ -73,6 +90,20 @@ def run(tmp_path_factory):
 def test_clean_exit_and_no_leaked_threads(run):
     status, _ = run
     assert status["rc"] == 0 and status["threads"] == []
+
+
+def test_the_loop_reports_its_stages_to_the_attached_observer(run):
+    """Window thread (ticks, input, scene, blit, frames on screen) and render thread (the
+    renderer's passes, hints, read-back, waits) all report to the options' one observer."""
+    from renderers.illustrative import PASSES
+    from touchframe import instrument as i
+
+    reported = run[0]["reported"]
+    assert {i.INPUT, i.SCENE, i.BLIT, i.HINTS, i.READBACK, i.WAIT} <= set(reported["spans"])
+    passes = {s for s in reported["spans"] if s.startswith(i.PASS_PREFIX)}
+    planned = {i.pass_stage(p.name) for p in PASSES}
+    assert {i.pass_stage("gbuffer"), i.pass_stage("hatching")} <= passes <= planned
+    assert set(reported["marks"]) == {i.START, i.TICK, i.FRAME}
 
 
 def test_the_windows_own_mouse_is_ignored_while_a_device_or_replay_is_the_input(run):
@@ -137,6 +168,20 @@ from touchframe.commands.explorer.options import ExploreOptions
 from touchframe.commands.explorer.window import run_window
 
 from touchframe.commands.explorer.window import leaked_threads
+from touchframe.instrument import START, EventLog
+
+
+class Watch(EventLog):  # the app's observer: what the loop reports, and the app at its start
+    def __init__(self, on_start):
+        super().__init__()
+        self.on_start = on_start
+
+    def mark(self, name, **values):
+        super().mark(name, **values)
+        if name == START:
+            self.on_start(values["app"])
+
+
 out = sys.argv[1]
 plan = [("shot", "before"), ("down", 20), ("move", 60), ("move", 110), ("move", 160), ("move", 210),
         ("until", "Translate"), ("shot", "drag"), ("up", 210), ("until", "Idle"), ("shot", "after"),
@@ -189,8 +234,11 @@ def on_start(app):
 
     Clock.schedule_interval(step, 1 / 30)
 
-rc = run_window(ExploreOptions(device="mouse", size=(880, 720), on_start=on_start, out_dir=out))
-print(json.dumps({"rc": rc, "threads": leaked_threads(), "states": seen, "keys": keys_seen}))
+rc = run_window(ExploreOptions(device="mouse", size=(880, 720), observer=Watch(on_start), out_dir=out))
+from touchframe.commands.explorer import keys, kivy_app
+actions = {"table": sorted(kivy_app.ACTIONS), "bound": sorted(b.action for b in keys.BINDINGS)}
+print(json.dumps({"rc": rc, "threads": leaked_threads(), "states": seen, "keys": keys_seen,
+                  "actions": actions}))
 """
 
 
@@ -223,6 +271,11 @@ def test_mouse_drag_from_the_left_edge_pans_the_brain(mouse_run):
     assert _blue(drag[0][:, :200]).sum() > 40  # the translate icon at the edge where the finger went down
     assert _blue(after[0]).sum() == 0
     assert _ink_centre_x(after[0]) > _ink_centre_x(before[0]) + 40
+
+
+def test_the_action_table_covers_exactly_the_bound_actions(mouse_run):
+    actions = mouse_run[0]["actions"]
+    assert actions["table"] == actions["bound"]
 
 
 def test_keys_help_selection_reset_record_and_print(mouse_run):

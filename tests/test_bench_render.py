@@ -6,14 +6,15 @@ import argparse
 import json
 import subprocess
 import sys
-from contextlib import nullcontext
 
 import pytest
-from render_rig import gl_context
+from render_rig import fiber, gl_context, projection, scene, sphere_mesh
 
-from renderers.timing import pass_scope
+from renderers import registry
+from renderers.frame import OffscreenFrame
 from touchframe.commands.bench.render import run as run_bench_render
 from touchframe.console import UserError
+from touchframe.instrument import NULL, EventLog, pass_stage
 
 pytestmark = pytest.mark.gl
 gl = pytest.fixture(scope="module", name="gl")(gl_context)
@@ -67,20 +68,23 @@ def test_bad_size_exits_2():
     assert done.stderr.count("\n") == 1 and "--size" in done.stderr
 
 
-def test_pass_scope_is_free_without_a_timer():
-    """The opt-in hook: nothing happens for a renderer without ``pass_timer`` (or with None)."""
-    seen = []
-
-    class Hooked:
-        pass_timer = None
-
-    hooked = Hooked()
-    with pass_scope(object(), "x"), pass_scope(hooked, "y"):
-        pass
-    hooked.pass_timer = lambda name: seen.append(name) or nullcontext()
-    with pass_scope(hooked, "ssao"):
-        pass
-    assert seen == ["ssao"]
+@pytest.mark.parametrize("name", ["illustrative", "shaded"])
+def test_an_attached_observer_sees_every_pass_of_the_plan(gl, name):
+    """The one hook: nobody watches by default; an observer set on a renderer is told each pass
+    of its plan as a span ``pass:NAME``, once per frame, in the plan's order."""
+    renderer = registry.create(name)
+    assert renderer.observer is NULL
+    line = fiber([[[-40.0, 0.0, 0.0], [0.0, 5.0, 0.0], [40.0, 10.0, 0.0]]])
+    renderer.prepare(gl, scene([sphere_mesh(), sphere_mesh((0.8, 0.8, 0.8, 0.4), 50.0, name="skin")], [line]))
+    log = renderer.observer = EventLog()
+    frame = OffscreenFrame(gl)
+    for _ in range(2):
+        frame.render(renderer, projection(), (64, 64), 1)
+    planned = [pass_stage(p.name) for p in renderer.passes]
+    assert len(planned) >= 3 and log.names("span") == planned * 2
+    frame.release()
+    renderer.release()
+    gl.targets.release()
 
 
 def test_gyroid_mesh_has_about_the_asked_triangle_count(gl):

@@ -189,12 +189,16 @@ def test_the_scene_files_style_sets_spacing_unless_the_caller_does(gl):
     assert counts["override"] == pytest.approx(counts["6"], rel=0.1), counts
 
 
-def test_16_bit_positions_show_in_the_plan(gl):
-    r = IllustrativeRenderer(position_bits=16)
-    r.prepare(gl, scene([tilted_plane(0.0)]))
-    names = targets_of(r.passes)
-    assert "gb_texel16" in names and "gb_texel" not in names
-    r.release()
+def test_16_bit_positions_plan_the_same_targets(gl):
+    """16-bit depth is a shader define on the same ``gb_texel``, not a target of its own."""
+    plans = {}
+    for bits in (16, 32):
+        r = IllustrativeRenderer(position_bits=bits)
+        r.prepare(gl, scene([tilted_plane(0.0)]))
+        plans[bits] = targets_of(r.passes)
+        assert r.pass_context.gb_half == (bits == 16)
+        r.release()
+    assert plans[16] == plans[32] and "gb_texel" in plans[16]
 
 
 def test_hatching_far_from_the_origin_keeps_its_strokes(gl):

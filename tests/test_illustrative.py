@@ -11,7 +11,7 @@ from render_rig import gl_context, projection, scene, sphere_mesh
 from renderers.base import TriangleMesh
 from renderers.frame import OffscreenFrame
 from renderers.gl import TARGETS, memory_report
-from renderers.illustrative import HatchStyle, IllustrativeRenderer
+from renderers.illustrative import PASSES, HatchStyle, IllustrativeRenderer
 from renderers.passes import targets_of
 from renderers.png import read_png
 from renderers.view import View
@@ -57,6 +57,13 @@ def runs(row: np.ndarray) -> list[int]:
     edges = np.flatnonzero(np.diff(np.r_[False, row, False].astype(np.int8)))
     starts, ends = edges[::2], edges[1::2]
     return [int(e - s) for s, e in zip(starts, ends, strict=True) if s > 0 and e < len(row)]
+
+
+def test_every_pass_has_exactly_one_drawing_method():
+    """The dispatch table holds every row of ``PASSES`` and nothing else (no GL needed)."""
+    draws = IllustrativeRenderer()._pass_draws()
+    assert list(draws) == [p.name for p in PASSES]
+    assert all(callable(draw) for draw in draws.values())
 
 
 def test_targets_are_exactly_those_the_passes_use(gl):

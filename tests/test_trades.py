@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 
+import numpy as np
 import pytest
 from render_rig import gl_context
 
@@ -62,16 +63,26 @@ def test_hatching_trade_has_every_distance_function(gl):
     assert all(widened[d] >= thin[d] for d in DISTANCES), (widened, thin)
 
 
-def test_a_16_bit_renderer_uses_the_half_precision_target(gl):
+def test_a_16_bit_renderer_rounds_the_depth_in_the_same_target(gl):
+    """``position_bits=16``: the one ``gb_texel`` target, its depths on float16's grid; 32 bits
+    keep depths float16 cannot hold (the trade measures a difference, not a second target)."""
     from render_rig import projection, scene, sphere_mesh
 
     from renderers.frame import OffscreenFrame
     from renderers.illustrative import IllustrativeRenderer
+    from renderers.illustrative.gbuffer import read_depth
 
-    r = IllustrativeRenderer(position_bits=16)
-    r.prepare(gl, scene([sphere_mesh()]))
-    OffscreenFrame(gl).render(r, projection(), (64, 64), 1)
-    names = {e.name for e in gl.targets.memory()}
-    assert "target:gb_texel16" in names and "target:gb_texel" not in names
-    r.release()
-    gl.targets.release()
+    depths = {}
+    for bits in (16, 32):
+        r = IllustrativeRenderer(position_bits=bits)
+        r.prepare(gl, scene([sphere_mesh()]))
+        OffscreenFrame(gl).render(r, projection(), (64, 64), 1)
+        assert {e.name for e in gl.targets.memory() if e.name.startswith("target:gb_texel")} == {
+            "target:gb_texel"}
+        depths[bits] = read_depth(gl, 64, 64)
+        r.release()
+        gl.targets.release()
+    for bits, depth in depths.items():
+        on = depth[depth > 0]
+        on_half_grid = on == on.astype(np.float16).astype(np.float64)
+        assert on.size and (on_half_grid.all() if bits == 16 else not on_half_grid.all()), bits

@@ -68,7 +68,10 @@ class PassContext:
         """The pass table: the variants a strict context admits."""
         self.strict = strict_default() if strict is None else strict
         self.position = "gb_texel"
-        """The G-buffer texel target of this renderer (``gb_texel16`` at 16-bit depth)."""
+        """The G-buffer texel target the passes bind as ``u_gbuffer``."""
+        self.half_depth = False
+        """The G-buffer writers round the depth to float16 (``IllustrativeRenderer(position_bits=16)``,
+        the precision trade-off): the same target and bytes, only a shader define differs."""
         self._programs: dict[tuple[Any, ...], Any] = {}
         self._quads: dict[tuple[Any, ...], Any] = {}
         self._declared: dict[int, frozenset[str]] = {}
@@ -80,7 +83,7 @@ class PassContext:
     @property
     def gb_half(self) -> int:
         """``GB_HALF`` of ``gbuffer_pack.glsl``: 1 when the writers round the depth to float16."""
-        return int(self.position == "gb_texel16")
+        return int(self.half_depth)
 
     # -- programs ---------------------------------------------------------------------------
 

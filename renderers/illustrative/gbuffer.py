@@ -3,7 +3,7 @@
 Why one texel: the G-buffer was two targets (R32F view depth + RGBA8 normal and id), so every
 neighbour the hatching visits and every SSAO sample cost two fetches; it is one RG32UI
 (``gb_texel``, 8 B per render pixel, as the two were together), so one. Layout (``gbuffer_pack.glsl``):
-r = the view depth's float32 bits (mm; 0 background; ``gb_texel16``: rounded to float16 first),
+r = the view depth's float32 bits (mm; 0 background; ``position_bits=16``: rounded to float16 first),
 g = octahedral x in bits 0..11 and y in bits 12..23 (0..4095 for -1..1), the object id as a
 signed byte in bits 24..31 (0 background, 1.. surfaces, -1..-3 the slice faces). An integer
 target because a float one need not keep every bit pattern.
@@ -53,17 +53,10 @@ def unpack_normals(words: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return n, np.where(ids > 127, ids - 256, ids)
 
 
-def gbuffer_target(gl: Any) -> str:
-    """The G-buffer target of the last frame: ``gb_texel16`` when the renderer ran with
-    ``position_bits=16``, else ``gb_texel``."""
-    names = {e.name for e in gl.targets.memory()}
-    return "gb_texel16" if "target:gb_texel16" in names else "gb_texel"
-
-
 def read_texels(gl: Any, width: int, height: int) -> np.ndarray:
     """The G-buffer of the last frame as (h, w, 2) uint32 texels (r: depth bits, g: normal + id),
     rows in GL order (bottom first)."""
-    raw = np.frombuffer(gl.targets.get(gbuffer_target(gl)).read(alignment=1), np.uint32)
+    raw = np.frombuffer(gl.targets.get("gb_texel").read(alignment=1), np.uint32)
     return raw.reshape(height, width, 2)
 
 

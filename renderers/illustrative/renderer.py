@@ -76,6 +76,7 @@ screen-space AO (so the cross layer's edge where AO meets ``cross_below`` may mo
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -115,8 +116,8 @@ from renderers.mesh_normal import LAYOUT_DESCRIPTION
 from renderers.passes import ANY_COUNT, PassSpec, plan
 from renderers.shaders import GLSL_DIR, ShaderSource
 from renderers.surfaces import surface_buffer
-from renderers.timing import pass_scope
 from renderers.view import View
+from touchframe.instrument import NULL, Observer, pass_stage
 
 SHADERS = ShaderSource((Path(__file__).resolve().parent / "glsl", GLSL_DIR))
 __all__ = ["MAX_OBJECTS", "MAX_WIDTH_PX", "PASSES", "SHADERS", "STYLE_CODES", "HatchStyle",
@@ -232,12 +233,13 @@ class IllustrativeRenderer:
     stipple: StippleStyle = field(default_factory=StippleStyle)
     """Gray-matter stipple size and density (read every frame; ``slices.py``)."""
     position_bits: int = 32
-    """32: the ``gb_texel``'s view depth is float32; 16: ``gb_texel16`` (the depth rounded to float16,
-    the same bytes), only to measure the misplaced, broken strokes that 32 bits avoid
-    (``touchframe.commands.bench.render_trades``). Read by ``prepare``."""
-    pass_timer: Any = None
-    """Set by ``touchframe bench render``: each pass runs inside ``pass_timer(name)``
-    (``renderers.timing``)."""
+    """32: the ``gb_texel``'s view depth is float32; 16: the same target with the depth rounded to
+    float16 by the writers' ``GB_HALF`` define (the same bytes), only to measure the misplaced,
+    broken strokes that 32 bits avoid (``touchframe.commands.bench.render_trades``). Read by
+    ``prepare``."""
+    observer: Observer = NULL
+    """Told each pass as a span ``pass:NAME`` (``touchframe.instrument``): set by whoever measures
+    (``touchframe bench render``, the explorer's observer); the default costs nothing."""
     warnings: list[str] = field(default_factory=list)
     gl: GLContext | None = None
     scene: RenderScene | None = None
@@ -277,7 +279,7 @@ class IllustrativeRenderer:
             self.pass_context = PassContext(gl, SHADERS, PASSES)
             self.fiber_layer, self.slice_layer = FiberLayer(self.pass_context), SliceLayer(self.pass_context)
         assert self.fiber_layer is not None and self.slice_layer is not None
-        self.pass_context.position = self._position_target()
+        self.pass_context.half_depth = self._half_depth()
         self.fiber_layer.prepare(scene, self.fibers)  # fiber buffers, kept for the same sets
         self.slice_layer.prepare(scene)
         for s in scene.surfaces:
@@ -297,9 +299,18 @@ class IllustrativeRenderer:
             raise RendererError("render() before prepare()")
         self.gl.make_current()  # a frame drawn without OffscreenFrame (the explorer's) too
         self.slice_layer.begin(view)  # the frame's cut, decided once from this view
+        draws = self._pass_draws()
         for spec in self.passes:
-            with pass_scope(self, spec.name):
-                getattr(self, f"_pass_{spec.name}")(view, framebuffer)
+            with self.observer.span(pass_stage(spec.name)):
+                draws[spec.name](view, framebuffer)
+
+    def _pass_draws(self) -> dict[str, Callable[[View, Any], None]]:
+        """Pass name (a row of ``PASSES``) -> the method that draws it: one table, so a reader's
+        grep for a pass finds its method, and a test holds it to exactly ``PASSES``'s names."""
+        return {"paper": self._pass_paper, "gbuffer": self._pass_gbuffer, "slices": self._pass_slices,
+                "stipple": self._pass_stipple, "fibers": self._pass_fibers, "ssao": self._pass_ssao,
+                "hatching": self._pass_hatching, "silhouettes": self._pass_silhouettes,
+                "fibers_paper": self._pass_fibers_paper}
 
     def memory(self) -> list[MemoryEntry]:
         entries = []
@@ -330,22 +341,24 @@ class IllustrativeRenderer:
     # -- building ---------------------------------------------------------------------------
 
     def _planned(self, scene: RenderScene) -> list[PassSpec]:
-        """``plan`` of ``PASSES``, with ``gb_texel16`` for ``gb_texel`` at 16 bits, ``fiber_ink``
+        """``plan`` of ``PASSES``, with ``fiber_ink``
         for ``fiber_color`` in a monochrome scene, the output target for ``color``, and
         ``fiber_near`` for the fibers when strokes thin or gray around them, so the plan and
         ``--memory`` name the targets really made."""
         kept = plan(PASSES, scene, given=())
-        swap = {"gb_texel": self._position_target(), "fiber_color": fiber_target(scene, self.fibers),
+        self._half_depth()  # a bad position_bits is one line before any GL work
+        swap = {"fiber_color": fiber_target(scene, self.fibers),
                 "color": self.output_targets[0]}
         near = ("fiber_near",) if fibers.thins(scene, self.fibers) else ()
         return [replace(p, reads=tuple(swap.get(t, t) for t in p.reads),
                         writes=tuple(swap.get(t, t) for t in p.writes) + (near if p.name == "fibers" else ()))
                 for p in kept]
 
-    def _position_target(self) -> str:
+    def _half_depth(self) -> bool:
+        """``position_bits`` 16: the G-buffer writers round the depth (``GB_HALF``)."""
         if self.position_bits not in (16, 32):
             raise RendererError(f"position_bits must be 16 or 32, got {self.position_bits}")
-        return "gb_texel" if self.position_bits == 32 else "gb_texel16"
+        return self.position_bits == 16
 
     # The ``#define``s that pick a program's variant: compiled in, not uniforms, so loops have
     # constant bounds (SSAO samples, the fiber coverage's taps) and the distance function is no

@@ -22,7 +22,8 @@ What it allocates, and only when the scene has it:
 Order: opaque surfaces and fibers with depth writes, then translucent surfaces back to front
 (by the distance of their bounds' centre) with blending and without depth writes, so fibers
 inside a translucent brain stay visible. Each of the three is one pass of ``PASSES``, drawn
-inside ``renderers.timing.pass_scope`` (timed by ``touchframe bench render``, free otherwise).
+inside a span of its ``observer`` (``touchframe.instrument``: timed by ``touchframe bench render``,
+free otherwise).
 """
 
 from __future__ import annotations
@@ -48,7 +49,6 @@ from renderers.mesh_normal import LAYOUT_DESCRIPTION
 from renderers.passes import PassSpec, plan
 from renderers.shaders import DEFAULT as SHADERS
 from renderers.surfaces import surface_buffer
-from renderers.timing import pass_scope
 from renderers.view import View
 from touchframe.fibers.display_subset import (
     MIN_BUDGET_SEGMENTS,
@@ -57,6 +57,7 @@ from touchframe.fibers.display_subset import (
     budget_segments,
     drawn_whole,
 )
+from touchframe.instrument import NULL, Observer, pass_stage
 
 
 def _opaque(scene: RenderScene) -> bool:
@@ -125,9 +126,9 @@ class ShadedRenderer:
     size: tuple[int, int] = (0, 0)
     passes: list[PassSpec] = field(default_factory=list)
     """The passes this scene needs (``PASSES`` filtered by ``renderers.passes.plan``)."""
-    pass_timer: Any = None
-    """Set while measuring (``renderers.timing``): each of ``PASSES`` is drawn inside
-    ``pass_timer(name)``."""
+    observer: Observer = NULL
+    """Told each of ``PASSES`` as a span ``pass:NAME`` (``touchframe.instrument``); the default
+    costs nothing."""
 
     # -- contract ---------------------------------------------------------------------------
 
@@ -159,11 +160,11 @@ class ShadedRenderer:
         opaque = [m for m in self._meshes if m.source.color[3] >= 1.0]
         translucent = [m for m in self._meshes if m.source.color[3] < 1.0]
         if opaque:
-            with pass_scope(self, "surfaces"):
+            with self.observer.span(pass_stage("surfaces")):
                 for mesh in opaque:
                     self._draw_mesh(mesh, view)
         if self._fibers:
-            with pass_scope(self, "fibers"):
+            with self.observer.span(pass_stage("fibers")):
                 self._draw_fibers(view)
         if translucent:
             eye = np.linalg.inv(view.cyclopean.view_matrix)[:3, 3]  # one order for both stereo eyes
@@ -172,7 +173,7 @@ class ShadedRenderer:
             ctx.enable(moderngl.BLEND)
             ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
             ctx.depth_mask = False
-            with pass_scope(self, "translucent"):
+            with self.observer.span(pass_stage("translucent")):
                 for mesh in translucent:
                     self._draw_mesh(mesh, view)
             ctx.depth_mask = True

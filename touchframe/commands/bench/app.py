@@ -11,6 +11,11 @@ scene, per tick), ``select_ms``, ``render_ms``, ``hints_read_ms`` (overlay + rea
 thread), ``blit_ms`` (texture upload, window thread). The same-run baseline is the render
 thread's own frame time: latency can be no better than one frame plus half a tick.
 
+How: ``AppBench`` is the explorer's observer (``touchframe.instrument``), told each tick, its
+``input`` / ``scene`` / ``blit`` stages and each frame on screen; it stops the replay after
+``--seconds`` and starts it at the first full-detail frame (so the preparation does not count),
+both from its marks, so the explorer itself carries nothing of the bench.
+
 Measured here (2 cores shared with other jobs; Mesa llvmpipe, no GPU; illustrative renderer
 with slices, stipples and fibers; sample scene; tour, 14 s; 880x720):
 
@@ -32,11 +37,14 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import time
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from typing import Any
 
 from touchframe.commands.sizes import DEFAULT_SIZE, add_size_argument
 from touchframe.console import UserError, print_json
+from touchframe.instrument import BLIT, FRAME, INPUT, SCENE, START, TICK, NullObserver
 
 
 def _median_ms(values: list[float]) -> float | None:
@@ -70,7 +78,7 @@ class FrameNumbers:
     _changing: bool = False
 
     def add(self, rendered: Any, shown_t: float, blit_s: float) -> None:
-        """One frame on screen (``ExploreOptions.on_frame``): ``rendered`` is not kept."""
+        """One frame on screen (``AppBench``'s ``FRAME`` mark): ``rendered`` is not kept."""
         self.frames += 1
         snap = rendered.snapshot
         new = snap.seq != self._last_seq
@@ -86,6 +94,68 @@ class FrameNumbers:
                 self.parts[key].append(rendered.parts[key])
 
 
+class _Stopwatch:
+    """A span that adds its wall seconds to ``AppBench.last[name]``."""
+
+    def __init__(self, bench: AppBench, name: str) -> None:
+        self.bench, self.name = bench, name
+
+    def __enter__(self) -> None:
+        self.started = time.perf_counter()
+
+    def __exit__(self, *_: object) -> None:
+        self.bench.record(self.name, time.perf_counter() - self.started)
+
+
+class AppBench(NullObserver):
+    """The observer ``measure`` attaches to the explorer (see the module docstring). The window
+    thread's stages only: the render thread's frame parts come with each frame
+    (``worker.Rendered.parts``)."""
+
+    TIMED = (INPUT, SCENE, BLIT)
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds = seconds
+        self.numbers = FrameNumbers()
+        self.ticks: list[float] = []
+        """Seconds of ``input`` + ``scene`` (``Driver.advance`` and ``snapshot``) per tick."""
+        self.app: Any = None
+        self.last: dict[str, float] = {}
+        self._watches = {name: _Stopwatch(self, name) for name in self.TIMED}
+
+    def span(self, name: str) -> AbstractContextManager[Any]:
+        watch = self._watches.get(name)
+        return watch if watch is not None else super().span(name)
+
+    def record(self, name: str, seconds: float) -> None:
+        self.last[name] = seconds
+        if name == SCENE:  # the tick's input stages are over
+            self.ticks.append(self.last.get(INPUT, 0.0) + seconds)
+
+    def mark(self, name: str, **values: Any) -> None:
+        if name == START:
+            self.app = values["app"]
+            self._start_replay_at_full_detail(self.app)
+        elif name == TICK and values["t"] >= self.seconds:
+            self.app.stop()
+        elif name == FRAME and values["t"] is not None:
+            self.numbers.add(values["rendered"], values["t"], self.last.get(BLIT, 0.0))
+
+    @staticmethod
+    def _start_replay_at_full_detail(app: Any) -> None:
+        """The replay starts with the first full-detail frame on screen, not the first frame."""
+        from touchframe.commands.explorer.hold import FULL_DETAIL
+
+        explorer = app.explorer
+        start = explorer.start_replay
+
+        def at_full_detail(wall: float) -> None:
+            if app.shown_detail == FULL_DETAIL:
+                start(wall)
+
+        explorer.start_replay = at_full_detail
+
+
 def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, seconds: float = 14.0,
             renderer: str | None = None, moving_scale: float = 0.5) -> dict[str, Any]:
     from touchframe.commands.explorer.headless import bundled_tour
@@ -94,15 +164,11 @@ def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, sec
 
     if not any(os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")):
         os.environ["SDL_VIDEODRIVER"] = "offscreen"
-    numbers = FrameNumbers()
-    ticks: list[float] = []
-    apps: list[Any] = []
+    bench = AppBench(seconds)
     options = ExploreOptions(replay=str(replay or bundled_tour()), size=size, renderer=renderer,
-                             seconds=seconds, quit_after_replay=True, wait_full_detail=True,
-                             moving_scale=moving_scale, on_frame=numbers.add, on_tick=ticks.append,
-                             on_start=apps.append)
+                             quit_after_replay=True, moving_scale=moving_scale, observer=bench)
     rc = run_window(options)
-    app = apps[0] if apps else None
+    numbers, ticks, app = bench.numbers, bench.ticks, bench.app
     latencies = numbers.latencies
     median_interval = statistics.median(numbers.intervals) if numbers.intervals else None
     return {

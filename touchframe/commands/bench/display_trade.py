@@ -32,9 +32,9 @@ def trade_rows(gl: Any, n_streamlines: int = 20_000, size: tuple[int, int] = DEF
 
     from renderers.base import FiberSet, RenderScene
     from renderers.illustrative.renderer import IllustrativeRenderer
-    from renderers.timing import fenced_ms
     from renderers.view import View
     from touchframe.camera import Camera, Projection
+    from touchframe.commands.bench.clocks import fenced_ms
     from touchframe.commands.bench.tractogram_synth import MNI_BOUNDS, synthetic_tractogram
     from touchframe.fibers.display_subset import coverage
     from touchframe.scene import Bounds

@@ -34,9 +34,9 @@ def trade_rows(gl: Any, tolerances: tuple[float, ...] = (0.0, 0.1, 0.5, 1.0),
     """
     from renderers.base import FiberSet, RenderScene
     from renderers.illustrative.renderer import IllustrativeRenderer
-    from renderers.timing import fenced_ms
     from renderers.view import View
     from touchframe.camera import Camera, Projection
+    from touchframe.commands.bench.clocks import fenced_ms
     from touchframe.commands.bench.tractogram_synth import MNI_BOUNDS, synthetic_tractogram
     from touchframe.fibers.simplify import max_error_mm, mean_error_mm, simplify_tractogram
     from touchframe.scene import Bounds

@@ -23,8 +23,9 @@ around a full-screen clear reports ~0.6 us while the fenced clear takes ~0.3 ms 
 rasterises at the flush, after the query has ended), and the first query reads 2^32-1 (not
 available). Measured on llvmpipe (LLVM 15), 2 cores.
 
-Pass timings: through the one hook of ``renderers.timing``: a renderer with a ``pass_timer``
-attribute draws each pass inside ``pass_scope(self, name)``; here it is set to a ``PassClock``.
+Pass timings: through the one hook a renderer offers, its ``observer`` (``touchframe.instrument``:
+each pass drawn inside ``observer.span("pass:NAME")``); here it is set to a fenced ``PassClock``
+(``touchframe.commands.bench.clocks``).
 Which floor a pass stands on is this module's knowledge, ``PASS_FLOORS`` (keyed by renderer and
 pass name; without an entry a pass is compared to ``trivial``): illustrative ``gbuffer`` ->
 ``depth``, ``ssao`` / ``hatching`` / ``silhouettes`` -> ``fetch16``, ``fibers`` -> ``lines`` (the
@@ -50,7 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from renderers.timing import PassClock, fenced_ms
+from touchframe.commands.bench.clocks import PassClock, fenced_ms
 from touchframe.commands.sizes import DEFAULT_SIZE_TEXT, add_size_argument, parse_size
 from touchframe.console import UserError
 
@@ -285,15 +286,15 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
         # times one frame's passes and then every floor once, and a pass's ratio is the median
         # of its rounds' ratios
         clock = PassClock(ctx)
-        hooked = hasattr(renderer, "pass_timer")  # renderers.timing's hook
+        hooked = hasattr(renderer, "observer")  # touchframe.instrument's hook
         if hooked:
-            renderer.pass_timer = clock
+            before, renderer.observer = renderer.observer, clock
 
         def timed_frame() -> None:
             clock.new_frame()
             renderer.render(view, fbo)
             if resolve is not None:
-                with clock("downsample"):
+                with clock.span("downsample"):
                     resolve()
 
         if hooked:
@@ -325,7 +326,7 @@ def bench_render(size: tuple[int, int], ssaa: int = 1, renderer_name: str | None
             for key, draw in draws.items():
                 floor_runs[key].append(fenced_ms(ctx, draw, 1, warmup=0))
         if hooked:
-            renderer.pass_timer = None
+            renderer.observer = before
         if release_lines is not None:
             release_lines()
         passes = clock.medians() if hooked else {}
@@ -402,7 +403,7 @@ def format_report(r: dict[str, Any]) -> str:
             lines.append(f"  {name:<22} {ms:8.2f} ms   floor {f['floor']:<20} {f['floor_ms']:8.2f} ms   "
                          f"x{f['ratio']:.2f}")
     else:
-        lines.append("passes: the renderer exposes none (no pass_timer attribute)")
+        lines.append("passes: the renderer exposes none (no observer attribute)")
     lines.append("iso-surface extraction per stride:")
     lines.append(format_table(r["isosurface"]))
     if r.get("moving_ms_median") is not None:

@@ -30,8 +30,8 @@ Every table says its error measure and its reference:
   pass's ms and the ink it lays (no error: a style choice).
 
 Scenes: the embedded sample (``sample_scene``) unless one is given; position precision on
-``touchframe.commands.bench.phantoms.far_sphere_scene``. Timing: ``renderers.timing`` (wall ms between
-``ctx.finish()`` fences, median; per pass through the renderers' ``pass_timer`` hook).
+``touchframe.commands.bench.phantoms.far_sphere_scene``. Timing: ``touchframe.commands.bench.clocks``
+(wall ms between ``ctx.finish()`` fences, median; per pass through the renderers' ``observer`` hook).
 """
 
 from __future__ import annotations
@@ -42,9 +42,9 @@ from typing import Any
 import numpy as np
 
 from renderers.gl import GLContext
-from renderers.timing import fenced_ms, pass_medians
 from renderers.view import View
 from touchframe.camera import Camera, Projection
+from touchframe.commands.bench.clocks import fenced_ms, pass_medians
 from touchframe.commands.bench.render import Resolve
 
 REFERENCE_SSAA = 8

@@ -62,9 +62,9 @@ def _frames(gl: Any, renderer: Any, scene: Any, bounds: Any, size: tuple[int, in
             ) -> tuple[float, float]:
     """(still ms, moving ms) medians of ``scene`` at ``size`` (``fenced_ms``)."""
     from renderers.base import FrameState
-    from renderers.timing import fenced_ms
     from renderers.view import View
     from touchframe.camera import Camera, Projection
+    from touchframe.commands.bench.clocks import fenced_ms
     from touchframe.settings import Settings
 
     width, height = size

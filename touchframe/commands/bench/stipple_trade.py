@@ -6,7 +6,7 @@ the asked density over an 8x zoom (1..8) of a slice seen face-on; ``nn_ratio`` a
 nearest-neighbour statistics at zoom 2 (``touchframe.commands.bench.stipple_measure``; random points: 1.0 and
 0.52); ``cpu_ms`` — median CPU time of one frame's walk over three 100 mm slice faces at
 880x720, zoom 4; ``gpu_ms`` — the stipple pass (walk, upload, draw; finish-fenced, through the renderer's
-``pass_timer`` hook, ``renderers.timing``) on a sphere phantom;
+``observer`` hook, ``touchframe.commands.bench.clocks``) on a sphere phantom;
 ``lost_dots`` — dots that vanish from one zoom step to the next over a sweep 1..8 (25 steps, two
 subdivision switches) in a 20 mm square well inside the view: 0 when zooming only adds dots.
 A depth too small for the zoom saturates: the tiles run out of points and the count falls.
@@ -43,10 +43,10 @@ def gpu_ms(densities: tuple[float, ...], size: tuple[int, int], repeat: int = 5,
     from renderers.gl import GLContext
     from renderers.illustrative import IllustrativeRenderer
     from renderers.illustrative.slices import StippleStyle
-    from renderers.timing import pass_medians
     from renderers.view import View
     from touchframe import quaternion as qt
     from touchframe.camera import Camera, Projection
+    from touchframe.commands.bench.clocks import pass_medians
     from touchframe.scene import Bounds
 
     own = gl is None
@@ -79,7 +79,7 @@ def gpu_ms(densities: tuple[float, ...], size: tuple[int, int], repeat: int = 5,
             renderer.stipple = StippleStyle(density=density / StippleStyle().per_px2)
             frame.render(renderer, projection, size, 1, state=state)  # targets, slice texture
             fbo = gl.targets.framebuffer(renderer.output_targets)
-            # the stipple pass of whole frames, through the renderer's timing hook
+            # the stipple pass of whole frames, through the renderer's observer hook
             passes = pass_medians(gl.ctx, renderer, lambda f=fbo: renderer.render(view, f), repeat)
             out[density] = passes["stipple"]
         frame.release()

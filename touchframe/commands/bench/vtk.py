@@ -285,7 +285,7 @@ class OurView:
         return float(self.renderer.ssao.radius) * self.bounds.radius
 
     def frame_ms(self) -> float:
-        """One frame between ``ctx.finish()`` fences (as ``renderers.timing.fenced_ms``)."""
+        """One frame between ``ctx.finish()`` fences (as ``touchframe.commands.bench.clocks.fenced_ms``)."""
         with self.ctx:
             self.ctx.finish()
             start = time.perf_counter()

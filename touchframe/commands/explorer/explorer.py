@@ -236,7 +236,7 @@ def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: A
 
         emulator = MouseEmulator(surface, settings)
     maker = FrameMaker(spec, bounds, options.renderer or registry.DEFAULT, settings,
-                       keep_preview=options.moving_scale < 1.0)
+                       keep_preview=options.moving_scale < 1.0, observer=options.observer)
     worker = RenderWorker(maker, tuple(window_size), top_first=False, moving_scale=options.moving_scale)
     return Explorer(options, settings, driver, worker, SnapshotHold(options.snapshots), recorder, status,
                     emulator, device_t0)

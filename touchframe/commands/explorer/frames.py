@@ -39,6 +39,7 @@ from touchframe.commands.render_job import draw
 from touchframe.commands.scene_inputs import render_scene
 from touchframe.commands.sizes import DEFAULT_SIZE
 from touchframe.data.from_toml import SceneSpec
+from touchframe.instrument import HINTS, NULL, READBACK, Observer
 from touchframe.scene import Bounds, Scene
 from touchframe.settings import Settings
 
@@ -91,10 +92,19 @@ class FrameMaker:
     """Told what a long step is doing (reading a tractogram: its percentage); the worker puts it
     on the progress line."""
     _index_threads: dict[str, threading.Thread] = field(default_factory=dict)
+    observer: Observer = NULL
+    """Told the frame's stages (``touchframe.instrument``): the renderer's passes (it is the
+    renderers' observer too), the hints, the read-back."""
+
+    def _create_renderer(self) -> Any:
+        renderer = registry.create(self.renderer_name)
+        if hasattr(renderer, "observer"):  # a renderer from an entry point may offer no hook
+            renderer.observer = self.observer
+        return renderer
 
     def open(self) -> None:
         """The context and the renderer (an unknown name is a one-line ``RendererError``)."""
-        self.renderer = registry.create(self.renderer_name)
+        self.renderer = self._create_renderer()
         self.gl = GLContext.create()
         self.painter = OverlayPainter(self.gl)
 
@@ -119,7 +129,7 @@ class FrameMaker:
         loaded = time.perf_counter()
         if self.keep_preview and self.stage > 0 and self.preview is None:
             # the coarse level stays for frames during a gesture; the full one is a second renderer
-            self.preview, self.renderer = self.renderer, registry.create(self.renderer_name)
+            self.preview, self.renderer = self.renderer, self._create_renderer()
         self.renderer.prepare(self.gl, scene)
         self.gl.ctx.finish()
         self.render_scene = scene
@@ -205,9 +215,11 @@ class FrameMaker:
             self._print_frame = OffscreenFrame(self.gl)
         framebuffer, _ = self._print_frame.resolved(renderer, framebuffer, 1, size)  # one-channel ink -> RGB
         if self.painter is not None:
-            self.painter.draw(view, framebuffer)
+            with self.observer.span(HINTS):
+                self.painter.draw(view, framebuffer)
         data = bytearray(w * h * 3)  # writable: kivy's blit_buffer takes a writable buffer only
-        framebuffer.read_into(data, viewport=(0, 0, w, h), components=3, alignment=1)
+        with self.observer.span(READBACK):
+            framebuffer.read_into(data, viewport=(0, 0, w, h), components=3, alignment=1)
         t2 = time.perf_counter()
         self.timings["render"] = t1 - t0
         self.timings["hints+read"] = t2 - t1

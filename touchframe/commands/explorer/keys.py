@@ -13,7 +13,7 @@ from typing import NamedTuple
 class Binding(NamedTuple):
     keys: tuple[str, ...]
     action: str
-    """Method name on the app: ``action_<action>``."""
+    """A key of ``kivy_app.ACTIONS`` (the app's method that does it)."""
     help: str
 
 

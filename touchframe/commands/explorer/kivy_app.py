@@ -32,6 +32,7 @@ from touchframe.commands.explorer.explorer import Explorer
 from touchframe.commands.explorer.gl_bridge import FrameTexture
 from touchframe.commands.explorer.hold import FULL_DETAIL
 from touchframe.events import DOWN, MOVE, UP
+from touchframe.instrument import BLIT, FRAME, INPUT, SCENE, START, TICK
 
 TICK_HZ = 60.0
 
@@ -68,7 +69,8 @@ class ExplorerApp(App):  # type: ignore[misc]
         self.failure: str | None = None
         self.shown_seq = -1
         """``seq`` of the snapshot whose frame is on screen (-1: none yet)."""
-        self._shown_detail = ""
+        self.shown_detail = ""
+        """``detail`` of the frame on screen (``""``: none yet)."""
         self._t0 = time.monotonic()
         self._tex = FrameTexture()
         self._event: Any = None
@@ -104,8 +106,7 @@ class ExplorerApp(App):  # type: ignore[misc]
     def on_start(self) -> None:
         self.explorer.start(time.monotonic())
         self._event = Clock.schedule_interval(self._tick, 1.0 / TICK_HZ)
-        if self.options.on_start is not None:
-            self.options.on_start(self)
+        self.options.observer.mark(START, app=self)
 
     def on_stop(self) -> None:
         self.shutdown()
@@ -120,22 +121,22 @@ class ExplorerApp(App):  # type: ignore[misc]
 
     # -- the frame loop ------------------------------------------------------------------------
     def _tick(self, _dt: float) -> None:
-        ex, options = self.explorer, self.options
-        started = time.perf_counter()
+        ex, options, observer = self.explorer, self.options, self.options.observer
         t = ex.hold.source_time(self.now())
         if ex.hold.held is not None and ex.clock is not None:
             ex.clock.pause(time.monotonic())
-        if options.seconds is not None and t >= options.seconds:
-            self.stop()
+        observer.mark(TICK, t=t)
+        if self._event is None:  # the observer stopped the app (a bench's time limit)
             return
-        ex.driver.advance(t)
-        snap = ex.driver.snapshot(t)
-        if options.on_tick is not None:
-            options.on_tick(time.perf_counter() - started)
+        with observer.span(INPUT):
+            ex.driver.advance(t)
+        with observer.span(SCENE):
+            snap = ex.driver.snapshot(t)
         ex.worker.submit(snap, window_size())
         rendered = ex.worker.take()
         if rendered is not None:
-            blit = self._tex.blit(rendered.image)
+            with observer.span(BLIT):
+                self._tex.blit(rendered.image)
             self.rect.texture = self._tex.texture
             self.rect.size = Window.size
             self.shown_seq = rendered.snapshot.seq
@@ -143,12 +144,10 @@ class ExplorerApp(App):  # type: ignore[misc]
                 self.first_frame_s = time.monotonic() - self._t0
             if self.full_detail_s is None and rendered.detail == FULL_DETAIL:
                 self.full_detail_s = time.monotonic() - self._t0
-            if rendered.detail == FULL_DETAIL or not options.wait_full_detail:
-                ex.start_replay(time.monotonic())  # a replay starts now (else: already running)
-            if options.on_frame is not None and ex.clock is not None:
-                options.on_frame(rendered, self.now(), blit)
-            self._shown_detail = rendered.detail
-        shot = ex.hold.after_frame(self.shown_seq, self._shown_detail, snap.seq)
+            self.shown_detail = rendered.detail
+            ex.start_replay(time.monotonic())  # a replay starts now (else: already running)
+            observer.mark(FRAME, rendered=rendered, t=self.now() if ex.clock is not None else None)
+        shot = ex.hold.after_frame(self.shown_seq, self.shown_detail, snap.seq)
         if shot is not None:
             self.save_snapshot(shot)
             if ex.clock is not None:
@@ -185,7 +184,7 @@ class ExplorerApp(App):  # type: ignore[misc]
         action = keys.action_for(name) or keys.action_for(Keyboard.keycode_to_string(Keyboard, key) or "")
         if action is None:
             return False
-        getattr(self, f"action_{action}")()
+        ACTIONS[action](self)
         return True
 
     def _resized(self, _window: Any, width: int, height: int) -> None:
@@ -217,3 +216,16 @@ class ExplorerApp(App):  # type: ignore[misc]
 
     def action_quit(self) -> None:
         self.stop()
+
+
+ACTIONS: dict[str, Callable[[ExplorerApp], None]] = {
+    "help": ExplorerApp.action_help,
+    "reset": ExplorerApp.action_reset,
+    "selection": ExplorerApp.action_selection,
+    "print": ExplorerApp.action_print,
+    "record": ExplorerApp.action_record,
+    "pause": ExplorerApp.action_pause,
+    "quit": ExplorerApp.action_quit,
+}
+"""``keys.BINDINGS``'s action -> the app's method that does it: one table a grep finds, held to
+exactly the bindings' actions by the window test."""

@@ -3,11 +3,10 @@ it without loading kivy) and which input ``--device auto`` picks."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 from touchframe.commands.sizes import DEFAULT_SIZE
+from touchframe.instrument import NULL, Observer
 
 DEFAULT_OUT = "touchframe-out"
 """Where the headless PNGs, print images and recordings go unless ``--out`` says otherwise."""
@@ -26,21 +25,16 @@ class ExploreOptions:
     """Render size during a gesture, as a fraction of the window (``worker.RenderWorker``)."""
     out_dir: str = DEFAULT_OUT
     snapshots: tuple[float, ...] = ()
-    """Source times at which to save the window's pixels (``snapshot_dir``/``snap-<t>.png``)."""
+    """Source times at which to hold a replay until its frame is on screen at full detail and save
+    the window's pixels (``snapshot_dir``/``snap-<t>.png``): stills of a replay as the window
+    showed them. Not an observer's: holding changes the replay's clock (``hold.SnapshotHold``)."""
     snapshot_dir: str | None = None
     quit_after_replay: bool = False
-    """Stop the app once the replay is over and every snapshot is taken (tests, bench)."""
-    seconds: float | None = None
-    """Stop after this many source seconds (bench)."""
-    on_frame: Callable[[Any, float, float], None] | None = None
-    """Called with (``worker.Rendered``, source time it went on screen, blit seconds) (bench)."""
-    wait_full_detail: bool = False
-    """Start a replay at the first full-detail frame, not the first frame (bench)."""
-    on_tick: Callable[[float], None] | None = None
-    """Called with the seconds ``Driver.advance`` took, every tick (bench)."""
-    on_start: Callable[[Any], None] | None = None
-    """Called with the running app once its window exists (tests drive the mouse from here)."""
-
+    """Stop the app once the replay is over and every snapshot is taken."""
+    observer: Observer = NULL
+    """Told the loop's stages and events (``touchframe.instrument``: the window thread's ticks,
+    input, scene, blit and frames on screen, the render thread's passes, hints, read-back and
+    waits): how benches and tests watch, or steer from ``START`` and ``TICK``, the app."""
 
 
 def auto_device() -> str:

@@ -28,6 +28,7 @@ import numpy as np
 from touchframe.commands.explorer.frames import FrameMaker
 from touchframe.commands.explorer.loop import Snapshot
 from touchframe.commands.sizes import DEFAULT_SIZE
+from touchframe.instrument import WAIT
 
 
 @dataclass(frozen=True)
@@ -153,8 +154,9 @@ class RenderWorker:
     def _step(self, block: bool) -> bool:
         """Draw what is pending (or wait for it); False when asked to stop."""
         with self._cond:
-            while block and not self._stop and not self._print_requests and not self._wanted():
-                self._cond.wait(0.5)
+            with self.maker.observer.span(WAIT):  # the render thread idle until a snapshot comes
+                while block and not self._stop and not self._print_requests and not self._wanted():
+                    self._cond.wait(0.5)
             if self._stop:
                 return False
             prints, self._print_requests = self._print_requests, []
