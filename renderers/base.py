@@ -287,7 +287,11 @@ def upload_mesh(ctx: moderngl.Context, vertices: np.ndarray, normals: np.ndarray
 @runtime_checkable
 class Renderer(Protocol):
     """What every renderer implements (registered under the entry point group
-    ``touchframe.renderers``; chosen with ``--renderer NAME``)."""
+    ``touchframe.renderers``; chosen with ``--renderer NAME``).
+
+    Optional, the one hook for measurement: an ``observer`` attribute (``touchframe.instrument``,
+    default ``NULL``) told each pass of the frame as a span ``pass:NAME``; the benches time passes
+    through it, and a renderer without one is measured whole."""
 
     name: str
     output_targets: tuple[str, ...]
