@@ -12,9 +12,9 @@ The core (``touchframe``) never imports this package: the application layer
 - what they share: ``gl`` (the context and the render targets), ``shaders`` and ``glsl/`` (the
   programs), ``passes`` (which passes a scene needs), ``surfaces``, ``fiber_draws``,
   ``isosurface`` (GPU marching cubes), ``stipple`` (Wang-tile stipples), ``overlay`` (gesture hints);
-- around a frame: ``frame`` (offscreen, supersampled, tiled), ``anaglyph``, ``png``, ``timing``
-  (the pass-timing hook the benches set), ``voxel_cache`` and the meshes' disk cache.
-
-The commands that drive them (``touchframe render``, ``batch``, the benches and trades) are in
-``touchframe.commands``.
+- around a frame: ``frame`` (offscreen, supersampled, tiled), ``anaglyph``, ``png``,
+  ``voxel_cache`` and the meshes' disk cache;
+- measurement: only the hook, each renderer's ``observer`` (``touchframe.instrument``); the
+  benches and their fenced clocks are ``touchframe.commands.bench``'s, and the commands that
+  drive the renderers (``touchframe render``, ``batch``) are ``touchframe.commands``'.
 """

@@ -1,7 +1,7 @@
 """Benchmarks behind ``touchframe bench ...`` and the trades of ``bench tradeoffs``: medians,
 the sizes they ran at, and a baseline measured in the same run (absolute times are noisy on a
 shared machine). Measurement lives here, and only here: the renderers and the core offer it
-hooks (``touchframe.instrument``-style observers, ``renderers.timing``) and know no bench.
+hooks (an observer, ``touchframe.instrument``) and know no bench.
 """
 
 from __future__ import annotations
