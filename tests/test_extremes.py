@@ -32,8 +32,8 @@ from touchframe.camera import touch_to_view
 from touchframe.commands import MovePlane, Pan, PlaceBoxes, Rotate, RotateZ, Zoom
 from touchframe.events import DOWN, MOVE, UP, Contact, TouchEvent
 from touchframe.gestures import GestureMachine, State, Transition
+from touchframe.gestures.frame_zones import CORNER, EDGE, INSIDE, frame_zone
 from touchframe.gestures.planes import plane_lines
-from touchframe.gestures.regions import CORNER, EDGE, INSIDE, classify
 from touchframe.picking import pick_box, ray_box, ray_planes
 from touchframe.replay import Session
 from touchframe.scene import MNI_BRAIN, Bounds, Box, Scene, apply
@@ -247,12 +247,12 @@ def test_a_touch_exactly_border_mm_from_an_edge_is_on_the_edge(surface):
     lines_y = {"top": by, "bottom": 1.0 - by}
     got = {}
     for name, x in lines_x.items():
-        got[name] = classify(x, 0.5, th)
+        got[name] = frame_zone(x, 0.5, th)
     for name, y in lines_y.items():
-        got[name] = classify(0.5, y, th)
+        got[name] = frame_zone(0.5, y, th)
     for vname, y in lines_y.items():
         for hname, x in lines_x.items():
-            got[f"{vname}-{hname}"] = classify(x, y, th)
+            got[f"{vname}-{hname}"] = frame_zone(x, y, th)
     expected = {name: ((CORNER if "-" in name else EDGE), name) for name in got}
     assert {k: tuple(v) for k, v in got.items()} == expected
 
@@ -264,7 +264,7 @@ def test_just_inside_the_border_lines_is_inside(surface):
     bx, by = (B + eps) / th.width_mm, (B + eps) / th.height_mm
     for x, y in [(bx, 0.5), (1.0 - bx, 0.5), (0.5, by), (0.5, 1.0 - by), (bx, by),
                  (1.0 - bx, 1.0 - by)]:
-        assert classify(x, y, th) == (INSIDE, None), (x, y)
+        assert frame_zone(x, y, th) == (INSIDE, None), (x, y)
 
 
 @pytest.mark.parametrize(("x", "y", "region"), [
@@ -276,7 +276,7 @@ def test_just_inside_the_border_lines_is_inside(surface):
     (0.5, 0.5, (INSIDE, None)),
 ])
 def test_surface_limits_are_on_the_frame(x, y, region):
-    assert tuple(classify(x, y, SETTINGS.resolve(SURFACE))) == region
+    assert tuple(frame_zone(x, y, SETTINGS.resolve(SURFACE))) == region
 
 
 @pytest.mark.parametrize(("x", "y", "state"), [

@@ -35,9 +35,9 @@ from touchframe.commands import (
     Zoom,
 )
 from touchframe.events import CANCEL, DOUBLE_TAP, DOWN, MOVE, UP, TouchEvent, record
+from touchframe.gestures.frame_zones import CORNER, EDGE, Zone, frame_zone
 from touchframe.gestures.overlay import Overlay, PlaneLine
 from touchframe.gestures.planes import choose_plane, plane_lines
-from touchframe.gestures.regions import CORNER, EDGE, Region, classify
 from touchframe.gestures.states import State
 from touchframe.picking import FaceHit, SphereHit, pick_box, pick_sphere, ray_planes, ray_view_plane
 from touchframe.scene import AXES, Scene, clamp
@@ -82,7 +82,7 @@ class GestureMachine:
         self.first: _Touch | None = None
         self.second: _Touch | None = None
         # per-gesture context
-        self.region: Region | None = None
+        self.region: Zone | None = None
         self.prev = (0.0, 0.0)  # last (u, v) or last amount, per gesture
         self.prev2 = (0.0, 0.0)
         self.lines: tuple[PlaneLine, ...] = ()
@@ -180,7 +180,7 @@ class GestureMachine:
         touch.anchor()
         self.first, self.second = touch, None
         self.prev = (touch.u, touch.v)
-        self.region = region = classify(touch.x, touch.y, self.th)
+        self.region = region = frame_zone(touch.x, touch.y, self.th)
         if region.kind == CORNER:
             self.prev = (0.0, 0.0)
             self._enter(State.Zoom, touch.id, f"{reason}: corner {region.where}")
@@ -221,7 +221,7 @@ class GestureMachine:
         """Another finger during Translate, RotateZ or Zoom: on the frame it is Invalid, as two
         frame touches are whenever they come (the gesture keeps what it did before); inside it
         is ignored and the gesture goes on."""
-        region = classify(touch.x, touch.y, self.th)
+        region = frame_zone(touch.x, touch.y, self.th)
         if region.kind != "inside":
             self._enter(State.Invalid, touch.id, f"touch on the frame during {self.state.value} "
                                                  f"({self.region.where} + {region.where})")  # type: ignore[union-attr]
@@ -244,7 +244,7 @@ class GestureMachine:
         if kind == DOWN:
             if not self._second_down(touch):
                 return
-            region = classify(touch.x, touch.y, self.th)
+            region = frame_zone(touch.x, touch.y, self.th)
             if region.kind != "inside":
                 self._enter(State.Invalid, touch.id, f"trackball + touch on the frame ({region.where})")
             elif self._scene.selection_mode:  # type: ignore[union-attr]
@@ -274,7 +274,7 @@ class GestureMachine:
         if kind == DOWN:
             if not self._second_down(touch):
                 return
-            region = classify(touch.x, touch.y, self.th)
+            region = frame_zone(touch.x, touch.y, self.th)
             if region.kind != "inside":
                 self._enter(State.Invalid, touch.id, f"two touches on the frame "
                                                      f"({self.region.where} + {region.where})")  # type: ignore[union-attr]

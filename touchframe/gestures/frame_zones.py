@@ -17,19 +17,22 @@ EDGE = "edge"
 CORNER = "corner"
 
 
-class Region(NamedTuple):
+class Zone(NamedTuple):
     kind: str
     """inside | edge | corner"""
     where: str | None
     """top/bottom/left/right for an edge; top-left, top-right, bottom-left, bottom-right."""
 
 
+INSIDE_ZONE = Zone(INSIDE, None)
+
 _ROUNDING_MM = 1e-9
 """Normalized coordinates times a size in mm round (0.95 * 1000 mm = 50.00000000000004): a
 touch exactly on the border line must not fall inside because of the last bit."""
 
 
-def classify(x: float, y: float, th: Thresholds) -> Region:
+def frame_zone(x: float, y: float, th: Thresholds) -> Zone:
+    """The zone of the surface point (x, y) (normalized, y down)."""
     b = th.settings.border_mm + _ROUNDING_MM
     left = x * th.width_mm <= b
     right = (1.0 - x) * th.width_mm <= b
@@ -38,7 +41,7 @@ def classify(x: float, y: float, th: Thresholds) -> Region:
     horizontal = "left" if left else "right" if right else None
     vertical = "top" if top else "bottom" if bottom else None
     if horizontal and vertical:
-        return Region(CORNER, f"{vertical}-{horizontal}")
+        return Zone(CORNER, f"{vertical}-{horizontal}")
     if horizontal or vertical:
-        return Region(EDGE, horizontal or vertical)
-    return Region(INSIDE, None)
+        return Zone(EDGE, horizontal or vertical)
+    return INSIDE_ZONE
