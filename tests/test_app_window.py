@@ -26,7 +26,7 @@ pytestmark = [pytest.mark.display, pytest.mark.gl]
 
 W, H = 880, 720
 TIMES = (0.3, 1.0, 9.0, 10.5, 11.3)
-CHILD = """
+WATCH = """
 import json, sys
 from touchframe.commands.explorer.options import ExploreOptions
 from touchframe.commands.explorer.window import run_window
@@ -44,7 +44,10 @@ class Watch(EventLog):  # the app's observer: what the loop reports, and the app
         super().mark(name, **values)
         if name == START:
             self.on_start(values["app"])
+"""
+"""The child scripts' start: the window, and an observer that hands the running app to a script."""
 
+CHILD = WATCH + """
 
 def drag_the_mouse(app):  # a replay (like a HID device) is the input: the window's own is ignored
     from kivy.clock import Clock
@@ -162,25 +165,7 @@ def test_plane_gesture_moves_the_plane_and_the_slice(run):
 
 # -- the mouse: kivy's own mouse provider, fed through the window's SDL-level events ----------
 
-MOUSE_CHILD = """
-import json, sys
-from touchframe.commands.explorer.options import ExploreOptions
-from touchframe.commands.explorer.window import run_window
-
-from touchframe.commands.explorer.window import leaked_threads
-from touchframe.instrument import START, EventLog
-
-
-class Watch(EventLog):  # the app's observer: what the loop reports, and the app at its start
-    def __init__(self, on_start):
-        super().__init__()
-        self.on_start = on_start
-
-    def mark(self, name, **values):
-        super().mark(name, **values)
-        if name == START:
-            self.on_start(values["app"])
-
+MOUSE_CHILD = WATCH + """
 
 out = sys.argv[1]
 plan = [("shot", "before"), ("down", 20), ("move", 60), ("move", 110), ("move", 160), ("move", 210),

@@ -7,25 +7,17 @@ import dataclasses
 
 import pytest
 
+from touchframe import scene_commands as cmd
 from touchframe.camera import Camera
 from touchframe.scene import Bounds, Scene, apply, apply_all, clamp
-from touchframe.scene_commands import (
-    MoveBox,
-    MovePlane,
-    Pan,
-    PlaceBoxes,
-    Rotate,
-    RotateZ,
-    ToggleSelection,
-    Zoom,
-)
 from touchframe.settings import Settings
 
 S = Settings()
-RUN = [Pan(3.0, -2.0), RotateZ(0.3), Pan(1e9, 0.5), Zoom(80.0), Pan(0.25, 0.125),
-       Rotate((0.9, 0.1, -0.2, 0.3)), Pan(float("nan"), 1.0), Zoom(0.0), MovePlane("y", 500.0),
-       MoveBox(1, (2.0, -1.0, 0.5), "normal"), PlaceBoxes(((1.0, 2.0, 3.0), None)),
-       ToggleSelection(), MovePlane("x", float("inf"))]
+RUN = [cmd.Pan(3.0, -2.0), cmd.RotateZ(0.3), cmd.Pan(1e9, 0.5), cmd.Zoom(80.0), cmd.Pan(0.25, 0.125),
+       cmd.Rotate((0.9, 0.1, -0.2, 0.3)), cmd.Pan(float("nan"), 1.0), cmd.Zoom(0.0),
+       cmd.MovePlane("y", 500.0),
+       cmd.MoveBox(1, (2.0, -1.0, 0.5), "normal"), cmd.PlaceBoxes(((1.0, 2.0, 3.0), None)),
+       cmd.ToggleSelection(), cmd.MovePlane("x", float("inf"))]
 
 
 def test_a_run_is_the_commands_one_by_one_bit_for_bit():
@@ -40,7 +32,7 @@ def test_a_run_is_the_commands_one_by_one_bit_for_bit():
 
 
 def test_built_records_are_ordinary_frozen_dataclasses():
-    scene = apply_all(Scene(), [Pan(1.0, 2.0), Zoom(2.0)], S)
+    scene = apply_all(Scene(), [cmd.Pan(1.0, 2.0), cmd.Zoom(2.0)], S)
     assert type(scene) is Scene and type(scene.camera) is Camera
     assert set(vars(scene)) == {f.name for f in dataclasses.fields(Scene)}
     assert set(vars(scene.camera)) == {f.name for f in dataclasses.fields(Camera)}
@@ -56,12 +48,13 @@ def test_built_records_are_ordinary_frozen_dataclasses():
 
 def test_ignored_commands_give_the_same_scene():
     scene = Scene()
-    assert apply_all(scene, [Pan(float("nan"), 0.0), Zoom(-1.0), RotateZ(float("inf"))], S) is scene
+    ignored = [cmd.Pan(float("nan"), 0.0), cmd.Zoom(-1.0), cmd.RotateZ(float("inf"))]
+    assert apply_all(scene, ignored, S) is scene
     with pytest.raises(TypeError):
         apply_all(scene, ["pan"], S)  # type: ignore[list-item]
     with pytest.raises(TypeError):
-        apply_all(scene, [Pan(1.0, 0.0), "pan"], S, skip=int)  # type: ignore[list-item]
-    assert apply_all(scene, [3, Pan(1.0, 0.0), 4], S, skip=int) == apply(scene, Pan(1.0, 0.0), S)  # type: ignore[list-item]
+        apply_all(scene, [cmd.Pan(1.0, 0.0), "pan"], S, skip=int)  # type: ignore[list-item]
+    assert apply_all(scene, [3, cmd.Pan(1.0, 0.0), 4], S, skip=int) == apply(scene, cmd.Pan(1.0, 0.0), S)  # type: ignore[list-item]
 
 
 @pytest.mark.parametrize("value", [-2.0, -1.0, -0.0, 0.0, 0.5, 1.0, 3.0, float("inf"), float("-inf"),
