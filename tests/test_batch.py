@@ -138,15 +138,41 @@ def test_usage_errors_are_one_line_and_exit_2_before_any_cluster(tmp_path, capsy
 
 
 def test_a_participants_tsv_with_a_pattern_names_each_subjects_files(tmp_path):
+    """``{subject}`` is the BIDS label (no ``sub-``) whether the id is written ``sub-01`` or ``02``;
+    the id itself stays as written."""
     from touchframe.commands.cohort.manifest import read_manifest
 
-    (tmp_path / "participants.tsv").write_text("participant_id\tage\tsex\nsub-01\t31\tF\nsub-02\t40\tM\n")
+    (tmp_path / "participants.tsv").write_text("participant_id\tage\tsex\nsub-01\t31\tF\n02\t40\tM\n")
     subjects = read_manifest(tmp_path / "participants.tsv",
-                             "derivatives/{subject}/T1w.nii.gz 'tracts/{subject} af.trk'")
-    assert [s.id for s in subjects] == ["sub-01", "sub-02"]
+                             "derivatives/sub-{subject}/T1w.nii.gz 'tracts/sub-{subject} af.trk'")
+    assert [s.id for s in subjects] == ["sub-01", "02"]
+    assert subjects[0].items == (str(tmp_path / "derivatives" / "sub-01" / "T1w.nii.gz"),
+                                 str(tmp_path / "tracts" / "sub-01 af.trk"))
     assert subjects[1].items == (str(tmp_path / "derivatives" / "sub-02" / "T1w.nii.gz"),
                                  str(tmp_path / "tracts" / "sub-02 af.trk"))
     assert subjects[0].columns == {"age": "31", "sex": "F"}
+
+
+def test_a_bids_folder_renders_with_the_helps_pattern_and_keeps_the_ids_as_written(tmp_path, capsys):
+    """A BIDS-shaped dataset (participants.tsv, sub-XX/anat, sub-XX/dwi) with the pattern the help
+    shows: no ``sub-sub-01`` paths; the pictures are named by ``participant_id`` as written."""
+    bids = tmp_path / "bids"
+    for label, bundle in (("01", "af_l.trk"), ("02", "cst_r.trk")):
+        (bids / f"sub-{label}" / "anat").mkdir(parents=True)
+        (bids / f"sub-{label}" / "dwi").mkdir()
+        shutil.copy(SAMPLE / "ventricles.nii.gz", bids / f"sub-{label}" / "anat" / f"sub-{label}_T1w.nii.gz")
+        shutil.copy(SAMPLE / bundle, bids / f"sub-{label}" / "dwi" / f"sub-{label}_af.trk")
+    (bids / "dataset_description.json").write_text('{"Name": "t", "BIDSVersion": "1.9.0"}')
+    (bids / "participants.tsv").write_text("participant_id\tage\nsub-01\t31\n02\t40\n")
+    out = tmp_path / "figs"
+    pattern = "sub-{subject}/anat/sub-{subject}_T1w.nii.gz sub-{subject}/dwi/sub-{subject}_af.trk"
+    assert main(["batch", str(bids / "participants.tsv"), "--pattern", pattern, "--out", str(out),
+                 "--workers", "1", "--size", "64x48", "--ssaa", "1"]) == 0, capsys.readouterr().err
+    results = _results(out)
+    assert [(r["subject"], r["status"], r["image"]) for r in results["tasks"]] == [
+        ("sub-01", "done", "sub-01.png"), ("02", "done", "02.png")]
+    assert results["tasks"][1]["columns"] == {"age": "40"}
+    assert not np.array_equal(_image(out / "sub-01.png"), _image(out / "02.png"))
 
 
 def _free_port() -> int:

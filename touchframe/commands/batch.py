@@ -51,8 +51,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--bw", action="store_true", help="1-bit black-and-white PNGs")
     parser.add_argument("--renderer", default=None, help="renderer name (default illustrative)")
     parser.add_argument("--pattern", default=None,
-                        help="for a participants.tsv: the scene of each row, with {subject} for its id, "
-                             "e.g. 'sub-{subject}/anat/T1w.nii.gz sub-{subject}/dwi/af.trk'")
+                        help="for a participants.tsv: the scene of each row, with {subject} for its label "
+                             "(the id without 'sub-', as in BIDS paths), e.g. "
+                             "'sub-{subject}/anat/sub-{subject}_T1w.nii.gz sub-{subject}/dwi/af.trk'")
     parser.add_argument("--verbose", action="store_true", help="show distributed's own log lines")
 
 

@@ -7,8 +7,14 @@ Two forms (both UTF-8, a header row first):
   spaces, quoted as in a shell when a path has a space), relative paths are relative to the
   manifest's folder; an optional ``labels`` column names label maps (``render --labels``);
 - a BIDS-style ``participants.tsv`` (column ``participant_id``) with a ``--pattern`` such as
-  ``derivatives/freesurfer/{subject} derivatives/tracts/{subject}_af.trk``: the pattern, with
-  ``{subject}`` replaced, is that row's scene.
+  ``derivatives/freesurfer/sub-{subject} sub-{subject}/dwi/sub-{subject}_af.trk``: the pattern,
+  with ``{subject}`` replaced, is that row's scene.
+
+``{subject}`` is the subject's *label*, the id without a leading ``sub-`` (pybids' convention,
+``BIDSLayout.get(subject="01")``), whichever way the file writes it: BIDS' own
+``participants.tsv`` says ``sub-01``, many hand-made ones say ``01``, and a pattern written
+from the standard's paths (``sub-{subject}/anat/…``) must find ``sub-01/anat/…`` for both. The
+id itself (output names, ``results.json``) stays as the file writes it.
 
 Every other column is kept, as text, in ``results.json``. Subject ids become file names, so
 they must be unique and plain (letters, digits, ``.``, ``_``, ``-``, not starting with ``.``).
@@ -58,6 +64,14 @@ def _split(text: str, where: str) -> list[str]:
         raise UserError(f"{where}: cannot split {text!r} into paths: {exc}") from None
 
 
+BIDS_PREFIX = "sub-"
+
+
+def label_of(subject_id: str) -> str:
+    """What ``{subject}`` stands for in a pattern: the id without a leading ``sub-``."""
+    return subject_id[len(BIDS_PREFIX):] if subject_id.startswith(BIDS_PREFIX) else subject_id
+
+
 def read_manifest(path: Path, pattern: str | None = None) -> list[Subject]:
     """The subjects of ``path`` (a CSV, or a ``participants.tsv`` with ``pattern``), in file order."""
     try:
@@ -96,7 +110,7 @@ def read_manifest(path: Path, pattern: str | None = None) -> list[Subject]:
         if sid in seen:
             raise UserError(f"{where}: subject {sid!r} again (first on line {seen[sid]})")
         seen[sid] = number
-        scene = pattern.replace("{subject}", sid) if pattern is not None else row["scene"]
+        scene = pattern.replace("{subject}", label_of(sid)) if pattern is not None else row["scene"]
         items = _split(scene, where)
         if not items:
             raise UserError(f"{where}: subject {sid!r} has no scene")
