@@ -217,6 +217,28 @@ def test_scene_new_prints_without_out_and_refuses_a_scene(subject, cli):
     assert "scene new takes data files and folders" in refused.stderr
 
 
+def test_scene_new_reads_every_file_first_and_writes_nothing_for_a_bad_one(tmp_path, subject, cli):
+    """``scene new junk.gii``: the file is checked as ``scene check`` checks it, so a file that is
+    not what its name claims is one line, exit 2, and no scene (neither printed nor written)."""
+    junk = tmp_path / "junk.gii"
+    junk.write_text("not a GIfTI at all\n")
+    out = tmp_path / "junk.toml"
+    for argv in (["scene", "new", str(junk)], ["scene", "new", str(subject), str(junk), "--out", str(out)]):
+        made = cli(*argv)
+        assert made.returncode == 2 and made.stdout == "", made.stdout
+        assert made.stderr.count("\n") == 1 and "Traceback" not in made.stderr
+        assert made.stderr.startswith(f"touchframe: error: {junk}: cannot read as a GIfTI surface")
+    assert not out.exists() and list(tmp_path.glob(".junk.toml*")) == []
+
+
+def test_scene_new_header_names_a_labels_file_as_the_option(subject, cli):
+    t1, aseg = subject / "mri" / "T1.mgz", subject / "mri" / "aseg.mgz"
+    printed = cli("scene", "new", str(t1), "--labels", str(aseg))
+    assert printed.returncode == 0, printed.stderr
+    assert printed.stdout.splitlines()[0] == (
+        f"# touchframe scene, written by 'touchframe scene new' from: {t1} --labels {aseg}")
+
+
 def test_labels_between_the_files_on_the_command_line(tmp_path, subject, capsys):
     """``scene check T1.mgz --labels aseg.mgz tracts.tck``: the files after the option belong to
     the scene too (argparse alone left them unrecognized); an unknown option is still one error."""

@@ -208,6 +208,8 @@ def scene_from_files(items: Sequence[str], labels: Sequence[str] = (), hatching:
             name = name or path.resolve().name
         else:
             entries.append((path, kind))
+    # the command line's own shape: a --labels file as ``--labels FILE``, not as one more source
+    source = " ".join([*(str(p) for p, _ in entries), *(f"--labels {Path(i).expanduser()}" for i in labels)])
     for item in labels:
         path = Path(item).expanduser()
         if kind_of(path) != "volume":
@@ -215,15 +217,16 @@ def scene_from_files(items: Sequence[str], labels: Sequence[str] = (), hatching:
         entries.append((path, "labels"))
     if not entries:
         raise DataError("scene", "no files named")
-    return _Builder(entries, name or _stem(entries[0][0]), hatching).spec()
+    return _Builder(entries, name or _stem(entries[0][0]), hatching, source).spec()
 
 
 class _Builder:
-    def __init__(self, entries: list[tuple[Path, str]], name: str, hatching: str) -> None:
+    def __init__(self, entries: list[tuple[Path, str]], name: str, hatching: str,
+                 source: str | None = None) -> None:
         self.name = name
         self.hatching = hatching
         self.paths = [p.resolve() for p, _ in entries]
-        self.source = " ".join(str(p) for p, _ in entries)
+        self.source = " ".join(str(p) for p, _ in entries) if source is None else source
         self.volumes: dict[Path, Volume] = {}
         self.values: dict[Path, set[int] | None] = {}
         self.kinds: list[tuple[Path, str]] = []

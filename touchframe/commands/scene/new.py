@@ -2,6 +2,11 @@
 
 It is the files' scene written back (``touchframe.data.to_toml``): reading it again gives the
 same contexts, objects and tractograms, so a user starts from what the command line showed.
+
+Every file is read as ``touchframe scene check`` reads it (``check.report``: the voxels, the
+surface's triangles, the tractogram's points) before anything is written: opening the headers
+alone would write a scene for a ``junk.gii`` that is no GIfTI, and the user would hear of it
+only in front of the wall. The first bad file is one line and exit 2, and no TOML is written.
 """
 
 from __future__ import annotations
@@ -9,6 +14,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from touchframe.commands.scene.check import report
 from touchframe.console import UserError
 from touchframe.data.errors import DataError
 from touchframe.data.from_toml import load_scene
@@ -33,6 +39,7 @@ def run(args: argparse.Namespace) -> int:
         spec = load_scene(args.scene_file)
         if not spec.from_files:
             raise UserError(f"{args.scene_file}: scene new takes data files and folders, not a scene")
+        report(spec)  # every file read as scene check reads it; the first bad one is a DataError
         text = scene_toml(spec, out.resolve().parent if out else Path.cwd())
     except DataError as exc:
         raise UserError(str(exc)) from None
