@@ -210,16 +210,20 @@ def test_an_existing_scheduler_on_the_loopback_gets_the_tasks(tmp_path, capsys):
                        "--name", "the-worker", "--host", "127.0.0.1")
         with Client(address, timeout="60s") as client:
             client.wait_for_workers(1, timeout=60)
+        with Client(address, timeout="60s") as client:
+            worker_address = next(iter(client.scheduler_info()["workers"]))
         out = tmp_path / "out"
-        assert main(["batch", str(manifest), "--out", str(out), "--scheduler", address,
+        given = address.removeprefix("tcp://")  # host:port, as a user types it: tcp is the default
+        assert main(["batch", str(manifest), "--out", str(out), "--scheduler", given,
                      "--view", "left", "--view", "top", *FAST]) == 0
         results = _results(out)
-        assert results["scheduler"] == address and results["workers"] == 1
-        assert [(r["view"], r["status"], r["worker"]) for r in results["tasks"]] == [
-            ("left", "done", "the-worker"), ("top", "done", "the-worker")]
+        assert results["scheduler"] == address and results["workers"] == 1  # the scheduler's own form
+        assert [(r["view"], r["status"], r["worker"], r["worker_address"]) for r in results["tasks"]] == [
+            ("left", "done", "the-worker", worker_address), ("top", "done", "the-worker", worker_address)]
+        assert worker_address.startswith("tcp://127.0.0.1:")
         left, top = _image(out / "sub-01_left.png"), _image(out / "sub-01_top.png")
         assert not np.array_equal(left, top)
-        assert address in capsys.readouterr().err
+        assert given in capsys.readouterr().err
     finally:
         for proc in (worker, scheduler):
             if proc is not None:
@@ -272,6 +276,60 @@ def test_ctrl_c_keeps_finished_images_leaves_no_partial_file_and_closes_the_clus
     assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []
     assert "not run (interrupted)" in stdout
     assert _gone_soon(proc.pid)  # the cluster's processes ended with it
+
+
+def test_a_worker_killed_mid_batch_is_survived_and_every_subject_is_done_once(tmp_path):
+    """A worker process of the real LocalCluster SIGKILLed after the first picture (8 tasks on 2
+    workers: both are busy): the scheduler reschedules its task, the nanny starts a new worker,
+    and the batch ends with every subject done exactly once (one record, one progress line, one
+    whole picture each), exit 0."""
+    bundles = list(BUNDLES.values())
+    rows = [f"k{i},{SAMPLE / 'ventricles.nii.gz'} {SAMPLE / bundles[i % 3]}" for i in range(8)]
+    manifest = tmp_path / "eight.csv"
+    manifest.write_text("subject,scene\n" + "\n".join(rows) + "\n")
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "touchframe", "batch", str(manifest), "--out", str(out),
+                             "--workers", "2", "--size", "64x48", "--ssaa", "1"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list(out.glob("*.png")) and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.02)
+        workers = _workers(proc.pid)
+        assert len(workers) == 2, workers
+        os.kill(workers[0], signal.SIGKILL)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 0, stderr
+    assert workers[0] not in _in_session(proc.pid) and "Traceback" not in stderr
+    results = _results(out)
+    assert [(r["subject"], r["status"]) for r in results["tasks"]] == [(f"k{i}", "done") for i in range(8)]
+    assert results["counts"] == {"done": 8, "skipped": 0, "failed": 0}
+    lines = [line for line in stderr.splitlines() if line.startswith("[")]
+    assert sorted(line.split("  ", 1)[1].split(":")[0] for line in lines) == [f"k{i}" for i in range(8)]
+    for record in results["tasks"]:
+        assert record["worker_address"].startswith("tcp://127.0.0.1:")
+        assert _image(out / record["image"]).shape[:2] == (48, 64)
+    assert sorted(p.name for p in out.glob("*.png")) == [f"k{i}.png" for i in range(8)]
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []
+    assert "8 done, 0 skipped, 0 failed" in stdout
+
+
+def _workers(session: int) -> list[int]:
+    """The worker processes of a local cluster in a session: the nannies' spawned children."""
+    found = []
+    for pid in _in_session(session):
+        try:
+            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"spawn_main" in cmdline:
+            found.append(pid)
+    return sorted(found)
 
 
 def _in_session(session: int) -> list[int]:

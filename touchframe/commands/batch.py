@@ -85,12 +85,24 @@ def options_of(args: argparse.Namespace):
     return Options(size, args.ssaa, args.dpi, args.bw, args.renderer, camera, replay, views)
 
 
+def scheduler_address(client: Any, given: str | None) -> str:
+    """What ``results.json`` says ran the tasks: ``local`` for the command's own cluster, else the
+    scheduler's address as the scheduler gives it (``tcp://host:port``, whatever form ``--scheduler``
+    had: ``host:8786``, a hostname), so two results files of one cluster compare equal."""
+    if given is None:
+        return "local"
+    try:
+        return str(client.scheduler.address)
+    except Exception:  # only a record of where it ran
+        return given
+
+
 def _header(args: argparse.Namespace, options: Any, started: float, seconds: float,
-            interrupted: bool, workers: int) -> dict[str, Any]:
+            interrupted: bool, workers: int, scheduler: str) -> dict[str, Any]:
     from touchframe import __version__
 
     return {"touchframe": __version__, "manifest": str(Path(args.manifest).resolve()),
-            "scheduler": args.scheduler or "local", "workers": workers,
+            "scheduler": scheduler, "workers": workers,
             "options": {"size": list(options.size), "ssaa": options.ssaa, "dpi": options.dpi,
                         "bw": options.bw, "renderer": options.renderer or "illustrative",
                         "camera": options.camera, "replay": options.replay, "views": list(options.views)},
@@ -124,8 +136,10 @@ def run(args: argparse.Namespace) -> int:
     since_ns = time.time_ns() - 2_000_000_000  # file systems' mtime granularity, with a margin
     title = f"{Path(args.manifest).name}: {len(subjects)} subjects"
 
+    where = args.scheduler or "local"
+
     def save(records: list[dict[str, Any]], seconds: float, interrupted: bool, used: int) -> None:
-        write_results(out, records, _header(args, options, started, seconds, interrupted, used))
+        write_results(out, records, _header(args, options, started, seconds, interrupted, used, where))
         write_sheet(out, records, title)
 
     if not todo:
@@ -139,6 +153,7 @@ def run(args: argparse.Namespace) -> int:
         _stderr(f"batch: --workers is for the local cluster; the tasks use {args.scheduler}'s workers")
     with open_client(args.scheduler, min(workers, len(todo)), args.verbose) as client:
         used = worker_count(client)
+        where = scheduler_address(client, args.scheduler)
         link = dashboard_link(client, local)
         _stderr(f"batch: {len(todo)} task{'s' * (len(todo) != 1)} on {used} worker{'s' * (used != 1)} "
                 f"({'local cluster' if local else args.scheduler})"

@@ -1,10 +1,17 @@
 """``DIR/results.json``: every task's record, and what a rerun may skip.
 
     {"format": "touchframe-batch-results", "version": 1, "manifest": "...", "options": {...},
+     "scheduler": "tcp://head:8786", "workers": 100,
      "interrupted": false, "seconds": 12.3, "counts": {"done": 3, "skipped": 0, "failed": 1},
      "tasks": [{"subject": "sub-01", "view": null, "status": "done", "seconds": 1.2,
-                "worker": "tcp://127.0.0.1:40123", "warnings": [], "reason": null,
-                "image": "sub-01.png", "key": "…", "columns": {"age": "31"}}, …]}
+                "worker": "node17-0", "worker_address": "tcp://node17:40123", "warnings": [],
+                "reason": null, "image": "sub-01.png", "key": "…", "columns": {"age": "31"}}, …]}
+
+``scheduler`` is ``local`` (the command's own ``LocalCluster``) or the address of ``--scheduler``'s
+scheduler as it reports it. A task's ``worker`` is the worker's name (its address where it has
+none) and ``worker_address`` the address of the process that rendered it: a restarted worker
+keeps its name and gets a new address. Both are null for a skipped task, for a task lost with
+its worker (``failed``) and for one that finished while the cluster closed after Ctrl-C.
 
 Records are in manifest order. ``status`` is ``done`` (rendered now), ``skipped`` (rendered by
 an earlier run with the same key, PNG still there) or ``failed`` (``reason``: one line). A run

@@ -51,14 +51,16 @@ class Outcome:
             if index not in self.done and out.is_file() and out.stat().st_mtime_ns >= since_ns:
                 self.done[index] = {
                     "subject": task.subject, "view": task.view, "image": out.name, "key": task.key,
-                    "worker": None, "status": "done", "reason": None, "warnings": [], "seconds": None,
+                    "worker": None, "worker_address": None, "status": "done", "reason": None, "warnings": [],
+                    "seconds": None,
                     "notes": ["finished while the cluster closed after Ctrl-C"], "columns": task.columns}
                 added += 1
         return added
 
 
 def _skipped(task: Task, old: dict[str, Any]) -> dict[str, Any]:
-    return {"subject": task.subject, "view": task.view, "status": "skipped", "seconds": 0.0, "worker": None,
+    return {"subject": task.subject, "view": task.view, "status": "skipped", "seconds": 0.0,
+            "worker": None, "worker_address": None,
             "warnings": old.get("warnings", []), "reason": None, "image": task.request.out.name,
             "key": task.key, "columns": task.columns}
 
@@ -77,7 +79,7 @@ def collect(future: Any, task: Task) -> dict[str, Any]:
         record = future.result()
     except Exception as exc:  # a dead worker, a lost task: this subject fails
         record = {"subject": task.subject, "view": task.view, "image": task.request.out.name,
-                  "key": task.key, "worker": None, "status": "failed", "warnings": [],
+                  "key": task.key, "worker": None, "worker_address": None, "status": "failed", "warnings": [],
                   "seconds": None, "reason": f"task lost: {reason_of(exc)}"}
     record["columns"] = task.columns
     return record

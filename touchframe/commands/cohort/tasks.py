@@ -121,14 +121,19 @@ def make_tasks(subjects: list[Subject], options: Options, out: Path) -> list[Tas
     return tasks
 
 
-def _worker_name() -> str:
+def _worker() -> tuple[str, str | None]:
+    """(name, address) of the Dask worker running this task; outside one, (host:pid, None).
+
+    Both, because neither alone answers "which one": a name is what the user gave (``dask worker
+    --name``) and survives a restart, the address is the process (a nanny's restarted worker has
+    the old name at a new address) and is what the dashboard and the scheduler's logs show."""
     try:
         from distributed import get_worker
 
         worker = get_worker()
-        return str(worker.name) if worker.name is not None else worker.address
+        return (str(worker.name) if worker.name is not None else worker.address), worker.address
     except (ImportError, ValueError):
-        return f"{socket.gethostname()}:{os.getpid()}"
+        return f"{socket.gethostname()}:{os.getpid()}", None
 
 
 def reason_of(exc: BaseException) -> str:
@@ -147,8 +152,9 @@ def run_task(task: Task) -> dict[str, Any]:
 
     started = time.perf_counter()
     lines: list[str] = []
+    name, address = _worker()
     record: dict[str, Any] = {"subject": task.subject, "view": task.view, "image": task.request.out.name,
-                              "key": task.key, "worker": _worker_name()}
+                              "key": task.key, "worker": name, "worker_address": address}
     try:
         result = render(task.request, report=lines.append)
     except Exception as exc:  # one subject fails alone, with its reason
