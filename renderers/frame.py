@@ -36,6 +36,7 @@ with the tile's crop of the whole-image view. Without them no painter, program o
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -154,11 +155,13 @@ class OffscreenFrame:
 
     def render(self, renderer: Renderer, projection: Projection, size: tuple[int, int], ssaa: int = 1,
                max_tile: int | None = None, state: FrameState | None = None,
-               anaglyph: bool | Stereo = False, overlays: bool = True) -> np.ndarray:
+               anaglyph: bool | Stereo = False, overlays: bool = True,
+               progress: Callable[[float], None] | None = None) -> np.ndarray:
         """The image of ``projection`` at ``size`` (W, H); ``max_tile`` (render px) forces
         smaller tiles than the GL limit (tests, memory caps); ``anaglyph``: True (default eye
         separation) or a ``Stereo`` renders red/cyan stereo; ``overlays=False`` draws neither
-        hints nor boxes (a clean print of a scene in selection mode)."""
+        hints nor boxes (a clean print of a scene in selection mode); ``progress`` is told the
+        done fraction after each tile (``touchframe.progress``: a print's tiles can take minutes)."""
         width, height = size
         if not 1 <= ssaa <= MAX_SSAA:
             raise RendererError(f"supersampling factor must be 1..{MAX_SSAA}, got {ssaa}")
@@ -183,7 +186,8 @@ class OffscreenFrame:
         image = np.empty((height, width, 3), dtype=np.uint8)
         ov = tiles.overlap
         whole = (bw, bh) == (width, height)
-        for x0, y0 in tiles.origins():
+        origins = tiles.origins()
+        for done, (x0, y0) in enumerate(origins, 1):
             for eye, full in enumerate(fulls):
                 view = full if whole else full.crop((x0 - ov) * ssaa, (y0 - ov) * ssaa, bw * ssaa, bh * ssaa)
                 framebuffer = self.gl.targets.framebuffer(renderer.output_targets)
@@ -196,6 +200,8 @@ class OffscreenFrame:
             tile = self._read(out, (bw, bh))
             w, h = min(tiles.tile_w, width - x0), min(tiles.tile_h, height - y0)
             image[y0:y0 + h, x0:x0 + w] = tile[ov:ov + h, ov:ov + w]
+            if progress is not None:
+                progress(done / len(origins))
         return image
 
     def _read(self, framebuffer: Any, size: tuple[int, int]) -> np.ndarray:

@@ -114,3 +114,70 @@ def test_user_errors(tmp_path):
         with pytest.raises(UserError, match="camera"):
             camera_from_json(bad, "c.json")
     assert not list(tmp_path.glob("*.png"))
+
+
+def test_a_size_the_memory_cannot_hold_is_refused_up_front(tmp_path, capsys):
+    """``--size 400000x400000`` (1.9 TB at ssaa 2): exit 2 at once, one line naming the bytes, the
+    largest size that fits in the memory there is, and ``--tile``; with ``--tile`` the finished
+    image alone is counted, and the suggestion is a size, not the flag it already has."""
+    import re
+    import time
+
+    from touchframe.commands.main import main
+    from touchframe.commands.render_job import available_memory
+
+    out = tmp_path / "huge.png"
+    started = time.perf_counter()
+    assert main(["render", "sample", "--size", "400000x400000", "--out", str(out)]) == 2
+    assert time.perf_counter() - started < 5  # before any file is read or any GL context made
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and not out.exists()
+    assert "needs 1,920,000,000,000 bytes (1.9 TB: 800000x800000x3 at --ssaa 2)" in err[0]
+    assert "--tile PX" in err[0]
+    w, h = map(int, re.search(r"largest that fits is --size (\d+)x(\d+) \(at --ssaa 2\)", err[0]).groups())
+    available = available_memory()
+    assert w == h and (2 * w) * (2 * h) * 3 <= available < (2 * w + 4) * (2 * h + 4) * 3 * 1.05
+    assert main(["render", "sample", "--size", "400000x400000", "--tile", "4096", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "needs 480,000,000,000 bytes (480.0 GB: 400000x400000x3)" in err and "--tile PX" not in err
+
+
+def test_memory_problem_counts_the_supersampled_image_without_tiles():
+    from pathlib import Path
+
+    from touchframe.commands.render_job import RenderRequest, memory_problem
+
+    tmp = Path("x.png")
+    request = RenderRequest(out=tmp, size=(1000, 500), ssaa=2)
+    assert memory_problem(request, available=6_000_000) is None  # 2000 x 1000 x 3 bytes: just fits
+    said = memory_problem(request, available=5_999_999)
+    assert said is not None and "needs 6,000,000 bytes" in said and "--size 999x499 (at --ssaa 2)" in said
+    tiled = RenderRequest(out=tmp, size=(1000, 500), ssaa=2, tile=256)
+    assert memory_problem(tiled, available=1_500_000) is None  # only the finished image
+
+
+def test_a_tiled_render_shows_progress_per_tile_on_a_terminal(tmp_path, monkeypatch, fibers_scene):
+    """``--tile`` on a terminal: the bar steps once per tile (2x2 tiles: 25 %, 50 %, 75 %, 100 %) on
+    stderr and is cleared at the end; off a terminal, stderr stays empty."""
+    import io
+
+    from touchframe import progress
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    monkeypatch.setattr(progress, "DELAY_S", 0.0)
+    stream = Tty()
+    monkeypatch.setattr(progress.sys, "stderr", stream)
+    run_render(shaded(fibers_scene, "--out", str(tmp_path / "t.png"), "--size", "80x60", "--ssaa", "1",
+                      "--tile", "48"))
+    text = stream.getvalue()
+    steps = [part.split("] ")[-1].strip() for part in text.split("\r")
+             if part.startswith("rendering t.png [")]
+    assert steps == ["25 %", "50 %", "75 %", "100 %"] and text.endswith("\r")
+    plain = io.StringIO()
+    monkeypatch.setattr(progress.sys, "stderr", plain)
+    run_render(shaded(fibers_scene, "--out", str(tmp_path / "u.png"), "--size", "80x60", "--ssaa", "1",
+                      "--tile", "48"))
+    assert plain.getvalue() == ""

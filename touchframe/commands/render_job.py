@@ -94,6 +94,63 @@ class RenderResult:
                 f"{'anaglyph, ' * self.anaglyph}{self.seconds:.2f} s")
 
 
+def available_memory() -> int | None:
+    """Bytes this process may still take: the kernel's ``MemAvailable``, and within a cgroup
+    (a container, a SLURM job) what its ``memory.max`` leaves; None where neither can be read."""
+    found: list[int] = []
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                found.append(int(line.split()[1]) * 1024)
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        cgroup = Path("/sys/fs/cgroup")
+        limit = (cgroup / "memory.max").read_text().strip()
+        if limit != "max":
+            found.append(int(limit) - int((cgroup / "memory.current").read_text()))
+    except (OSError, ValueError):
+        pass
+    return max(0, min(found)) if found else None
+
+
+def _bytes(n: float) -> str:
+    for unit in ("bytes", "KB", "MB", "GB", "TB"):
+        if n < 1000 or unit == "TB":
+            return f"{n:.0f} {unit}" if unit == "bytes" else f"{n:.1f} {unit}"
+        n /= 1000
+    raise AssertionError
+
+
+def memory_problem(request: RenderRequest, available: int | None = None) -> str | None:
+    """Why the picture cannot fit in memory (one line naming the bytes, the largest size that
+    fits and ``--tile``), or None; checked before any file is opened.
+
+    Why up front: a size the machine cannot hold (``--size 40000x40000``) otherwise runs for
+    minutes without a word and ends in the kernel's OOM killer. Without ``--tile`` the image is
+    counted at its supersampled size (W·ssaa × H·ssaa × 3 bytes: what an untiled frame holds);
+    with ``--tile`` only the finished image (W × H × 3), which the tiles are pasted into."""
+    available = available_memory() if available is None else available
+    if available is None:
+        return None
+    width, height = request.size
+    scale = 1 if request.tile is not None else request.ssaa
+    needed = width * height * 3 * scale * scale
+    if needed <= available:
+        return None
+    shrink = math.sqrt(available / needed)
+    fit_w, fit_h = max(1, int(width * shrink)), max(1, int(height * shrink))
+    while fit_w * fit_h * 3 * scale * scale > available and min(fit_w, fit_h) > 1:
+        fit_w, fit_h = max(1, fit_w - 1), max(1, fit_h - 1)
+    what = (f"{width * scale}x{height * scale}x3 at --ssaa {request.ssaa}" if scale > 1
+            else f"{width}x{height}x3")
+    hint = ("; --tile PX renders it in tiles, holding only the finished image"
+            if request.tile is None else "")
+    return (f"--size {width}x{height} needs {needed:,} bytes ({_bytes(needed)}: {what}), "
+            f"{_bytes(available)} available; the largest that fits is --size {fit_w}x{fit_h}"
+            + (f" (at --ssaa {request.ssaa})" if scale > 1 else "") + hint)
+
+
 def _stderr(line: str) -> None:
     print(line, file=sys.stderr)
 
@@ -184,16 +241,17 @@ def frame_state(final: dict | None, bounds, source: str = "camera"):
 
 
 def draw(frame, renderer, scene, projection, size: tuple[int, int], ssaa: int, state, *,
-         tile: int | None = None, anaglyph: bool = False):
+         tile: int | None = None, anaglyph: bool = False, progress: Callable[[float], None] | None = None):
     """The picture of a prepared renderer: supersampled, tiled past ``tile`` px, red/cyan when asked
     or when the scene's ``[style] anaglyph`` is on. The step ``render`` and the explorer's print key
     (``touchframe.commands.explorer.frames.FrameMaker.print_image``, which has the scene prepared already)
     share.
 
     ``frame``: a ``renderers.frame.OffscreenFrame`` on the renderer's context; ``scene``: the
-    ``RenderScene`` it was prepared with; ``state``: the ``FrameState`` (planes, boxes)."""
+    ``RenderScene`` it was prepared with; ``state``: the ``FrameState`` (planes, boxes);
+    ``progress``: told the done fraction after each tile."""
     return frame.render(renderer, projection, size, ssaa, max_tile=tile, state=state,
-                        anaglyph=bool(anaglyph or scene.style.anaglyph))
+                        anaglyph=bool(anaglyph or scene.style.anaglyph), progress=progress)
 
 
 def render(request: RenderRequest, report: Callable[[str], None] | None = None) -> RenderResult:
@@ -209,11 +267,12 @@ def render(request: RenderRequest, report: Callable[[str], None] | None = None) 
     from touchframe.camera import Projection
     from touchframe.commands.scene_inputs import iso_notes, render_scene
     from touchframe.data.from_toml import load_scene
+    from touchframe.progress import TerminalBar
     from touchframe.settings import Settings
     from touchframe.view_framing import start_camera
 
     say = report or _stderr
-    problem = request.problem()
+    problem = request.problem() or memory_problem(request)
     if problem:
         raise UserError(problem)
     width, height = request.size
@@ -249,8 +308,9 @@ def render(request: RenderRequest, report: Callable[[str], None] | None = None) 
             renderer.prepare(gl, scene)
             frame = OffscreenFrame(gl)
             anaglyph = bool(request.anaglyph or scene.style.anaglyph)
-            image = draw(frame, renderer, scene, projection, (width, height), request.ssaa, state,
-                         tile=request.tile, anaglyph=request.anaglyph)
+            with TerminalBar(f"rendering {out.name}") as bar:  # a step per tile
+                image = draw(frame, renderer, scene, projection, (width, height), request.ssaa, state,
+                             tile=request.tile, anaglyph=request.anaglyph, progress=bar)
             entries = memory_report(gl, renderer) + frame.memory()
             for warning in [*scene.warnings, *getattr(renderer, "warnings", [])]:
                 warn(warning)
