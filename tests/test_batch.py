@@ -172,7 +172,38 @@ def test_a_bids_folder_renders_with_the_helps_pattern_and_keeps_the_ids_as_writt
     assert [(r["subject"], r["status"], r["image"]) for r in results["tasks"]] == [
         ("sub-01", "done", "sub-01.png"), ("02", "done", "02.png")]
     assert results["tasks"][1]["columns"] == {"age": "40"}
+    err = capsys.readouterr().err
+    assert "[1/2]" in err and "[2/2]" in err and "\r" not in err  # lines, and no bar off a terminal
     assert not np.array_equal(_image(out / "sub-01.png"), _image(out / "02.png"))
+
+
+def test_a_terminal_gets_one_bar_over_the_tasks_and_every_task_line_stays(tmp_path, monkeypatch):
+    """On a terminal: the bar (``batch [...] n/2 tasks``) is redrawn under the per-task lines, which
+    stay whole on stderr, one per finished task; the bar is cleared at the end."""
+    import io
+
+    from touchframe import progress
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    manifest = tmp_path / "two.csv"
+    bundles = list(BUNDLES.values())[:2]
+    manifest.write_text("subject,scene\n" + "".join(
+        f"s{i},{SAMPLE / 'ventricles.nii.gz'} {SAMPLE / bundle}\n" for i, bundle in enumerate(bundles)))
+    monkeypatch.setattr(progress, "DELAY_S", 0.0)
+    stream = Tty()
+    monkeypatch.setattr(progress.sys, "stderr", stream)
+    assert main(["batch", str(manifest), "--out", str(tmp_path / "out"), "--workers", "1",
+                 "--size", "64x48", "--ssaa", "1"]) == 0
+    text = stream.getvalue()
+    lines = [line.rsplit("\r", 1)[-1] for line in text.split("\n")]
+    tasks = [line for line in lines if line.startswith("[")]
+    assert sorted(t.split("  ")[1].split(":")[0] for t in tasks) == ["s0", "s1"]  # whole lines, one each
+    bars = [part.split("] ")[-1].strip() for part in text.replace("\n", "\r").split("\r")
+            if part.startswith("batch [")]
+    assert bars[-1] == "2/2 tasks" and "1/2 tasks" in bars and text.endswith("\r")
 
 
 def _free_port() -> int:

@@ -171,3 +171,29 @@ def test_out_that_is_a_file_is_one_line_error(tmp_path, cli):
     assert r.returncode == 2
     assert r.stderr.strip() == f"touchframe: error: --out {target}: exists and is not a folder"
     assert target.read_text() == "not a folder"
+
+
+def test_the_command_shows_one_bar_over_the_trades_on_a_terminal(tmp_path, monkeypatch, capsys):
+    """``bench tradeoffs`` on a terminal: the bar counts the trades (1/2, 2/2) on stderr and is
+    cleared; stdout keeps its one ``wrote`` line."""
+    import io
+
+    from touchframe import progress
+    from touchframe.commands.main import main
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    def broken(gl, sizes, say):
+        raise RuntimeError("half built")
+
+    monkeypatch.setattr(tradeoffs, "REGISTRY", (TradeSpec("a", "A", broken), TradeSpec("b", "B", broken)))
+    monkeypatch.setattr(progress, "DELAY_S", 0.0)
+    stream = Tty()
+    monkeypatch.setattr(progress.sys, "stderr", stream)
+    assert main(["bench", "tradeoffs", "--tiny", "--out", str(tmp_path / "t")]) == 0
+    text = stream.getvalue()
+    steps = [part.split("] ")[-1] for part in text.split("\r") if part.startswith("bench tradeoffs [")]
+    assert steps == ["1/2 trades", "2/2 trades"] and text.endswith("\r")
+    assert capsys.readouterr().out.startswith("touchframe bench tradeoffs (tiny")

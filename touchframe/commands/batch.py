@@ -118,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
     from touchframe.commands.cohort.run import plan, remove_leftovers, run_tasks
     from touchframe.commands.cohort.sheet import write_sheet
     from touchframe.commands.cohort.tasks import make_tasks
+    from touchframe.progress import TerminalBar
 
     options = options_of(args)
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
@@ -158,8 +159,10 @@ def run(args: argparse.Namespace) -> int:
         _stderr(f"batch: {len(todo)} task{'s' * (len(todo) != 1)} on {used} worker{'s' * (used != 1)} "
                 f"({'local cluster' if local else args.scheduler})"
                 + (f", dashboard {link}" if link else ""))
-        outcome = run_tasks(client, todo, skipped, len(tasks), _stderr,
-                            lambda records: save(records, time.time() - started, False, used))
+        # the bar on a terminal only; the line per finished task on stderr always (cluster logs read it)
+        with TerminalBar("batch", total=len(todo), unit="tasks") as bar:
+            outcome = run_tasks(client, todo, skipped, len(tasks), bar.line,
+                                lambda records: save(records, time.time() - started, False, used), bar)
         save(outcome.records, outcome.seconds, outcome.interrupted, used)
     if local:
         remove_leftovers(tasks)  # the workers are gone: a temp file left now is a killed write

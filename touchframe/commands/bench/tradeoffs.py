@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -576,8 +575,11 @@ REGISTRY: tuple[TradeSpec, ...] = (
 
 
 def run_trades(mode: str = "quick", progress: Callable[[str], None] | None = None,
-        trades: tuple[TradeSpec, ...] = REGISTRY) -> dict[str, Any]:
-    """Every trade at the sizes of ``mode``; the dict ``report.write`` turns into files."""
+        trades: tuple[TradeSpec, ...] = REGISTRY, done: Callable[[float], None] | None = None
+               ) -> dict[str, Any]:
+    """Every trade at the sizes of ``mode``; the dict ``report.write`` turns into files.
+    ``progress`` gets the lines of a full run, ``done`` the fraction of trades finished (the
+    terminal bar, ``touchframe.progress``)."""
     from renderers.gl import GLContext
 
     if mode not in MODES:
@@ -603,6 +605,8 @@ def run_trades(mode: str = "quick", progress: Callable[[str], None] | None = Non
             gl.ctx.detect_framebuffer(0).use()
             say(f"[{i}/{len(trades)}] {spec.title}: {result['status']}, {result['seconds']:.1f} s")
             out.append(result)
+            if done is not None:
+                done(i / len(trades))
     finally:
         gl.release()
     load.append(os.getloadavg()[0])
@@ -623,14 +627,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from touchframe.atomic import check_out_dir
     from touchframe.commands.bench.report import write
+    from touchframe.progress import TerminalBar
 
     out = Path(args.out)
     problem = check_out_dir(out)
     if problem:
         raise UserError(problem)
     mode = "tiny" if getattr(args, "tiny", False) else "quick" if args.quick else "full"
-    progress = None if mode != "full" else (lambda msg: print(msg, file=sys.stderr, flush=True))
-    result = run_trades(mode, progress)
+    with TerminalBar("bench tradeoffs", total=len(REGISTRY), unit="trades") as bar:
+        result = run_trades(mode, bar.line if mode == "full" else None, REGISTRY, done=bar)
     paths = write(result, out)
     print(f"touchframe bench tradeoffs ({mode}, {result['seconds']:.0f} s on {result['device']}): "
           f"wrote {', '.join(str(p) for p in paths)}")

@@ -101,10 +101,11 @@ def plan(tasks: list[Task], earlier: dict[tuple[str, str | None], dict[str, Any]
 
 
 def run_tasks(client: Any, todo: list[tuple[int, Task]], skipped: dict[int, dict[str, Any]], total: int,
-              say: Callable[[str], None], checkpoint: Callable[[list[dict[str, Any]]], None]) -> Outcome:
+              say: Callable[[str], None], checkpoint: Callable[[list[dict[str, Any]]], None],
+              progress: Callable[[float], None] | None = None) -> Outcome:
     """Run the ``todo`` tasks on ``client``'s cluster (``skipped``: the records of the others);
     ``say`` gets the progress lines, ``checkpoint`` the records so far (for results.json) every
-    ``CHECKPOINT_S``."""
+    ``CHECKPOINT_S``, ``progress`` the fraction of ``todo`` finished (the terminal bar)."""
     from distributed import as_completed
 
     started = time.perf_counter()
@@ -133,6 +134,8 @@ def run_tasks(client: Any, todo: list[tuple[int, Task]], skipped: dict[int, dict
             what = (f"failed: {record['reason']}" if record["status"] == "failed"
                     else f"{record['seconds']:.1f} s on {record['worker']}")
             say(f"[{len(done)}/{total}] {failed} failed, {rate:.1f}/min  {task.name}: {what}")
+            if progress is not None:
+                progress(rendered / len(todo))
             if time.perf_counter() - last >= CHECKPOINT_S:
                 checkpoint(records())
                 last = time.perf_counter()
