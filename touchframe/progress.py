@@ -1,10 +1,10 @@
 """Progress of long work: a callback ``progress(fraction)`` and the one terminal bar for it.
 
 Why a callback and not printing in the worker: the same read runs under ``touchframe render``
-(a bar on stderr), in the explorer (its progress line) and in tests (nothing). Every command
-that can take more than a few seconds shows the same bar: a tractogram's read (the conversion
-into packed points), the selection index's build, ``touchframe batch`` (tasks), ``bench
-tradeoffs`` (trades) and a tiled render (tiles). The bar appears only once a task has taken
+(a bar on stderr), in the explorer (its progress line) and in tests (nothing). The long
+commands show the same bar: a tractogram's read (the conversion into packed points),
+``touchframe batch`` (tasks), ``bench tradeoffs`` (trades) and a tiled render (a step per
+tile). The bar appears only once a task has taken
 ``DELAY_S`` (anything faster is not worth a line), only when the stream is a terminal, and is
 cleared when the task ends, so piped output and logs stay clean. Lines that must stay (batch's
 one line per finished task, which cluster logs read) go through ``TerminalBar.line``: written
