@@ -138,15 +138,72 @@ def test_usage_errors_are_one_line_and_exit_2_before_any_cluster(tmp_path, capsy
 
 
 def test_a_participants_tsv_with_a_pattern_names_each_subjects_files(tmp_path):
+    """``{subject}`` is the BIDS label (no ``sub-``) whether the id is written ``sub-01`` or ``02``;
+    the id itself stays as written."""
     from touchframe.commands.cohort.manifest import read_manifest
 
-    (tmp_path / "participants.tsv").write_text("participant_id\tage\tsex\nsub-01\t31\tF\nsub-02\t40\tM\n")
+    (tmp_path / "participants.tsv").write_text("participant_id\tage\tsex\nsub-01\t31\tF\n02\t40\tM\n")
     subjects = read_manifest(tmp_path / "participants.tsv",
-                             "derivatives/{subject}/T1w.nii.gz 'tracts/{subject} af.trk'")
-    assert [s.id for s in subjects] == ["sub-01", "sub-02"]
+                             "derivatives/sub-{subject}/T1w.nii.gz 'tracts/sub-{subject} af.trk'")
+    assert [s.id for s in subjects] == ["sub-01", "02"]
+    assert subjects[0].items == (str(tmp_path / "derivatives" / "sub-01" / "T1w.nii.gz"),
+                                 str(tmp_path / "tracts" / "sub-01 af.trk"))
     assert subjects[1].items == (str(tmp_path / "derivatives" / "sub-02" / "T1w.nii.gz"),
                                  str(tmp_path / "tracts" / "sub-02 af.trk"))
     assert subjects[0].columns == {"age": "31", "sex": "F"}
+
+
+def test_a_bids_folder_renders_with_the_helps_pattern_and_keeps_the_ids_as_written(tmp_path, capsys):
+    """A BIDS-shaped dataset (participants.tsv, sub-XX/anat, sub-XX/dwi) with the pattern the help
+    shows: no ``sub-sub-01`` paths; the pictures are named by ``participant_id`` as written."""
+    bids = tmp_path / "bids"
+    for label, bundle in (("01", "af_l.trk"), ("02", "cst_r.trk")):
+        (bids / f"sub-{label}" / "anat").mkdir(parents=True)
+        (bids / f"sub-{label}" / "dwi").mkdir()
+        shutil.copy(SAMPLE / "ventricles.nii.gz", bids / f"sub-{label}" / "anat" / f"sub-{label}_T1w.nii.gz")
+        shutil.copy(SAMPLE / bundle, bids / f"sub-{label}" / "dwi" / f"sub-{label}_af.trk")
+    (bids / "dataset_description.json").write_text('{"Name": "t", "BIDSVersion": "1.9.0"}')
+    (bids / "participants.tsv").write_text("participant_id\tage\nsub-01\t31\n02\t40\n")
+    out = tmp_path / "figs"
+    pattern = "sub-{subject}/anat/sub-{subject}_T1w.nii.gz sub-{subject}/dwi/sub-{subject}_af.trk"
+    assert main(["batch", str(bids / "participants.tsv"), "--pattern", pattern, "--out", str(out),
+                 "--workers", "1", "--size", "64x48", "--ssaa", "1"]) == 0, capsys.readouterr().err
+    results = _results(out)
+    assert [(r["subject"], r["status"], r["image"]) for r in results["tasks"]] == [
+        ("sub-01", "done", "sub-01.png"), ("02", "done", "02.png")]
+    assert results["tasks"][1]["columns"] == {"age": "40"}
+    err = capsys.readouterr().err
+    assert "[1/2]" in err and "[2/2]" in err and "\r" not in err  # lines, and no bar off a terminal
+    assert not np.array_equal(_image(out / "sub-01.png"), _image(out / "02.png"))
+
+
+def test_a_terminal_gets_one_bar_over_the_tasks_and_every_task_line_stays(tmp_path, monkeypatch):
+    """On a terminal: the bar (``batch [...] n/2 tasks``) is redrawn under the per-task lines, which
+    stay whole on stderr, one per finished task; the bar is cleared at the end."""
+    import io
+
+    from touchframe import progress
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    manifest = tmp_path / "two.csv"
+    bundles = list(BUNDLES.values())[:2]
+    manifest.write_text("subject,scene\n" + "".join(
+        f"s{i},{SAMPLE / 'ventricles.nii.gz'} {SAMPLE / bundle}\n" for i, bundle in enumerate(bundles)))
+    monkeypatch.setattr(progress, "DELAY_S", 0.0)
+    stream = Tty()
+    monkeypatch.setattr(progress.sys, "stderr", stream)
+    assert main(["batch", str(manifest), "--out", str(tmp_path / "out"), "--workers", "1",
+                 "--size", "64x48", "--ssaa", "1"]) == 0
+    text = stream.getvalue()
+    lines = [line.rsplit("\r", 1)[-1] for line in text.split("\n")]
+    tasks = [line for line in lines if line.startswith("[")]
+    assert sorted(t.split("  ")[1].split(":")[0] for t in tasks) == ["s0", "s1"]  # whole lines, one each
+    bars = [part.split("] ")[-1].strip() for part in text.replace("\n", "\r").split("\r")
+            if part.startswith("batch [")]
+    assert bars[-1] == "2/2 tasks" and "1/2 tasks" in bars and text.endswith("\r")
 
 
 def _free_port() -> int:
@@ -184,16 +241,20 @@ def test_an_existing_scheduler_on_the_loopback_gets_the_tasks(tmp_path, capsys):
                        "--name", "the-worker", "--host", "127.0.0.1")
         with Client(address, timeout="60s") as client:
             client.wait_for_workers(1, timeout=60)
+        with Client(address, timeout="60s") as client:
+            worker_address = next(iter(client.scheduler_info()["workers"]))
         out = tmp_path / "out"
-        assert main(["batch", str(manifest), "--out", str(out), "--scheduler", address,
+        given = address.removeprefix("tcp://")  # host:port, as a user types it: tcp is the default
+        assert main(["batch", str(manifest), "--out", str(out), "--scheduler", given,
                      "--view", "left", "--view", "top", *FAST]) == 0
         results = _results(out)
-        assert results["scheduler"] == address and results["workers"] == 1
-        assert [(r["view"], r["status"], r["worker"]) for r in results["tasks"]] == [
-            ("left", "done", "the-worker"), ("top", "done", "the-worker")]
+        assert results["scheduler"] == address and results["workers"] == 1  # the scheduler's own form
+        assert [(r["view"], r["status"], r["worker"], r["worker_address"]) for r in results["tasks"]] == [
+            ("left", "done", "the-worker", worker_address), ("top", "done", "the-worker", worker_address)]
+        assert worker_address.startswith("tcp://127.0.0.1:")
         left, top = _image(out / "sub-01_left.png"), _image(out / "sub-01_top.png")
         assert not np.array_equal(left, top)
-        assert address in capsys.readouterr().err
+        assert given in capsys.readouterr().err
     finally:
         for proc in (worker, scheduler):
             if proc is not None:
@@ -246,6 +307,60 @@ def test_ctrl_c_keeps_finished_images_leaves_no_partial_file_and_closes_the_clus
     assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []
     assert "not run (interrupted)" in stdout
     assert _gone_soon(proc.pid)  # the cluster's processes ended with it
+
+
+def test_a_worker_killed_mid_batch_is_survived_and_every_subject_is_done_once(tmp_path):
+    """A worker process of the real LocalCluster SIGKILLed after the first picture (8 tasks on 2
+    workers: both are busy): the scheduler reschedules its task, the nanny starts a new worker,
+    and the batch ends with every subject done exactly once (one record, one progress line, one
+    whole picture each), exit 0."""
+    bundles = list(BUNDLES.values())
+    rows = [f"k{i},{SAMPLE / 'ventricles.nii.gz'} {SAMPLE / bundles[i % 3]}" for i in range(8)]
+    manifest = tmp_path / "eight.csv"
+    manifest.write_text("subject,scene\n" + "\n".join(rows) + "\n")
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "touchframe", "batch", str(manifest), "--out", str(out),
+                             "--workers", "2", "--size", "64x48", "--ssaa", "1"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list(out.glob("*.png")) and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.02)
+        workers = _workers(proc.pid)
+        assert len(workers) == 2, workers
+        os.kill(workers[0], signal.SIGKILL)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 0, stderr
+    assert workers[0] not in _in_session(proc.pid) and "Traceback" not in stderr
+    results = _results(out)
+    assert [(r["subject"], r["status"]) for r in results["tasks"]] == [(f"k{i}", "done") for i in range(8)]
+    assert results["counts"] == {"done": 8, "skipped": 0, "failed": 0}
+    lines = [line for line in stderr.splitlines() if line.startswith("[")]
+    assert sorted(line.split("  ", 1)[1].split(":")[0] for line in lines) == [f"k{i}" for i in range(8)]
+    for record in results["tasks"]:
+        assert record["worker_address"].startswith("tcp://127.0.0.1:")
+        assert _image(out / record["image"]).shape[:2] == (48, 64)
+    assert sorted(p.name for p in out.glob("*.png")) == [f"k{i}.png" for i in range(8)]
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []
+    assert "8 done, 0 skipped, 0 failed" in stdout
+
+
+def _workers(session: int) -> list[int]:
+    """The worker processes of a local cluster in a session: the nannies' spawned children."""
+    found = []
+    for pid in _in_session(session):
+        try:
+            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"spawn_main" in cmdline:
+            found.append(pid)
+    return sorted(found)
 
 
 def _in_session(session: int) -> list[int]:

@@ -51,8 +51,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--bw", action="store_true", help="1-bit black-and-white PNGs")
     parser.add_argument("--renderer", default=None, help="renderer name (default illustrative)")
     parser.add_argument("--pattern", default=None,
-                        help="for a participants.tsv: the scene of each row, with {subject} for its id, "
-                             "e.g. 'sub-{subject}/anat/T1w.nii.gz sub-{subject}/dwi/af.trk'")
+                        help="for a participants.tsv: the scene of each row, with {subject} for its label "
+                             "(the id without 'sub-', as in BIDS paths), e.g. "
+                             "'sub-{subject}/anat/sub-{subject}_T1w.nii.gz sub-{subject}/dwi/af.trk'")
     parser.add_argument("--verbose", action="store_true", help="show distributed's own log lines")
 
 
@@ -84,12 +85,24 @@ def options_of(args: argparse.Namespace):
     return Options(size, args.ssaa, args.dpi, args.bw, args.renderer, camera, replay, views)
 
 
+def scheduler_address(client: Any, given: str | None) -> str:
+    """What ``results.json`` says ran the tasks: ``local`` for the command's own cluster, else the
+    scheduler's address as the scheduler gives it (``tcp://host:port``, whatever form ``--scheduler``
+    had: ``host:8786``, a hostname), so two results files of one cluster compare equal."""
+    if given is None:
+        return "local"
+    try:
+        return str(client.scheduler.address)
+    except Exception:  # only a record of where it ran
+        return given
+
+
 def _header(args: argparse.Namespace, options: Any, started: float, seconds: float,
-            interrupted: bool, workers: int) -> dict[str, Any]:
+            interrupted: bool, workers: int, scheduler: str) -> dict[str, Any]:
     from touchframe import __version__
 
     return {"touchframe": __version__, "manifest": str(Path(args.manifest).resolve()),
-            "scheduler": args.scheduler or "local", "workers": workers,
+            "scheduler": scheduler, "workers": workers,
             "options": {"size": list(options.size), "ssaa": options.ssaa, "dpi": options.dpi,
                         "bw": options.bw, "renderer": options.renderer or "illustrative",
                         "camera": options.camera, "replay": options.replay, "views": list(options.views)},
@@ -105,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
     from touchframe.commands.cohort.run import plan, remove_leftovers, run_tasks
     from touchframe.commands.cohort.sheet import write_sheet
     from touchframe.commands.cohort.tasks import make_tasks
+    from touchframe.progress import TerminalBar
 
     options = options_of(args)
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
@@ -123,8 +137,10 @@ def run(args: argparse.Namespace) -> int:
     since_ns = time.time_ns() - 2_000_000_000  # file systems' mtime granularity, with a margin
     title = f"{Path(args.manifest).name}: {len(subjects)} subjects"
 
+    where = args.scheduler or "local"
+
     def save(records: list[dict[str, Any]], seconds: float, interrupted: bool, used: int) -> None:
-        write_results(out, records, _header(args, options, started, seconds, interrupted, used))
+        write_results(out, records, _header(args, options, started, seconds, interrupted, used, where))
         write_sheet(out, records, title)
 
     if not todo:
@@ -138,12 +154,15 @@ def run(args: argparse.Namespace) -> int:
         _stderr(f"batch: --workers is for the local cluster; the tasks use {args.scheduler}'s workers")
     with open_client(args.scheduler, min(workers, len(todo)), args.verbose) as client:
         used = worker_count(client)
+        where = scheduler_address(client, args.scheduler)
         link = dashboard_link(client, local)
         _stderr(f"batch: {len(todo)} task{'s' * (len(todo) != 1)} on {used} worker{'s' * (used != 1)} "
                 f"({'local cluster' if local else args.scheduler})"
                 + (f", dashboard {link}" if link else ""))
-        outcome = run_tasks(client, todo, skipped, len(tasks), _stderr,
-                            lambda records: save(records, time.time() - started, False, used))
+        # the bar on a terminal only; the line per finished task on stderr always (cluster logs read it)
+        with TerminalBar("batch", total=len(todo), unit="tasks") as bar:
+            outcome = run_tasks(client, todo, skipped, len(tasks), bar.line,
+                                lambda records: save(records, time.time() - started, False, used), bar)
         save(outcome.records, outcome.seconds, outcome.interrupted, used)
     if local:
         remove_leftovers(tasks)  # the workers are gone: a temp file left now is a killed write

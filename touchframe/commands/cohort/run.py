@@ -51,14 +51,16 @@ class Outcome:
             if index not in self.done and out.is_file() and out.stat().st_mtime_ns >= since_ns:
                 self.done[index] = {
                     "subject": task.subject, "view": task.view, "image": out.name, "key": task.key,
-                    "worker": None, "status": "done", "reason": None, "warnings": [], "seconds": None,
+                    "worker": None, "worker_address": None, "status": "done", "reason": None, "warnings": [],
+                    "seconds": None,
                     "notes": ["finished while the cluster closed after Ctrl-C"], "columns": task.columns}
                 added += 1
         return added
 
 
 def _skipped(task: Task, old: dict[str, Any]) -> dict[str, Any]:
-    return {"subject": task.subject, "view": task.view, "status": "skipped", "seconds": 0.0, "worker": None,
+    return {"subject": task.subject, "view": task.view, "status": "skipped", "seconds": 0.0,
+            "worker": None, "worker_address": None,
             "warnings": old.get("warnings", []), "reason": None, "image": task.request.out.name,
             "key": task.key, "columns": task.columns}
 
@@ -77,7 +79,7 @@ def collect(future: Any, task: Task) -> dict[str, Any]:
         record = future.result()
     except Exception as exc:  # a dead worker, a lost task: this subject fails
         record = {"subject": task.subject, "view": task.view, "image": task.request.out.name,
-                  "key": task.key, "worker": None, "status": "failed", "warnings": [],
+                  "key": task.key, "worker": None, "worker_address": None, "status": "failed", "warnings": [],
                   "seconds": None, "reason": f"task lost: {reason_of(exc)}"}
     record["columns"] = task.columns
     return record
@@ -99,10 +101,11 @@ def plan(tasks: list[Task], earlier: dict[tuple[str, str | None], dict[str, Any]
 
 
 def run_tasks(client: Any, todo: list[tuple[int, Task]], skipped: dict[int, dict[str, Any]], total: int,
-              say: Callable[[str], None], checkpoint: Callable[[list[dict[str, Any]]], None]) -> Outcome:
+              say: Callable[[str], None], checkpoint: Callable[[list[dict[str, Any]]], None],
+              progress: Callable[[float], None] | None = None) -> Outcome:
     """Run the ``todo`` tasks on ``client``'s cluster (``skipped``: the records of the others);
     ``say`` gets the progress lines, ``checkpoint`` the records so far (for results.json) every
-    ``CHECKPOINT_S``."""
+    ``CHECKPOINT_S``, ``progress`` the fraction of ``todo`` finished (the terminal bar)."""
     from distributed import as_completed
 
     started = time.perf_counter()
@@ -131,6 +134,8 @@ def run_tasks(client: Any, todo: list[tuple[int, Task]], skipped: dict[int, dict
             what = (f"failed: {record['reason']}" if record["status"] == "failed"
                     else f"{record['seconds']:.1f} s on {record['worker']}")
             say(f"[{len(done)}/{total}] {failed} failed, {rate:.1f}/min  {task.name}: {what}")
+            if progress is not None:
+                progress(rendered / len(todo))
             if time.perf_counter() - last >= CHECKPOINT_S:
                 checkpoint(records())
                 last = time.perf_counter()
