@@ -53,6 +53,17 @@ DOORS: dict[str, str] = {
 }
 """Modules outside ``touchframe.commands`` that belong to the application layer, and why."""
 
+LAZY_DOORS: dict[tuple[str, str], str] = {
+    ("touchframe", "touchframe.commands.api"):
+        "``touchframe.render``, the Python API: the package's module ``__getattr__`` imports it on "
+        "first use, so ``import touchframe`` loads no renderer (tests/test_api.py checks that)",
+}
+"""(core module, application module): the only core-to-application edges there are, each a
+name the core module resolves lazily in its module ``__getattr__``, and why. Only that edge is
+let through: whatever else the core module imports is checked as before, and
+``test_lazy_doors_are_only_module_getattr`` keeps the name from being imported anywhere else
+in it."""
+
 MAY_NOT_REACH: dict[str, tuple[str, ...]] = {
     "touchframe": ("devices", "renderers", "application"),
     "devices": ("renderers", "application"),
@@ -177,11 +188,13 @@ def _edges() -> list[Edge]:
 EDGES = _edges()
 
 
-def _graph() -> dict[str, dict[str, Edge]]:
-    """source -> target -> the first line that imports it."""
+def _graph(lazy: bool = True) -> dict[str, dict[str, Edge]]:
+    """source -> target -> the first line that imports it; without ``lazy``, less the
+    ``LAZY_DOORS`` edges."""
     graph: dict[str, dict[str, Edge]] = {m: {} for m in MODULES}
     for edge in EDGES:
-        graph[edge.source].setdefault(edge.target, edge)
+        if lazy or (edge.source, edge.target) not in LAZY_DOORS:
+            graph[edge.source].setdefault(edge.target, edge)
     return graph
 
 
@@ -209,7 +222,7 @@ def _chain(edges: list[Edge]) -> str:
 
 
 def test_each_layer_reaches_only_what_it_may():
-    graph = _graph()
+    graph = _graph(lazy=False)
     problems = []
     for module in MODULES:
         forbidden = MAY_NOT_REACH.get(layer(module), ())
@@ -225,6 +238,23 @@ def test_the_application_layer_and_its_doors_exist():
     for door in DOORS:
         assert door in MODULES, door
         assert _path_to(_graph(), door, ("application",)), f"{door} no longer leads to {APPLICATION}"
+
+
+def test_lazy_doors_are_only_module_getattr():
+    """A lazy door names its application module in its ``__getattr__`` table only: no import
+    statement of the module anywhere in the file, and the module-level string is read by a
+    module ``__getattr__`` the file defines (what makes it lazy)."""
+    for (source, target), _why in LAZY_DOORS.items():
+        assert source in MODULES and target in MODULES, (source, target)
+        tree = ast.parse(MODULES[source].read_text(encoding="utf-8"))
+        assert any(isinstance(node, ast.FunctionDef) and node.name == "__getattr__" for node in tree.body), \
+            f"{_path(source)} has no module __getattr__"
+        for node in _walk(tree):
+            if isinstance(node, ast.Import | ast.ImportFrom):
+                assert target not in set(_imported(source, node)), \
+                    f"{_path(source)}:{node.lineno} imports {target} eagerly"
+        assert any(e.source == source and e.target == target for e in EDGES), \
+            f"stale door {source} -> {target}"
 
 
 def test_only_the_entry_point_imports_the_command_line_module():

@@ -9,3 +9,24 @@ together (the commands, the explorer, the benches).
 """
 
 __version__ = "0.1.0"
+
+_LAZY = {"render": "touchframe.commands.api", "UserError": "touchframe.console"}
+"""What ``touchframe.NAME`` gives without importing it up front: the Python API's ``render``
+lives in the application layer (it composes the renderers), so ``import touchframe`` stays the
+light core and a script pays for the renderer on its first ``touchframe.render`` only. The one
+door from the core into the application layer (``tests/test_layering.py``: ``LAZY_DOORS``)."""
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'touchframe' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY])

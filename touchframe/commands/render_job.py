@@ -39,7 +39,8 @@ class RenderRequest:
     ``scene`` carries the scene items, ``--labels`` and ``--view``; ``camera`` (the JSON of
     ``replay --final``) and ``replay`` (a touch log) exclude each other."""
 
-    out: Path
+    out: Path | None = None
+    """The PNG to write; None: only the picture comes back (``render_image``, the Python API)."""
     scene: SceneRequest = field(default_factory=SceneRequest)
     size: tuple[int, int] = DEFAULT_SIZE
     ssaa: int = DEFAULT_SSAA
@@ -70,7 +71,7 @@ class RenderRequest:
 class RenderResult:
     """What one ``render`` made: the file, how long it took, and what the user should hear."""
 
-    path: Path
+    path: Path | None
     size: tuple[int, int]
     ssaa: int
     dpi: float
@@ -201,6 +202,14 @@ def render(request: RenderRequest, report: Callable[[str], None] | None = None) 
 
     Raises ``UserError`` (bad options, a renderer that cannot draw the scene) and the data
     layer's ``DataError`` (a missing or unreadable file), each one line for the user."""
+    return render_image(request, report)[1]
+
+
+def render_image(request: RenderRequest, report: Callable[[str], None] | None = None
+                 ) -> tuple[Any, RenderResult]:
+    """(picture, result) of ``request``: the (H, W, 3) uint8 picture (H x W bool with ``bw``)
+    that ``render`` writes, written to ``request.out`` too when it names a file. The Python API
+    (``touchframe.commands.api``) takes the picture; the commands take the file."""
     from renderers import registry
     from renderers.base import RendererError
     from renderers.frame import OffscreenFrame
@@ -217,8 +226,8 @@ def render(request: RenderRequest, report: Callable[[str], None] | None = None) 
     if problem:
         raise UserError(problem)
     width, height = request.size
-    out = Path(request.out)
-    if not out.parent.is_dir():
+    out = None if request.out is None else Path(request.out)
+    if out is not None and not out.parent.is_dir():
         raise UserError(f"{out}: folder {out.parent} does not exist")
     warnings: list[str] = []
     notes: list[str] = []
@@ -260,8 +269,10 @@ def render(request: RenderRequest, report: Callable[[str], None] | None = None) 
             gl.release()
     except RendererError as exc:
         raise UserError(str(exc)) from None
-    write_png(out, to_bw(image) if request.bw else image, dpi=request.dpi)
+    picture = to_bw(image) if request.bw else image
+    if out is not None:
+        write_png(out, picture, dpi=request.dpi)
     plan = frame.last_plan
-    return RenderResult(out, (width, height), request.ssaa, request.dpi, request.bw, renderer.name,
+    return picture, RenderResult(out, (width, height), request.ssaa, request.dpi, request.bw, renderer.name,
                         len(plan.origins()) if plan else 1, anaglyph, time.perf_counter() - started,
                         tuple(warnings), tuple(notes), tuple(entries))
