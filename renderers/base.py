@@ -152,6 +152,12 @@ class FiberSet:
     name: str
     tractogram: Tractogram
     color: Color = (0.8, 0.1, 0.1, 1.0)
+    mode: str = "lines"
+    """``lines``, ``endpoints`` (the end dots only) or ``both`` (the scene's ``[style] fibers``)."""
+    ends: np.ndarray | None = None
+    """Where each streamline's two end dots go, (2 S, 3) RAS+ mm, first and last point of each in
+    turn: on the context surface where it is near (``touchframe.fibers.ends``); None: at the
+    end points themselves."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,6 +181,8 @@ class RenderStyle:
     fiber_halo_px: float = 3.0
     stipple_density: float = 1.0
     anaglyph: bool = False
+    endpoint_mm: float = 1.5
+    """End dots' radius in mm (``[style] endpoint_mm``)."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -144,11 +144,29 @@ class FiberBuffers:
                 level.release()
 
 
-def _ends(tractogram: Tractogram) -> Tractogram:
-    """Each streamline's first and last point, as a two-point streamline."""
+ENDPOINT_RIM = 0.35
+"""Share of a scene's end dot's radius that is paper (a rim, as a fiber's halo), so a dot on
+the hatching reads as a dot, not as a blot among the strokes."""
+
+
+def _ends(tractogram: Tractogram, placed: np.ndarray | None = None) -> Tractogram:
+    """Each streamline's first and last point (or where ``placed`` puts them: ``FiberSet.ends``),
+    as a two-point streamline."""
     o = tractogram.offsets
+    if placed is not None:
+        return Tractogram(np.asarray(placed, dtype=np.float64).reshape(-1, 3),
+                          np.arange(0, 2 * tractogram.n_streamlines + 1, 2))
     pts = np.stack([tractogram.points[o[:-1]], tractogram.points[o[1:] - 1]], axis=1).reshape(-1, 3)
     return Tractogram(pts, np.arange(0, 2 * tractogram.n_streamlines + 1, 2))
+
+
+def wants_lines(fiber_set: FiberSet) -> bool:
+    return fiber_set.mode != "endpoints"
+
+
+def wants_ends(style: FiberStyle, fiber_set: FiberSet) -> bool:
+    """End dots for this set: the renderer's ``FiberStyle.endpoints``, or the scene's ``fibers``."""
+    return style.endpoints or fiber_set.mode in ("endpoints", "both")
 
 
 class FiberLayer:
@@ -249,8 +267,9 @@ class FiberLayer:
         return b.full, min(count, b.uploaded)
 
     def _big_ends(self, b: FiberBuffers, level: _Level, style: FiberStyle) -> _Level | None:
-        """End points of the tractogram a big set draws (rebuilt when that changes)."""
-        if not style.endpoints:
+        """End points of the tractogram a big set draws (rebuilt when that changes), where they
+        are (a big set's subsets are not snapped)."""
+        if not wants_ends(style, b.source):
             if b.ends is not None:
                 b.ends.release()
                 b.ends, b.ends_of = None, None
@@ -270,9 +289,10 @@ class FiberLayer:
             b.moving = None
         if tol and b.moving is None:
             b.moving = self._upload(simplify_tractogram(b.source.tractogram, tol), "fibers.glsl", style, tol)
-        if style.endpoints and b.ends is None:
-            b.ends = self._upload(_ends(b.source.tractogram), "fibers_ends.glsl", style)
-        elif not style.endpoints and b.ends is not None:
+        ends = wants_ends(style, b.source)
+        if ends and b.ends is None:
+            b.ends = self._upload(_ends(b.source.tractogram, b.source.ends), "fibers_ends.glsl", style)
+        elif not ends and b.ends is not None:
             b.ends.release()
             b.ends = None
 
@@ -360,22 +380,23 @@ class FiberLayer:
                 level.draws.update(ctx, level.tractogram.offsets[: count + 1], None)
             else:
                 if (style.moving_tolerance_mm or None) != (b.moving.tolerance_mm if b.moving else None) \
-                        or style.endpoints != (b.ends is not None):
+                        or wants_ends(style, b.source) != (b.ends is not None):
                     self._sync_levels(b, style)
                 level = b.moving if view.state.moving and b.moving is not None else b.full
                 level.draws.update(ctx, level.tractogram.offsets, mask)
-            if not level.draws.count:
+            if not level.draws.count or not wants_lines(b.source):
                 continue
             passes.set(program, u_color=fiber_color(style, b.source))
             level.vao_for(ctx, program).render_indirect(level.draws.buffer, moderngl.LINE_STRIP,
                                                         count=level.draws.count)
-        if style.endpoints:
+        if any(wants_ends(style, b.source) for b in self.sets):
             ends = passes.program("fibers_ends.glsl", defines)
             passes.set(ends, u_view=matrices["u_view"], u_proj=matrices["u_proj"])
             if defines["SURFACES"]:
                 passes.bind(ends, {"u_gbuffer": passes.position})
             passes.set(ends, u_viewport=(float(view.width), float(view.height)),
-                       u_dot_px=style.endpoint_px * view.pixel_scale, u_lift_mm=style.endpoint_lift_mm)
+                       u_dot_px=style.endpoint_px * view.pixel_scale, u_lift_mm=style.endpoint_lift_mm,
+                       u_paper=tuple(float(c) for c in self.scene.background[:3]))
             for b in self.sets:
                 if b.display is not None:
                     level, count = drawn[id(b)]
@@ -388,7 +409,10 @@ class FiberLayer:
                 else:
                     b.ends.draws.update(ctx, b.ends.tractogram.offsets, selection_mask(view, b.source))
                 if b.ends.draws.count:
-                    passes.set(ends, u_color=fiber_color(style, b.source))
+                    scene_dots = b.source.mode != "lines"  # the scene's dots: mm, with a rim
+                    passes.set(ends, u_color=fiber_color(style, b.source),
+                               u_dot_mm=float(self.scene.style.endpoint_mm) if scene_dots else 0.0,
+                               u_rim=ENDPOINT_RIM if scene_dots else 0.0)
                     vao = b.ends.vao_for(ctx, ends)
                     vao.render_indirect(b.ends.draws.buffer, moderngl.POINTS, count=b.ends.draws.count)
         ctx.disable(moderngl.DEPTH_TEST)

@@ -41,6 +41,7 @@ from touchframe.commands.render_job import DEFAULT_DPI, RenderRequest, render_im
 from touchframe.commands.sizes import DEFAULT_SIZE
 from touchframe.console import UserError
 from touchframe.data.scene_args import SceneRequest
+from touchframe.style_names import override_problem
 from touchframe.view_names import VIEWS
 
 __all__ = ["render"]
@@ -69,22 +70,22 @@ def render(source: Any = "sample", *, size: tuple[int, int] = DEFAULT_SIZE, view
         label_items = () if labels is None else files.items(labels)
         request = RenderRequest(
             out=None if out is None else Path(out),
-            scene=SceneRequest(items or ("sample",), label_items, view),
+            scene=SceneRequest(items or ("sample",), label_items, view, _style(fibers, clip)),
             size=(width, height), ssaa=int(ssaa), dpi=DEFAULT_DPI, renderer=renderer,
             camera=None if camera is None else files.camera(camera),
-            replay=None if replay is None else os.fspath(replay),
-            **_style(fibers, clip))
+            replay=None if replay is None else os.fspath(replay))
         picture, _ = render_image(request, report=lambda line: None)
     return np.ascontiguousarray(picture, dtype=np.uint8)
 
 
-def _style(fibers: str | None, clip: str | None) -> dict[str, str]:
-    """The request's style overrides, as ``--fibers`` / ``--clip`` give them."""
-    given = {"fibers": fibers, "clip": clip}
-    unknown = [k for k, v in given.items() if v is not None and not hasattr(RenderRequest, k)]
-    if unknown:
-        raise UserError(f"{unknown[0]}: not available in this version")
-    return {k: v for k, v in given.items() if v is not None}
+def _style(fibers: str | None, clip: str | None) -> tuple[tuple[str, str], ...]:
+    """The scene's style overrides, as ``--fibers`` / ``--clip`` give them (checked: one line)."""
+    given = tuple((k, v) for k, v in (("fibers", fibers), ("clip", clip)) if v is not None)
+    for key, value in given:
+        problem = override_problem(key, value)
+        if problem:
+            raise UserError(problem.replace(f"--{key}", key, 1))
+    return given
 
 
 def _size(size: Any) -> tuple[int, int]:

@@ -24,6 +24,7 @@ from typing import Any
 
 from touchframe.commands.sizes import add_size_argument
 from touchframe.console import UserError
+from touchframe.style_names import OVERRIDES
 from touchframe.view_names import VIEWS
 
 
@@ -50,6 +51,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dpi", type=float, default=300.0, help="DPI written to the PNGs (default 300)")
     parser.add_argument("--bw", action="store_true", help="1-bit black-and-white PNGs")
     parser.add_argument("--renderer", default=None, help="renderer name (default illustrative)")
+    for key, values in OVERRIDES.items():
+        parser.add_argument(f"--{key}", choices=values, default=None,
+                            help=f"every subject's [style] {key} (as render's --{key})")
     parser.add_argument("--pattern", default=None,
                         help="for a participants.tsv: the scene of each row, with {subject} for its id, "
                              "e.g. 'sub-{subject}/anat/T1w.nii.gz sub-{subject}/dwi/af.trk'")
@@ -81,7 +85,8 @@ def options_of(args: argparse.Namespace):
         if args.renderer not in available():  # one line now, not one failure per subject later
             raise UserError(f"--renderer {args.renderer!r}: unknown (known: {', '.join(available())})")
     views = tuple(dict.fromkeys(args.view)) if args.view else (None,)
-    return Options(size, args.ssaa, args.dpi, args.bw, args.renderer, camera, replay, views)
+    style = tuple((key, getattr(args, key)) for key in OVERRIDES if getattr(args, key, None) is not None)
+    return Options(size, args.ssaa, args.dpi, args.bw, args.renderer, camera, replay, views, style)
 
 
 def _header(args: argparse.Namespace, options: Any, started: float, seconds: float,
@@ -92,7 +97,8 @@ def _header(args: argparse.Namespace, options: Any, started: float, seconds: flo
             "scheduler": args.scheduler or "local", "workers": workers,
             "options": {"size": list(options.size), "ssaa": options.ssaa, "dpi": options.dpi,
                         "bw": options.bw, "renderer": options.renderer or "illustrative",
-                        "camera": options.camera, "replay": options.replay, "views": list(options.views)},
+                        "camera": options.camera, "replay": options.replay, "views": list(options.views),
+                        **dict(options.style)},
             "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
             "seconds": round(seconds, 3), "interrupted": interrupted}
 

@@ -162,6 +162,37 @@ def iso_notes(spec: SceneSpec) -> list[str]:
             for c in spec.contexts if c.show and not c.surface and c.label is None and c.iso is None]
 
 
+def placed_ends(tractogram, surfaces, snap_mm: float) -> np.ndarray | None:
+    """Where the end dots of ``tractogram`` go: each end on the nearest shown context surface
+    within ``snap_mm`` (``touchframe.fibers.ends``), else at the end point; None when no
+    surface is near any of them (the renderer then takes the end points)."""
+    from touchframe.fibers.ends import end_points, nearest_of, snap_to_mesh, snap_to_volume
+
+    if not tractogram.n_streamlines or snap_mm <= 0:
+        return None
+    ends = end_points(tractogram.points, tractogram.offsets)
+    candidates = []
+    for surface in surfaces:
+        if surface.role != "context":
+            continue
+        if isinstance(surface, TriangleMesh):
+            candidates.append(snap_to_mesh(ends, surface.vertices, snap_mm))
+        else:
+            candidates.append(snap_to_volume(ends, surface.data, surface.affine, float(surface.iso), snap_mm))
+    return nearest_of(ends, candidates) if candidates else None
+
+
+def fiber_sets(spec: SceneSpec, surfaces) -> list[FiberSet]:
+    """The shown tractograms of ``spec`` as ``FiberSet``s, each drawn as its ``fibers`` mode says,
+    end dots placed on ``surfaces`` (the scene's; the explorer's fibers key redoes only this)."""
+    fibers = []
+    for i, t in enumerate(t for t in spec.tractograms if t.show):
+        tractogram, mode = spec.tractogram_file(t.path).tractogram, t.mode(spec.style)
+        ends = None if mode == "lines" else placed_ends(tractogram, surfaces, spec.style.endpoint_snap_mm)
+        fibers.append(FiberSet(t.name, tractogram, FIBER_COLORS[i % len(FIBER_COLORS)], mode, ends))
+    return fibers
+
+
 def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1) -> RenderScene:
     """Load the shown surfaces and tractograms of ``spec``; ``bounds`` default: the anatomy's."""
     surfaces: list[VolumeSurface | TriangleMesh] = []
@@ -189,8 +220,7 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
         elif shells:  # surfaces and no volume: their inside gives the slice faces
             mask, affine = surfaces_mask([(s.vertices, s.faces) for s in shells])
             slice_surface = _mask_volume("surfaces", mask, affine, CONTEXT_COLOR, stride, "context", "cross")
-    fibers = [FiberSet(t.name, spec.tractogram_file(t.path).tractogram, FIBER_COLORS[i % len(FIBER_COLORS)])
-              for i, t in enumerate(t for t in spec.tractograms if t.show)]
+    fibers = fiber_sets(spec, surfaces)
     gray = None
     tissue = spec.gray_matter
     if tissue is not None:
@@ -202,7 +232,7 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
         gray = TissueMap("gray_matter", data, affine, float(tissue.threshold))
     st = spec.style
     style = RenderStyle(float(st.line_spacing_px), float(st.stroke_width_px), float(st.fiber_halo_px),
-                        float(st.stipple_density), bool(st.anaglyph))
+                        float(st.stipple_density), bool(st.anaglyph), float(st.endpoint_mm))
     return RenderScene(bounds or spec.bounds(include_tractograms=False), tuple(surfaces), tuple(fibers),
                        warnings=iso_warnings(spec), gray_matter=gray, style=style,
                        slice_surface=slice_surface)

@@ -22,6 +22,9 @@ read when first used. Paths are relative to the scene file, so a scene folder ca
     stipple_density = 1.0
     anaglyph = false
     selection = "boxes"          # the fiber selection regions: "boxes" or "spheres"
+    fibers = "lines"             # "lines", "endpoints" (dots on the surface) or "both"
+    endpoint_snap_mm = 6.0       # an end point this near a context surface is drawn on it
+    endpoint_mm = 1.5            # end dots' radius in mm
 
     [[context]]                  # iso-surfaces for context: a T1 with `iso`, a mask with `label`
     name = "brain"
@@ -50,6 +53,7 @@ read when first used. Paths are relative to the scene file, so a scene folder ca
     [[tractogram]]               # one or more .trk / .tck / .trx
     name = "arcuate"
     file = "af_l.trk"
+    fibers = "both"              # optional, else style.fibers
 
 The name ``sample`` (``load_scene("sample")``) is the embedded MNI sample,
 ``touchframe/sample/sample.toml``.
@@ -83,6 +87,7 @@ from touchframe.data.spec import (
     is_surface_path,
 )
 from touchframe.scene import SELECTIONS
+from touchframe.style_names import OVERRIDES, override_problem
 from touchframe.view_names import VIEWS
 
 HATCHING_STYLES = ("cross", "parallel", "contour", "stipple", "none")
@@ -96,7 +101,7 @@ _INTS = "an integer or a label name, or a list of them"
 
 _STYLE_KEYS = {"hatching": _STR, "line_spacing_px": _NUMBER, "stroke_width_px": _NUMBER,
                "fiber_halo_px": _NUMBER, "stipple_density": _NUMBER, "anaglyph": _BOOL,
-               "selection": _STR}
+               "selection": _STR, "fibers": _STR, "endpoint_snap_mm": _NUMBER, "endpoint_mm": _NUMBER}
 _SECTIONS = {"scene": "table", "style": "table", "context": "array", "object": "array",
              "gray_matter": "table", "white_matter": "table", "tractogram": "array"}
 _KEYS = {
@@ -107,7 +112,7 @@ _KEYS = {
     "object": {"name": _STR, "file": _STR, "label": _INTS, "hatching": _STR, "show": _BOOL},
     "gray_matter": {"file": _STR, "threshold": _NUMBER, "label": _INTS},
     "white_matter": {"file": _STR, "threshold": _NUMBER},
-    "tractogram": {"name": _STR, "file": _STR, "show": _BOOL},
+    "tractogram": {"name": _STR, "file": _STR, "show": _BOOL, "fibers": _STR},
 }
 _REQUIRED = {"context": ("name", "file"), "object": ("name", "file"),
              "gray_matter": ("file",), "white_matter": ("file",), "tractogram": ("file",)}
@@ -129,7 +134,23 @@ def load_scene(what: Any) -> SceneSpec:
 
     request = what if isinstance(what, SceneRequest) else SceneRequest.of(what)
     spec = _load(request)
+    if request.style:
+        spec = with_style(spec, dict(request.style))
     return spec if request.view is None else dataclasses.replace(spec, view=request.view)
+
+
+def with_style(spec: SceneSpec, overrides: dict[str, str]) -> SceneSpec:
+    """``spec`` with the command line's ``[style]`` keys (``--fibers``, ``--clip``) over the
+    scene's; ``--fibers`` is over each tractogram's own too (the command line says it last)."""
+    for key, value in overrides.items():
+        problem = override_problem(key, value)
+        if problem:
+            raise DataError(spec.source, problem)
+    spec = dataclasses.replace(spec, style=dataclasses.replace(spec.style, **overrides))
+    if "fibers" in overrides:
+        spec = dataclasses.replace(spec, tractograms=tuple(dataclasses.replace(t, fibers=None)
+                                                           for t in spec.tractograms))
+    return spec
 
 
 def _load(request: Any) -> SceneSpec:
@@ -195,6 +216,14 @@ class _Parser:
         if style.selection not in SELECTIONS:
             raise self.fail("style.selection", f"must be one of {', '.join(map(repr, SELECTIONS))}, "
                                                f"got {style.selection!r}")
+        for key, allowed in OVERRIDES.items():
+            if hasattr(style, key) and getattr(style, key) not in allowed:
+                raise self.fail(f"style.{key}", f"must be one of {', '.join(map(repr, allowed))}, "
+                                                f"got {getattr(style, key)!r}")
+        if style.endpoint_snap_mm < 0:
+            raise self.fail("style.endpoint_snap_mm", f"must be at least 0, got {style.endpoint_snap_mm!r}")
+        if style.endpoint_mm <= 0:
+            raise self.fail("style.endpoint_mm", f"must be positive, got {style.endpoint_mm!r}")
         contexts = tuple(self.context(entry, f"context[{i + 1}]", style)
                          for i, entry in enumerate(doc.get("context", [])))
         objects = tuple(self.object(entry, f"object[{i + 1}]", style)
@@ -301,7 +330,11 @@ class _Parser:
     def tractogram(self, raw: dict[str, Any], where: str) -> TractogramSpec:
         entry = self.table(raw, "tractogram", where)
         path = self.path(entry["file"], f"{where}.file")
-        return TractogramSpec(entry.get("name", path.stem), path, entry.get("show", True))
+        fibers = entry.get("fibers")
+        if fibers is not None and fibers not in OVERRIDES["fibers"]:
+            raise self.fail(f"{where}.fibers", f"must be one of {', '.join(map(repr, OVERRIDES['fibers']))}, "
+                                               f"got {fibers!r}")
+        return TractogramSpec(entry.get("name", path.stem), path, entry.get("show", True), fibers)
 
     def tissue(self, doc: dict[str, Any], kind: str) -> TissueSpec | None:
         if kind not in doc:

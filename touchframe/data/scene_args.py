@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from touchframe.style_names import OVERRIDES
 from touchframe.view_names import VIEWS
 
 SCENE_HELP = ("scene: 'sample' (default), a SCENE.toml, or data files and folders: volumes (NIfTI, "
@@ -34,6 +35,9 @@ class SceneRequest:
     items: tuple[str, ...] = ("sample",)
     labels: tuple[str, ...] = ()
     view: str | None = None
+    style: tuple[tuple[str, str], ...] = ()
+    """``[style]`` keys the command line sets for this scene (``--fibers``, ``--clip``:
+    ``touchframe.style_names.OVERRIDES``), over the scene file's and each tractogram's."""
 
     @classmethod
     def of(cls, what: Any) -> SceneRequest:
@@ -72,7 +76,8 @@ class _SceneItems(argparse.Action):
         if isinstance(values, SceneRequest):
             items = values.items
         view = old.view if isinstance(old, SceneRequest) else None
-        setattr(namespace, self.dest, SceneRequest(items, labels, view))
+        style = old.style if isinstance(old, SceneRequest) else ()
+        setattr(namespace, self.dest, SceneRequest(items, labels, view, style))
 
 
 class _Labels(argparse.Action):
@@ -89,6 +94,30 @@ class _View(argparse.Action):
         old = getattr(namespace, self.dest, None)
         request = old if isinstance(old, SceneRequest) else SceneRequest()
         setattr(namespace, self.dest, dataclasses.replace(request, view=str(values)))
+
+
+class _Style(argparse.Action):
+    """``--fibers`` / ``--clip``: one ``[style]`` key of the scene's request."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: Any, option_string: str | None = None) -> None:
+        old = getattr(namespace, self.dest, None)
+        request = old if isinstance(old, SceneRequest) else SceneRequest()
+        key = str(option_string).lstrip("-")
+        style = (*((k, v) for k, v in request.style if k != key), (key, str(values)))
+        setattr(namespace, self.dest, dataclasses.replace(request, style=style))
+
+
+def add_style_arguments(parser: argparse.ArgumentParser, dest: str = "scene",
+                        keys: Sequence[str] = tuple(OVERRIDES)) -> None:
+    """``--fibers`` and ``--clip`` (the scene's ``[style]`` keys of those names) on one parser."""
+    helps = {"fibers": "draw the streamlines as lines, their end points as dots on the surface, or both "
+                       "(default: the scene's [style] fibers, else lines)",
+             "clip": "in selection mode draw a selected fiber whole (none), only inside the regions, or "
+                     "between its first and last point in them (default: the scene's [style] clip)"}
+    for key in keys:
+        parser.add_argument(f"--{key}", dest=dest, action=_Style, choices=OVERRIDES[key],
+                            default=argparse.SUPPRESS, help=helps[key])
 
 
 def merge_scene_items(args: argparse.Namespace, extra: Sequence[str]) -> bool:
@@ -110,7 +139,8 @@ def merge_scene_items(args: argparse.Namespace, extra: Sequence[str]) -> bool:
 
 def add_scene_arguments(parser: argparse.ArgumentParser, dest: str = "scene",
                         default: Sequence[str] = ("sample",), nargs: str = "*", view: bool = False) -> None:
-    """The scene positional and ``--labels`` (and ``--view`` with ``view``) on one parser."""
+    """The scene positional and ``--labels`` (and ``--view`` and the style keys ``--fibers``,
+    ``--clip`` with ``view``: the commands that draw the scene) on one parser."""
     parser.add_argument(dest, nargs=nargs, default=SceneRequest(tuple(default)), action=_SceneItems,
                         metavar="SCENE", help=SCENE_HELP)
     parser.add_argument("--labels", dest=dest, action=_Labels, metavar="FILE", default=argparse.SUPPRESS,
@@ -119,3 +149,4 @@ def add_scene_arguments(parser: argparse.ArgumentParser, dest: str = "scene",
         parser.add_argument("--view", dest=dest, action=_View, choices=VIEWS, default=argparse.SUPPRESS,
                             help="start from this view, framed to fit what is shown (default: oblique for "
                                  "data files, the scene's own start view for a TOML scene or the sample)")
+        add_style_arguments(parser, dest)

@@ -40,6 +40,15 @@ class StyleSpec:
     anaglyph: bool = False
     selection: str = "boxes"
     """The selection regions: ``boxes`` or ``spheres`` (``touchframe.scene.SELECTIONS``)."""
+    fibers: str = "lines"
+    """How streamlines are drawn (``touchframe.style_names.FIBER_MODES``): ``lines``, ``endpoints``
+    (dots only) or ``both``; a tractogram's own ``fibers`` wins for it."""
+    endpoint_snap_mm: float = 6.0
+    """An end point within this distance of a context surface is drawn on it (the nearest point
+    of the surface), one farther away where it is: tracts end in the cortex's gray matter, a few
+    mm under the surface that is drawn, and a dot should mark where on the surface it ends."""
+    endpoint_mm: float = 1.5
+    """End dots' radius in mm (so a dot keeps its size to the brain as the view zooms)."""
 
 
 def is_surface_path(path: Path) -> bool:
@@ -90,6 +99,12 @@ class TractogramSpec:
     name: str
     path: Path
     show: bool = True
+    fibers: str | None = None
+    """This tractogram's ``[style] fibers`` (``FIBER_MODES``); None: the scene's."""
+
+    def mode(self, style: StyleSpec) -> str:
+        """How this tractogram is drawn: its own ``fibers``, else the scene's."""
+        return self.fibers or style.fibers
 
 
 @dataclass(frozen=True)

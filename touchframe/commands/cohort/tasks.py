@@ -41,6 +41,8 @@ class Options:
     replay: str | None = None
     views: tuple[str | None, ...] = (None,)
     """``--view`` names in order; ``(None,)``: one picture per subject, each scene's own start view."""
+    style: tuple[tuple[str, str], ...] = ()
+    """``--fibers`` / ``--clip``: every subject's ``[style]`` keys (``SceneRequest.style``)."""
 
 
 @dataclass(frozen=True)
@@ -101,7 +103,8 @@ def fingerprint(subject: Subject, view: str | None, options: Options) -> str:
         "labels": [_files(i) for i in subject.labels],
         "camera": extra,
         "options": [list(options.size), options.ssaa, options.dpi, options.bw,
-                    options.renderer, options.camera, options.replay, view],
+                    options.renderer, options.camera, options.replay, view,
+                    *([dict(options.style)] if options.style else [])],
     }
     return hashlib.sha256(json.dumps(what, sort_keys=True).encode()).hexdigest()[:32]
 
@@ -111,7 +114,7 @@ def make_tasks(subjects: list[Subject], options: Options, out: Path) -> list[Tas
     tasks = []
     for subject in subjects:
         for view in options.views:
-            scene = SceneRequest(subject.items, subject.labels, view)
+            scene = SceneRequest(subject.items, subject.labels, view, options.style)
             name = subject.id if view is None else f"{subject.id}_{view}"
             request = RenderRequest(out=out / f"{name}.png", scene=scene, size=options.size,
                                     ssaa=options.ssaa, dpi=options.dpi, bw=options.bw,

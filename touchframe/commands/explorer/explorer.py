@@ -149,6 +149,20 @@ class Explorer:
         session = self.driver.session
         session.scene = apply(session.scene, ToggleSelection(), self.settings)
 
+    def cycle_style(self, key: str) -> str:
+        """The next value of the ``[style]`` key ``key`` (``fibers``, ``clip``), drawn from the next
+        frame on; returns it (the status line says it)."""
+        from touchframe.style_names import OVERRIDES
+
+        maker = self.worker.maker
+        values = OVERRIDES[key]
+        pending = dict(maker.pending_style or {})
+        current = pending.get(key, getattr(maker.spec.style, key, values[0]))
+        pending[key] = values[(values.index(current) + 1) % len(values)]
+        maker.pending_style = pending
+        self.status.say(f"{key}: {pending[key]}")
+        return pending[key]
+
     def toggle_pause(self, wall: float) -> None:
         """Pause / resume a replay (a live input has no pause)."""
         if self.clock is None or not self.is_replay:

@@ -95,6 +95,9 @@ class FrameMaker:
     observer: Observer = NULL
     """Told the frame's stages (``touchframe.instrument``): the renderer's passes (it is the
     renderers' observer too), the hints, the read-back."""
+    pending_style: dict[str, str] | None = None
+    """``[style]`` keys the window's keys set (``fibers``, ``clip``), applied on the render
+    thread before its next frame (``restyle``): one assignment from the window's thread."""
 
     def _create_renderer(self) -> Any:
         renderer = registry.create(self.renderer_name)
@@ -176,8 +179,30 @@ class FrameMaker:
         return Projection(scene.camera, self.bounds.center, self.bounds.radius, size[0] / size[1],
                           self.settings.fov_deg)
 
+    def restyle(self) -> None:
+        """Apply ``pending_style``: the spec's style, and the fiber sets redone for it (only
+        they: the surfaces stay prepared), on every prepared renderer."""
+        import dataclasses
+
+        from touchframe.commands.scene_inputs import fiber_sets
+        from touchframe.data.from_toml import with_style
+
+        pending, self.pending_style = self.pending_style, None
+        if not pending:
+            return
+        self.spec = with_style(self.spec, pending)
+        if self.render_scene is None or self.gl is None:
+            return
+        scene = self.render_scene
+        self.render_scene = dataclasses.replace(scene, fibers=tuple(fiber_sets(self.spec, scene.surfaces)))
+        for renderer in (self.renderer, self.preview):
+            if renderer is not None:
+                renderer.prepare(self.gl, self.render_scene)
+
     def state(self, snap: Snapshot, hints: bool = True) -> FrameState:
         assert self.render_scene is not None
+        if self.pending_style:
+            self.restyle()
         t0 = time.perf_counter()
         waiting = self.index_progress
         if waiting is not None and snap.scene.selection_mode and self.on_progress is not None:

@@ -200,6 +200,9 @@ class ExplorerApp(App):  # type: ignore[misc]
     def action_selection(self) -> None:
         self.explorer.toggle_selection()
 
+    def action_fibers(self) -> None:
+        self.explorer.cycle_style("fibers")
+
     def action_print(self) -> None:
         say = self.explorer.status.say
 
@@ -222,6 +225,7 @@ ACTIONS: dict[str, Callable[[ExplorerApp], None]] = {
     "help": ExplorerApp.action_help,
     "reset": ExplorerApp.action_reset,
     "selection": ExplorerApp.action_selection,
+    "fibers": ExplorerApp.action_fibers,
     "print": ExplorerApp.action_print,
     "record": ExplorerApp.action_record,
     "pause": ExplorerApp.action_pause,
