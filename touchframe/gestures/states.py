@@ -1,4 +1,5 @@
-"""Gesture states: the public names (traces and tests use them) and the diagram that is the spec.
+"""Gesture states: the public names (traces and tests use them), the diagram that is the spec,
+and ``Transition``, a change of state as the machine reports it.
 
 ``tests/test_gestures.py`` checks that every name in this diagram is a ``State`` and back,
 and that the design notes list no state missing here.
@@ -52,6 +53,7 @@ and that the design notes list no state missing here.
 from __future__ import annotations
 
 from enum import Enum
+from typing import NamedTuple
 
 
 class State(Enum):
@@ -81,3 +83,11 @@ class State(Enum):
 
 _TWO_TOUCH = frozenset({State.PlaneChoose, State.PlaneDrag, State.BoxPlace, State.SpherePlace,
                         State.SphereResize, State.RST, State.Invalid})
+
+
+class Transition(NamedTuple):
+    source: State
+    target: State
+    touch: int
+    """The touch behind the change."""
+    reason: str
