@@ -142,7 +142,7 @@ def test_w8001_decoder_tracks_both_fingers():
     ]
     out = [c for i, p in enumerate(packets) for c in decoder.decode(p, i * 0.01)]
     assert [(c.id, c.type) for c in out] == [(0, DOWN), (0, MOVE), (1, DOWN), (0, MOVE), (1, UP), (0, UP)]
-    assert out[0][3:] == (0.0, 1.0)
+    assert out[0][3:5] == (0.0, 1.0)
     assert out[4] == Contact(0.02, 1, UP, 2000 / 4095, 1000 / 4095)
     assert out[5] == Contact(0.03, 0, UP, 1.0, 1.0)
     assert decoder.finish(1.0) == []
@@ -192,7 +192,7 @@ def test_elo_decoder_press_stream_release():
     statuses = [(0x01, 1000, 1000), (0x02, 2000, 1000), (0x02, 9999, 1000), (0x04, 0, 0), (0x04, 0, 0)]
     out = [c for i, (s, x, y) in enumerate(statuses) for c in decoder.decode(EloTouch(s, x, y, 0), i)]
     assert [c.type for c in out] == [DOWN, MOVE, MOVE, UP]
-    assert out[0][3:] == (0.25, 0.75) and out[2].x == 1.0 and decoder.out_of_range == 1
+    assert out[0][3:5] == (0.25, 0.75) and out[2].x == 1.0 and decoder.out_of_range == 1
     assert out[3] == Contact(3, 0, UP, 1.0, 0.75)
     assert decoder.decode(EloPacket(ord("A"), b"A0" + bytes(6)), 5) == []
     with pytest.raises(ValueError, match="empty"):

@@ -31,7 +31,8 @@ class Contact(NamedTuple):
     """One raw sample from a device or a log, *before* debounce.
 
     ``id`` is the device's contact id: it may be reused after an ``up``, and a two-camera
-    board may swap or renumber it mid-touch.
+    board may swap or renumber it mid-touch. ``user`` is who touched, where the device itself
+    knows (a TUIO 2.0 pointer's user id, a pen vs a finger on a dual-user board), else None.
     """
 
     t: float
@@ -39,6 +40,7 @@ class Contact(NamedTuple):
     type: str
     x: float
     y: float
+    user: int | None = None
 
 
 class TouchEvent(NamedTuple):

@@ -43,7 +43,7 @@ class Continuity:
         self.pos.clear()
 
     def feed_contact(self, c: Contact) -> list[TouchEvent]:
-        t, ident, kind, x, y = c
+        t, ident, kind, x, y, _user = c
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(t)):
             self.dropped += 1
             return []

@@ -38,7 +38,7 @@ RETAIN_MS = (0, 20, 40, 60, 80, 100, 120, 150, 200)
 def _baseline(contacts: list[Contact]) -> None:
     n = 0
     for c in contacts:
-        _t, _, _, x, y = c
+        _t, _, _, x, y, _user = c
         if x > y:
             n += 1
 
