@@ -317,7 +317,7 @@ def render_image(request: RenderRequest, report: Callable[[str], None] | None = 
             renderer.prepare(gl, scene)
             frame = OffscreenFrame(gl)
             anaglyph = bool(request.anaglyph or scene.style.anaglyph)
-            with TerminalBar(f"rendering {out.name}") as bar:  # a step per tile
+            with TerminalBar(f"rendering {out.name if out else 'the picture'}") as bar:  # a step per tile
                 image = draw(frame, renderer, scene, projection, (width, height), request.ssaa, state,
                              tile=request.tile, anaglyph=request.anaglyph, progress=bar)
             entries = memory_report(gl, renderer) + frame.memory()
