@@ -208,9 +208,14 @@ def _camera(request: RenderRequest, bounds, framed, warn: Callable[[str], None])
     return framed(), None
 
 
-def frame_state(final: dict | None, bounds, source: str = "camera"):
+def frame_state(final: dict | None, bounds, source: str = "camera", render: Any = None,
+                indexes: dict[str, Any] | None = None):
     """The ``FrameState`` (planes, boxes, selection mode) of ``replay --final`` JSON; without
-    one (or where it lacks them), the start scene's: planes at the bounds' centre, two boxes."""
+    one (or where it lacks them), the start scene's: planes at the bounds' centre, two boxes.
+
+    With ``render`` (the ``RenderScene``) and selection mode on, ``selected`` holds the fibers
+    the regions select (``select_fibers``), so a replayed or saved selection draws only those,
+    as the explorer does."""
     from renderers.base import FrameState
     from touchframe.scene import AXES, SELECTIONS, Box, Scene, Sphere
 
@@ -238,7 +243,30 @@ def frame_state(final: dict | None, bounds, source: str = "camera"):
                                 "{center: [x,y,z], radius: r}") from None
         if final.get("selection") in SELECTIONS:
             shape = final["selection"]
-    return FrameState(planes, boxes, selection, spheres=spheres, selection=shape)
+    scene = Scene(bounds=bounds, planes=planes, boxes=boxes, selection_mode=selection, spheres=spheres,
+                  selection=shape)
+    selected = None if render is None else select_fibers(scene, render, {} if indexes is None else indexes)
+    return FrameState.from_scene(scene, selected=selected)
+
+
+def select_fibers(scene, render, indexes: dict[str, Any]) -> dict[str, Any] | None:
+    """Streamline masks through every region in use (boxes or spheres: ``Scene.regions``), per
+    fiber set, in selection mode (else None): what the explorer draws each frame and what
+    ``render --camera/--replay`` draws of a saved selection.
+
+    ``indexes`` caches one ``FiberIndex`` per set (built lazily by the first query, in the
+    thread that calls this: never the window's)."""
+    if not scene.selection_mode or not render.fibers:
+        return None
+    from touchframe.fibers.index import FiberIndex
+
+    out = {}
+    for fs in render.fibers:
+        index = indexes.get(fs.name)
+        if index is None:
+            index = indexes[fs.name] = FiberIndex(fs.tractogram)
+        out[fs.name] = index.select(scene.regions or ())
+    return out
 
 
 def draw(frame, renderer, scene, projection, size: tuple[int, int], ssaa: int, state, *,
@@ -305,7 +333,7 @@ def render_image(request: RenderRequest, report: Callable[[str], None] | None = 
         return start_camera(spec, bounds, width / height, settings)
 
     camera, final = _camera(request, bounds, framed, warn)
-    state = frame_state(final, bounds, request.camera or request.replay or "camera")
+    state = frame_state(final, bounds, request.camera or request.replay or "camera", scene)
     projection = Projection(camera, bounds.center, bounds.radius, width / height, settings.fov_deg)
     for note in iso_notes(spec):
         notes.append(note)
@@ -317,7 +345,7 @@ def render_image(request: RenderRequest, report: Callable[[str], None] | None = 
             renderer.prepare(gl, scene)
             frame = OffscreenFrame(gl)
             anaglyph = bool(request.anaglyph or scene.style.anaglyph)
-            with TerminalBar(f"rendering {out.name}") as bar:  # a step per tile
+            with TerminalBar(f"rendering {out.name if out else 'the picture'}") as bar:  # a step per tile
                 image = draw(frame, renderer, scene, projection, (width, height), request.ssaa, state,
                              tile=request.tile, anaglyph=request.anaglyph, progress=bar)
             entries = memory_report(gl, renderer) + frame.memory()

@@ -35,7 +35,7 @@ from renderers.overlay import OverlayPainter
 from renderers.view import View
 from touchframe.camera import Projection
 from touchframe.commands.explorer.loop import Snapshot
-from touchframe.commands.render_job import draw
+from touchframe.commands.render_job import draw, select_fibers
 from touchframe.commands.scene_inputs import render_scene
 from touchframe.commands.sizes import DEFAULT_SIZE
 from touchframe.data.from_toml import SceneSpec
@@ -45,25 +45,6 @@ from touchframe.settings import Settings
 
 PREVIEW_STRIDE = 2
 """Voxel stride of the first, quick preparation (full detail follows)."""
-
-
-def select_fibers(scene: Scene, render: RenderScene, indexes: dict[str, Any]) -> dict[str, np.ndarray] | None:
-    """Streamline masks through both boxes (or spheres: ``Scene.regions``), per fiber set, in
-    selection mode (else None).
-
-    ``indexes`` caches one ``FiberIndex`` per set (built lazily by the first query, in the
-    thread that calls this: never the window's)."""
-    if not scene.selection_mode or not render.fibers:
-        return None
-    from touchframe.fibers.index import FiberIndex
-
-    out = {}
-    for fs in render.fibers:
-        index = indexes.get(fs.name)
-        if index is None:
-            index = indexes[fs.name] = FiberIndex(fs.tractogram)
-        out[fs.name] = index.select(scene.regions or ())
-    return out
 
 
 @dataclass
