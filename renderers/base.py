@@ -183,6 +183,9 @@ class RenderStyle:
     anaglyph: bool = False
     endpoint_mm: float = 1.5
     """End dots' radius in mm (``[style] endpoint_mm``)."""
+    clip: str = "none"
+    """``[style] clip``: in selection mode the application draws the selected fibers' pieces
+    (``FrameState.clipped``) instead of the whole fibers."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -228,14 +231,19 @@ class FrameState:
     selection: str = "boxes"
     """Which regions select (``touchframe.scene.Scene.selection``): ``boxes`` or ``spheres``;
     ``selected`` holds the fibers through both of those, and only they are drawn."""
+    clipped: dict[str, Tractogram] | None = None
+    """Fiber set name -> the pieces of its selected streamlines inside or between the regions
+    (``[style] clip``), drawn as its lines instead of the whole selected streamlines; the end
+    dots stay the selected streamlines' own (where the tract ends). None: whole fibers."""
 
     @classmethod
     def from_scene(cls, scene: Scene, *, cut: bool = True, overlay: Overlay | None = None,
-                   selected: dict[str, np.ndarray] | None = None, moving: bool = False) -> FrameState:
+                   selected: dict[str, np.ndarray] | None = None, moving: bool = False,
+                   clipped: dict[str, Tractogram] | None = None) -> FrameState:
         """The state of ``touchframe.scene.Scene`` (planes, boxes or spheres, selection mode)."""
         return cls(tuple(scene.planes) if cut else None, tuple(scene.boxes or ()),  # type: ignore[arg-type]
                    scene.selection_mode, selected, overlay, moving, tuple(scene.spheres or ()),
-                   scene.selection)
+                   scene.selection, clipped)
 
 
 # -- meshes on the GPU ---------------------------------------------------------------------------

@@ -20,12 +20,16 @@ def test_bench_select_json_reports_the_measurements(cli):
     v = report["vertex_only"]
     assert v["missed_1mm"] >= 0 and v["missed_5mm"] >= 0
     assert v["selected_1mm"] + v["missed_1mm"] == report["selected"]
+    c = report["clipped"]
+    assert c["mode"] == "between" and c["agrees"] is True and c["pieces"] <= c["selected"]
+    assert c["clip_ms_median"] > 0 and c["reference_ms"] > c["clip_ms_median"]
 
 
 def test_bench_select_text_output(cli):
     result = cli("bench", "select", "--streamlines", "500", "--runs", "1")
     assert result.returncode == 0, result.stderr
-    assert "brute force" in result.stdout and "vertex-only" in result.stdout
+    out = result.stdout
+    assert "brute force" in out and "vertex-only" in out and "clipped (between)" in out
 
 
 def test_bench_select_rejects_silly_sizes_with_one_line(cli):

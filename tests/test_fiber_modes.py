@@ -151,8 +151,8 @@ def test_fibers_flag_on_render_explore_and_batch(tmp_path):
         _parsed(render.add_arguments, "--fibers", "dots", "--out", "x.png")
     with pytest.raises(touchframe.UserError, match="fibers must be one of"):
         touchframe.render("sample", fibers="dots")
-    with pytest.raises(touchframe.UserError, match="clip: not a style key"):  # not built yet: one line
-        touchframe.render("sample", clip="inside")
+    with pytest.raises(touchframe.UserError, match="clip must be one of"):
+        touchframe.render("sample", clip="half")
 
 
 def test_the_fibers_key_cycles_the_modes():

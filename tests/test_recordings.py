@@ -229,7 +229,7 @@ def test_cli_replay_gives_the_same_trace_and_outcome(name: str):
     trace, final = lines[:-1], lines[-1]
     header, want_trace, want_final, initial, _ = _replay(path)
     assert trace == want_trace
-    assert final == want_final
+    assert final == {**want_final, "clip": header.get("clip", "none")}  # the command adds the log's clip
     bad = check_expect(header["expect"], trace, final, initial, stats=None)
     assert not bad, "\n".join(bad)
 

@@ -9,9 +9,8 @@ points as dots on the context surface, or both."""
 CLIP_MODES = ("none", "inside", "between")
 """``[style] clip`` (``touchframe.fibers.clip``): a selected fiber whole, only its points inside
 the selection regions, or its stretch between the first and the last of them."""
-OVERRIDES = {"fibers": FIBER_MODES}
-"""Style key -> its values, for the keys ``--KEY`` sets on render, batch, explore (and the API).
-``clip`` joins when the scene's style and the selection draw it (issue 25, part 2)."""
+OVERRIDES = {"fibers": FIBER_MODES, "clip": CLIP_MODES}
+"""Style key -> its values, for the keys ``--KEY`` sets on render, batch, explore (and the API)."""
 
 
 def override_problem(key: str, value: object) -> str | None:

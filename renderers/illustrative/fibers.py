@@ -137,9 +137,12 @@ class FiberBuffers:
     selection: _Level | None = None
     selection_mask: np.ndarray | None = None
     ends_of: Tractogram | None = None
+    clipped: _Level | None = None
+    """The frame's pieces of the selected streamlines (``FrameState.clipped``), uploaded when
+    they change (a box drag: each step)."""
 
     def release(self) -> None:
-        for level in (self.full, self.moving, self.ends, self.selection):
+        for level in (self.full, self.moving, self.ends, self.selection, self.clipped):
             if level is not None:
                 level.release()
 
@@ -200,6 +203,7 @@ class FiberLayer:
                 if b.selection is not None else ""
             for key, level, what in (("", b.full, full_what), (":moving", b.moving, "simplified points"),
                                      (":selection", b.selection, selection_what),
+                                     (":clipped", b.clipped, "points of the clipped pieces"),
                                      (":ends", b.ends, "end points")):
                 if level is None:
                     continue
@@ -280,6 +284,19 @@ class FiberLayer:
             b.ends = self._upload(_ends(level.tractogram), "fibers_ends.glsl", style)
             b.ends_of = level.tractogram
         return b.ends
+
+    def _clipped_level(self, b: FiberBuffers, view: View, style: FiberStyle) -> tuple[bool, _Level | None]:
+        """(clipped, level): whether this frame draws pieces for ``b`` (``FrameState.clipped``),
+        and their level (None: no piece); the buffer is replaced only when the pieces are
+        another tractogram."""
+        clipped = view.state.clipped if view.state.selection_mode else None
+        pieces = None if clipped is None else clipped.get(b.source.name)
+        if b.clipped is not None and (pieces is None or b.clipped.tractogram is not pieces):
+            b.clipped.release()
+            b.clipped = None
+        if pieces is not None and b.clipped is None and pieces.n_streamlines:
+            b.clipped = self._upload(pieces, "fibers.glsl", style)
+        return pieces is not None, b.clipped
 
     def _sync_levels(self, b: FiberBuffers, style: FiberStyle) -> None:
         """Upload (or drop) the simplified and end-point levels the style asks for."""
@@ -384,6 +401,12 @@ class FiberLayer:
                     self._sync_levels(b, style)
                 level = b.moving if view.state.moving and b.moving is not None else b.full
                 level.draws.update(ctx, level.tractogram.offsets, mask)
+            clipped, pieces = self._clipped_level(b, view, style)
+            if clipped:
+                if pieces is None:  # no selected streamline has a piece
+                    continue
+                pieces.draws.update(ctx, pieces.tractogram.offsets, None)
+                level = pieces
             if not level.draws.count or not wants_lines(b.source):
                 continue
             passes.set(program, u_color=fiber_color(style, b.source))

@@ -197,15 +197,39 @@ def _camera(request: RenderRequest, bounds, framed, warn: Callable[[str], None])
         return camera_from_json(obj, request.camera), obj if isinstance(obj, dict) else None
     if request.replay:
         from devices.logreplay import LogReplay
+        from touchframe.commands.replay import header_choice
         from touchframe.replay import replay
+        from touchframe.scene import SELECTIONS
+        from touchframe.style_names import CLIP_MODES
 
         source = LogReplay.from_path(request.replay)
         for warning in source.log.warnings:
             warn(warning)
+        log = source.log
+        selection = header_choice(log, "selection", SELECTIONS, None, request.replay)
+        clip = header_choice(log, "clip", CLIP_MODES, None, request.replay)
         source.start()
-        _, final, _ = replay(source.poll(), source.surface, bounds=bounds, max_contacts=source.max_contacts)
-        return camera_from_json(final, request.replay), final
+        _, final, _ = replay(source.poll(), source.surface, bounds=bounds, max_contacts=source.max_contacts,
+                             selection=selection)
+        return camera_from_json(final, request.replay), {**final, "clip": clip}
     return framed(), None
+
+
+def with_final_clip(scene, final: dict | None, request: RenderRequest):
+    """``scene`` with the partial selection a ``replay --final`` state or a touch log records
+    (its ``clip``), unless the command line says ``--clip``: the picture of a replayed
+    selection is the one the explorer showed."""
+    import dataclasses
+
+    from touchframe.style_names import override_problem
+
+    clip = (final or {}).get("clip")
+    if clip is None or "clip" in dict(request.scene.style):
+        return scene
+    problem = override_problem("clip", clip)
+    if problem:
+        raise UserError(f"{request.camera or request.replay}: {problem.lstrip('-')}")
+    return dataclasses.replace(scene, style=dataclasses.replace(scene.style, clip=clip))
 
 
 def frame_state(final: dict | None, bounds, source: str = "camera", render: Any = None,
@@ -246,7 +270,7 @@ def frame_state(final: dict | None, bounds, source: str = "camera", render: Any 
     scene = Scene(bounds=bounds, planes=planes, boxes=boxes, selection_mode=selection, spheres=spheres,
                   selection=shape)
     selected = None if render is None else select_fibers(scene, render, {} if indexes is None else indexes)
-    return FrameState.from_scene(scene, selected=selected)
+    return FrameState.from_scene(scene, selected=selected, clipped=clip_fibers(scene, render, selected))
 
 
 def select_fibers(scene, render, indexes: dict[str, Any]) -> dict[str, Any] | None:
@@ -267,6 +291,19 @@ def select_fibers(scene, render, indexes: dict[str, Any]) -> dict[str, Any] | No
             index = indexes[fs.name] = FiberIndex(fs.tractogram)
         out[fs.name] = index.select(scene.regions or ())
     return out
+
+
+def clip_fibers(scene, render, selected: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The selected streamlines' pieces inside or between the regions (``[style] clip``), per
+    fiber set, or None (whole fibers: ``clip = "none"``, or no selection). Compiled
+    (``touchframe.fibers.clip_query``): it runs on every frame of a box drag."""
+    if selected is None or render is None or render.style.clip == "none":
+        return None
+    from touchframe.fibers.clip_query import clip_compiled
+
+    regions = scene.regions or ()
+    return {fs.name: clip_compiled(fs.tractogram, selected[fs.name], regions, render.style.clip)[0]
+            for fs in render.fibers if fs.name in selected}
 
 
 def draw(frame, renderer, scene, projection, size: tuple[int, int], ssaa: int, state, *,
@@ -333,6 +370,7 @@ def render_image(request: RenderRequest, report: Callable[[str], None] | None = 
         return start_camera(spec, bounds, width / height, settings)
 
     camera, final = _camera(request, bounds, framed, warn)
+    scene = with_final_clip(scene, final, request)
     state = frame_state(final, bounds, request.camera or request.replay or "camera", scene)
     projection = Projection(camera, bounds.center, bounds.radius, width / height, settings.fov_deg)
     for note in iso_notes(spec):

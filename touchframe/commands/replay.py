@@ -15,6 +15,7 @@ from typing import Any
 from touchframe.console import UserError, print_json
 from touchframe.replay import replay
 from touchframe.scene import SELECTIONS
+from touchframe.style_names import CLIP_MODES
 from touchframe.touchlog import TouchLog, read_touchlog
 
 
@@ -38,6 +39,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(default: an adult brain in MNI space)")
     parser.add_argument("--selection", choices=("boxes", "spheres"), default=None,
                         help="selection regions: boxes or spheres (default: the log header's, else boxes)")
+    parser.add_argument("--clip", choices=CLIP_MODES, default=None,
+                        help="partial selection the final state records for render --camera: none, inside "
+                             "or between (default: the log header's, else none)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -46,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"touchframe: warning: {warning}", file=sys.stderr)
     trace, final, stats = replay(log.contacts, log.surface, bounds=args.bounds,
                                  max_contacts=log.max_contacts, selection=log_selection(args, log))
+    final["clip"] = log_clip(args, log)
     if args.trace:
         for item in trace:
             print_json(item)
@@ -59,10 +64,21 @@ def run(args: argparse.Namespace) -> int:
 def log_selection(args: argparse.Namespace, log: TouchLog) -> str:
     """``--selection``, else the log header's ``selection`` (a log recorded with spheres says
     so), else boxes.  A header with another value is a one-line error."""
-    chosen = getattr(args, "selection", None) or log.header.get("selection", "boxes")
-    if chosen not in SELECTIONS:
-        raise UserError(f"{args.log}: header selection must be one of {', '.join(SELECTIONS)}, "
-                        f"got {chosen!r}")
+    return header_choice(log, "selection", SELECTIONS, getattr(args, "selection", None), args.log)
+
+
+def log_clip(args: argparse.Namespace, log: TouchLog) -> str:
+    """``--clip``, else the log header's ``clip`` (the explorer's recordings write the partial
+    selection they were made with), else none.  Another value is a one-line error."""
+    return header_choice(log, "clip", CLIP_MODES, getattr(args, "clip", None), args.log)
+
+
+def header_choice(log: TouchLog, key: str, allowed: tuple[str, ...], given: str | None, source: str) -> str:
+    """``given``, else the log header's ``key``, else the first of ``allowed`` (a log without
+    the key means what it meant before the key existed)."""
+    chosen = given or log.header.get(key, allowed[0])
+    if chosen not in allowed:
+        raise UserError(f"{source}: header {key} must be one of {', '.join(allowed)}, got {chosen!r}")
     return chosen
 
 
@@ -143,6 +159,7 @@ def describe(path: str, log: TouchLog, trace: list[dict[str, Any]], final: dict[
         f"{cam['pan'][1]:+.1f} mm, rotation (w,x,y,z) = "
         + ", ".join(f"{c:.3f}" for c in cam["rotation"])
         + f"; planes x={planes['x']:.1f} y={planes['y']:.1f} z={planes['z']:.1f} mm; "
-        f"selection mode {'on' if final['selection_mode'] else 'off'} ({final['selection']}).")
+        f"selection mode {'on' if final['selection_mode'] else 'off'} ({final['selection']}, "
+        f"clip {final.get('clip', 'none')}).")
     lines.append("(--trace prints every transition and command as JSON, --final the scene.)")
     return "\n".join(lines)

@@ -232,7 +232,7 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
         gray = TissueMap("gray_matter", data, affine, float(tissue.threshold))
     st = spec.style
     style = RenderStyle(float(st.line_spacing_px), float(st.stroke_width_px), float(st.fiber_halo_px),
-                        float(st.stipple_density), bool(st.anaglyph), float(st.endpoint_mm))
+                        float(st.stipple_density), bool(st.anaglyph), float(st.endpoint_mm), str(st.clip))
     return RenderScene(bounds or spec.bounds(include_tractograms=False), tuple(surfaces), tuple(fibers),
                        warnings=iso_warnings(spec), gray_matter=gray, style=style,
                        slice_surface=slice_surface)

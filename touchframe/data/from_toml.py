@@ -25,6 +25,7 @@ read when first used. Paths are relative to the scene file, so a scene folder ca
     fibers = "lines"             # "lines", "endpoints" (dots on the surface) or "both"
     endpoint_snap_mm = 6.0       # an end point this near a context surface is drawn on it
     endpoint_mm = 1.5            # end dots' radius in mm
+    clip = "none"                # selection mode: whole fibers, or only "inside" / "between" the regions
 
     [[context]]                  # iso-surfaces for context: a T1 with `iso`, a mask with `label`
     name = "brain"
@@ -101,7 +102,8 @@ _INTS = "an integer or a label name, or a list of them"
 
 _STYLE_KEYS = {"hatching": _STR, "line_spacing_px": _NUMBER, "stroke_width_px": _NUMBER,
                "fiber_halo_px": _NUMBER, "stipple_density": _NUMBER, "anaglyph": _BOOL,
-               "selection": _STR, "fibers": _STR, "endpoint_snap_mm": _NUMBER, "endpoint_mm": _NUMBER}
+               "selection": _STR, "fibers": _STR, "clip": _STR, "endpoint_snap_mm": _NUMBER,
+               "endpoint_mm": _NUMBER}
 _SECTIONS = {"scene": "table", "style": "table", "context": "array", "object": "array",
              "gray_matter": "table", "white_matter": "table", "tractogram": "array"}
 _KEYS = {

@@ -116,8 +116,6 @@ def add_style_arguments(parser: argparse.ArgumentParser, dest: str = "scene",
              "clip": "in selection mode draw a selected fiber whole (none), only inside the regions, or "
                      "between its first and last point in them (default: the scene's [style] clip)"}
     for key in keys:
-        if key not in helps:
-            continue
         parser.add_argument(f"--{key}", dest=dest, action=_Style, choices=OVERRIDES[key],
                             default=argparse.SUPPRESS, help=helps[key])
 

@@ -49,6 +49,10 @@ class StyleSpec:
     mm under the surface that is drawn, and a dot should mark where on the surface it ends."""
     endpoint_mm: float = 1.5
     """End dots' radius in mm (so a dot keeps its size to the brain as the view zooms)."""
+    clip: str = "none"
+    """Partial selection (``touchframe.style_names.CLIP_MODES``): in selection mode a selected
+    fiber is drawn whole (``none``), only its parts inside the regions, or its stretch between
+    them (``touchframe.fibers.clip``)."""
 
 
 def is_surface_path(path: Path) -> bool:

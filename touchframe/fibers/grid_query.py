@@ -36,6 +36,14 @@ def _segment_hits(pts, p, q, lo, hi, vertex_only):
         return False
     if _inside(a0, a1, a2, lo, hi) or _inside(b0, b1, b2, lo, hi):
         return True
+    near, far = slab(a0, a1, a2, b0, b1, b2, lo, hi)
+    return max(near, 0.0) <= min(far, 1.0)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def slab(a0, a1, a2, b0, b1, b2, lo, hi):
+    """(near, far): the slab test's parameters of the line a + t (b − a) and the box [lo, hi],
+    with ``(lo - a) / d`` per non-flat axis (``boxes.segments_hit``'s operations)."""
     near, far = -np.inf, np.inf
     for axis, (a, b) in enumerate(((a0, b0), (a1, b1), (a2, b2))):
         d = b - a
@@ -44,7 +52,7 @@ def _segment_hits(pts, p, q, lo, hi, vertex_only):
             t2 = (hi[axis] - a) / d
             near = max(near, min(t1, t2))
             far = min(far, max(t1, t2))
-    return max(near, 0.0) <= min(far, 1.0)
+    return near, far
 
 
 @njit(cache=True, nogil=True, inline="always")

@@ -11,7 +11,10 @@ What is measured, on a synthetic whole-brain-like tractogram (``touchframe.comma
   * brute force (every segment in numpy) on the same data and boxes, in the same run;
     the index's answer is checked against it;
   * vertex-only selection: how many streamlines it misses at 1 mm steps and at 5 mm steps
-    (the same curves with every 5th point), and what it costs.
+    (the same curves with every 5th point), and what it costs;
+  * ``clipped``: the same drag with partial selection (``[style] clip = "between"``): each step
+    the query and then the pieces between the boxes (``touchframe.fibers.clip_query``, compiled),
+    against the per-streamline reference (``touchframe.fibers.clip``) on the same selection.
 """
 
 from __future__ import annotations
@@ -26,6 +29,8 @@ import numpy as np
 from touchframe.commands.bench import add_runs_and_json
 from touchframe.commands.bench.tractogram_synth import decimate, synthetic_tractogram
 from touchframe.console import UserError, print_json
+from touchframe.fibers.clip import clip
+from touchframe.fibers.clip_query import clip_compiled
 from touchframe.fibers.index import FiberIndex
 from touchframe.fibers.select import select_bruteforce
 from touchframe.scene import Box
@@ -66,6 +71,29 @@ def drag_queries(index: FiberIndex, runs: int, vertex_only: bool = False) -> tup
             if run == 0 and step == 0:
                 first = seconds
     return times, first
+
+
+def clipped_drag(index: FiberIndex, runs: int, mode: str = "between") -> dict[str, Any]:
+    """The drag of ``drag_queries`` with partial selection: per step the query, then its pieces
+    (compiled); the reference's pieces of the last step, checked equal and timed."""
+    a = _box(-25.0, 0.0)
+    query_s, clip_s = [], []
+    clip_compiled(index.tractogram, np.zeros(0, np.int64), [a], mode)  # the compiled code loaded
+    for _ in range(runs):
+        index.clear_cache()
+        for step in range(DRAG_STEPS):
+            boxes = [a, _box(25.0, step - DRAG_STEPS / 2)]
+            seconds, selected = _timed(index.select, boxes)
+            query_s.append(seconds)
+            seconds, (pieces, source) = _timed(clip_compiled, index.tractogram, selected, boxes, mode)
+            clip_s.append(seconds)
+    reference_s, (want, want_source) = _timed(clip, index.tractogram, selected, boxes, mode)
+    agrees = np.array_equal(source, want_source) and np.array_equal(pieces.points, want.points)
+    return {"mode": mode, "query_ms_median": 1e3 * statistics.median(query_s),
+            "clip_ms_median": 1e3 * statistics.median(clip_s),
+            "step_ms_median": 1e3 * statistics.median(np.add(query_s, clip_s)),
+            "reference_ms": 1e3 * reference_s, "selected": int(selected.sum()),
+            "pieces": pieces.n_streamlines, "agrees": bool(agrees)}
 
 
 def measure(n_streamlines: int, runs: int, seed: int = 0) -> dict[str, Any]:
@@ -124,6 +152,7 @@ def measure(n_streamlines: int, runs: int, seed: int = 0) -> dict[str, Any]:
             "bruteforce_ms_5mm": 1e3 * coarse_seg_s, "bruteforce_vertex_ms_5mm": 1e3 * coarse_vert_s,
         },
     }
+    result["clipped"] = clipped_drag(index, runs)
     result["goals"] = {
         "query_ms_median": query_ms <= GOALS["query_ms_median"],
         "speedup": result["speedup"] >= GOALS["speedup"],
@@ -172,4 +201,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"               5 mm steps misses {v['missed_5mm']:,} of {v['selected_segments_5mm']:,} "
           f"({_pct(v['missed_5mm'], v['selected_segments_5mm'])}), brute force "
           f"{v['bruteforce_vertex_ms_5mm']:.0f} ms vs {v['bruteforce_ms_5mm']:.0f} ms segments")
+    c = r["clipped"]
+    print(f"  clipped ({c['mode']}): drag median {c['step_ms_median']:.2f} ms a step (query "
+          f"{c['query_ms_median']:.2f} + pieces {c['clip_ms_median']:.2f} ms, compiled) for "
+          f"{c['pieces']:,} pieces of {c['selected']:,} streamlines; reference {c['reference_ms']:.0f} ms; "
+          f"compiled == reference: {c['agrees']}")
     return 0

@@ -230,13 +230,20 @@ def write_print(path: Path, image: np.ndarray | None, error: str | None) -> str:
     return f"touchframe: saved the print image {path} ({image.shape[1]}x{image.shape[0]})"
 
 
+def log_style(scene: Scene, maker: FrameMaker) -> dict[str, str]:
+    """What a recording's header says of the scene (``touchframe replay``'s ``log_selection`` and
+    ``log_clip`` read it): the selection regions and the partial selection in use."""
+    return {"selection": scene.selection,
+            "clip": (maker.pending_style or {}).get("clip", maker.spec.style.clip)}
+
+
 def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: Any, device: str,
           device_t0: float | None, window_size: tuple[int, int]) -> Explorer:
     """The collaborators for a window of ``window_size`` px: the input is ``transport`` (a device
     ``run_window`` started at ``device_t0``, or a log replay), or the window's mouse when None."""
     settings = Settings()
     status = StatusLine()
-    recorder = Recorder(device, status.say)
+    recorder = Recorder(device, status.say, header=lambda: log_style(driver.session.scene, maker))
     surface = (transport.surface if transport is not None and transport.surface else
                Surface(*window_size))
     scene = Scene(bounds=bounds, aspect=surface.aspect,  # data files: framed, oblique

@@ -35,7 +35,7 @@ from renderers.overlay import OverlayPainter
 from renderers.view import View
 from touchframe.camera import Projection
 from touchframe.commands.explorer.loop import Snapshot
-from touchframe.commands.render_job import draw, select_fibers
+from touchframe.commands.render_job import clip_fibers, draw, select_fibers
 from touchframe.commands.scene_inputs import render_scene
 from touchframe.commands.sizes import DEFAULT_SIZE
 from touchframe.data.from_toml import SceneSpec
@@ -161,8 +161,8 @@ class FrameMaker:
                           self.settings.fov_deg)
 
     def restyle(self) -> None:
-        """Apply ``pending_style``: the spec's style, and the fiber sets redone for it (only
-        they: the surfaces stay prepared), on every prepared renderer."""
+        """Apply ``pending_style``: the spec's style, and the fiber sets redone for a new
+        ``fibers`` (only they: the surfaces stay prepared), on every prepared renderer."""
         import dataclasses
 
         from touchframe.commands.scene_inputs import fiber_sets
@@ -175,7 +175,9 @@ class FrameMaker:
         if self.render_scene is None or self.gl is None:
             return
         scene = self.render_scene
-        self.render_scene = dataclasses.replace(scene, fibers=tuple(fiber_sets(self.spec, scene.surfaces)))
+        fibers = tuple(fiber_sets(self.spec, scene.surfaces)) if "fibers" in pending else scene.fibers
+        style = dataclasses.replace(scene.style, clip=self.spec.style.clip)  # clip: pieces per frame
+        self.render_scene = dataclasses.replace(scene, fibers=fibers, style=style)
         for renderer in (self.renderer, self.preview):
             if renderer is not None:
                 renderer.prepare(self.gl, self.render_scene)
@@ -189,9 +191,10 @@ class FrameMaker:
         if waiting is not None and snap.scene.selection_mode and self.on_progress is not None:
             self.on_progress(waiting)
         selected = select_fibers(snap.scene, self.render_scene, self._indexes)
+        clipped = clip_fibers(snap.scene, self.render_scene, selected)
         self.timings["select"] = time.perf_counter() - t0
         return FrameState.from_scene(snap.scene, overlay=snap.overlay if hints else None, selected=selected,
-                                     moving=hints and snap.state != "Idle")  # a gesture runs
+                                     moving=hints and snap.state != "Idle", clipped=clipped)  # a gesture runs
 
     def frame(self, snap: Snapshot, size: tuple[int, int], top_first: bool = True, coarse: bool = False
               ) -> np.ndarray:

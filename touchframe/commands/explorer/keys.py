@@ -22,6 +22,7 @@ BINDINGS: tuple[Binding, ...] = (
     Binding(("0", "home"), "reset", "reset the view (camera to the start view)"),
     Binding(("s",), "selection", "toggle selection mode (two boxes; also: double tap)"),
     Binding(("e",), "fibers", "fibers as lines, end points (dots on the surface), or both"),
+    Binding(("c",), "clip", "selected fibers whole, only inside the regions, or between them"),
     Binding(("p",), "print", "save a print image of the view (window size, 2x ssaa, 300 dpi PNG)"),
     Binding(("r",), "record", "start / stop recording the touches (touch log .jsonl)"),
     Binding(("spacebar",), "pause", "pause / resume a replay"),

@@ -203,6 +203,9 @@ class ExplorerApp(App):  # type: ignore[misc]
     def action_fibers(self) -> None:
         self.explorer.cycle_style("fibers")
 
+    def action_clip(self) -> None:
+        self.explorer.cycle_style("clip")
+
     def action_print(self) -> None:
         say = self.explorer.status.say
 
@@ -226,6 +229,7 @@ ACTIONS: dict[str, Callable[[ExplorerApp], None]] = {
     "reset": ExplorerApp.action_reset,
     "selection": ExplorerApp.action_selection,
     "fibers": ExplorerApp.action_fibers,
+    "clip": ExplorerApp.action_clip,
     "print": ExplorerApp.action_print,
     "record": ExplorerApp.action_record,
     "pause": ExplorerApp.action_pause,

@@ -21,11 +21,11 @@ from touchframe.touchlog import LogRecorder, TouchLogWriter, make_header
 
 
 class Recording:
-    def __init__(self, path: str | Path, surface: Surface, t0: float, device: dict[str, Any] | None = None
-                 ) -> None:
+    def __init__(self, path: str | Path, surface: Surface, t0: float, device: dict[str, Any] | None = None,
+                 extra: dict[str, Any] | None = None) -> None:
         self.path = Path(path)
         self.t0 = t0
-        header = make_header(surface, device=device or {}, recorded_by="touchframe explore")
+        header = make_header(surface, device=device or {}, recorded_by="touchframe explore", **(extra or {}))
         writer = TouchLogWriter(self.path, header)
         writer.open()  # OSError: the caller reports it in one line
         self.recorder = LogRecorder(writer, t0=t0, new_touches_only=True)
@@ -51,10 +51,14 @@ class Recorder:
     ``say`` shows a line in the window (and on stderr). A folder or file that cannot be written
     is said, not raised: the explorer keeps running without the recording."""
 
-    def __init__(self, device: str, say: Callable[[str], None]) -> None:
+    def __init__(self, device: str, say: Callable[[str], None],
+                 header: Callable[[], dict[str, Any]] | None = None) -> None:
         self.device = device
         """The device spec the header names (``--device``, or ``replay:LOG``)."""
         self.say = say
+        self.header = header
+        """The scene's keys a replay needs (``selection``, ``clip``), asked when a recording
+        starts: the log then replays into the picture the window showed."""
         self.recording: Recording | None = None
 
     @property
@@ -67,7 +71,8 @@ class Recorder:
 
     def start(self, path: Path, surface: Surface, t: float) -> None:
         try:
-            self.recording = Recording(path, surface, t, {"spec": self.device})
+            self.recording = Recording(path, surface, t, {"spec": self.device},
+                                       self.header() if self.header else None)
         except OSError as exc:
             self.say(f"touchframe: cannot record to {path}: {exc.strerror or exc}")
             return
