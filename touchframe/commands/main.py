@@ -24,11 +24,19 @@ from touchframe.console import EXIT_USAGE, UserError
 from touchframe.data.scene_args import merge_scene_items
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """A flag's error in one line, exit 2 (``touchframe.console.UserError``'s rule): the usage
+    is ``--help``'s, not repeated above every mistyped value."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser(selected: tuple[str, ...] | None = None) -> argparse.ArgumentParser:
     """Every command's sub-parser; the flags of ``selected`` only (None: of every command), so a
     run imports no other command's module."""
     parser = argparse.ArgumentParser(prog="touchframe", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
     groups: dict[str, argparse._SubParsersAction] = {}
     for command in COMMANDS:
         first = command.words[0]
@@ -37,7 +45,7 @@ def build_parser(selected: tuple[str, ...] | None = None) -> argparse.ArgumentPa
         else:
             if first not in groups:
                 group = sub.add_parser(first, help=GROUPS[first])
-                groups[first] = group.add_subparsers(dest=first, required=True)
+                groups[first] = group.add_subparsers(dest=first, required=True, parser_class=_OneLineParser)
             sub_parser = groups[first].add_parser(command.words[1], help=command.help)
         if selected is None or command.words == selected:
             importlib.import_module(command.module).add_arguments(sub_parser)
