@@ -168,7 +168,7 @@ def test_w8001_two_finger_pinch(devices, transports):
         time.sleep(0.005)
     got = poll_until(transport, ups({0, 1}))
     assert [(c.id, c.type) for c in got] == PINCH
-    assert got[0][3:] == pytest.approx((1000 / 4095, 1000 / 4095))
+    assert got[0][3:5] == pytest.approx((1000 / 4095, 1000 / 4095))
     assert got[6] == Contact(got[6].t, 1, UP, 3100 / 4095, 3100 / 4095)
     times = [c.t for c in got]
     assert times == sorted(times) and 0 <= times[0] < 5

@@ -190,7 +190,7 @@ class DigitizerDecoder:
                 if cid in new:
                     self._warn("duplicate contact id in one frame")
                     continue
-                c = new[cid] = _new(Contact, (t, cid, MOVE if cid in prev else DOWN, x, y))
+                c = new[cid] = _new(Contact, (t, cid, MOVE if cid in prev else DOWN, x, y, None))
                 moved.append(c)
         if not complete:
             self._down = {**prev, **new}
@@ -198,13 +198,13 @@ class DigitizerDecoder:
         self._down = new
         if new.keys() == prev.keys():
             return moved
-        ups = [_new(Contact, (t, cid, UP, c.x, c.y)) for cid, c in prev.items() if cid not in new]
+        ups = [_new(Contact, (t, cid, UP, c.x, c.y, None)) for cid, c in prev.items() if cid not in new]
         return ups + moved if moved else ups
 
     def finish(self, t: float) -> list[Contact]:
         """Up for every finger still down (unplug, end of a recording); forgets a partial frame."""
         t = max(t, self._t)
-        out = [_new(Contact, (t, cid, UP, c.x, c.y)) for down in (self._down, self._single)
+        out = [_new(Contact, (t, cid, UP, c.x, c.y, None)) for down in (self._down, self._single)
                for cid, c in down.items()]
         self._down, self._single, self._buffer, self._expected = {}, {}, [], 0
         return out
