@@ -18,6 +18,7 @@ from typing import Any
 
 import pytest
 
+from touchframe.commands.people_args import log_collaborates
 from touchframe.replay import replay
 from touchframe.touchlog import read_touchlog
 
@@ -147,7 +148,8 @@ def _replay(path: Path) -> tuple[dict, list[dict], dict, dict, dict]:
     assert not log.warnings, log.warnings
     selection = log.header.get("selection", "boxes")
     trace, final, stats = replay(log.contacts, log.surface, max_contacts=log.max_contacts,
-                                 selection=selection)
+                                 selection=selection,
+                                 collaborate=log_collaborates("auto", log.header, log.max_contacts))
     initial = replay([], log.surface, selection=selection)[1]
     normal = json.loads(json.dumps({"trace": trace, "final": final, "initial": initial}))
     counters = {name: getattr(stats, name) for name in (*COUNTERS, "jitter_moves")}

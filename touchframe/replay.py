@@ -10,12 +10,13 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from touchframe.events import Contact, TouchEvent
+from touchframe.crowd import Crowd, Refusal
+from touchframe.events import DOWN, Contact, TouchEvent
 from touchframe.gestures import GestureMachine, Transition
 from touchframe.pipeline import Pipeline
 from touchframe.pipeline.chain import PipelineStats
 from touchframe.scene import Bounds, Scene, apply_all
-from touchframe.scene_commands import Command, command_json
+from touchframe.scene_commands import Command, ToggleSelection, command_json
 from touchframe.settings import Settings
 from touchframe.touch_surface import Surface
 
@@ -24,21 +25,64 @@ TraceItem = dict[str, Any]
 
 @dataclass
 class Session:
-    """Pipeline, machine and scene wired together; feed it samples in time order."""
+    """Pipeline, machine and scene wired together; feed it samples in time order.
+
+    ``collaborate``: several people share the wall (``touchframe.crowd``): one machine per
+    person, no ghost filter (a screen that tracks many fingers makes no ghosts), and
+    ``on_item`` can read whose item it is in ``user`` (and ``refused``, for a transition into
+    a gesture refused because another person holds what it needs).  Off, ``machine`` is the
+    one machine of the wall; on, it is the machine of whoever acted last."""
 
     settings: Settings
     surface: Surface
     scene: Scene
     max_contacts: int | None = None
     on_item: Callable[[float, Transition | Command], None] | None = None
+    collaborate: bool = False
     pipeline: Pipeline = field(init=False)
     machine: GestureMachine = field(init=False)
+    crowd: Crowd | None = field(init=False, default=None)
+    user: int | None = field(init=False, default=None)
+    refused: Refusal | None = field(init=False, default=None)
 
     def __post_init__(self) -> None:
-        self.pipeline = Pipeline(self.settings, self.surface, self.max_contacts)
+        self.pipeline = Pipeline(self.settings, self.surface, self.max_contacts,
+                                 ghosts=not self.collaborate)
         self.machine = GestureMachine(self.settings, self.surface)
+        if self.collaborate:
+            self.crowd = Crowd(self.settings, self.surface, left_mode=self.scene.selection_mode)
+            self._track_user: dict[int, int] = {}
+
+    def _run_crowd(self, events: list[TouchEvent]) -> None:
+        crowd, settings, on_item = self.crowd, self.settings, self.on_item
+        assert crowd is not None
+        track_user = self._track_user
+        for e in events:
+            said = crowd.handle(e, self.scene, False, track_user.get(e[1]) if e[2] == DOWN else None)
+            if crowd.last is not None:
+                self.machine = crowd.last.machine
+            if not said:
+                continue
+            applied = [s.item for s in said if s.applies]
+            if applied:
+                self.scene = apply_all(self.scene, applied, settings, skip=Transition)  # type: ignore[arg-type]
+            if on_item is not None:
+                for s in said:
+                    self.user, self.refused = s.user, s.refused
+                    on_item(e.t, s.item)
+        self.user = self.refused = None
+
+    def set_selection_mode(self, on: bool) -> None:
+        """The explorer's selection key: for everyone at the wall."""
+        if self.crowd is not None:
+            self.crowd.set_selection_mode(on)
+        if self.scene.selection_mode != on:
+            self.scene = apply_all(self.scene, (ToggleSelection(),), self.settings)
 
     def _run(self, events: list[TouchEvent]) -> None:
+        if self.crowd is not None:
+            self._run_crowd(events)
+            return
         settings, machine, on_item = self.settings, self.machine, self.on_item
         holding = self.pipeline.holding
         for e in events:
@@ -54,6 +98,10 @@ class Session:
 
     def push(self, contact: Contact) -> None:
         events = self.pipeline.push(contact)
+        if contact[5] is not None and self.crowd is not None:  # the device says who touched
+            track = self.pipeline.continuity.track_of.get(contact.id)
+            if track is not None:
+                self._track_user[track] = contact[5]
         if events:  # a third of a drag's samples are jitter, absorbed by the pipeline
             self._run(events)
 
@@ -76,25 +124,41 @@ class Session:
         return self.pipeline.stats()
 
     def final(self) -> dict[str, Any]:
-        return self.scene.to_json(self.machine.state.value)
+        if self.crowd is None:
+            return self.scene.to_json(self.machine.state.value)
+        return {**self.scene.to_json(self.crowd.state()), "users": self.crowd.users_json()}
 
 
-def trace_json(t: float, item: Transition | Command) -> TraceItem:
+def trace_json(t: float, item: Transition | Command, user: int | None = None,
+               refused: Refusal | None = None) -> TraceItem:
+    """One trace item; ``user`` only where several people share the wall, and ``refused``
+    (what was needed, who held it) on a transition into a gesture that was refused."""
     t = round(t, 9)  # hold deadlines are sums (0.3 + 0.12 = 0.42000000000000004)
     if isinstance(item, Transition):
-        return {"t": t, "from": item.source.value, "to": item.target.value,
-                "touch": item.touch, "reason": item.reason}
-    return command_json(item, t)
+        out = {"t": t, "from": item.source.value, "to": item.target.value,
+               "touch": item.touch, "reason": item.reason}
+        if refused is not None:
+            out["refused"] = refused.thing
+            out["held_by"] = refused.holder
+    else:
+        out = command_json(item, t)
+    if user is not None:
+        out["user"] = user
+    return out
 
 
 def replay(contacts: Iterable[Contact], surface: Surface, settings: Settings | None = None,
            bounds: Bounds | None = None, max_contacts: int | None = None,
-           selection: str = "boxes") -> tuple[list[TraceItem], dict[str, Any], PipelineStats]:
+           selection: str = "boxes", collaborate: bool = False,
+           ) -> tuple[list[TraceItem], dict[str, Any], PipelineStats]:
     """Replay samples; returns (trace, final scene JSON, pipeline stats).  ``selection``: the
-    selection regions of the scene, ``boxes`` or ``spheres`` (``Scene.selection``)."""
+    selection regions of the scene, ``boxes`` or ``spheres`` (``Scene.selection``);
+    ``collaborate``: several people share the wall (``Session``)."""
     trace: list[TraceItem] = []
     session = Session(settings or Settings(), surface,
                       Scene(bounds=bounds or Bounds(), aspect=surface.aspect, selection=selection),
-                      max_contacts, on_item=lambda t, item: trace.append(trace_json(t, item)))
+                      max_contacts, collaborate=collaborate,
+                      on_item=lambda t, item: trace.append(
+                          trace_json(t, item, session.user, session.refused)))
     session.feed(contacts)
     return trace, session.final(), session.stats

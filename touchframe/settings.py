@@ -52,6 +52,16 @@ class Settings:
     """Longest time from the first tap's release to the second tap's touch."""
     double_tap_mm: float = 30.0
 
+    # --- people (collaboration: several people at one wall) ------------------------------
+    reach_mm: float = 600.0
+    """A new touch within this of a person's contact is that person's: one person's two hands
+    stay under 600 mm apart at a wall (shoulder width plus bent arms), while two people side
+    by side stand further apart than that between their nearest hands."""
+    linger_s: float = 3.0
+    """A person is remembered this long after their last lift: a touch within ``reach_mm`` of
+    where they lifted is them again, with their selection mode.  Longer than any double tap
+    or pause between two gestures, shorter than a hand-over to a colleague."""
+
     # --- gestures ------------------------------------------------------------------------
     zoom_doubling_mm: float = 150.0
     """Manhattan travel from a corner towards the centre that doubles (top) or halves

@@ -44,6 +44,11 @@ class TouchLog:
     warnings: tuple[str, ...] = ()
 
     @property
+    def device(self) -> dict[str, Any]:
+        device = self.header.get("device")
+        return device if isinstance(device, dict) else {}
+
+    @property
     def max_contacts(self) -> int | None:
         device = self.header.get("device")
         if isinstance(device, dict) and isinstance(device.get("max_contacts"), int):
@@ -129,7 +134,10 @@ def parse_contact(text: str, source: str, line: int, last_t: float) -> Contact:
         raise TouchLogError(source, line, f"position ({x}, {y}) lies outside the surface [0, 1]")
     if t < last_t:
         raise TouchLogError(source, line, f"time goes backwards: t={t} after t={last_t}")
-    return Contact(t, ident, kind, x, y)
+    user = obj.get("user")
+    if user is not None and (not isinstance(user, int) or isinstance(user, bool)):
+        raise TouchLogError(source, line, f"'user' must be an integer, got {user!r}"[:200])
+    return Contact(t, ident, kind, x, y, user)
 
 
 def parse_touchlog(stream: IO[str], source: str = "<stream>") -> TouchLog:
@@ -191,11 +199,12 @@ def make_header(surface: Surface, **extra: Any) -> dict[str, Any]:
 def format_contact(c: Contact) -> str:
     """One log line.  Rounded to 1 µs and 1e-6 of the surface (a micrometre on a wall):
     far below any sensor's resolution, and it keeps logs small and diffable."""
+    who = {} if c.user is None else {"user": c.user}  # only devices that know say who touched
     try:
         return json.dumps({"t": round(c.t, 6), "id": c.id, "type": c.type,
-                           "x": round(c.x, 6), "y": round(c.y, 6)})
+                           "x": round(c.x, 6), "y": round(c.y, 6), **who})
     except (OverflowError, ValueError, TypeError):  # inf/nan cannot be rounded
-        return json.dumps({"t": c.t, "id": c.id, "type": c.type, "x": c.x, "y": c.y})
+        return json.dumps({"t": c.t, "id": c.id, "type": c.type, "x": c.x, "y": c.y, **who})
 
 
 @dataclass
@@ -297,7 +306,7 @@ class LogRecorder:
             return
         t = max(c.t - self.t0, self.last_t)
         x, y = min(max(c.x, 0.0), 1.0), min(max(c.y, 0.0), 1.0)
-        self.writer.write(Contact(t, c.id, c.type, x, y))
+        self.writer.write(Contact(t, c.id, c.type, x, y, c.user))
         self.samples += 1
         self.last_t = t
         if c.type in (DOWN, MOVE):

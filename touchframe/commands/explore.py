@@ -40,6 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--moving-scale", type=float, default=0.5,
                         help="render size during a gesture as a fraction of the window (default 0.5; "
                              "1 = always full size)")
+    from touchframe.commands.people_args import add_people_arguments
+
+    add_people_arguments(parser)
     parser.add_argument("--out", default=DEFAULT_OUT,
                         help=f"folder for the headless PNGs and saved print images (default ./{DEFAULT_OUT})")
 
@@ -81,9 +84,11 @@ def run(args: argparse.Namespace) -> int:
         return 0
     from touchframe.commands.explorer.options import ExploreOptions
     from touchframe.commands.explorer.window import run_window
+    from touchframe.commands.people_args import parse_surface_mm
 
     options = ExploreOptions(scene=args.scene, device=args.device, renderer=args.renderer,
                              fullscreen=args.fullscreen, size=size, record=args.record,
                              replay=args.replay, speed=args.speed, out_dir=args.out,
-                             moving_scale=args.moving_scale)
+                             moving_scale=args.moving_scale, users=args.users,
+                             surface_mm=parse_surface_mm(args.surface))
     return run_window(options)

@@ -19,6 +19,7 @@ from typing import Any
 
 from devices.base import DeviceError
 from devices.open import open_device
+from touchframe.commands.people_args import add_people_arguments, parse_surface_mm, surface_of
 from touchframe.console import UserError
 from touchframe.live import LiveResult, is_status, pump, status_line
 from touchframe.touch_surface import Surface
@@ -36,9 +37,12 @@ def _seconds(args: argparse.Namespace) -> float | None:
     return seconds
 
 
-def device_header(spec: str, transport: Any) -> dict[str, Any]:
-    """Header for a log of ``transport``: its surface (1920 x 1080 px when it declares none)
-    and what is known about the device, so a replay uses the same contact limit."""
+def device_header(spec: str, transport: Any, surface_mm: tuple[float, float] | None = None,
+                  users: str = "auto") -> dict[str, Any]:
+    """Header for a log of ``transport``: its surface (1920 x 1080 px when it declares none;
+    ``surface_mm``, ``--surface``, gives the millimetres it does not declare) and what is known
+    about the device, so a replay uses the same contact limit (and one person, when
+    ``users`` is 1)."""
     info: dict[str, Any] = {}
     extra = getattr(transport, "device_info", None)
     if isinstance(extra, dict):
@@ -53,8 +57,9 @@ def device_header(spec: str, transport: Any) -> dict[str, Any]:
     info["spec"] = spec
     if transport.max_contacts is not None:
         info["max_contacts"] = transport.max_contacts
-    return make_header(transport.surface or DEFAULT_SURFACE, device=info,
-                       recorded_by="touchframe record")
+    extra: dict[str, Any] = {"users": "1"} if users == "1" else {}
+    return make_header(surface_of(transport.surface, surface_mm, DEFAULT_SURFACE), device=info,
+                       recorded_by="touchframe record", **extra)
 
 
 def _open_log(out: Path, header: dict[str, Any]) -> LogRecorder:
@@ -66,16 +71,18 @@ def _open_log(out: Path, header: dict[str, Any]) -> LogRecorder:
     return LogRecorder(writer)
 
 
-def record_log(spec: str, out: Path, until: float | None, **loop: Any) -> tuple[LogRecorder, str]:
+def record_log(spec: str, out: Path, until: float | None, header: dict[str, Any] | None = None,
+               **loop: Any) -> tuple[LogRecorder, str]:
     """Open ``spec`` and record it; see ``record_transport``."""
-    return record_transport(open_device(spec), spec, out, until, **loop)
+    return record_transport(open_device(spec), spec, out, until, header, **loop)
 
 
 def record_transport(transport: Any, spec: str, out: Path, until: float | None,
-                     **loop: Any) -> tuple[LogRecorder, str]:
+                     header: dict[str, Any] | None = None, **loop: Any) -> tuple[LogRecorder, str]:
     """Record until ``until`` s, the end of the source, Ctrl-C or a lost device; returns the
     recorder and why it ended (``done`` / ``interrupted`` / ``lost``).  ``loop`` goes to ``pump``
-    (clock, sleep, idle_tick) so tests need not wait."""
+    (clock, sleep, idle_tick) so tests need not wait; ``header``: ``device_header``'s
+    arguments (``surface_mm``, ``users``)."""
     result = LiveResult()
     recorder: LogRecorder | None = None
     ended, end_t = "done", 0.0
@@ -83,7 +90,7 @@ def record_transport(transport: Any, spec: str, out: Path, until: float | None,
         with closing(pump(transport, until, result=result, **loop)) as batches:
             for now, batch in batches:
                 if recorder is None:  # the device is open (start() worked): now the file
-                    recorder = _open_log(out, device_header(spec, transport))
+                    recorder = _open_log(out, device_header(spec, transport, **(header or {})))
                     for warning in getattr(transport, "warnings", None) or ():
                         print(f"touchframe: warning: {warning}", file=sys.stderr, flush=True)
                 end_t = now
@@ -125,6 +132,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     out.add_argument("--out", help="touch log to write (.jsonl, flushed per event)")
     out.add_argument("--raw", help="hid-recorder file to write (HID devices only)")
     parser.add_argument("--seconds", type=float, default=None, help="stop after this long")
+    add_people_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -135,7 +143,8 @@ def run(args: argparse.Namespace) -> int:
               + ("" if ended == "done" else f" ({ended})") + ".")
         return EXIT_LOST if ended == "lost" else 0
     out = Path(args.out)
-    recorder, ended = record_log(args.device, out, until)
+    header = {"surface_mm": parse_surface_mm(args.surface), "users": args.users}
+    recorder, ended = record_log(args.device, out, until, header)
     note = {"done": "", "interrupted": " (interrupted)", "lost": " (device lost)"}[ended]
     if recorder.closed_touches:
         note += f"; {recorder.closed_touches} touches still down were closed with an up"

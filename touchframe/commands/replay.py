@@ -12,6 +12,7 @@ import math
 import sys
 from typing import Any
 
+from touchframe.commands.people_args import add_people_arguments, log_collaborates
 from touchframe.console import UserError, print_json
 from touchframe.replay import replay
 from touchframe.scene import SELECTIONS
@@ -38,6 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(default: an adult brain in MNI space)")
     parser.add_argument("--selection", choices=("boxes", "spheres"), default=None,
                         help="selection regions: boxes or spheres (default: the log header's, else boxes)")
+    add_people_arguments(parser, surface=False)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -45,7 +47,8 @@ def run(args: argparse.Namespace) -> int:
     for warning in log.warnings:
         print(f"touchframe: warning: {warning}", file=sys.stderr)
     trace, final, stats = replay(log.contacts, log.surface, bounds=args.bounds,
-                                 max_contacts=log.max_contacts, selection=log_selection(args, log))
+                                 max_contacts=log.max_contacts, selection=log_selection(args, log),
+                                 collaborate=log_collaborates(args.users, log.header, log.max_contacts))
     if args.trace:
         for item in trace:
             print_json(item)
@@ -71,7 +74,12 @@ def _segments(trace: list[dict[str, Any]]) -> list[tuple[float, str, str, dict[s
     segments: list[tuple[float, str, str, dict[str, float]]] = []
     for item in trace:
         if "to" in item:
-            segments.append((item["t"], item["to"], item["reason"], {}))
+            who = f"person {item['user']}: " if "user" in item else ""
+            refused = (f" (refused: person {item['held_by']} holds the {item['refused']})"
+                       if "refused" in item else "")
+            segments.append((item["t"], item["to"], who + item["reason"] + refused, {}))
+            continue
+        if "command" not in item:
             continue
         if not segments:
             segments.append((item["t"], "Idle", "", {}))

@@ -88,14 +88,18 @@ Event = Touch | Down | Lift
 """A gesture event.  A move is the moved ``Touch`` itself, where it is now."""
 
 
-def classify(touch: Touch, scene: Scene, th: Thresholds) -> Down:
-    """What ``touch`` is on in ``scene``: its frame zone, and the selection region under it."""
+def classify(touch: Touch, scene: Scene, th: Thresholds, selection_mode: bool | None = None) -> Down:
+    """What ``touch`` is on in ``scene``: its frame zone, and the selection region under it.
+    ``selection_mode``: the touching person's (several people at one wall each have their
+    own); None: the scene's."""
+    if selection_mode is None:
+        selection_mode = scene.selection_mode
     zone = frame_zone(touch.x, touch.y, th)
     face: FaceHit | None = None
     sphere: SphereHit | None = None
     grab: Vec3 | None = None
     spheres = scene.selection == "spheres"
-    if spheres or (scene.selection_mode and zone.where is None):
+    if spheres or (selection_mode and zone.where is None):
         proj = scene.projection(th.settings)
         if spheres:
             sphere, grab = _sphere_under(proj, touch, scene)

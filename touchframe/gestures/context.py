@@ -2,7 +2,8 @@
 
 A handler is ``handler(ctx, record, event) -> (next record, output, why)``.  ``Context`` is
 one machine's (one person's): the settings bound to the surface, the touches the machine
-follows, and the scene and pipeline hold of the event being handled (read only).  ``output``
+follows, and the scene, selection mode and pipeline hold of the event being handled (read
+only).  ``output``
 is a new list of the commands the event emits, which the machine hands on as it is (with a
 ``Transition`` first when the state changed).  ``why`` is the touch and the reason behind a
 new gesture, for that ``Transition``; None while a gesture goes on.
@@ -41,7 +42,7 @@ pairs them, and a test checks the pairs)."""
 
 class Context:
     __slots__ = ("_mpu_1", "_mpu_radius", "_proj", "_proj_scene", "aspect", "ball_radius", "holding",
-                 "min_spread", "scene", "settings", "th", "touches")
+                 "min_spread", "scene", "selection_mode", "settings", "th", "touches")
 
     def __init__(self, settings: Settings, surface: Surface) -> None:
         self.settings = settings
@@ -56,6 +57,8 @@ class Context:
         # whether the pipeline holds back a contact that went down (``GestureMachine.handle``).
         self.scene: Scene
         self.holding = False
+        self.selection_mode = False
+        """The person's selection mode: the scene's, unless several people each have their own."""
         self._proj: Projection | None = None
         self._proj_scene: Scene | None = None
         self._mpu_radius = math.nan  # bounds radius that _mpu_1 was computed for

@@ -33,7 +33,7 @@ def on_trackball(ctx: Context, rec: Trackball, event: Event) -> Step:
         if refused is not None:
             return refused
         touch, scene = event.touch, ctx.scene
-        if not scene.selection_mode:
+        if not ctx.selection_mode:
             return RST(rec.finger, touch.id), [], Why(touch.id, "second touch inside")
         if scene.selection == "spheres":
             place: BoxPlace | SpherePlace = SpherePlace(rec.finger, touch.id)

@@ -79,13 +79,17 @@ class GestureMachine:
         return self._ctx.touches
 
     # ------------------------------------------------------------------ entry point
-    def handle(self, e: TouchEvent, scene: Scene, holding: bool = False) -> Output:
+    def handle(self, e: TouchEvent, scene: Scene, holding: bool = False,
+               selection_mode: bool | None = None) -> Output:
         """What ``e`` does.  ``holding``: the input pipeline is holding back a contact that went
         down (the ghost filter's wait): a frame gesture neither decides nor acts until that
-        contact's fate is known, since a second touch on the frame makes it Invalid."""
+        contact's fate is known, since a second touch on the frame makes it Invalid.
+        ``selection_mode``: this machine's person's, where several people share the wall (the
+        double tap that toggles it is then theirs, not the scene's); None: the scene's."""
         ctx = self._ctx
         ctx.scene = scene
         ctx.holding = holding
+        mode = ctx.selection_mode = scene.selection_mode if selection_mode is None else selection_mode
         touches = ctx.touches
         _, ident, kind, x, y = e  # one unpack: cheaper than reading the fields by name
         event: Event
@@ -103,14 +107,14 @@ class GestureMachine:
             if ident in touches:
                 return []  # cannot happen after the pipeline; never let it corrupt state
             touch = touches[ident] = Touch(ident, x, y, ctx.aspect)
-            event = classify(touch, scene, ctx.th)
+            event = classify(touch, scene, ctx.th, mode)
         elif kind == UP:
             lifted = touches.pop(ident, None)
             if lifted is None:
                 return []
             if not touches:
                 return self._enter(IDLE, Why(ident, "released"))
-            rest = classify(next(iter(touches.values())), scene, ctx.th) if len(touches) == 1 else None
+            rest = classify(next(iter(touches.values())), scene, ctx.th, mode) if len(touches) == 1 else None
             event = Lift(lifted, rest)
         elif kind == CANCEL:
             touches.clear()

@@ -29,7 +29,7 @@ def start(ctx: Context, down: Down, reason: str) -> Step:
             return Zoom(touch.id, where, touch.spot(), 0.0), [], Why(touch.id, f"{reason}: corner {where}")
         return Border(touch.id, where, touch.spot()), [], Why(touch.id, f"{reason}: edge {where}")
     scene = ctx.scene
-    if scene.selection_mode:
+    if ctx.selection_mode:
         if scene.selection == "spheres":
             hit, grab = down.sphere, down.grab
             if hit is not None and grab is not None:

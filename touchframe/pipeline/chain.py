@@ -26,13 +26,17 @@ class PipelineStats:
 
 
 class Pipeline:
-    def __init__(self, settings: Settings, surface: Surface, max_contacts: int | None = None) -> None:
+    def __init__(self, settings: Settings, surface: Surface, max_contacts: int | None = None,
+                 ghosts: bool = True) -> None:
+        """``ghosts``: the device makes ghosts (a two-camera board).  A screen that tracks ten
+        fingers makes none: its third contact is a real finger, and holding each new contact
+        back would only delay the people at the wall."""
         th = settings.resolve(surface)
         self.continuity = Continuity(th)
         self.ghosts = Ghosts(th, max_contacts)
         self.retain = Retain(th)
         self.dejitter = Dejitter(th)
-        self.stages = (self.ghosts, self.retain, self.dejitter)
+        self.stages = (self.ghosts, self.retain, self.dejitter) if ghosts else (self.retain, self.dejitter)
         self.t = float("-inf")
 
     def push(self, contact: Contact) -> list[TouchEvent]:

@@ -36,10 +36,10 @@ from touchframe.commands.explorer.options import ExploreOptions
 from touchframe.commands.explorer.pointer import pointer_contacts
 from touchframe.commands.explorer.recording import Recorder
 from touchframe.commands.explorer.worker import RenderWorker
+from touchframe.commands.people_args import surface_of, transport_collaborates
 from touchframe.data.from_toml import SceneSpec
 from touchframe.replay import Session
-from touchframe.scene import Bounds, Scene, apply
-from touchframe.scene_commands import ToggleSelection
+from touchframe.scene import Bounds, Scene
 from touchframe.settings import Settings
 from touchframe.touch_surface import Surface
 from touchframe.view_framing import start_camera
@@ -146,8 +146,8 @@ class Explorer:
         session.scene = dataclasses.replace(session.scene, camera=Camera())
 
     def toggle_selection(self) -> None:
-        session = self.driver.session
-        session.scene = apply(session.scene, ToggleSelection(), self.settings)
+        session = self.driver.session  # for everyone at the wall
+        session.set_selection_mode(not session.scene.selection_mode)
 
     def cycle_style(self, key: str) -> str:
         """The next value of the ``[style]`` key ``key`` (``fibers``, ``clip``), drawn from the next
@@ -237,12 +237,13 @@ def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: A
     settings = Settings()
     status = StatusLine()
     recorder = Recorder(device, status.say)
-    surface = (transport.surface if transport is not None and transport.surface else
-               Surface(*window_size))
+    surface = surface_of(transport.surface if transport is not None else None, options.surface_mm,
+                         Surface(*window_size))
     scene = Scene(bounds=bounds, aspect=surface.aspect,  # data files: framed, oblique
                   camera=start_camera(spec, bounds, surface.aspect, settings),
                   selection=spec.style.selection)
-    session = Session(settings, surface, scene, getattr(transport, "max_contacts", None))
+    session = Session(settings, surface, scene, getattr(transport, "max_contacts", None),
+                      collaborate=transport_collaborates(options.users, transport))
     driver = Driver(session, transport, on_contact=recorder.write, on_status=status.say)
     emulator = None
     if transport is None:

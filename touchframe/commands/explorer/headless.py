@@ -24,6 +24,7 @@ from renderers import registry
 from touchframe.commands.explorer.frames import FrameMaker
 from touchframe.commands.explorer.loop import Driver, Snapshot, key_moments
 from touchframe.commands.explorer.options import DEFAULT_OUT
+from touchframe.commands.people_args import transport_collaborates
 from touchframe.console import UserError
 from touchframe.gestures import Transition
 from touchframe.replay import Session
@@ -62,7 +63,8 @@ def _transitions(source: LogReplay, settings: Settings, scene: Scene) -> list[tu
         if isinstance(item, Transition):
             out.append((t, item.target.value))
 
-    session = Session(settings, source.surface, scene, source.max_contacts, on_item=keep)
+    session = Session(settings, source.surface, scene, source.max_contacts, on_item=keep,
+                      collaborate=transport_collaborates("auto", source))
     source.start()
     session.feed(source.poll())
     source.stop()
@@ -91,7 +93,8 @@ def run_headless(scene_name: str = "sample", log_path: str | None = None, out_di
     frame_size, final_size = _size(FRAME_HEIGHT, aspect), _size(FINAL_HEIGHT, aspect)
     moments = key_moments(_transitions(source, settings, start_scene), source.duration, frames)
 
-    driver = Driver(Session(settings, source.surface, start_scene, source.max_contacts), source)
+    driver = Driver(Session(settings, source.surface, start_scene, source.max_contacts,
+                            collaborate=transport_collaborates("auto", source)), source)
     maker = FrameMaker(spec, bounds, renderer or registry.DEFAULT, settings, stages=(1,))
     maker.open()
     try:

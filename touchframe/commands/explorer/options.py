@@ -24,6 +24,10 @@ class ExploreOptions:
     moving_scale: float = 0.5
     """Render size during a gesture, as a fraction of the window (``worker.RenderWorker``)."""
     out_dir: str = DEFAULT_OUT
+    users: str = "auto"
+    """``--users``: ``auto`` lets several people share a many-contact wall (``touchframe.crowd``)."""
+    surface_mm: tuple[float, float] | None = None
+    """``--surface``: the touch surface's size for a device that declares none."""
     snapshots: tuple[float, ...] = ()
     """Source times at which to hold a replay until its frame is on screen at full detail and save
     the window's pixels (``snapshot_dir``/``snap-<t>.png``): stills of a replay as the window
