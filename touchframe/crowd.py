@@ -28,6 +28,7 @@ from typing import Any, NamedTuple
 
 from touchframe.events import CANCEL, DOUBLE_TAP, DOWN, TAP, TouchEvent
 from touchframe.gestures import GestureMachine, State, Transition
+from touchframe.gestures.frame_zones import frame_zone
 from touchframe.gestures.records import (
     RST,
     BoxDrag,
@@ -42,7 +43,7 @@ from touchframe.gestures.records import (
     Translate,
     Zoom,
 )
-from touchframe.scene import AXES, Scene
+from touchframe.scene import Scene
 from touchframe.scene_commands import Command, ToggleSelection
 from touchframe.settings import Settings
 from touchframe.touch_surface import Surface
@@ -77,7 +78,7 @@ def needs(record: Record) -> frozenset[str]:
     if kind in _CAMERA_GESTURES:
         return _CAMERA
     if kind is PlaneDrag:
-        return frozenset({f"plane {AXES[record.line.axis]}"})  # type: ignore[union-attr]
+        return frozenset({f"plane {record.line.axis}"})  # type: ignore[union-attr]
     if kind is BoxDrag:
         return frozenset({f"box {record.face.box + 1}"})  # type: ignore[union-attr]
     if kind is SphereDrag or kind is SphereResize:
@@ -143,7 +144,7 @@ class Crowd:
     """The selection mode of a wall nobody has touched yet (the scene's, at the start)."""
 
     def __post_init__(self) -> None:
-        th = self.settings.resolve(self.surface)
+        th = self.th = self.settings.resolve(self.surface)
         self.w, self.h = th.width_mm, th.height_mm
 
     # ------------------------------------------------------------------ who touched
@@ -158,7 +159,9 @@ class Crowd:
                 person = self._new(t, device_user)
                 self.device_users[device_user] = person.user
         else:
-            person = self._within_reach(x, y) or self._frame_holder() or self._new(t, None)
+            person = (self._within_reach(x, y)
+                      or (frame_zone(x, y, self.th).where is None and self._frame_holder())
+                      or self._new(t, None))
         self.present[person.user] = person
         self.owner[touch] = person.user
         person.lifted = None

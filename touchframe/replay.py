@@ -67,9 +67,10 @@ class Session:
             if applied:
                 self.scene = apply_all(self.scene, applied, settings, skip=Transition)  # type: ignore[arg-type]
             if on_item is not None:
-                for s in said:
-                    self.user, self.refused = s.user, s.refused
-                    on_item(e.t, s.item)
+                for s in said:  # a refused gesture's commands never happened
+                    if s.applies or type(s.item) is Transition or type(s.item) is ToggleSelection:
+                        self.user, self.refused = s.user, s.refused
+                        on_item(e.t, s.item)
         self.user = self.refused = None
 
     def set_selection_mode(self, on: bool) -> None:

@@ -30,11 +30,12 @@ class Pipeline:
                  ghosts: bool = True) -> None:
         """``ghosts``: the device makes ghosts (a two-camera board).  A screen that tracks ten
         fingers makes none: its third contact is a real finger, and holding each new contact
-        back would only delay the people at the wall."""
+        back would only delay the people at the wall; and several people use it, so a tap is
+        one person's (``Retain``)."""
         th = settings.resolve(surface)
         self.continuity = Continuity(th)
         self.ghosts = Ghosts(th, max_contacts)
-        self.retain = Retain(th)
+        self.retain = Retain(th, per_person=not ghosts)
         self.dejitter = Dejitter(th)
         self.stages = (self.ghosts, self.retain, self.dejitter) if ghosts else (self.retain, self.dejitter)
         self.t = float("-inf")

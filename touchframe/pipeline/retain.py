@@ -74,8 +74,11 @@ class _Held(NamedTuple):
 
 
 class Retain:
-    def __init__(self, th: Thresholds) -> None:
+    def __init__(self, th: Thresholds, per_person: bool = False) -> None:
+        """``per_person``: several people share the wall, so a tap or a double tap is one
+        person's: only touches within ``reach_mm`` (where they went down) make it no tap."""
         s = th.settings
+        self.reach_mm = s.reach_mm if per_person else math.inf
         self.w = th.width_mm
         self.h = th.height_mm
         self.s = s
@@ -107,8 +110,10 @@ class Retain:
             stamp = min(deadline, t)
             del self.held[ident]
             out.append(record(TouchEvent, (stamp, ident, UP, x, y)))
-            if not (tap_like and track.solo and not self.active):
-                self.last_tap = None  # a swipe between two taps: no double tap
+            if not (tap_like and track.solo and not self._near(x, y)):
+                last = self.last_tap
+                if last is not None and self._within_reach(x, y, last[1], last[2]):
+                    self.last_tap = None  # a swipe between two taps: no double tap
                 continue
             last = self.last_tap
             if (last is not None and track.t0 - last[0] <= self.s.double_tap_gap_s
@@ -120,6 +125,16 @@ class Retain:
                 out.append(record(TouchEvent, (stamp, ident, TAP, x, y)))
                 self.last_tap = (t_lift, x, y)
         self.next_deadline = min((h.deadline for h in self.held.values()), default=math.inf)
+
+    def _within_reach(self, x0: float, y0: float, x1: float, y1: float) -> bool:
+        return math.hypot((x1 - x0) * self.w, (y1 - y0) * self.h) <= self.reach_mm
+
+    def _near(self, x: float, y: float) -> list[_Track]:
+        """The touches down that may be the same person's as one at (x, y): all of them,
+        unless several people share the wall."""
+        if self.reach_mm == math.inf:
+            return list(self.active.values())
+        return [a for a in self.active.values() if self._within_reach(x, y, a.x0, a.y0)]
 
     def _continue_held(self, e: TouchEvent) -> int | None:
         """The id of a held lift that this new touch continues, if any (nearest wins)."""
@@ -163,8 +178,9 @@ class Retain:
                     # really ended.  Say so now, so the new touch starts a one-touch gesture
                     # instead of looking like a second finger for the rest of the hold.
                     self._expire(te, out, everything=True)
-                solo = not self.active
-                for other in self.active.values():
+                near = self._near(x, y)
+                solo = not near
+                for other in near:
                     other.solo = False
                 self.active[eid] = _Track(te, x, y, solo)
                 out.append(e)
