@@ -27,7 +27,7 @@ def finger(ident: int, t0: float, path: list[tuple[float, float, float]], user: 
            ) -> list[Contact]:
     """Samples along ``path`` [(seconds, x_mm, y_mm), …], linear between its points."""
     out = []
-    (ta, xa, ya) = path[0]
+    _, xa, ya = path[0]
     out.append(Contact(t0, ident, "down", xa / WALL.width_mm, ya / WALL.height_mm, user))
     t = t0
     for tb, xb, yb in path[1:]:
@@ -109,7 +109,8 @@ def test_two_people_on_two_edges_are_two_gestures_one_person_on_two_is_invalid()
     trace, _ = run(merge(pan(300, 0.0, 1), pan(2500, 0.05, 5)))
     assert paths(trace) == {1: ["Border", "Translate", "Idle"], 2: ["Border", "Translate", "Idle"]}
     assert [i["user"] for i in trace if "refused" in i] == [2]  # the first to decide pans
-    one = merge(finger(1, 0.0, [(0, 300, 25), (0.5, 300, 25)]), finger(2, 0.1, [(0, 25, 300), (0.3, 25, 300)]))
+    one = merge(finger(1, 0.0, [(0, 300, 25), (0.5, 300, 25)]),
+                finger(2, 0.1, [(0, 25, 300), (0.3, 25, 300)]))
     assert "Invalid" in paths(run(one)[0])[1]
 
 
@@ -143,7 +144,7 @@ def test_device_identity_wins_over_reach():
 def test_a_hand_over_takes_the_camera_once_the_first_lifts():
     first = pan(300, 0.0, 1)
     second = pan(2500, first[-1].t + 0.2, 5)
-    trace, final = run(merge(first, second))
+    trace, _ = run(merge(first, second))
     assert not any("refused" in i for i in trace)
     assert paths(trace) == {1: ["Border", "Translate", "Idle"], 2: ["Border", "Translate", "Idle"]}
 

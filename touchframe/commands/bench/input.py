@@ -4,6 +4,8 @@ Throughput: the same long two-touch log (``synth.long_session``) is pushed throu
   1. a baseline loop that only unpacks each sample (the floor of any per-event Python work),
   2. the input pipeline alone,
   3. pipeline + gesture machine + scene updates (what a replay or the app does per event),
+  4. the same on a five-person, ten-contact log (``synth.five_people``) with collaboration on
+     (pipeline, people, one machine each, holds, scene),
 ``--runs`` times each; medians are reported, and the ratio to the baseline, because absolute
 times on a shared 2-core machine drift from run to run while the ratio barely does.
 
@@ -22,7 +24,7 @@ from dataclasses import replace
 from typing import Any
 
 from touchframe.commands.bench import add_runs_and_json
-from touchframe.commands.bench.touch_streams import labelled_lifts, long_session
+from touchframe.commands.bench.touch_streams import five_people, labelled_lifts, long_session
 from touchframe.console import UserError, print_json
 from touchframe.events import UP, Contact
 from touchframe.pipeline import Pipeline
@@ -32,6 +34,8 @@ from touchframe.settings import Settings
 from touchframe.touch_surface import Surface
 
 BOARD = Surface(1920, 1080, 1150.0, 650.0)
+WALL = Surface(3840, 1440, 4000.0, 1500.0)
+"""The five-person log's wall: a ten-point screen, collaboration on."""
 RETAIN_MS = (0, 20, 40, 60, 80, 100, 120, 150, 200)
 
 
@@ -57,6 +61,13 @@ def _full(contacts: list[Contact]) -> None:
         push(c)
 
 
+def _full_5users(contacts: list[Contact]) -> None:
+    s = Session(Settings(), WALL, Scene(aspect=WALL.aspect), 10, collaborate=True)
+    push = s.push
+    for c in contacts:
+        push(c)
+
+
 def _median_seconds(fn, contacts: list[Contact], runs: int) -> float:
     times = []
     for _ in range(runs):
@@ -75,6 +86,11 @@ def throughput(events: int, runs: int) -> dict[str, Any]:
         result[f"{name}_events_per_s"] = len(contacts) / seconds
     result["events_per_s"] = result["full_events_per_s"]
     result["full_over_baseline"] = result["full_s"] / result["baseline_s"]
+    crowd = five_people(events)  # in the same run: the machine's drift cancels in the ratio
+    base = _median_seconds(_baseline, crowd, runs)
+    result["baseline_5users_s"] = base
+    result["full_5users_s"] = _median_seconds(_full_5users, crowd, runs)
+    result["full_over_baseline_5users"] = result["full_5users_s"] / base
     return result
 
 
@@ -132,6 +148,8 @@ def run(args: argparse.Namespace) -> int:
                         ("full", "pipeline + gestures + scene")):
         print(f"  {label:<34}{result[name + '_s']:>10.3f}{result[name + '_events_per_s']:>14,.0f}"
               f"{result[name + '_s'] / result['baseline_s']:>12.1f}")
+    print(f"  {'five people, ten contacts (full)':<34}{result['full_5users_s']:>10.3f}"
+          f"{n / result['full_5users_s']:>14,.0f}{result['full_over_baseline_5users']:>12.1f}")
     goal = "meets" if result["events_per_s"] >= 100_000 else "MISSES"
     print(f"  -> {result['events_per_s']:,.0f} events/s {goal} the 100,000 events/s goal "
           f"(a 200 Hz two-touch board sends 400/s)")

@@ -105,3 +105,33 @@ def labelled_lifts(count: int, seed: int = 2) -> tuple[list[Contact], list[tuple
         out.append(Contact(t, 1, UP, x2, y2))
         t += 0.5
     return out, labels
+
+
+def five_people(events: int, seed: int = 3) -> list[Contact]:
+    """Five people side by side at a 4 x 1.5 m ten-point wall, two fingers each, at 200 Hz:
+    one turns the brain with two fingers (RST, the camera), the others drag planes with an
+    edge finger and one inside (some refused: one plane, two asking), over and over."""
+    rng = random.Random(seed)
+    out: list[Contact] = []
+    dt = 1.0 / RATE_HZ
+    noise = 0.0002
+    t = 0.0
+    while len(out) < events:
+        n = 200
+        for k in range(n):
+            s = k / (n - 1)
+            kind = DOWN if k == 0 else UP if k == n - 1 else MOVE
+            for person in range(5):
+                x0 = 0.1 + 0.2 * person
+                if person == 0:
+                    points = ((x0 - 0.03 + 0.02 * s, 0.5 - 0.1 * s), (x0 + 0.03 + 0.02 * s, 0.5 + 0.1 * s))
+                else:
+                    points = ((x0, 0.985),
+                              (x0 + 0.04 + 0.05 * s * (person % 2), 0.6 - 0.2 * s * (person // 3)))
+                for finger, (x, y) in enumerate(points):
+                    x = min(max(x + rng.gauss(0.0, noise), 0.0), 1.0)
+                    y = min(max(y + rng.gauss(0.0, noise), 0.0), 1.0)
+                    out.append(Contact(t + k * dt + (2 * person + finger) * 1e-5, 2 * person + finger + 1,
+                                       kind, x, y))
+        t += n * dt + 0.4
+    return out[:events]
