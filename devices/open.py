@@ -4,10 +4,14 @@
     hid:PATH          a hidapi path, e.g. hid:/dev/hidraw3 (``touchframe devices list`` shows them)
     serial://…        a serial touch controller, e.g. serial:///dev/ttyUSB0?protocol=…&baud=…
     replay:LOG.jsonl  a recorded touch log, played back in real time
+    tuio://[BIND][:PORT]  TUIO 1.1 / 2.0 touches over UDP (default 127.0.0.1:3333)
 
 A scheme is looked up first in the entry point group ``touchframe.devices`` (a plugin
 package can add a scheme, or replace one) and then in ``BUILTIN``; either names a factory
-``factory(spec: str) -> Transport`` that gets the whole spec.  The concrete modules are
+``factory(spec: str, **options) -> Transport`` that gets the whole spec.  Options are what
+the command line says beside ``--device`` (``allow`` = ``--tuio-allow``, ``surface`` =
+``--surface``); one is passed only when given, and a factory that takes no such keyword is
+told so in one line, so a flag never silently does nothing.  The concrete modules are
 imported only when their scheme is asked for, so opening a log never loads hidapi, and a
 missing optional library is one line (``DeviceError``), not a traceback.
 """
@@ -15,20 +19,25 @@ missing optional library is one line (``DeviceError``), not a traceback.
 from __future__ import annotations
 
 import importlib
+import inspect
 import re
 from collections.abc import Callable
 from importlib.metadata import entry_points
+from typing import Any
 
 from devices.base import DeviceError, Transport
 
 GROUP = "touchframe.devices"
 ACCEPTED = ("hid:VID:PID (hex, e.g. hid:0b8c:0092), hid:PATH, "
-            "serial:///dev/ttyUSB0?protocol=…&baud=…, replay:LOG.jsonl")
+            "serial:///dev/ttyUSB0?protocol=…&baud=…, replay:LOG.jsonl, tuio://[BIND][:PORT]")
+OPTION_FLAGS = {"allow": "--tuio-allow", "surface": "--surface"}
+"""The command-line flag of each factory option, for the one-line error."""
 
 BUILTIN: dict[str, str] = {
     "hid": "devices.open:open_hid",
     "serial": "devices.open:open_serial",
     "replay": "devices.open:open_replay",
+    "tuio": "devices.tuio:open_tuio",
 }
 """The built-in schemes; the same lines are registered as entry points in pyproject.toml."""
 
@@ -62,16 +71,30 @@ def factory_for(scheme: str) -> Callable[[str], Transport] | None:
     return _load(target, scheme) if target is not None else None
 
 
-def open_device(spec: str) -> Transport:
+def _takes(factory: Callable[..., Transport], name: str) -> bool:
+    try:
+        params = inspect.signature(factory).parameters.values()
+    except (TypeError, ValueError):
+        return False
+    return any(p.name == name or p.kind is p.VAR_KEYWORD for p in params)
+
+
+def open_device(spec: str, **options: Any) -> Transport:
     """A transport for ``spec``, not started yet.  Raises ``DeviceError`` (one line) when the
-    spec is not one of the accepted forms or its device cannot be set up."""
+    spec is not one of the accepted forms, an option does not apply to its kind, or its device
+    cannot be set up.  Options that are None were not given and are not passed."""
     match = _SCHEME.match(spec.strip())
     if match is None:
         raise _bad(spec)
-    factory = factory_for(match.group(1).lower())
+    scheme = match.group(1).lower()
+    factory = factory_for(scheme)
     if factory is None:
         raise _bad(spec)
-    return factory(spec.strip())
+    given = {name: value for name, value in options.items() if value is not None}
+    for name in given:
+        if not _takes(factory, name):
+            raise DeviceError(f"{OPTION_FLAGS.get(name, name)} does not apply to {scheme} devices")
+    return factory(spec.strip(), **given)
 
 
 # --------------------------------------------------------------------- built-in factories

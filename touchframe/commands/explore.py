@@ -26,9 +26,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from touchframe.data.scene_args import add_scene_arguments  # stdlib only: SCENE.toml|sample|FILE…
 
     add_scene_arguments(parser, view=True)
+    from touchframe.commands.device_args import add_device_arguments
+
     parser.add_argument("--device", default="auto",
                         help="auto (an attached HID digitizer, else the mouse) | mouse | hid:VID:PID | "
-                             "hid:PATH | serial:///dev/ttyUSB0?protocol=…")
+                             "hid:PATH | serial:///dev/ttyUSB0?protocol=… | tuio://[BIND][:PORT] "
+                             "(default 127.0.0.1:3333)")
+    add_device_arguments(parser)
     parser.add_argument("--renderer", default=None, help="renderer name (default illustrative)")
     parser.add_argument("--fullscreen", action="store_true", help="open the window fullscreen")
     add_size_argument(parser, "window size")
@@ -49,7 +53,10 @@ def run(args: argparse.Namespace) -> int:
 
     if not (math.isfinite(args.speed) and args.speed > 0):
         raise UserError(f"--speed must be a positive number, got {args.speed}")
+    from touchframe.commands.device_args import device_options as read_device_options
+
     size = parse_size(args.size)
+    device_options = read_device_options(args)  # a bad --surface is one line before anything opens
     if not (math.isfinite(args.moving_scale) and 0.1 <= args.moving_scale <= 1):
         raise UserError(f"--moving-scale must be in 0.1..1, got {args.moving_scale}")
     if args.replay and not Path(args.replay).is_file():
@@ -85,5 +92,5 @@ def run(args: argparse.Namespace) -> int:
     options = ExploreOptions(scene=args.scene, device=args.device, renderer=args.renderer,
                              fullscreen=args.fullscreen, size=size, record=args.record,
                              replay=args.replay, speed=args.speed, out_dir=args.out,
-                             moving_scale=args.moving_scale)
+                             moving_scale=args.moving_scale, device_options=device_options)
     return run_window(options)

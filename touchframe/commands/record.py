@@ -19,6 +19,7 @@ from typing import Any
 
 from devices.base import DeviceError
 from devices.open import open_device
+from touchframe.commands.device_args import add_device_arguments, device_options
 from touchframe.console import UserError
 from touchframe.live import LiveResult, is_status, pump, status_line
 from touchframe.touch_surface import Surface
@@ -66,9 +67,11 @@ def _open_log(out: Path, header: dict[str, Any]) -> LogRecorder:
     return LogRecorder(writer)
 
 
-def record_log(spec: str, out: Path, until: float | None, **loop: Any) -> tuple[LogRecorder, str]:
-    """Open ``spec`` and record it; see ``record_transport``."""
-    return record_transport(open_device(spec), spec, out, until, **loop)
+def record_log(spec: str, out: Path, until: float | None, device: dict[str, Any] | None = None,
+               **loop: Any) -> tuple[LogRecorder, str]:
+    """Open ``spec`` (with the ``device`` options of ``device_options``) and record it; see
+    ``record_transport``."""
+    return record_transport(open_device(spec, **(device or {})), spec, out, until, **loop)
 
 
 def record_transport(transport: Any, spec: str, out: Path, until: float | None,
@@ -120,7 +123,9 @@ def record_raw(spec: str, out: Path, until: float | None) -> tuple[int, float, s
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--device", required=True,
-                        help="hid:VID:PID | hid:PATH | serial:///dev/ttyUSB0?protocol=…&baud=…")
+                        help="hid:VID:PID | hid:PATH | serial:///dev/ttyUSB0?protocol=…&baud=… | "
+                             "tuio://[BIND][:PORT] (default 127.0.0.1:3333) | replay:LOG.jsonl")
+    add_device_arguments(parser)
     out = parser.add_mutually_exclusive_group(required=True)
     out.add_argument("--out", help="touch log to write (.jsonl, flushed per event)")
     out.add_argument("--raw", help="hid-recorder file to write (HID devices only)")
@@ -130,12 +135,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     until = _seconds(args)
     if getattr(args, "raw", None):
+        if getattr(args, "tuio_allow", None) or getattr(args, "surface", None):
+            raise UserError("--raw records HID reports as they are: --tuio-allow and --surface do not apply")
         count, seconds, ended = record_raw(args.device, Path(args.raw), until)
         print(f"Recorded {count} HID reports over {seconds:.2f} s to {args.raw}"
               + ("" if ended == "done" else f" ({ended})") + ".")
         return EXIT_LOST if ended == "lost" else 0
     out = Path(args.out)
-    recorder, ended = record_log(args.device, out, until)
+    recorder, ended = record_log(args.device, out, until, device_options(args))
     note = {"done": "", "interrupted": " (interrupted)", "lost": " (device lost)"}[ended]
     if recorder.closed_touches:
         note += f"; {recorder.closed_touches} touches still down were closed with an up"

@@ -3,7 +3,8 @@ it without loading kivy) and which input ``--device auto`` picks."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 from touchframe.commands.sizes import DEFAULT_SIZE
 from touchframe.instrument import NULL, Observer
@@ -15,6 +16,8 @@ DEFAULT_OUT = "touchframe-out"
 class ExploreOptions:
     scene: str = "sample"
     device: str = "auto"
+    device_options: dict[str, Any] = field(default_factory=dict)
+    """``open_device`` options beside ``device`` (``--tuio-allow``, ``--surface``; None = not given)."""
     renderer: str | None = None
     fullscreen: bool = False
     size: tuple[int, int] = DEFAULT_SIZE

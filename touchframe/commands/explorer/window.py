@@ -68,10 +68,16 @@ def run_window(options: ExploreOptions) -> int:
     else:
         if device == "auto":
             device = auto_device()
+        given = sorted(name for name, value in options.device_options.items() if value is not None)
+        if device == "mouse" and given:
+            from devices.open import OPTION_FLAGS
+            from touchframe.console import UserError
+
+            raise UserError(f"{OPTION_FLAGS[given[0]]} does not apply to the mouse")
         if device != "mouse":
             from devices.open import open_device
 
-            transport = open_device(device)
+            transport = open_device(device, **options.device_options)
     device_t0 = None
     if transport is not None and not options.replay:
         transport.start()  # a device that cannot open: one line (DeviceError), before any window
