@@ -42,6 +42,9 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 from urllib.parse import urlsplit
 
+from pythonosc.osc_message import OscMessage, ParseError
+from pythonosc.parsing import osc_types
+
 from devices.base import DeviceError, DeviceStatus
 from touchframe.events import DOWN, MOVE, UP, Contact
 from touchframe.touch_surface import Surface
@@ -70,6 +73,9 @@ reference client uses the same window)."""
 LOOPBACK = (ipaddress.ip_network("127.0.0.0/8"), ipaddress.ip_network("::1/128"))
 CUR, PTR = "/tuio/2Dcur", "/tuio2/ptr"
 BUNDLE = b"#bundle\x00"
+ARG_TYPES = frozenset("ifsbhdtTFN")
+"""OSC argument types a TUIO message may carry (int, float, string, blob, int64, double, time
+tag, true, false, nil): TUIO's own are i, f, s and t."""
 _ADDRESS_CACHE = 1024
 
 Network = ipaddress.IPv4Network | ipaddress.IPv6Network
@@ -229,12 +235,48 @@ def _tuio2_message(address: str, args: list[Any], out: _Frame) -> None:
         out.points[sid] = (x, y, user or None)
 
 
-def decode(packet: Any) -> dict[str, _Frame]:
-    """A python-osc packet → the 2Dcur / ptr frames in it, checked; ``_Drop`` when it is not
-    a whole, in-range TUIO bundle (see the module docstring)."""
+def messages(data: bytes) -> list[Any]:
+    """The messages of one OSC bundle, each parsed by python-osc's ``OscMessage``; ``_Drop``
+    unless the whole datagram is a flat bundle of well-formed messages with TUIO's argument types.
+
+    Why the bundle is walked here and not by ``OscPacket``: python-osc is lenient where a
+    listener on a network must be strict, and it logs on the root logger as it goes: an element
+    it cannot identify and an argument type it does not know are each skipped with a
+    ``logging.warning`` (seen in this module's fuzz test, one warning per bad packet), so a stream
+    of bad packets would become a stream of log lines and half-read bundles would be applied.
+    The walk (size-prefixed elements, OSC 1.0) and the type-tag check keep python-osc on the
+    paths where it raises ``ParseError`` instead."""
+    if len(data) < 16 or not data.startswith(BUNDLE):
+        raise _Drop("malformed")
+    out, index, end = [], 16, len(data)
+    while index < end:
+        if index + 4 > end:
+            raise _Drop("malformed")
+        size = int.from_bytes(data[index:index + 4], "big", signed=True)
+        index += 4
+        element = data[index:index + size]
+        if size <= 0 or size % 4 or index + size > end or not element.startswith(b"/"):
+            raise _Drop("malformed")
+        index += size
+        try:
+            at = osc_types.get_string(element, 0)[1]
+            tags = osc_types.get_string(element, at)[0] if at < size else ","
+        except osc_types.ParseError:
+            raise _Drop("malformed") from None
+        if not tags.startswith(",") or not set(tags[1:]) <= ARG_TYPES:
+            raise _Drop("malformed")
+        try:
+            out.append(OscMessage(element))
+        except ParseError:
+            raise _Drop("malformed") from None
+    return out
+
+
+def decode(data: bytes) -> dict[str, _Frame]:
+    """One datagram → the 2Dcur / ptr frames in it, checked; ``_Drop`` when it is not a whole,
+    in-range TUIO bundle (see the module docstring)."""
     frames: dict[str, _Frame] = {}
-    for timed in packet.messages:
-        message = timed.message
+    for message in messages(data):
         address, args = message.address, message.params
         if address == CUR:
             _cur_message(args, frames.setdefault(CUR, _Frame()))
@@ -414,8 +456,6 @@ class TuioTransport:
         return known
 
     def _run(self) -> None:
-        from pythonosc.osc_packet import OscPacket
-
         sock, stats = self._sock, self.stats
         assert sock is not None
         buf = bytearray(MAX_PACKET + 1)
@@ -445,13 +485,11 @@ class TuioTransport:
                 continue
             tokens -= 1.0
             try:
-                if bytes(view[:8]) != BUNDLE:  # TUIO sends bundles only
-                    raise _Drop("malformed")
-                frames = decode(OscPacket(bytes(view[:size])))
+                frames = decode(bytes(view[:size]))
             except _Drop as drop:
                 setattr(stats, drop.args[0], getattr(stats, drop.args[0]) + 1)
                 continue
-            except Exception:  # python-osc raises ParseError, but fuzz finds struct/index errors too
+            except Exception:  # ParseError is python-osc's word, but a parser is not our proof
                 stats.malformed += 1
                 continue
             self._apply(sender, frames, now - self._t0)
