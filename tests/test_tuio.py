@@ -254,9 +254,8 @@ def test_moves_between_two_polls_coalesce_into_the_newest(tuio, sender):
 def test_a_short_flood_is_parsed_at_most_at_rate_and_the_rest_counted(tuio):
     rate = 500
     listener = tuio(rate=rate)
-    packets = [cur_bundle(i + 1, [(1, (i % 100) / 100, 0.5)]) for i in range(200)]
     t0 = time.monotonic()
-    flood = Flood(listener.address, packets, rate=10_000, seconds=0.4).start()
+    flood = Flood(listener.address, rate=10_000, seconds=0.4, cursors=1).start()
     sent = flood.join()
     stats = _accepted(listener, sent)
     elapsed = time.monotonic() - t0

@@ -10,10 +10,15 @@ from __future__ import annotations
 
 import contextlib
 import ipaddress
+import os
+import signal
 import socket
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 from typing import Any
 
 from pythonosc.osc_bundle_builder import IMMEDIATELY, OscBundleBuilder
@@ -92,29 +97,55 @@ def send_paced(sock: socket.socket, to: tuple[str, int], packets: Sequence[bytes
 
 
 class Flood:
-    """``send_paced`` on its own thread, from a fresh loopback socket; ``join()`` -> sent count."""
+    """``send_paced`` in a child process (``python -m devices.tuio.encode``), so the flood's own
+    CPU and GIL are not the listener's, as a tracker on another machine would be; ``join()`` and
+    ``stop()`` return how many packets it sent.  The child ends by itself after ``seconds``."""
 
-    def __init__(self, to: tuple[str, int], packets: Sequence[bytes], rate: float, seconds: float) -> None:
+    def __init__(self, to: tuple[str, int], rate: float, seconds: float, cursors: int = 10) -> None:
+        if not ipaddress.ip_address(to[0]).is_loopback:
+            raise ValueError(f"send to the loopback address only, not {to[0]}")
+        self.args = [sys.executable, "-m", "devices.tuio.encode", to[0], str(to[1]), str(rate),
+                     str(seconds), str(cursors)]
         self.sent = 0
-        self._stop = threading.Event()
-        self._sock = loopback_socket()
-        self._thread = threading.Thread(target=self._run, args=(to, packets, rate, seconds),
-                                        name="tuio flood", daemon=True)
-
-    def _run(self, to: tuple[str, int], packets: Sequence[bytes], rate: float, seconds: float) -> None:
-        try:
-            self.sent = send_paced(self._sock, to, packets, rate, seconds, self._stop)
-        finally:
-            self._sock.close()
+        self._proc: subprocess.Popen[str] | None = None
 
     def start(self) -> Flood:
-        self._thread.start()
+        root = str(Path(__file__).resolve().parents[2])
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+            p for p in (root, os.environ.get("PYTHONPATH", "")) if p))
+        self._proc = subprocess.Popen(self.args, stdout=subprocess.PIPE, text=True, env=env)
         return self
 
     def stop(self) -> int:
-        self._stop.set()
+        if self._proc is not None and self._proc.poll() is None:
+            self._proc.send_signal(signal.SIGTERM)
         return self.join()
 
     def join(self, timeout: float = 70.0) -> int:
-        self._thread.join(timeout)
+        if self._proc is not None:
+            out, _ = self._proc.communicate(timeout=timeout)
+            self.sent = int(out.strip() or 0)
+            self._proc = None
         return self.sent
+
+
+def sweep(count: int, cursors: int) -> list[bytes]:
+    """``count`` TUIO 1.1 bundles of ``cursors`` cursors sweeping across the surface, fseq 1, 2, …"""
+    return [cur_bundle(i + 1, [(c + 1, (i % 100) / 100, (c + 0.5) / cursors) for c in range(cursors)])
+            for i in range(count)]
+
+
+def main(argv: list[str]) -> int:
+    """``python -m devices.tuio.encode HOST PORT RATE SECONDS CURSORS``: flood, print the count."""
+    host, port, rate, seconds, cursors = argv
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    with loopback_socket() as sock:
+        packets = sweep(500, int(cursors))
+        sent = send_paced(sock, (host, int(port)), packets, float(rate), float(seconds), stop)
+    print(sent, flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))

@@ -57,9 +57,11 @@ MAX_PACKET = 8192
 inside one Ethernet frame (1472 bytes), so anything bigger is not a tracker."""
 MAX_CONTACTS = 64
 """Contacts one sender may have alive: far above any panel (10-20 points) or table."""
-RATE = 2000
+RATE = 400
 """Packets parsed per second: a tracker sends one bundle per camera frame (60-200 Hz), so this
-is ten trackers' worth; at ~30 µs a bundle it is at most 6 % of one core."""
+is two fast trackers' worth. Measured, a ten-cursor bundle takes 157 µs to decode (2-core
+machine), so the parse is at most 6 % of one core whatever arrives; 2000/s cost the explorer a
+quarter of its fps under a 10,000 packets/s flood."""
 PENDING_MAX = 4096
 """Decoded samples waiting for ``poll()``; a packet that would add more is dropped."""
 SILENT_S = 2.0

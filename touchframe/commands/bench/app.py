@@ -95,6 +95,25 @@ class _Stopwatch:
         self.bench.record(self.name, time.perf_counter() - self.started)
 
 
+def _flood_comparison(args: argparse.Namespace) -> int:
+    from touchframe.commands.bench.tuio_flood import compare
+
+    argv = ["--size", args.size, "--seconds", str(args.seconds), "--moving-scale", str(args.moving_scale),
+            *(["--replay", args.replay] if args.replay else [])]
+    result = compare(argv, args.tuio_flood)
+    if args.json:
+        print_json(result)
+    else:
+        base, flood = result["baseline"], result["flood"]
+        tuio = flood.get("tuio", {})
+        print(f"explorer fps without / with a TUIO flood: {base.get('fps_median')} / "
+              f"{flood.get('fps_median')} (ratio {result['fps_ratio']})")
+        print(f"  flood: {tuio.get('sent')} packets in {tuio.get('flood_s')} s "
+              f"({tuio.get('packets_per_s_sent')}/s), dropped {tuio.get('stats', {}).get('dropped')} "
+              f"({tuio.get('stats')}); poll per tick median {tuio.get('poll_ms_median')} ms")
+    return 0 if result["rc"] == 0 else 1
+
+
 class AppBench(NullObserver):
     """The observer ``measure`` attaches to the explorer (see the module docstring). The window
     thread's stages only: the render thread's frame parts come with each frame
@@ -119,6 +138,10 @@ class AppBench(NullObserver):
         self.last[name] = seconds
         if name == SCENE:  # the tick's input stages are over
             self.ticks.append(self.last.get(INPUT, 0.0) + seconds)
+
+    def finish(self) -> dict[str, Any]:
+        """What the bench adds to the result once the window is closed (``FloodBench``: the flood)."""
+        return {}
 
     def mark(self, name: str, **values: Any) -> None:
         if name == START:
@@ -145,17 +168,27 @@ class AppBench(NullObserver):
 
 
 def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, seconds: float = 14.0,
-            renderer: str | None = None, moving_scale: float = 0.5) -> dict[str, Any]:
+            renderer: str | None = None, moving_scale: float = 0.5, flood: float = 0.0) -> dict[str, Any]:
+    """One run of the bench; ``flood`` > 0 adds a TUIO flood of that many packets/s
+    (``tuio_flood.FloodBench``) and its numbers under ``"tuio"``."""
     from touchframe.commands.explorer.headless import bundled_tour
     from touchframe.commands.explorer.options import ExploreOptions
     from touchframe.commands.explorer.window import run_window
 
     if not any(os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")):
         os.environ["SDL_VIDEODRIVER"] = "offscreen"
-    bench = AppBench(seconds)
+    if flood > 0:
+        from touchframe.commands.bench.tuio_flood import FloodBench
+
+        bench: AppBench = FloodBench(seconds, flood)
+    else:
+        bench = AppBench(seconds)
     options = ExploreOptions(replay=str(replay or bundled_tour()), size=size, renderer=renderer,
                              quit_after_replay=True, moving_scale=moving_scale, observer=bench)
-    rc = run_window(options)
+    try:
+        rc = run_window(options)
+    finally:
+        tuio = bench.finish()
     numbers, ticks, app = bench.numbers, bench.ticks, bench.app
     latencies = numbers.latencies
     median_interval = statistics.median(numbers.intervals) if numbers.intervals else None
@@ -178,6 +211,7 @@ def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, sec
         "first_frame_s": round(app.first_frame_s, 2) if app and app.first_frame_s else None,
         "full_detail_s": round(app.full_detail_s, 2) if app and app.full_detail_s else None,
         "samples": {"latency": len(latencies), "fps_intervals": len(numbers.intervals), "ticks": len(ticks)},
+        **({"tuio": tuio} if tuio else {}),
     }
 
 
@@ -187,6 +221,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=14.0, help="source seconds to replay (default 14)")
     parser.add_argument("--moving-scale", type=float, default=0.5,
                         help="render size during a gesture, fraction of the window (default 0.5)")
+    parser.add_argument("--tuio-flood", type=float, default=0.0, metavar="PPS",
+                        help="also run with a loopback TUIO flood of PPS packets/s and compare the fps "
+                             "(two runs, same arguments; e.g. 10000)")
+    parser.add_argument("--tuio-flood-phase", type=float, default=None, help=argparse.SUPPRESS)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -198,7 +236,12 @@ def run(args: argparse.Namespace) -> int:
                         f"{args.moving_scale}")
     if args.replay and not os.path.isfile(args.replay):
         raise UserError(f"--replay {args.replay}: no such file")
-    result = measure(args.replay, parse_size(args.size), args.seconds, moving_scale=args.moving_scale)
+    if not 0 <= args.tuio_flood <= 100_000:
+        raise UserError(f"--tuio-flood must be 0..100000 packets/s, got {args.tuio_flood}")
+    if args.tuio_flood > 0 and args.tuio_flood_phase is None:
+        return _flood_comparison(args)
+    result = measure(args.replay, parse_size(args.size), args.seconds, moving_scale=args.moving_scale,
+                     flood=args.tuio_flood_phase or 0.0)
     if args.json:
         print_json(result)
         return 0 if result["rc"] == 0 else 1
