@@ -260,9 +260,9 @@ def test_a_short_flood_is_parsed_at_most_at_rate_and_the_rest_counted(tuio):
     stats = _accepted(listener, sent)
     elapsed = time.monotonic() - t0
     assert sent == 4000
-    assert stats.accepted <= rate * elapsed + rate / 10 + 1  # the bucket: rate/s plus its burst
-    assert stats.flood >= sent - stats.accepted - 50  # the rest are counted (the kernel may drop a few)
-    assert stats.accepted + stats.dropped <= sent
+    assert stats.accepted + stats.late <= rate * elapsed + rate / 10 + 1  # the bucket: rate/s + burst
+    assert stats.flood > sent / 2  # not read: dropped by the kernel, counted (SO_RXQ_OVFL)
+    assert stats.accepted + stats.dropped == sent, stats.as_dict()
     assert len(listener.poll()) <= 2  # one contact: a down and its newest move
 
 

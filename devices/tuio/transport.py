@@ -21,9 +21,13 @@ The port moves what a room full of people sees, so the defaults are closed:
 
 Every drop is counted by reason in ``stats``; none raises.
 
-Flood: the reader thread receives every datagram, but parses at most ``rate`` per second
-(a token bucket; the rest are counted as ``flood`` and not parsed, a few microseconds each), and
-coalesces what it decodes: of the moves of one contact between two polls only the newest is
+Flood: the reader thread receives and parses at most ``rate`` datagrams per second (a token
+bucket); over it, it sleeps, and the kernel drops what no longer fits the socket's receive
+buffer (counted as ``flood`` from ``SO_RXQ_OVFL``).  Not reading matters more than not parsing:
+a thread that wakes for every datagram takes the GIL from the render and window threads
+thousands of times a second (measured: receiving 4,500/s and dropping them unparsed halved the
+explorer's fps on 2 cores while the thread itself used 7 % of a core).  It coalesces what it
+decodes: of the moves of one contact between two polls only the newest is
 kept, downs and ups always are.  So a frame's ``poll()`` costs as much as the contacts that
 changed, not as the packets that came, and the thread's CPU is bounded by ``rate`` whatever the
 sender does.  A tracker that goes silent for ``SILENT_S`` with contacts down, and ``stop()``, end
@@ -32,9 +36,11 @@ its touches with ``up``.
 
 from __future__ import annotations
 
+import contextlib
 import ipaddress
 import math
 import socket
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterable
@@ -100,7 +106,8 @@ class TuioStats:
     """NaN / infinite / outside [0, 1] positions, negative ids, too many contacts."""
     late: int = 0
     flood: int = 0
-    """Over ``rate`` per second: received, not parsed."""
+    """Dropped by the kernel (a full receive buffer, ``SO_RXQ_OVFL`` on Linux): while the reader
+    is over ``rate`` it does not read, so a flood costs the process nothing per packet."""
     overflow: int = 0
     """``poll()`` fell ``PENDING_MAX`` samples behind."""
 
@@ -360,6 +367,8 @@ class TuioTransport:
         self._thread: threading.Thread | None = None
         self._sock: socket.socket | None = None
         self._t0 = 0.0
+        self.reader_cpu_s = 0.0
+        """CPU seconds the reader thread used (set when it ends): what a flood costs here."""
 
     @classmethod
     def from_spec(cls, spec: str, allow: str | None = None, surface: Surface | None = None,
@@ -458,14 +467,32 @@ class TuioTransport:
         return known
 
     def _run(self) -> None:
+        try:
+            self._read()
+        finally:
+            self.reader_cpu_s = time.thread_time()
+
+    def _read(self) -> None:
         sock, stats = self._sock, self.stats
         assert sock is not None
         buf = bytearray(MAX_PACKET + 1)
         view = memoryview(buf)
         tokens, burst, last = float(self.rate) / 10, float(self.rate) / 10, self._clock()
+        overflow_opt = getattr(socket, "SO_RXQ_OVFL", 40 if sys.platform.startswith("linux") else None)
+        ancsize = 0
+        if overflow_opt is not None:
+            with contextlib.suppress(OSError):
+                sock.setsockopt(socket.SOL_SOCKET, overflow_opt, 1)
+                ancsize = socket.CMSG_SPACE(4)
         while not self._stop.is_set():
+            now = self._clock()
+            tokens = min(burst, tokens + (now - last) * self.rate)
+            last = now
+            if tokens < 1.0:  # over the rate: sleep, and the kernel drops what does not fit
+                self._stop.wait((1.0 - tokens) / self.rate)
+                continue
             try:
-                size, sender = sock.recvfrom_into(buf)
+                size, ancillary, flags, sender = sock.recvmsg_into([buf], ancsize)
             except TimeoutError:
                 self._end_silent()
                 continue
@@ -473,19 +500,18 @@ class TuioTransport:
                 if self._stop.is_set():
                     return
                 continue  # e.g. an ICMP error reported on a UDP socket: not ours to end on
+            for level, kind, data in ancillary:
+                if level == socket.SOL_SOCKET and kind == overflow_opt and len(data) >= 4:
+                    stats.flood = int.from_bytes(data[:4], sys.byteorder)
+            tokens -= 1.0  # every datagram read costs one, so a foreign flood is bounded too
+            if flags & socket.MSG_TRUNC:
+                size = MAX_PACKET + 1
             if not self._sender_allowed(sender[0]):
                 stats.foreign += 1
                 continue
             if size > MAX_PACKET:
                 stats.oversized += 1
                 continue
-            now = self._clock()
-            tokens = min(burst, tokens + (now - last) * self.rate)
-            last = now
-            if tokens < 1.0:
-                stats.flood += 1
-                continue
-            tokens -= 1.0
             try:
                 frames = decode(bytes(view[:size]))
             except _Drop as drop:
@@ -494,7 +520,7 @@ class TuioTransport:
             except Exception:  # ParseError is python-osc's word, but a parser is not our proof
                 stats.malformed += 1
                 continue
-            self._apply(sender, frames, now - self._t0)
+            self._apply(sender, frames, self._now())
 
     def _apply(self, sender: tuple[Any, ...], frames: dict[str, _Frame], t: float) -> None:
         stats = self.stats

@@ -111,6 +111,8 @@ def _flood_comparison(args: argparse.Namespace) -> int:
         print(f"  flood: {tuio.get('sent')} packets in {tuio.get('flood_s')} s "
               f"({tuio.get('packets_per_s_sent')}/s), dropped {tuio.get('stats', {}).get('dropped')} "
               f"({tuio.get('stats')}); poll per tick median {tuio.get('poll_ms_median')} ms")
+        print(f"  CPU over the flood: reader thread {tuio.get('reader_cpu_s')} s, sender process "
+              f"{tuio.get('sender_cpu_s')} s (on this machine too: it competes with the renderer)")
     return 0 if result["rc"] == 0 else 1
 
 

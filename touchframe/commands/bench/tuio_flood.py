@@ -15,6 +15,7 @@ scrubbing the scene would change what is drawn.
 from __future__ import annotations
 
 import json
+import resource
 import subprocess
 import sys
 import time
@@ -38,6 +39,7 @@ class FloodBench(AppBench):
         self.polled = 0
         self.poll_s: list[float] = []
         self._t0 = 0.0
+        self._children: Any = None
 
     def mark(self, name: str, **values: Any) -> None:
         if name == START and self.listener is None:
@@ -47,6 +49,7 @@ class FloodBench(AppBench):
             self.listener = TuioTransport(TuioConfig())
             self.listener.start(port=0)
             self._t0 = time.perf_counter()
+            self._children = resource.getrusage(resource.RUSAGE_CHILDREN)
             self.flood = Flood(self.listener.address, self.rate, MAX_FLOOD_S, CURSORS).start()
         elif name == TICK and self.listener is not None:
             started = time.perf_counter()
@@ -60,11 +63,15 @@ class FloodBench(AppBench):
         sent = self.flood.stop()
         seconds = time.perf_counter() - self._t0
         self.listener.stop()
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        sender_cpu = (after.ru_utime + after.ru_stime) - (self._children.ru_utime + self._children.ru_stime)
         self.poll_s.sort()
         median = self.poll_s[len(self.poll_s) // 2] if self.poll_s else None
         return {"packets_per_s_asked": self.rate, "sent": sent, "flood_s": round(seconds, 2),
                 "packets_per_s_sent": round(sent / seconds) if seconds > 0 else None,
-                "stats": self.listener.stats.as_dict(), "contacts_polled": self.polled,
+                "stats": self.listener.stats.as_dict(),
+                "reader_cpu_s": round(self.listener.reader_cpu_s, 3), "sender_cpu_s": round(sender_cpu, 3),
+                "contacts_polled": self.polled,
                 "poll_ms_median": round(1000 * median, 3) if median is not None else None,
                 "poll_ms_max": round(1000 * self.poll_s[-1], 3) if self.poll_s else None}
 
