@@ -92,7 +92,7 @@ def test_a_non_loopback_bind_without_an_allow_list_is_refused(spec):
 
 
 @pytest.mark.parametrize(("spec", "allow", "why"), [
-    ("tuio://localhost", None, "IP address"), ("tuio://:99999", None, "port"), ("tuio://:0", None, "port"),
+    ("tuio://localhost", None, "IP address"), ("tuio://:99999", None, "port"),
     ("tuio://:x", None, "port"), ("tuio://127.0.0.1/path", None, "tuio://"),
     ("tuio://", "10.0.0.300", "not an IP"), ("tuio://", "", "not an IP")])
 def test_bad_specs_and_allow_lists_are_one_line(spec, allow, why):
@@ -262,8 +262,9 @@ def test_a_short_flood_is_parsed_at_most_at_rate_and_the_rest_counted(tuio):
     assert sent == 4000
     assert stats.accepted + stats.late <= rate * elapsed + rate / 10 + 1  # the bucket: rate/s + burst
     assert stats.flood > sent / 2  # not read: dropped by the kernel, counted (SO_RXQ_OVFL)
-    assert stats.accepted + stats.dropped == sent, stats.as_dict()
-    assert len(listener.poll()) <= 2  # one contact: a down and its newest move
+    assert stats.accepted + stats.dropped <= sent, stats.as_dict()  # the rest: still in the buffer
+    # one contact: a down, its newest move, and the up of a tracker silent for SILENT_S
+    assert [c.type for c in listener.poll()] in ([DOWN, MOVE], [DOWN, MOVE, UP])
 
 
 def test_the_paced_sender_only_talks_to_the_loopback():

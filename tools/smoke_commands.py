@@ -87,6 +87,11 @@ def _cases(out: Path) -> list[Case]:
                            "--seconds", "0.5")),
         Case(("record",), ("record", "--device", "nosuch:device", "--out", str(out / "never.jsonl")),
              2, "unknown device"),
+        # tuio: a loopback listener that hears nothing for 0.5 s; an open bind without an allow list
+        Case(("record",), ("record", "--device", "tuio://127.0.0.1:0", "--surface", "1650x930",
+                           "--out", str(out / "tuio.jsonl"), "--seconds", "0.5")),
+        Case(("record",), ("record", "--device", "tuio://0.0.0.0:3333", "--out", str(out / "never.jsonl")),
+             2, "needs --tuio-allow"),
     ]
 
 

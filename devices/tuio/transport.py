@@ -1,6 +1,7 @@
 """``TuioTransport``: TUIO touches over UDP (tabletop trackers, IR frames) as a ``Transport``.
 
-    tuio://[BIND][:PORT]    default tuio://127.0.0.1:3333; BIND is an IP address, not a name
+    tuio://[BIND][:PORT]    default tuio://127.0.0.1:3333; BIND is an IP address, not a name;
+                            port 0 = any free port (the description names it)
 
 Profiles: TUIO 1.1 ``/tuio/2Dcur`` (``source``, ``alive``, ``set s x y X Y m``, ``fseq`` in one
 bundle) and TUIO 2.0 ``/tuio2/ptr`` (``frm``, ``ptr s_id tu_id c_id x y …``, ``alv``); the
@@ -150,15 +151,13 @@ def parse_spec(spec: str, allow: str | None = None) -> TuioConfig:
     try:
         port = parts.port
     except ValueError:
-        raise DeviceError(f"{spec!r}: the port must be a number in 1..65535") from None
+        raise DeviceError(f"{spec!r}: the port must be a number in 0..65535") from None
     bind = parts.hostname or DEFAULT_BIND
     try:
         ipaddress.ip_address(bind)
     except ValueError:
         raise DeviceError(f"{spec!r}: bind to an IP address (e.g. 0.0.0.0), not the name {bind!r}") \
             from None
-    if port == 0:
-        raise DeviceError(f"{spec!r}: the port must be a number in 1..65535")
     if allow is None and not _is_loopback(bind):
         raise DeviceError(f"{spec}: listening beyond the loopback address needs --tuio-allow "
                           f"ADDR|CIDR[,…] (the trackers that may send)")

@@ -141,10 +141,6 @@ class AppBench(NullObserver):
         if name == SCENE:  # the tick's input stages are over
             self.ticks.append(self.last.get(INPUT, 0.0) + seconds)
 
-    def finish(self) -> dict[str, Any]:
-        """What the bench adds to the result once the window is closed (``FloodBench``: the flood)."""
-        return {}
-
     def mark(self, name: str, **values: Any) -> None:
         if name == START:
             self.app = values["app"]
@@ -179,18 +175,18 @@ def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, sec
 
     if not any(os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")):
         os.environ["SDL_VIDEODRIVER"] = "offscreen"
+    bench = AppBench(seconds)
+    observer: Any = bench
     if flood > 0:
         from touchframe.commands.bench.tuio_flood import FloodBench
 
-        bench: AppBench = FloodBench(seconds, flood)
-    else:
-        bench = AppBench(seconds)
+        observer = FloodBench(bench, flood)
     options = ExploreOptions(replay=str(replay or bundled_tour()), size=size, renderer=renderer,
-                             quit_after_replay=True, moving_scale=moving_scale, observer=bench)
+                             quit_after_replay=True, moving_scale=moving_scale, observer=observer)
     try:
         rc = run_window(options)
     finally:
-        tuio = bench.finish()
+        tuio = observer.finish() if flood > 0 else None
     numbers, ticks, app = bench.numbers, bench.ticks, bench.app
     latencies = numbers.latencies
     median_interval = statistics.median(numbers.intervals) if numbers.intervals else None

@@ -21,18 +21,18 @@ import sys
 import time
 from typing import Any
 
-from touchframe.commands.bench.app import AppBench
-from touchframe.instrument import START, TICK
+from touchframe.instrument import START, TICK, NullObserver
 
 CURSORS = 10
 MAX_FLOOD_S = 60.0
 
 
-class FloodBench(AppBench):
-    """``AppBench`` plus the listener it polls each tick and the flood it starts at ``START``."""
+class FloodBench(NullObserver):
+    """Around ``bench`` (an ``app.AppBench``, told everything): the listener it polls each tick
+    and the flood it starts at ``START``."""
 
-    def __init__(self, seconds: float, rate: float) -> None:
-        super().__init__(seconds)
+    def __init__(self, bench: Any, rate: float) -> None:
+        self.bench = bench
         self.rate = rate
         self.listener: Any = None
         self.flood: Any = None
@@ -55,7 +55,10 @@ class FloodBench(AppBench):
             started = time.perf_counter()
             self.polled += len(self.listener.poll())
             self.poll_s.append(time.perf_counter() - started)
-        super().mark(name, **values)
+        self.bench.mark(name, **values)
+
+    def span(self, name: str) -> Any:
+        return self.bench.span(name)
 
     def finish(self) -> dict[str, Any]:
         if self.listener is None:
