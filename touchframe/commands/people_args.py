@@ -1,38 +1,28 @@
-"""``--users`` and ``--surface``: the options of explore, replay and record that say who is at
-the wall and how big it is (collaboration works in millimetres: ``Settings.reach_mm``)."""
+"""``--users`` and what ``--surface`` means for people: the options of explore, replay and record
+that say who is at the wall and how big it is (collaboration works in millimetres: ``Settings.reach_mm``)."""
 
 from __future__ import annotations
 
 import argparse
-import math
 from dataclasses import replace
 from typing import Any
 
-from touchframe.console import UserError
+from touchframe.commands.sizes import parse_surface
 from touchframe.crowd import USERS, collaborates
 from touchframe.touch_surface import Surface
 
 
-def add_people_arguments(parser: argparse.ArgumentParser, surface: bool = True) -> None:
+def add_people_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--users``; ``--surface`` is the device flags' (``device_args``), where a replay has none."""
     parser.add_argument("--users", choices=USERS, default="auto",
                         help="auto: several people share a wall whose device tracks more than two "
                              "contacts (never a SMART Board); 1: one person (default auto)")
-    if surface:
-        parser.add_argument("--surface", default=None, metavar="WxH",
-                            help="the touch surface's size in mm, for devices that declare none")
 
 
 def parse_surface_mm(text: str | None) -> tuple[float, float] | None:
-    if text is None:
-        return None
-    parts = text.lower().split("x")
-    try:
-        w, h = (float(p) for p in parts) if len(parts) == 2 else (math.nan, math.nan)
-    except ValueError:
-        w = h = math.nan
-    if not (math.isfinite(w) and math.isfinite(h) and w > 0 and h > 0):
-        raise UserError(f"--surface must be WIDTHxHEIGHT in mm (e.g. 1900x1070), got {text!r}")
-    return w, h
+    """``--surface WxH`` (mm) as (width, height) in mm, read by the one ``--surface`` parser."""
+    surface = parse_surface(text)
+    return None if surface is None else (surface.width_mm, surface.height_mm)
 
 
 def surface_of(declared: Surface | None, size_mm: tuple[float, float] | None,

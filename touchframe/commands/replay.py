@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--clip", choices=CLIP_MODES, default=None,
                         help="partial selection the final state records for render --camera: none, inside "
                              "or between (default: the log header's, else none)")
-    add_people_arguments(parser, surface=False)
+    add_people_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
