@@ -86,7 +86,39 @@ class VolumeSurface:
     hatching: str = "cross"
 
 
-class SourcedVolumeSurface(VolumeSurface):
+class _MadeOnUse:
+    """Voxels made on first use by ``_make`` (returns (data, affine)), once: ``data``, ``affine``,
+    ``made`` (whether they exist yet), ``made_s`` (seconds ``_make`` took, 0 until made)."""
+
+    _make: Callable[[], tuple[np.ndarray, np.ndarray]]
+    _made: tuple[np.ndarray, np.ndarray] | None
+    made_s: float
+
+    def _voxels(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._made is None:
+            import time
+
+            start = time.perf_counter()
+            object.__setattr__(self, "_made", self._make())
+            object.__setattr__(self, "made_s", time.perf_counter() - start)
+        assert self._made is not None
+        return self._made
+
+    @property
+    def data(self) -> np.ndarray:
+        return self._voxels()[0]
+
+    @property
+    def affine(self) -> np.ndarray:
+        return self._voxels()[1]
+
+    @property
+    def made(self) -> bool:
+        """Whether the voxels exist yet (tests: a cached start makes none)."""
+        return self._made is not None
+
+
+class SourcedVolumeSurface(_MadeOnUse, VolumeSurface):  # type: ignore[misc]
     """A ``VolumeSurface`` whose voxels are made on first use, named by ``source_key``.
 
     Why: on a software rasterizer the iso-surface comes from the disk cache
@@ -106,28 +138,6 @@ class SourcedVolumeSurface(VolumeSurface):
                            ("role", role), ("hatching", hatching), ("source_key", source_key),
                            ("_make", make), ("_made", None), ("made_s", 0.0)):
             object.__setattr__(self, key, value)
-
-    def _voxels(self) -> tuple[np.ndarray, np.ndarray]:
-        if self._made is None:
-            import time
-
-            start = time.perf_counter()
-            object.__setattr__(self, "_made", self._make())
-            object.__setattr__(self, "made_s", time.perf_counter() - start)
-        return self._made
-
-    @property
-    def data(self) -> np.ndarray:  # type: ignore[override]
-        return self._voxels()[0]
-
-    @property
-    def affine(self) -> np.ndarray:  # type: ignore[override]
-        return self._voxels()[1]
-
-    @property
-    def made(self) -> bool:
-        """Whether the voxels exist yet (tests: a cached start makes none)."""
-        return self._made is not None
 
     def __repr__(self) -> str:
         return f"SourcedVolumeSurface({self.name!r}, iso={self.iso}, stride={self.stride}, made={self.made})"
@@ -171,6 +181,30 @@ class TissueMap:
     threshold: float = 0.5
 
 
+@dataclass(frozen=True, eq=False)
+class AnatomyMap:
+    """A scalar volume (a T1, an FA map) stippled on the cutting planes, its dots denser where
+    it is brighter: ``data`` on a voxel grid (any range; the renderer's tone mapping takes robust
+    percentiles of it inside the cut volume), ``affine`` voxel -> world mm. A scene gets one only
+    when it has no ``gray_matter`` to stipple (``touchframe.commands.scene_inputs``)."""
+
+    name: str
+    data: np.ndarray
+    affine: np.ndarray
+
+
+class SourcedAnatomyMap(_MadeOnUse, AnatomyMap):  # type: ignore[misc]
+    """An ``AnatomyMap`` whose voxels are read on first use (``make`` returns (data, affine)):
+    a frame without planes, or a start whose meshes come from the disk cache, reads none."""
+
+    def __init__(self, name: str, make: Callable[[], tuple[np.ndarray, np.ndarray]]) -> None:
+        for key, value in (("name", name), ("_make", make), ("_made", None), ("made_s", 0.0)):
+            object.__setattr__(self, key, value)
+
+    def __repr__(self) -> str:
+        return f"SourcedAnatomyMap({self.name!r}, made={self.made})"
+
+
 @dataclass(frozen=True)
 class RenderStyle:
     """The scene file's ``[style]`` table, as numbers a renderer reads (defaults: the
@@ -205,6 +239,8 @@ class RenderScene:
     slice_surface: VolumeSurface | None = None
     """The volume the planes cut when it is not drawn itself (a scene of surface files with a
     hidden T1 or segmentation); None: the first context ``VolumeSurface``."""
+    anatomy: AnatomyMap | None = None
+    """Stippled on the slices by intensity where there is no ``gray_matter`` (which wins)."""
 
 
 @dataclass(frozen=True, eq=False)

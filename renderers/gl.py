@@ -100,9 +100,10 @@ TARGETS: dict[str, TargetSpec] = {
 SAMPLER_UNITS: dict[str, int] = {"color": 0, "ink": 14, "gb_texel": 1, "ao": 3,
                                  # fibers (renderers/illustrative/fibers.py)
                                  "fiber_color": 8, "fiber_ink": 8, "fiber_near": 9,
-                                 # cutting planes (renderers/illustrative/slices.py); the two
+                                 # cutting planes (renderers/illustrative/slices.py); the
                                  # volumes are 3-D textures the slices own, not targets
-                                 "slice": 10, "stipple": 11, "slice_volume": 12, "gray_volume": 13}
+                                 "slice": 10, "stipple": 11, "slice_volume": 12, "gray_volume": 13,
+                                 "anatomy_volume": 15}
 """Texture unit per sampled target, assigned here once so two passes never fight over one."""
 
 

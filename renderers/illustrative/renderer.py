@@ -13,7 +13,8 @@ target):
   ``renderers.illustrative.gbuffer`` decodes it on the CPU.
 - ``slices``, ``stipple`` (only in frames with cutting planes; ``renderers.illustrative.slices``):
   the cut-away octant, the slice faces into the G-buffer (ids -1..-3) and ``slice``, the
-  gray-matter dots into ``stipple``; the composition inks both.
+  gray-matter dots (or an anatomy volume's, denser where brighter) into ``stipple``; the
+  composition inks both.
 - ``ssao``: ``ao`` from 16 samples on a screen-space disc of world radius R (``ssao`` below);
   where a surface has the ``stipple`` style, also its AO-guided dots (``stipple_surface.glsl``),
   written as ao = 255, which a surface's AO never is (at most 254): the ink pass inks them.
@@ -95,7 +96,7 @@ from renderers.illustrative.context import PassContext
 from renderers.illustrative.fiber_style import CONTEXT_MODES, FiberStyle
 from renderers.illustrative.fibers import FiberLayer, fiber_target
 from renderers.illustrative.output import output_targets
-from renderers.illustrative.slices import COMPOSE_LEVELS, SliceLayer, StippleStyle
+from renderers.illustrative.slices import COMPOSE_LEVELS, AnatomyTone, SliceLayer, StippleStyle
 from renderers.illustrative.styles import (
     DISTANCES,
     INKED,
@@ -155,9 +156,11 @@ PASSES = (
                        "u_line_px"),
              why="slice faces of the cut from the context volume: inside white, iso-line black"),
     PassSpec("stipple", "stipple.glsl", slices.stipples_needed, reads=("slice",), writes=("stipple",),
-             variants={"GB_HALF": BITS},
-             uniforms=("u_view", "u_proj", "u_slice", "u_viewport", "u_radius_px", "u_gray", "u_gray_tex"),
-             why="gray-matter stipples from recursive Wang tiles (CPU walk, instanced dots)"),
+             variants={"GB_HALF": BITS, "ANATOMY": BITS},
+             uniforms=("u_view", "u_proj", "u_slice", "u_viewport", "u_radius_px", "u_gray", "u_gray_tex",
+                       "u_anatomy", "u_anatomy_tex", "u_gamma"),
+             why="gray-matter stipples, or an anatomy's by its intensity, from recursive Wang tiles (CPU "
+                 "walk, instanced dots)"),
     PassSpec("fibers", "fibers.glsl", fibers.needed, writes=("fiber_color", "gb_depth"),
              programs=("fibers_ends.glsl", "fibers_coverage.glsl"),
              variants={"SURFACES": BITS, "FIBER_RG": BITS, "TAPS": ANY_COUNT},
@@ -229,6 +232,8 @@ class IllustrativeRenderer:
     """Fiber lines, halos, end points and their effect on the context (read every frame; ``fibers.py``)."""
     stipple: StippleStyle = field(default_factory=StippleStyle)
     """Gray-matter stipple size and density (read every frame; ``slices.py``)."""
+    anatomy_tone: AnatomyTone = field(default_factory=AnatomyTone)
+    """An anatomy volume's intensity -> stipple density (read every frame; ``slices.py``)."""
     position_bits: int = 32
     """32: the ``gb_texel``'s view depth is float32; 16: the same target with the depth rounded to
     float16 by the writers' ``GB_HALF`` define (the same bytes), only to measure the misplaced,
@@ -295,7 +300,7 @@ class IllustrativeRenderer:
         if self.gl is None or self.scene is None or self.slice_layer is None:
             raise RendererError("render() before prepare()")
         self.gl.make_current()  # a frame drawn without OffscreenFrame (the explorer's) too
-        self.slice_layer.begin(view)  # the frame's cut, decided once from this view
+        self.slice_layer.begin(view, self.anatomy_tone)  # the frame's cut, decided once from this view
         draws = self._pass_draws()
         for spec in self.passes:
             with self.observer.span(pass_stage(spec.name)):

@@ -26,6 +26,17 @@ under its centre shows its slice (round, equal-size dots, never cut by the gray-
 boundary), and each of its pixels only where the slice target shows its slice (an object in
 front hides it).
 
+Anatomy (``RenderScene.anatomy``, only where there is no gray matter: a T1 or an FA map alone):
+the stipple pass draws the same walk's dots, each with its rank among the dots its tile keeps
+(``walk(..., ranks=True)``, a fraction in (0, 1)), and keeps a dot where that fraction is below
+the tone of the volume at its centre: a ranked prefix of every tile, blue noise at the tone
+times ``AnatomyTone.peak`` times the stipple density, so the ink on the cut follows the
+intensity. The tone (``AnatomyTone``): ``(value - lo) / (hi - lo)`` clipped to 0..1, ``lo``,
+``hi`` the ``low_pct``, ``high_pct`` percentiles of the volume inside the cut volume (the head
+or the brain mask: air and the grid's padding would otherwise set them), baked into the 8-bit
+texture; then ``tone ** gamma`` in the shader (a live uniform). Measured in
+``touchframe.commands.bench.anatomy_trade``.
+
 Volumes go to the GPU on the first frame that has planes, as normalised 8-bit textures:
 ``0.5 + (value - iso) / 2 s`` with ``s`` the larger distance of iso to the data's min or max,
 so the iso-value is 0.5 for masks and scans alike and linear filtering keeps it (a mask is
@@ -50,7 +61,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from renderers.base import MemoryEntry, RendererError, RenderScene, TissueMap, VolumeSurface
+from renderers.base import AnatomyMap, MemoryEntry, RendererError, RenderScene, TissueMap, VolumeSurface
 from renderers.illustrative.context import PassContext
 from renderers.illustrative.styles import gbuffer_origin
 from renderers.stipple.tiles import TileSet, default_tiles
@@ -80,6 +91,29 @@ class StippleStyle:
     """Levels of tile subdivision the walk may descend."""
 
 
+@dataclass(frozen=True)
+class AnatomyTone:
+    """The tone mapping of an anatomy volume to stipple density (see the module docstring;
+    the defaults are measured in ``touchframe bench tradeoffs``, trade ``anatomy_tone``)."""
+
+    low_pct: float = 10.0
+    """Percentile inside the cut volume that gets no dots."""
+    high_pct: float = 90.0
+    """Percentile that gets the full density (brighter voxels too)."""
+    gamma: float = 2.0
+    """Density = tone ** gamma: above 1 spends the dots on the bright end (a T1's white matter
+    against its cortex), below 1 on the dark."""
+    peak: float = 5.0
+    """Density at tone 1 relative to the gray-matter stipples' (``stipple_density``): the dots
+    are shared out over a range of tones, not all or nothing."""
+
+
+TONE_SAMPLES = 500_000
+"""Voxels at most that the tone's percentiles are taken from (every k-th voxel per axis):
+percentiles of a few 10^5 voxels are those of all to a fraction of a grey level, in ~50 ms
+instead of a second for a 256^3 grid."""
+
+
 def slice_volume(scene: RenderScene) -> VolumeSurface | None:
     """The volume the planes cut: the scene's ``slice_surface``, else the first context
     ``VolumeSurface``; None: nothing is cut."""
@@ -93,19 +127,66 @@ def needed(scene: RenderScene) -> bool:
     return slice_volume(scene) is not None
 
 
+def anatomy_of(scene: RenderScene) -> AnatomyMap | None:
+    """The volume stippled by intensity: the scene's ``anatomy`` where it has no gray matter."""
+    return scene.anatomy if scene.gray_matter is None else None
+
+
 def stipples_needed(scene: RenderScene) -> bool:
-    return needed(scene) and scene.gray_matter is not None
+    return needed(scene) and (scene.gray_matter is not None or anatomy_of(scene) is not None)
+
+
+def _grid_points(shape: tuple[int, ...], step: int, affine: np.ndarray) -> np.ndarray:
+    ijk = np.indices(tuple(len(range(0, n, step)) for n in shape), dtype=np.float64).reshape(3, -1).T * step
+    a = np.asarray(affine, np.float64)
+    return ijk @ a[:3, :3].T + a[:3, 3]
+
+
+def foreground(anatomy: AnatomyMap, cut: VolumeSurface, samples: int = TONE_SAMPLES) -> np.ndarray:
+    """Values of ``anatomy`` (every k-th voxel per axis, at most ~``samples``) at voxels inside
+    ``cut`` (its nearest voxel at or above its iso-value, on any grid); all sampled values when
+    none is inside."""
+    data = np.asarray(anatomy.data)
+    step = max(1, int(np.ceil((data.size / max(samples, 1)) ** (1.0 / 3.0))))
+    values = data[::step, ::step, ::step].ravel(order="C")
+    world = _grid_points(data.shape, step, anatomy.affine)
+    c = np.asarray(cut.affine, np.float64)
+    ijk = np.rint((world - c[:3, 3]) @ np.linalg.inv(c[:3, :3]).T).astype(np.int64)
+    cut_data = np.asarray(cut.data)
+    ok = np.all((ijk >= 0) & (ijk < np.array(cut_data.shape)), axis=1)
+    inside = np.zeros(len(values), bool)
+    inside[ok] = cut_data[ijk[ok, 0], ijk[ok, 1], ijk[ok, 2]] >= cut.iso
+    return values[inside] if inside.any() else values
+
+
+def tone_window(anatomy: AnatomyMap, cut: VolumeSurface, tone: AnatomyTone) -> tuple[float, float]:
+    """(lo, hi): the intensities of tone 0 and 1 (``AnatomyTone``'s percentiles inside ``cut``)."""
+    values = foreground(anatomy, cut).astype(np.float64)
+    lo, hi = (float(v) for v in np.percentile(values, [tone.low_pct, tone.high_pct]))
+    return (lo, hi) if hi > lo else (lo, lo + 1e-6 * max(1.0, abs(lo)))
+
+
+def toned(data: np.ndarray, lo: float, hi: float) -> bytes:
+    """uint8 tones ``255 (value - lo) / (hi - lo)`` clipped, in GL's order (as ``normalised``)."""
+    scale = np.float32(255.0 / (hi - lo))
+    n = np.asarray(data, np.float32) * scale
+    n -= np.float32(lo) * scale
+    np.clip(n, 0.0, 255.0, out=n)
+    np.rint(n, out=n)
+    return n.astype(np.uint8).tobytes(order="F")
 
 
 @dataclass
 class _Volume:
-    source: VolumeSurface | TissueMap
+    source: VolumeSurface | TissueMap | AnatomyMap
     texture: Any
     world_to_tex: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
     nbytes: int
     name: str
+    window: tuple[float, float] | None = None
+    """An anatomy's tone window (``tone_window``): a new one uploads it again."""
 
 
 # -- the cut ---------------------------------------------------------------------------------------
@@ -225,6 +306,10 @@ class SliceLayer:
         self.stats = WalkStats()
         self.tiles: TileSet | None = None
         self._volumes: dict[str, _Volume] = {}
+        self._windows: dict[tuple[int, int], tuple[float, float]] = {}
+        self._tone_pct: tuple[float, float] | None = None
+        self.tone = AnatomyTone()
+        """The anatomy's tone mapping this frame (``begin``)."""
         self._cut_vaos: dict[int, tuple[Any, Any]] = {}
         self._faces = _Stream()
         self._points = _Stream()
@@ -233,9 +318,11 @@ class SliceLayer:
         """Nothing is uploaded here: volumes go to the GPU on the first frame with planes."""
         self.scene = scene
 
-    def begin(self, view: View) -> None:
-        """Decide this frame's cut from ``view``'s cyclopean eye (its side of each plane, ``cut_of``)."""
+    def begin(self, view: View, tone: AnatomyTone | None = None) -> None:
+        """Decide this frame's cut from ``view``'s cyclopean eye (its side of each plane, ``cut_of``);
+        ``tone``: the anatomy's tone mapping this frame (the renderer's live setting)."""
         self.cut = cut_of(self.scene, view)
+        self.tone = tone or AnatomyTone()
 
     def _program(self, name: str, defines: dict[str, object]) -> Any:
         """``name`` with ``defines`` and the G-buffer writers' ``GB_HALF`` (16-bit depths rounded)."""
@@ -274,15 +361,21 @@ class SliceLayer:
 
     # -- volumes -------------------------------------------------------------------------------
 
-    def _upload(self, name: str, src: VolumeSurface | TissueMap) -> _Volume:
+    def _upload(self, name: str, src: VolumeSurface | TissueMap | AnatomyMap,
+                window: tuple[float, float] | None = None) -> _Volume:
+        """``src`` as a texture: normalised about its iso-value or threshold, or for an anatomy
+        its tones over ``window``."""
         import moderngl
 
         data, affine = src.data, src.affine
-        iso = src.iso if isinstance(src, VolumeSurface) else src.threshold
         if data.ndim != 3 or min(data.shape) < 2:
             raise RendererError(f"{name}: a slice volume must be 3-D with at least 2 voxels a side, "
                                 f"got shape {data.shape}")
-        voxels = normalised(data, iso)
+        if isinstance(src, AnatomyMap):
+            assert window is not None
+            voxels = toned(data, *window)
+        else:
+            voxels = normalised(data, src.iso if isinstance(src, VolumeSurface) else src.threshold)
         shape = np.array(data.shape, np.float64)
         texture = self.passes.ctx.texture3d(tuple(int(s) for s in data.shape), 1, voxels, dtype="f1")
         texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
@@ -293,25 +386,46 @@ class SliceLayer:
         corners = np.array([[i, j, k, 1.0] for i in (0, shape[0] - 1) for j in (0, shape[1] - 1)
                             for k in (0, shape[2] - 1)]) @ a.T
         lo, hi = corners[:, :3].min(axis=0), corners[:, :3].max(axis=0)
-        return _Volume(src, texture, to_tex @ np.linalg.inv(a), lo, hi, len(voxels), name)
+        return _Volume(src, texture, to_tex @ np.linalg.inv(a), lo, hi, len(voxels), name, window)
 
-    def volumes(self) -> tuple[_Volume, _Volume | None]:
-        """The context (and gray-matter) textures, uploaded on first use, kept for the same inputs."""
+    def volumes(self) -> tuple[_Volume, _Volume | None, _Volume | None]:
+        """The context (and gray-matter or anatomy) textures, uploaded on first use, kept for the
+        same inputs; the anatomy's for the same ``tone`` percentiles too (its window is taken
+        once per source and percentiles)."""
         assert self.scene is not None
         surface = slice_volume(self.scene)
         assert surface is not None
-        wanted: dict[str, VolumeSurface | TissueMap] = {"context": surface}
+        wanted: dict[str, VolumeSurface | TissueMap | AnatomyMap] = {"context": surface}
         if self.scene.gray_matter is not None:
             wanted["gray"] = self.scene.gray_matter
+        anatomy = anatomy_of(self.scene)
+        tone = self.tone
+        if anatomy is not None:
+            wanted["anatomy"] = anatomy
+        if (tone.low_pct, tone.high_pct) != self._tone_pct:
+            self._windows.clear()
+        self._tone_pct = (tone.low_pct, tone.high_pct)
         for key in list(self._volumes):
-            if self._volumes[key].source is not wanted.get(key):
+            v = self._volumes[key]
+            stale = key == "anatomy" and v.window != self._window(anatomy, surface, tone)
+            if v.source is not wanted.get(key) or stale:
                 self._volumes.pop(key).texture.release()
         for key, src in wanted.items():
             if key not in self._volumes:
-                self._volumes[key] = self._upload(f"volume:{src.name}", src)
-        return self._volumes["context"], self._volumes.get("gray")
+                window = self._window(src, surface, tone) if key == "anatomy" else None
+                self._volumes[key] = self._upload(f"volume:{src.name}", src, window)
+        return self._volumes["context"], self._volumes.get("gray"), self._volumes.get("anatomy")
 
-    def _write(self, stream: _Stream, data: np.ndarray, program: Any, layout: str, name: str) -> Any:
+    def _window(self, anatomy: Any, cut: VolumeSurface, tone: AnatomyTone) -> tuple[float, float] | None:
+        """``tone_window`` of ``anatomy`` in ``cut``, computed once per (anatomy, cut, percentiles)."""
+        if not isinstance(anatomy, AnatomyMap):
+            return None
+        key = (id(anatomy), id(cut))
+        if key not in self._windows:
+            self._windows[key] = tone_window(anatomy, cut, tone)
+        return self._windows[key]
+
+    def _write(self, stream: _Stream, data: np.ndarray, program: Any, layout: str, *names: str) -> Any:
         """``stream``'s vbo holding ``data`` (grown by doubling, never shrunk) and its vertex array."""
         ctx = self.passes.ctx
         if stream.vbo is None or stream.vbo.size < data.nbytes:
@@ -324,7 +438,7 @@ class SliceLayer:
         if stream.vao is None or stream.vao.program is not program:  # another variant (e.g. GRAY)
             if stream.vao is not None:
                 stream.vao.release()
-            stream.vao = ctx.vertex_array(program, [(stream.vbo, layout, name)])
+            stream.vao = ctx.vertex_array(program, [(stream.vbo, layout, *names)])
         if data.nbytes:
             stream.vbo.write(data.tobytes())
         return stream.vao
@@ -341,7 +455,7 @@ class SliceLayer:
         if cut is None:
             return
         passes = self.passes
-        context, gray = self.volumes()
+        context, gray, _ = self.volumes()
         fs = faces(cut, context.lo, context.hi)
         if not fs:
             return
@@ -368,7 +482,8 @@ class SliceLayer:
         ctx.disable(moderngl.DEPTH_TEST)
 
     def draw_stipples(self, view: View, style: StippleStyle) -> None:
-        """The ``stipple`` pass: walk the tiles, upload the dots, draw them into ``stipple``.
+        """The ``stipple`` pass: walk the tiles, upload the dots, draw them into ``stipple``
+        (the gray matter's, else the anatomy's with their ranks: ``ANATOMY``).
 
         The walk's levels and dot counts come from the cyclopean view (``View.cyclopean``): a
         tile's screen area differs a little between the eyes, and a count or a subdivision taken
@@ -382,16 +497,17 @@ class SliceLayer:
             return
         assert self.scene is not None
         cut = self.cut
-        context, gray = self.volumes()
-        assert cut is not None and gray is not None  # the pass is planned only with gray matter
+        context, gray, anatomy = self.volumes()
+        assert cut is not None and (gray or anatomy) is not None  # planned only with one of them
         if self.tiles is None:
             self.tiles = default_tiles()
         t0 = time.perf_counter()
         stats = WalkStats()
         center = view.cyclopean
+        density = stipple_density(style, self.scene, center) * (self.tone.peak if gray is None else 1.0)
         points = walk(self.tiles, faces(cut, context.lo, context.hi), center.mvp, (view.width, view.height),
-                      stipple_density(style, self.scene, center), style.depth, stats,
-                      cull=None if center is view else view.mvp)
+                      density, style.depth, stats, cull=None if center is view else view.mvp,
+                      ranks=gray is None)
         self.walk_ms, self.stats, self.count = 1000.0 * (time.perf_counter() - t0), stats, len(points)
         passes = self.passes
         fbo = passes.target_fbo(("stipple",), view)
@@ -399,15 +515,22 @@ class SliceLayer:
         self.stippled = True
         if not len(points):
             return
-        prog = self._program("stipple.glsl", {})
+        prog = self._program("stipple.glsl", {"ANATOMY": int(gray is None)})
         matrices = view.uniform_bytes()
         passes.set(prog, u_view=matrices["u_view"], u_proj=matrices["u_proj"])
         passes.bind(prog, {"u_slice": "slice"})
-        passes.texture_unit(prog, "u_gray", gray.texture, "gray_volume")
-        passes.set(prog, u_gray_tex=_gl_mat(gray.world_to_tex),
-                   u_viewport=(float(view.width), float(view.height)),
+        if gray is not None:
+            passes.texture_unit(prog, "u_gray", gray.texture, "gray_volume")
+            passes.set(prog, u_gray_tex=_gl_mat(gray.world_to_tex))
+            layout, names = "4f/i", ("in_point",)
+        else:
+            assert anatomy is not None
+            passes.texture_unit(prog, "u_anatomy", anatomy.texture, "anatomy_volume")
+            passes.set(prog, u_anatomy_tex=_gl_mat(anatomy.world_to_tex), u_gamma=float(self.tone.gamma))
+            layout, names = "4f 1f/i", ("in_point", "in_rank")
+        passes.set(prog, u_viewport=(float(view.width), float(view.height)),
                    u_radius_px=max(0.5, 0.5 * style.size_px * view.pixel_scale))
-        vao = self._write(self._points, points, prog, "4f/i", "in_point")
+        vao = self._write(self._points, points, prog, layout, *names)
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=len(points))
 
     # -- composition, memory, release ----------------------------------------------------------
@@ -432,7 +555,7 @@ class SliceLayer:
             entries.append(MemoryEntry("slice:faces", "buffer", self._faces.vbo.size, "the slice face quads"))
         if self._points.vbo is not None:
             entries.append(MemoryEntry("stipple:points", "buffer", self._points.vbo.size,
-                                       f"stipple instances (xyz + slice id float32; {self.count} last "
+                                       f"stipple instances (xyz + slice id (+ rank: an anatomy) float32; {self.count} last "
                                        f"frame)"))
         return entries
 

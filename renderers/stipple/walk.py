@@ -90,16 +90,22 @@ class WalkStats:
 
 def walk_face(tiles: TileSet, face: Face, mvp: np.ndarray, size: tuple[int, int], density: float,
               depth: int = DEFAULT_DEPTH, stats: WalkStats | None = None,
-              cull: np.ndarray | None = None) -> np.ndarray:
+              cull: np.ndarray | None = None, ranks: bool = False) -> np.ndarray:
     """(M, 3) world positions (float64) of the stipples of ``face`` in the view ``mvp`` at
     ``size`` render px, ``density`` dots per render px^2. ``cull``: the frustum (an mvp of the
     same size) that drops tiles, when it is not ``mvp``'s: a stereo eye's, while ``mvp`` is
     the cyclopean view that decides every tile's level and dots, so both eyes keep the same
-    dots (a tile outside one eye's frustum shows that eye none of them anyway)."""
+    dots (a tile outside one eye's frustum shows that eye none of them anyway).
+
+    ``ranks``: (M, 4), the fourth column each dot's rank among the dots its tile keeps, as a
+    fraction ``(rank + 0.5) / kept`` in (0, 1). Keeping only the dots whose fraction is below
+    a tone ``t`` keeps a ranked prefix of every tile, itself well spread (``tiles``): blue
+    noise at ``t`` times the density, which is how an intensity sets the density locally
+    (``renderers.illustrative.slices``, the anatomy on the cuts)."""
     stats = stats if stats is not None else WalkStats()
     (u0, u1), (v0, v1) = face.u_range, face.v_range
     if u1 <= u0 or v1 <= v0 or density <= 0:
-        return np.zeros((0, 3))
+        return np.zeros((0, 4 if ranks else 3))
     origin, uu, vv = (np.asarray(x, np.float64) for x in (face.origin, face.u_axis, face.v_axis))
     ii, jj = np.meshgrid(np.arange(np.floor(u0 / ROOT_MM), np.ceil(u1 / ROOT_MM)),
                          np.arange(np.floor(v0 / ROOT_MM), np.ceil(v1 / ROOT_MM)), indexing="ij")
@@ -141,11 +147,15 @@ def walk_face(tiles: TileSet, face: Face, mvp: np.ndarray, size: tuple[int, int]
         keep = np.clip(np.floor(need[~deeper] + 0.5), inherited if level else 0, n_points).astype(np.int64)
         if len(keep):
             pts = tiles.points[kind[~deeper]]                                     # (E, N, 2)
-            ranks = np.arange(n_points)[None, :] < keep[:, None]
-            pu = (tu[~deeper, None] + pts[..., 0] * side)[ranks]
-            pv = (tv[~deeper, None] + pts[..., 1] * side)[ranks]
+            ranks_of = np.arange(n_points)[None, :] < keep[:, None]
+            pu = (tu[~deeper, None] + pts[..., 0] * side)[ranks_of]
+            pv = (tv[~deeper, None] + pts[..., 1] * side)[ranks_of]
             ok = (pu >= u0) & (pu <= u1) & (pv >= v0) & (pv <= v1)
-            out.append(origin + pu[ok, None] * uu + pv[ok, None] * vv)
+            world = origin + pu[ok, None] * uu + pv[ok, None] * vv
+            if ranks:
+                fraction = ((np.arange(n_points)[None, :] + 0.5) / np.maximum(keep, 1)[:, None])[ranks_of]
+                world = np.hstack([world, fraction[ok, None]])
+            out.append(world)
             stats.emitted += int(np.count_nonzero(keep))
         # children of the tiles that need more points than they hold
         child = side / n
@@ -155,16 +165,16 @@ def walk_face(tiles: TileSet, face: Face, mvp: np.ndarray, size: tuple[int, int]
         tv = (tv[deeper, None, None] + b[None] * child).ravel()
         kind = kids.ravel()
         side = child
-    return np.concatenate(out) if out else np.zeros((0, 3))
+    return np.concatenate(out) if out else np.zeros((0, 4 if ranks else 3))
 
 
 def walk(tiles: TileSet, faces: list[Face], mvp: np.ndarray, size: tuple[int, int], density: float,
          depth: int = DEFAULT_DEPTH, stats: WalkStats | None = None,
-         cull: np.ndarray | None = None) -> np.ndarray:
+         cull: np.ndarray | None = None, ranks: bool = False) -> np.ndarray:
     """(M, 4) float32 instances for the GPU: world xyz and the slice id of each stipple
-    (``cull``: see ``walk_face``)."""
+    (``cull``: see ``walk_face``); ``ranks``: (M, 5), the rank fraction (``walk_face``) last."""
     parts = []
     for face in faces:
-        p = walk_face(tiles, face, mvp, size, density, depth, stats, cull)
-        parts.append(np.hstack([p, np.full((len(p), 1), float(face.slice_id))]))
-    return np.concatenate(parts).astype(np.float32) if parts else np.zeros((0, 4), np.float32)
+        p = walk_face(tiles, face, mvp, size, density, depth, stats, cull, ranks)
+        parts.append(np.hstack([p[:, :3], np.full((len(p), 1), float(face.slice_id)), p[:, 3:]]))
+    return np.concatenate(parts).astype(np.float32) if parts else np.zeros((0, 5 if ranks else 4), np.float32)

@@ -17,6 +17,8 @@ are all surface files, the first context volume is loaded as the ``slice_surface
 cutting planes cut (its iso-surface is not drawn); a scene of surfaces and no volume at all
 gets the surfaces' own inside as that volume (``touchframe.data.voxelize``), so
 ``render lh.pial rh.pial bundle.trk`` is cut open and its fibers show.
+A scene without gray matter stipples its first continuous volume on the cuts by intensity
+(``anatomy_map``), so ``render T1.mgz`` shows the anatomy where it is cut.
 """
 
 from __future__ import annotations
@@ -27,10 +29,12 @@ import numpy as np
 
 from renderers import voxel_cache
 from renderers.base import (
+    AnatomyMap,
     Color,
     FiberSet,
     RenderScene,
     RenderStyle,
+    SourcedAnatomyMap,
     SourcedVolumeSurface,
     TissueMap,
     TriangleMesh,
@@ -222,6 +226,7 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
             slice_surface = _mask_volume("surfaces", mask, affine, CONTEXT_COLOR, stride, "context", "cross")
     fibers = fiber_sets(spec, surfaces)
     gray = None
+    anatomy = anatomy_map(spec)
     tissue = spec.gray_matter
     if tissue is not None:
         volume = spec.volume(tissue.path)
@@ -235,5 +240,18 @@ def render_scene(spec: SceneSpec, bounds: Bounds | None = None, stride: int = 1)
                         float(st.stipple_density), bool(st.anaglyph), float(st.endpoint_mm), str(st.clip))
     return RenderScene(bounds or spec.bounds(include_tractograms=False), tuple(surfaces), tuple(fibers),
                        warnings=iso_warnings(spec), gray_matter=gray, style=style,
-                       slice_surface=slice_surface)
+                       slice_surface=slice_surface, anatomy=anatomy)
+
+
+def anatomy_map(spec: SceneSpec) -> AnatomyMap | None:
+    """The scalar volume stippled on the cuts by intensity: the first continuous context volume
+    (a T1, an FA map; shown or hidden), where the scene has no gray matter to stipple (the
+    sample's cuts keep their gray-matter stipples; an aseg gives its cortex as gray matter)."""
+    if spec.gray_matter is not None:
+        return None
+    c = next((c for c in spec.contexts if not c.surface and c.label is None), None)
+    if c is None:
+        return None
+    volume = spec.volume(c.path)
+    return SourcedAnatomyMap(c.name, lambda: (volume.data, volume.affine))
 

@@ -6,7 +6,14 @@
 // boundary for one eye only) and the pixel under the centre shows the dot's slice (this eye's
 // occlusion): whole dots, never cut by the gray-matter boundary; each pixel only where the slice
 // target shows its own slice (something in front hides the dot, another slice is not its paper).
+// ANATOMY: no gray matter; an anatomy volume instead, its tones (0..1, slices.py's AnatomyTone)
+// in a texture: a dot is kept where its rank in its tile (in_rank, a fraction in (0, 1)) is below
+// tone ** u_gamma at its centre, so the dots' density follows the intensity.
 #include "camera.glsl"
+
+#ifndef ANATOMY
+#define ANATOMY 0
+#endif
 
 #if defined VERTEX_SHADER
 
@@ -14,8 +21,15 @@ in vec4 in_point;       // world xyz (mm), slice id 1..3
 uniform sampler2D u_slice;
 uniform vec2 u_viewport;        // render px
 uniform float u_radius_px;
+#if ANATOMY
+in float in_rank;               // the dot's rank among its tile's kept dots, (rank + 0.5) / kept
+uniform sampler3D u_anatomy;    // the anatomy's tones: 0 at its low percentile, 1 at its high
+uniform mat4 u_anatomy_tex;     // world mm -> its texture coordinates
+uniform float u_gamma;          // density = tone ** gamma
+#else
 uniform sampler3D u_gray;       // normalised gray-matter map: threshold at 0.5 (slices.glsl)
 uniform mat4 u_gray_tex;        // world mm -> its texture coordinates
+#endif
 out vec2 v_offset_px;
 flat out int v_id;
 
@@ -23,12 +37,21 @@ int code_at(ivec2 p) {
     return int(texelFetch(u_slice, p, 0).g * 255.0 + 0.5);
 }
 
+#if ANATOMY
+// the anatomy's density test (beyond the grid: no dot), at level 0 as a vertex shader must
+bool kept_at(vec3 world) {
+    vec3 t = (u_anatomy_tex * vec4(world, 1.0)).xyz;
+    bool grid = all(greaterThanEqual(t, vec3(0.0))) && all(lessThanEqual(t, vec3(1.0)));
+    return grid && in_rank < pow(textureLod(u_anatomy, t, 0.0).r, u_gamma);
+}
+#else
 // slices.glsl's gray-matter test (beyond the grid: none), at level 0 as a vertex shader must
-bool gray_at(vec3 world) {
+bool kept_at(vec3 world) {
     vec3 t = (u_gray_tex * vec4(world, 1.0)).xyz;
     bool grid = all(greaterThanEqual(t, vec3(0.0))) && all(lessThanEqual(t, vec3(1.0)));
     return grid && textureLod(u_gray, t, 0.0).r >= 0.5;
 }
+#endif
 
 void main() {
     v_id = int(in_point.w + 0.5);
@@ -38,7 +61,7 @@ void main() {
     ivec2 centre = ivec2(floor((clip.xy / clip.w * 0.5 + 0.5) * u_viewport));
     bool inside = clip.w > 0.0 && all(greaterThanEqual(centre, ivec2(0)))
                && all(lessThan(centre, ivec2(u_viewport)));
-    if (!inside || (code_at(centre) & 3) != v_id || !gray_at(in_point.xyz)) {
+    if (!inside || (code_at(centre) & 3) != v_id || !kept_at(in_point.xyz)) {
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);    // outside the clip volume: nothing drawn
         return;
     }
