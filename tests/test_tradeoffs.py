@@ -14,7 +14,7 @@ from touchframe.commands.bench.trade import Trade, TradeSpec, num
 pytestmark = pytest.mark.gl
 
 KEYS = ["iso_stride", "ssao_samples", "supersampling", "position_bits", "selection", "simplification",
-        "display_budget", "retain", "stipples", "hatching"]
+        "display_budget", "retain", "stipples", "anatomy_tone", "hatching"]
 
 
 @pytest.fixture(scope="module")
@@ -101,6 +101,18 @@ def test_supersampling_retain_and_selection_go_the_right_way(report):
     assert sel[1]["missed"] <= sel[3]["missed"]
     bits = {r["bits"]: r for r in _trade(result, "position_bits")["rows"]}
     assert bits["16"]["jaggedness"] > bits["32"]["jaggedness"]
+
+
+def test_anatomy_tone_follows_the_t1_and_beats_the_linear_map(report):
+    """The default window and gamma order the cut's ink by the T1's intensity better than the
+    plain min..max linear map, and give white matter more ink than gray matter."""
+    t = _trade(report[0], "anatomy_tone")
+    rows = {r["setting"]: r for r in t["rows"]}
+    base, linear = rows[t["default"]], rows["p0-100 g1"]
+    assert base["cells"] > 50 and base["dots"] > 1000
+    assert base["spearman"] > 0.5 and base["spearman"] > linear["spearman"], (base, linear)
+    assert base["wm_gm"] > 1.5 and base["stipple_ms"] > 0
+    assert t["default_ok"] is True, t["why_default"]
 
 
 def test_hatching_last_draws_its_strokes(report):

@@ -16,7 +16,11 @@ Each file is recognized by extension, and by content where the extension says no
   64; 4096 when the name says aseg, aparc, parc, seg, label, mask or atlas) or FreeSurfer's
   segmentation numbers; otherwise it is *continuous* (a T1) and gets Otsu's iso;
 - a folder: a FreeSurfer subject (``mri/``, ``surf/``) opens as its T1 (``T1.mgz``), its
-  segmentation (``aparc+aseg.mgz``, else ``aseg.mgz``) and its pial surfaces.
+  segmentation (``aparc+aseg.mgz``, else ``aseg.mgz``) and its pial surfaces;
+- a subject's ``mri/T1.mgz`` (or ``brain.mgz``, ``orig.mgz``, ``norm.mgz``) named with no label
+  map or surface: its sibling ``brainmask.mgz`` (every voxel above 0), else ``aseg.mgz`` (the
+  ``brain`` group), is the shown context, so the brain is drawn, not the scalp; only as the
+  context, so the T1 is what the cuts stipple (``SUBJECT_MASKS``).
 
 What the files become (what a researcher would draw, written out by ``scene new``):
 
@@ -73,6 +77,8 @@ from its tissue maps, 0.77 for the tests' 4 mm aseg; 0.09 for the sample's uint8
 SUBJECT_T1 = ("T1.mgz", "brain.mgz", "orig.mgz", "norm.mgz")
 SUBJECT_SEGMENTATION = ("aparc+aseg.mgz", "aseg.mgz")
 SUBJECT_SURFACES = ("lh.pial", "rh.pial")
+SUBJECT_MASKS = ("brainmask.mgz", "aseg.mgz")
+"""A named subject T1's siblings that give the brain's surface (the first found)."""
 _NIFTI_MAGIC = (b"n+1\0", b"ni1\0", b"n+2\0", b"ni2\0")
 
 
@@ -136,6 +142,20 @@ def subject_files(folder: Path) -> list[tuple[Path, str]]:
         raise DataError(folder, f"a FreeSurfer subject folder without {' or '.join(SUBJECT_T1[:1])}, "
                                 f"{' or '.join(SUBJECT_SEGMENTATION)} or {', '.join(SUBJECT_SURFACES)}")
     return found
+
+
+def subject_mask(entries: Sequence[tuple[Path, str]]) -> list[tuple[Path, str]]:
+    """[(sibling, "brain")] when the only anatomy named is a FreeSurfer subject's T1 (in ``mri/``)
+    and a ``SUBJECT_MASKS`` file lies next to it; else []. Without one the T1's own iso-surface,
+    the head, is the context."""
+    anatomy = [(p, k) for p, k in entries if k in ("volume", "labels", "surface", "brain")]
+    if len(anatomy) != 1 or anatomy[0][1] != "volume":
+        return []
+    t1 = anatomy[0][0]
+    if t1.name not in SUBJECT_T1 or t1.parent.name != "mri":
+        return []
+    mask = next((t1.parent / n for n in SUBJECT_MASKS if (t1.parent / n).is_file()), None)
+    return [] if mask is None else [(mask, "brain")]
 
 
 def label_values(volume: Volume, limit: int = MAX_MASK_LABELS) -> set[int] | None:
@@ -217,6 +237,7 @@ def scene_from_files(items: Sequence[str], labels: Sequence[str] = (), hatching:
         entries.append((path, "labels"))
     if not entries:
         raise DataError("scene", "no files named")
+    entries += subject_mask(entries)
     return _Builder(entries, name or _stem(entries[0][0]), hatching, source).spec()
 
 
@@ -231,7 +252,7 @@ class _Builder:
         self.values: dict[Path, set[int] | None] = {}
         self.kinds: list[tuple[Path, str]] = []
         for (raw, kind), path in zip(entries, self.paths, strict=True):
-            if kind in ("volume", "labels"):
+            if kind in ("volume", "labels", "brain"):
                 volume = self.volumes.setdefault(path, Volume.from_path(raw))
                 self._check_overlap(path, volume)
                 if kind == "volume" and self._is_label_map(path, volume):
@@ -272,6 +293,11 @@ class _Builder:
         objects: list[ObjectSpec] = []
         gray = None
         shown = bool(surfaces)
+        for path in (p for p, k in self.kinds if k == "brain"):  # a subject T1's brainmask or aseg
+            mask = (freesurfer_lut.GROUPS["brain"] if path.name == "aseg.mgz"
+                    else tuple(range(1, int(np.ceil(float(self.volumes[path].data.max()))) + 1)))
+            contexts.append(ContextSpec(names("brain"), path, None, mask, self.hatching, not shown))
+            shown = True
         for path, values in segmentations[:1]:
             contexts.append(ContextSpec(names("brain"), path, None, freesurfer_lut.GROUPS["brain"],
                                         self.hatching, not shown))

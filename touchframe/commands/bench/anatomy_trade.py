@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-CELL_MM = 8.0
+CELL_MM = 12.0
+"""Cells of the cut a side: at 480 px for a 200 mm grid, ~30 px and some 40 dots at full tone."""
 WINDOWS = ((0.0, 100.0), (2.0, 98.0), (10.0, 90.0))
 """(low, high) percentiles inside the head."""
 GAMMAS = (0.5, 1.0, 1.5, 2.0)

@@ -14,7 +14,8 @@ default sits where it does). ``REGISTRY`` lists them, in the report's order:
     6 simplification   touchframe.commands.bench.fiber_trade.trade_rows
     7 retain           touchframe.commands.bench.input.retain_trade
     8 stipples         touchframe.commands.bench.stipple_trade.trade_rows
-    9 hatching         touchframe.commands.bench.render_trades.trade_hatching                (a style choice:
+    9 anatomy_tone     touchframe.commands.bench.anatomy_trade.trade_rows
+    10 hatching        touchframe.commands.bench.render_trades.trade_hatching                (a style choice:
     no error)
 
 This is the one runner of the trades (``run``); the modules above only measure. A trade that
@@ -64,6 +65,8 @@ class Sizes:
     ``spheres`` (two overlapping spheres: a crease, no files to load, no extraction)."""
     quick: bool = True
     """The simplification and stipple trades' own quick sizes (else their full ones)."""
+    anatomy: tuple[tuple[int, int], tuple[float, ...]] = ((480, 480), (1.0, 1.5, 2.0, 3.0))
+    """The anatomy tone trade: render px and gammas (each at every window)."""
     hatch_size: tuple[int, int] | None = None
     """The hatching trade's image (None: ``ss_size``); at 48x40 the spheres show no strokes."""
     display: tuple[int, tuple[int, int], tuple[float, ...]] = (3_000, (440, 360), (0.5, 1.0))
@@ -73,7 +76,7 @@ class Sizes:
 
 SIZES = {
     "tiny": Sizes(1, 32, False, (48, 40), 32, (48, 40), (64, 64), (10_000,), 60, 300, "spheres",
-                  hatch_size=(96, 80)),
+                  hatch_size=(96, 80), anatomy=((480, 480), (1.0, 2.0))),
     "quick": Sizes(2, 64, True, (110, 90), 64, (110, 90), (128, 128), (100_000,), 400,
                    display=(10_000, (880, 720), (0.25, 0.5, 1.0))),
     "full": Sizes(7, 128, True, (220, 180), 128, (220, 180), (256, 256), (100_000, 1_000_000), 400,
@@ -521,7 +524,60 @@ def stipples_trade(rows: list[dict[str, Any]], density: float, depth: int, rando
         rows=rows, why_default=why, default_ok=ok, series="depth", extra={"random_points": random})
 
 
-# -- 9. hatching -----------------------------------------------------------------------------------
+# -- 9. anatomy tone ----------------------------------------------------------------------------
+
+def anatomy_tone(gl: Any, sizes: Sizes, say: Callable[[str], None]) -> Trade:
+    from renderers.illustrative.slices import AnatomyTone
+    from touchframe.commands.bench import anatomy_trade
+
+    size, gammas = sizes.anatomy
+    say(f"  anatomy tone at {size[0]}x{size[1]}, gammas {', '.join(f'{g:g}' for g in gammas)}")
+    tone = AnatomyTone()
+    windows = tuple(dict.fromkeys(((tone.low_pct, tone.high_pct), *anatomy_trade.WINDOWS)))
+    gammas = tuple(dict.fromkeys((*gammas, tone.gamma)))
+    rows = anatomy_trade.trade_rows(gl, size, windows, gammas, runs=max(1, sizes.runs))
+    return anatomy_tone_trade(rows, tone)
+
+
+def anatomy_tone_trade(rows: list[dict[str, Any]], tone: Any) -> Trade:
+    """The trade from ``anatomy_trade.trade_rows``'s rows and the default ``AnatomyTone``."""
+    default = f"p{tone.low_pct:g}-{tone.high_pct:g} g{tone.gamma:g}"
+    base = next((r for r in rows if r["setting"] == default), None)
+    finite = [r for r in rows if r["spearman"] == r["spearman"]]
+    ok: bool | None = None
+    if base is None or not finite:
+        why = f"The default {default} is not among the measured rows."
+    else:
+        best = max(finite, key=lambda r: r["spearman"])
+        linear = next((r for r in rows if r["low_pct"] == 0.0 and r["high_pct"] == 100.0 and r["gamma"] == 1.0),
+                      None)
+        ok = base["spearman"] >= best["spearman"] - 0.1 and (base["wm_gm"] or 0.0) > 1.5
+        why = (f"Default {default}: the ink of {base['cells']} cells of the sample T1's axial cut follows "
+               f"their intensity with rank correlation {num(base['spearman'], '.2f')}, white matter gets "
+               f"{num(base['wm_gm'], '.1f')} times the ink of gray matter, for {num(base['stipple_ms'], '.1f')} ms "
+               f"of stipple pass and {num(base['window_ms'], '.0f')} ms once for the window")
+        if linear is not None:
+            why += (f"; the plain min..max linear map gives {num(linear['spearman'], '.2f')} and "
+                    f"{num(linear['wm_gm'], '.1f')} (most of the range goes to the darkest fluid "
+                    "and the brightest outliers, the tissues share a narrow band of density, which the dots' counting "
+                    "noise scrambles)")
+        why += (f"; the best row, {best['setting']}, gives {num(best['spearman'], '.2f')} at "
+                f"{num(best['wm_gm'], '.1f')} (a steeper gamma empties the cortex: gray matter then reads as "
+                "paper, not as a tone)")
+        why += "." if ok else ". From these numbers the default looks WRONG."
+    return Trade(
+        knob="AnatomyTone.low_pct, high_pct (intensity window, percentiles inside the cut volume) and gamma",
+        setting="setting", default=default, time_key="stipple_ms", time_label="stipple pass ms (fenced median)",
+        error_key="spearman", error_label="rank correlation of ink with intensity (1 = exact order)",
+        reference="the T1's own intensity per 12 mm cell of the cut (the embedded sample's MNI T1)",
+        error="Spearman's rank correlation between a cell's mean T1 and the share of its pixels the stipples "
+              "ink; wm_gm: ink in white-matter cells over ink in gray-matter cells (the sample's tissue maps)",
+        columns=[(k, k) for k in ("setting", "low_pct", "high_pct", "gamma", "spearman", "wm_gm", "dots",
+                                  "stipple_ms", "window_ms")],
+        rows=rows, why_default=why, default_ok=ok, series="gamma")
+
+
+# -- 10. hatching ----------------------------------------------------------------------------------
 
 def hatching(gl: Any, sizes: Sizes, say: Callable[[str], None]) -> Trade:
     from renderers.illustrative import HatchStyle
@@ -569,6 +625,7 @@ REGISTRY: tuple[TradeSpec, ...] = (
     TradeSpec("display_budget", "Fiber display budget of big tractograms", display_budget),
     TradeSpec("retain", "Retain-touch time", retain),
     TradeSpec("stipples", "Stipple density and Wang-tile depth", stipples),
+    TradeSpec("anatomy_tone", "Anatomy on the cuts: intensity to stipple density", anatomy_tone),
     TradeSpec("hatching", "Hatching distance functions and AO-widened strokes", hatching),
 )
 """Every trade, in the report's order: key (file names, JSON), title, measurement."""
