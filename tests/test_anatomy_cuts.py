@@ -133,8 +133,8 @@ def test_nothing_of_an_anatomy_without_planes_or_with_gray_matter(gl):
     names = {e.name for e in memory_report(gl, renderer)}
     assert not {n for n in names if n.startswith(("volume:", "stipple", "target:stipple"))}, names
     # gray matter wins: its stipples, no anatomy texture
-    gray = RenderScene(scene.bounds, scene.surfaces, gray_matter=TissueMap("gm", (data > 120).astype(np.float32),
-                                                                          affine), anatomy=scene.anatomy)
+    gm = TissueMap("gm", (data > 120).astype(np.float32), affine)
+    gray = RenderScene(scene.bounds, scene.surfaces, gray_matter=gm, anatomy=scene.anatomy)
     stipples(gl, renderer, gray, size)
     names = {e.name for e in memory_report(gl, renderer)}
     assert "volume:gm" in names and "volume:t1" in names  # the context's texture is the t1's

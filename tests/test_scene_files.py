@@ -81,8 +81,9 @@ def test_volumes_tractograms_and_labels_option(tmp_path, subject):
     assert [t.name for t in spec.tractograms] == ["af", "cst"]
     for t, lines in zip(spec.tractograms, (bundle(), bundle(side=1.0)), strict=True):
         assert np.allclose(spec.tractogram_file(t.path).tractogram.points, np.concatenate(lines), atol=1e-3)
-    only_t1 = load_scene(str(subject / "mri" / "T1.mgz"))  # one path, as a string
-    assert [(c.name, c.show, c.iso) for c in only_t1.contexts] == [("T1", True, None)]
+    only_t1 = load_scene(str(subject / "mri" / "T1.mgz"))  # one path, as a string: its aseg's brain
+    assert [(c.name, c.show, c.iso) for c in only_t1.contexts] == [("brain", True, None), ("T1", False, None)]
+    assert only_t1.gray_matter is None and not only_t1.objects  # the T1 is what the cuts stipple
 
 
 def test_mgz_written_from_a_nifti_keeps_the_affine(tmp_path):

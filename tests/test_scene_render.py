@@ -172,8 +172,10 @@ def test_each_file_kind_renders(tmp_path, subject, capsys, item):
     assert run_render(_args(str(subject / item), "--out", str(out), "--size", "96x72", "--ssaa", "1")) == 0
     assert _ink(out).any()
     err = capsys.readouterr().err
-    if item.lower().endswith(("t1.mgz", "t1.nii.gz")):  # a continuous volume without iso: Otsu's, logged
+    if item.lower().endswith("t1.nii.gz"):  # a continuous volume without iso: Otsu's, logged
         assert f"context {Path(item).name.split('.')[0]}: iso" in err and "Otsu" in err
+    if item == "mri/T1.mgz":  # a subject's T1 alone: its aseg's brain is drawn, the T1 hidden
+        assert "context T1: iso" not in err
 
 
 @pytest.mark.gl

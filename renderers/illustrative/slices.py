@@ -555,8 +555,8 @@ class SliceLayer:
             entries.append(MemoryEntry("slice:faces", "buffer", self._faces.vbo.size, "the slice face quads"))
         if self._points.vbo is not None:
             entries.append(MemoryEntry("stipple:points", "buffer", self._points.vbo.size,
-                                       f"stipple instances (xyz + slice id (+ rank: an anatomy) float32; {self.count} last "
-                                       f"frame)"))
+                                       f"stipple instances (xyz + slice id (+ rank: an anatomy) float32; "
+                                       f"{self.count} last frame)"))
         return entries
 
     def release(self) -> None:

@@ -35,16 +35,17 @@ GAMMAS = (0.5, 1.0, 1.5, 2.0)
 
 def _sample_volumes() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(T1, gray-matter map, white-matter map, affine) of the embedded sample, float32."""
-    from touchframe.data.volumes import Volume
     from touchframe.data.from_toml import sample_path
+    from touchframe.data.volumes import Volume
 
     folder = sample_path().parent
     vols = [Volume.from_path(folder / f"mni_icbm152_{n}_tal_nlin_sym_09a.nii.gz") for n in ("t1", "gm", "wm")]
     return vols[0].data, vols[1].data, vols[2].data, np.asarray(vols[0].affine, np.float64)
 
 
-def trade_rows(gl: Any, size: tuple[int, int] = (256, 256), windows: tuple[tuple[float, float], ...] = WINDOWS,
-               gammas: tuple[float, ...] = GAMMAS, runs: int = 3) -> list[dict[str, Any]]:
+def trade_rows(gl: Any, size: tuple[int, int] = (480, 480),
+               windows: tuple[tuple[float, float], ...] = WINDOWS, gammas: tuple[float, ...] = GAMMAS,
+               runs: int = 3) -> list[dict[str, Any]]:
     """One row per (window, gamma), measured on ``gl`` at ``size`` render px (see the module)."""
     from scipy.stats import spearmanr
 
@@ -85,8 +86,9 @@ def trade_rows(gl: Any, size: tuple[int, int] = (256, 256), windows: tuple[tuple
             for gamma in gammas:
                 renderer.anatomy_tone = AnatomyTone(low, high, gamma)
                 frame.render(renderer, projection, size, 1, state=state)
-                ink = np.frombuffer(gl.targets.get("stipple").read(), np.uint8).reshape(size[1], size[0])[::-1]
-                per_cell = np.array([float((ink[y0:y1, x0:x1] > 127).mean()) for x0, x1, y0, y1 in cells["px"]])
+                target = gl.targets.get("stipple").read()
+                ink = np.frombuffer(target, np.uint8).reshape(size[1], size[0])[::-1] > 127
+                per_cell = np.array([float(ink[y0:y1, x0:x1].mean()) for x0, x1, y0, y1 in cells["px"]])
                 rho = float(spearmanr(cells["t1"], per_cell).statistic) if per_cell.any() else float("nan")
                 wm_ink, gm_ink = per_cell[cells["wm"]].mean(), per_cell[cells["gm"]].mean()
                 fbo = gl.targets.framebuffer(renderer.output_targets)
@@ -109,7 +111,7 @@ def _cells(t1: np.ndarray, gm: np.ndarray, wm: np.ndarray, inside: np.ndarray, a
     """The ``CELL_MM`` squares of the axial slice wholly inside the head: their pixel boxes in
     ``view`` (x0, x1, y0, y1), mean T1, and whether white or gray matter fills most of them."""
     step = float(affine[0, 0])
-    per = max(1, int(round(CELL_MM / step)))
+    per = max(1, round(CELL_MM / step))
     boxes, means, white, gray = [], [], [], []
     for i in range(0, t1.shape[0] - per, per):
         for j in range(0, t1.shape[1] - per, per):

@@ -549,29 +549,32 @@ def anatomy_tone_trade(rows: list[dict[str, Any]], tone: Any) -> Trade:
         why = f"The default {default} is not among the measured rows."
     else:
         best = max(finite, key=lambda r: r["spearman"])
-        linear = next((r for r in rows if r["low_pct"] == 0.0 and r["high_pct"] == 100.0 and r["gamma"] == 1.0),
+        linear = next((r for r in rows if (r["low_pct"], r["high_pct"], r["gamma"]) == (0.0, 100.0, 1.0)),
                       None)
         ok = base["spearman"] >= best["spearman"] - 0.1 and (base["wm_gm"] or 0.0) > 1.5
         why = (f"Default {default}: the ink of {base['cells']} cells of the sample T1's axial cut follows "
                f"their intensity with rank correlation {num(base['spearman'], '.2f')}, white matter gets "
-               f"{num(base['wm_gm'], '.1f')} times the ink of gray matter, for {num(base['stipple_ms'], '.1f')} ms "
-               f"of stipple pass and {num(base['window_ms'], '.0f')} ms once for the window")
+               f"{num(base['wm_gm'], '.1f')} times the ink of gray matter, for "
+               f"{num(base['stipple_ms'], '.1f')} ms of stipple pass and {num(base['window_ms'], '.0f')} ms "
+               "once for the window")
         if linear is not None:
             why += (f"; the plain min..max linear map gives {num(linear['spearman'], '.2f')} and "
                     f"{num(linear['wm_gm'], '.1f')} (most of the range goes to the darkest fluid "
-                    "and the brightest outliers, the tissues share a narrow band of density, which the dots' counting "
-                    "noise scrambles)")
+                    "and the brightest outliers, the tissues share a narrow band of density, which the "
+                    "dots' counting noise scrambles)")
         why += (f"; the best row, {best['setting']}, gives {num(best['spearman'], '.2f')} at "
                 f"{num(best['wm_gm'], '.1f')} (a steeper gamma empties the cortex: gray matter then reads as "
                 "paper, not as a tone)")
         why += "." if ok else ". From these numbers the default looks WRONG."
     return Trade(
         knob="AnatomyTone.low_pct, high_pct (intensity window, percentiles inside the cut volume) and gamma",
-        setting="setting", default=default, time_key="stipple_ms", time_label="stipple pass ms (fenced median)",
+        setting="setting", default=default, time_key="stipple_ms",
+        time_label="stipple pass ms (fenced median)",
         error_key="spearman", error_label="rank correlation of ink with intensity (1 = exact order)",
         reference="the T1's own intensity per 12 mm cell of the cut (the embedded sample's MNI T1)",
-        error="Spearman's rank correlation between a cell's mean T1 and the share of its pixels the stipples "
-              "ink; wm_gm: ink in white-matter cells over ink in gray-matter cells (the sample's tissue maps)",
+        error="Spearman's rank correlation between a cell's mean T1 and the share of its pixels the "
+              "stipples ink; wm_gm: ink in white-matter cells over ink in gray-matter cells (the sample's "
+              "tissue maps)",
         columns=[(k, k) for k in ("setting", "low_pct", "high_pct", "gamma", "spearman", "wm_gm", "dots",
                                   "stipple_ms", "window_ms")],
         rows=rows, why_default=why, default_ok=ok, series="gamma")
