@@ -170,3 +170,21 @@ def test_a_subject_t1_takes_its_brainmask_or_aseg_as_the_brain(tmp_path, sibling
     else:
         assert shown[0].name == "brain" and shown[0].path.name == sibling
         assert slice_volume(scene).name == "brain"                 # the cut shows the brain only
+
+
+def test_a_tone_keeps_that_share_of_the_walks_ranked_dots():
+    """The walk's rank fractions: keeping those below t keeps about t of the dots, spread out."""
+    from renderers.stipple import default_tiles
+    from renderers.stipple.walk import walk_face
+    from touchframe.commands.bench.stipple_measure import frontal, nn_stats
+
+    size = (320, 240)
+    view, face = frontal(2.0, size)
+    dots = walk_face(default_tiles(), face, view.mvp, size, 0.05, ranks=True)
+    assert dots.shape[1] == 4 and np.all((dots[:, 3] > 0) & (dots[:, 3] < 1))
+    for t in (0.25, 0.5):
+        kept = dots[dots[:, 3] < t]
+        assert abs(len(kept) / len(dots) - t) < 0.05
+        px = view.world_to_pixel(kept[:, :3])
+        inside = px[(px[:, 0] >= 0) & (px[:, 0] < size[0]) & (px[:, 1] >= 0) & (px[:, 1] < size[1])]
+        assert nn_stats(inside, size, 3.0 / np.sqrt(0.05 * t)).nn_cv < 0.4  # blue noise, not random (0.52)
