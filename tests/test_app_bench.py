@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
+from touchframe.camera import Camera
 from touchframe.commands.bench.app import FrameNumbers
 from touchframe.commands.explorer.loop import Snapshot
 from touchframe.commands.explorer.worker import Rendered
@@ -21,7 +22,8 @@ from touchframe.scene import Scene
 
 
 def _rendered(seq: int, input_t: float | None) -> Rendered:
-    snap = Snapshot(0.0, seq, Scene(), Overlay("Idle", (0.05, 0.05)), "Idle", input_t)
+    scene = Scene(camera=Camera(zoom=1.0 + seq / 10))  # a new state per seq
+    snap = Snapshot(0.0, seq, scene, Overlay("Idle", (0.05, 0.05)), "Idle", input_t)
     return Rendered(snap, np.zeros((720, 880, 3), np.uint8), (880, 720), "full detail", 0.0, 0.2,
                     {"select": 0.0, "render": 0.15, "hints+read": 0.05})
 
@@ -42,6 +44,20 @@ def test_frame_numbers_keep_the_numbers_not_the_frames():
     assert numbers.intervals == pytest.approx([0.2, 0.25])  # a new state right after a new one
     assert numbers.frame_s == [0.2] * 5 and numbers.blit_s == [0.001] * 5
     assert numbers.parts["render"] == [0.15] * 5 and numbers.parts["hints+read"] == [0.05] * 5
+    assert numbers.still_s == [0.2] * 5  # full detail, still, the window's size (None: any)
+
+
+def test_a_preview_counts_for_its_state_an_overlay_change_does_not():
+    numbers = FrameNumbers((880, 720))
+    first = _rendered(1, None)
+    numbers.add(first, 1.0, 0.001)
+    moved = _rendered(2, 1.05).snapshot
+    numbers.add_preview(moved, 1.07)  # the frame moved in 2-D to the new camera
+    overlay_only = Snapshot(0.0, 3, moved.scene, Overlay("Translate", (0.05, 0.05)), "Translate", 1.1)
+    numbers.add_preview(overlay_only, 1.12)
+    assert numbers.previews == 1 and numbers.latencies == pytest.approx([0.02])
+    numbers.add(_rendered(2, 1.05), 1.3, 0.001)  # the real frame of the state already shown
+    assert numbers.latencies == pytest.approx([0.02]) and numbers.frames == 2
 
 
 @pytest.mark.display
@@ -63,3 +79,7 @@ def test_bench_app_json_has_latency_fps_and_where_the_time_goes():
     assert out["render_ms_median"] <= out["frame_ms_median"]
     assert out["pipeline_ms_median"] < out["render_ms_median"]
     assert 0 < out["first_frame_s"] <= out["full_detail_s"]
+    # the stages of a frame, both threads; the still frame measured in the same run
+    breakdown = out["breakdown_ms"]
+    assert {"input", "scene", "readback", "hints", "blit", "wait", "pass:gbuffer"} <= set(breakdown)
+    assert out["still_frame_ms"] is None or out["still_frame_ms"] > 0

@@ -159,3 +159,46 @@ def test_worker_reports_an_unknown_renderer_in_one_line():
     worker.close()
     assert worker.error is not None and "\n" not in worker.error and "unknown renderer 'nope'" in worker.error
     assert not worker.alive
+
+
+def test_a_gesture_start_abandons_the_full_detail_frame_between_passes(maker):
+    """The gate asks before every pass: a frame still wanted is drawn whole, one given up stops
+    at the next pass and returns nothing; the next frame draws as before."""
+    from touchframe.instrument import EventLog
+
+    while not maker.done:
+        maker.prepare_next()
+    _, _, driver = _driver()
+    driver.advance(0.3)
+    snap = driver.snapshot(0.3)
+    before, maker.observer = maker.observer, EventLog()
+    asked = []
+
+    def gesture_after_two_passes() -> bool:
+        asked.append(1)
+        return len(asked) > 2
+
+    try:
+        assert maker.frame(snap, SIZE, abandon=gesture_after_two_passes) is None
+        passes = [n for n in maker.observer.names("span") if n.startswith("pass:")]
+        assert len(passes) == 2 and len(asked) == 3  # stopped before the third pass
+        whole = maker.frame(snap, SIZE, abandon=lambda: False)
+        again = maker.frame(snap, SIZE)
+        assert whole is not None and np.array_equal(whole, again)  # the gate changes no pixel
+    finally:
+        maker.observer = before
+
+
+def test_the_worker_gives_up_a_still_frame_when_a_gesture_snapshot_waits():
+    spec, bounds, driver = _driver()
+    worker = RenderWorker(FrameMaker(spec, bounds, stages=(1,)), SIZE, moving_scale=0.5)
+    driver.advance(0.3)
+    still = driver.snapshot(0.3)
+    driver.advance(1.0)
+    moving = driver.snapshot(1.0)
+    assert still.state == "Idle" and moving.state != "Idle"
+    assert not worker._gesture_pending()
+    worker._pending = moving
+    assert worker._gesture_pending()  # the question the full frame's gate asks before each pass
+    worker._pending = still
+    assert not worker._gesture_pending()

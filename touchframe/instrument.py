@@ -54,7 +54,12 @@ TICK = "tick"
 the app here (``app.stop()``): the tick then ends."""
 FRAME = "frame"
 """A frame went on screen; ``rendered``: the render thread's image and its snapshot, ``t``: the
-source time it went up (None before the clock runs: a replay waiting for its first frame)."""
+source time it went up (None before the clock runs: a replay waiting for its first frame),
+``shows``: the snapshot whose scene the screen reflects (``rendered.snapshot``, or a newer one
+when the frame went up moved in 2-D to it)."""
+PREVIEW = "preview"
+"""The frame on screen was moved in 2-D to a newer camera (``explorer.preview``) without a new
+frame; ``shows``: that snapshot, ``t``: the source time."""
 
 
 def pass_stage(name: str) -> str:

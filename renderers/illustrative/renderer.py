@@ -130,6 +130,12 @@ def _unhatched_only(scene: RenderScene) -> bool:
     return bool(scene.surfaces) and not _hatched(scene)
 
 
+DRAW_CHUNK = 3 * 32768
+"""Vertices per draw call of a mesh in the G-buffer pass. moderngl holds the GIL through a
+call, and on a software rasterizer the vertex work of a big mesh runs inside it: one call for
+the whole brain keeps the explorer's window thread (its input, its 2-D previews) waiting for the
+whole pass. Between chunks the window thread gets its turn; the triangles and their order, so
+the pixels, are the same."""
 G = ("gb_texel",)
 BITS = (0, 1)
 """An on/off ``#define``."""
@@ -419,7 +425,10 @@ class IllustrativeRenderer:
                    u_gb_ray=gbuffer_layout.world_uniforms(view, origin)["u_gb_ray"])  # the facing test
         for mesh in self._meshes:
             passes.set(program, u_object_id=float(mesh.object_id))
-            vao_of(mesh).render(moderngl.TRIANGLES, vertices=mesh.buffer.vertex_count)
+            vao = vao_of(mesh)
+            count = mesh.buffer.vertex_count
+            for first in range(0, count, DRAW_CHUNK):  # the same triangles in order: the same pixels
+                vao.render(moderngl.TRIANGLES, vertices=min(DRAW_CHUNK, count - first), first=first)
         ctx.disable(moderngl.DEPTH_TEST)
 
     def _px_per_mm_at_unit_depth(self, view: View) -> float:

@@ -23,16 +23,46 @@ both from its marks, so the explorer itself carries nothing of the bench.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
+import threading
 import time
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from touchframe.commands.sizes import DEFAULT_SIZE, add_size_argument
 from touchframe.console import UserError, print_json
-from touchframe.instrument import BLIT, FRAME, INPUT, SCENE, START, TICK, NullObserver
+from touchframe.instrument import (
+    BLIT,
+    FRAME,
+    HINTS,
+    INPUT,
+    PASS_PREFIX,
+    PREVIEW,
+    READBACK,
+    SCENE,
+    START,
+    TICK,
+    WAIT,
+    NullObserver,
+)
+
+DATA = Path(__file__).resolve().parent / "data"
+PINNED_TOUR = DATA / "tour_pinned.jsonl"
+"""A copy of the tour as it was when the bench's goals were set: a change of the recordings
+does not move the bench's numbers."""
+
+
+def pinned_camera() -> Any:
+    """The tour's start camera, pinned beside it (``tour_pinned_camera.json``): a new start view
+    of the explorer does not move the numbers either."""
+    from touchframe.camera import Camera
+
+    data = json.loads((DATA / "tour_pinned_camera.json").read_text())
+    return Camera(tuple(data["rotation"]), tuple(data["pan"]), float(data["zoom"]))
 
 
 def _median_ms(values: list[float]) -> float | None:
@@ -43,47 +73,77 @@ PARTS = ("select", "render", "hints+read")
 """``worker.Rendered.parts``: the render thread's frame, part by part."""
 
 
+def scene_state(scene: Any) -> tuple[Any, ...]:
+    """What a frame must show to reflect a sample: its camera, planes and regions (an overlay-only
+    change is not a new state)."""
+    return scene.camera, scene.planes, scene.boxes, scene.spheres
+
+
 @dataclass
 class FrameNumbers:
     """The numbers ``measure`` reports of the frames put on screen, taken as each frame comes.
 
     Why not keep the frames and count at the end: each ``worker.Rendered`` holds its image
-    (1.9 MB at 880x720, a quarter of it at ``--moving-scale 0.5``), so memory grew with every
-    frame shown: measured, a 70 s replay at 880x720 ended holding 91.5 MB of images after 112
-    frames (0.8 MB a frame; 2-core llvmpipe machine under load, 1.9 fps). Here a frame leaves
-    five floats."""
+    (1.9 MB at 880x720), so memory would grow with every frame shown; here a frame leaves a few
+    floats."""
 
+    size: tuple[int, int] | None = None
+    """The window's size: a full-detail frame of this size while still is a still frame."""
     frames: int = 0
+    previews: int = 0
+    """2-D previews on screen (``explorer.preview``) that reflect a new state."""
     latencies: list[float] = field(default_factory=list)
-    """Source seconds from the newest sample behind a new scene state to its frame on screen."""
+    """Source seconds from the newest sample behind a new scene state to its first picture on
+    screen (a frame, or a 2-D preview of one)."""
     intervals: list[float] = field(default_factory=list)
-    """Seconds between frames on screen while the scene changes from frame to frame."""
+    """Seconds between pictures of new states while the scene changes from one to the next."""
     frame_s: list[float] = field(default_factory=list)
+    still_s: list[float] = field(default_factory=list)
+    """Render seconds of each full-detail frame at the window's size."""
     blit_s: list[float] = field(default_factory=list)
     parts: dict[str, list[float]] = field(default_factory=lambda: {key: [] for key in PARTS})
-    _last_seq: int | None = None
+    _last_state: tuple[Any, ...] | None = None
     _last_t: float | None = None
     _changing: bool = False
 
-    def add(self, rendered: Any, shown_t: float, blit_s: float) -> None:
-        """One frame on screen (``AppBench``'s ``FRAME`` mark): ``rendered`` is not kept."""
+    def add(self, rendered: Any, shown_t: float, blit_s: float, shows: Any = None) -> None:
+        """One frame on screen (``AppBench``'s ``FRAME`` mark): ``rendered`` is not kept;
+        ``shows``: the snapshot the screen reflects (default: the frame's own)."""
+        from touchframe.commands.explorer.hold import FULL_DETAIL
+
         self.frames += 1
-        snap = rendered.snapshot
-        new = snap.seq != self._last_seq
-        if new and snap.input_t is not None and self._last_seq is not None:
-            self.latencies.append(shown_t - snap.input_t)
-        if new and self._changing and self._last_t is not None:
-            self.intervals.append(shown_t - self._last_t)
-        self._changing, self._last_seq, self._last_t = new, snap.seq, shown_t
+        self.shown(shows if shows is not None else rendered.snapshot, shown_t)
         self.frame_s.append(rendered.render_s)
+        if rendered.detail == FULL_DETAIL and rendered.snapshot.state == "Idle" \
+                and (self.size is None or tuple(rendered.size) == tuple(self.size)):
+            self.still_s.append(rendered.render_s)
         self.blit_s.append(blit_s)
         for key in PARTS:
             if key in rendered.parts:
                 self.parts[key].append(rendered.parts[key])
 
+    def add_preview(self, snap: Any, shown_t: float) -> None:
+        """The frame on screen moved in 2-D to ``snap`` (``PREVIEW`` mark)."""
+        if self.shown(snap, shown_t):
+            self.previews += 1
+
+    def shown(self, snap: Any, shown_t: float) -> bool:
+        """The screen reflects ``snap`` from ``shown_t``; True when that is a new state."""
+        state = scene_state(snap.scene)
+        new = state != self._last_state
+        if new and snap.input_t is not None and self._last_state is not None:
+            self.latencies.append(shown_t - snap.input_t)
+        if new and self._changing and self._last_t is not None:
+            self.intervals.append(shown_t - self._last_t)
+        self._changing, self._last_state, self._last_t = new, state, shown_t
+        return new
+
 
 class _Stopwatch:
-    """A span that adds its wall seconds to ``AppBench.last[name]``."""
+    """A span that adds its wall seconds to ``AppBench``'s numbers of ``name`` (one per use: the
+    render thread and the window thread time their stages at once)."""
+
+    __slots__ = ("bench", "name", "started")
 
     def __init__(self, bench: AppBench, name: str) -> None:
         self.bench, self.name = bench, name
@@ -117,29 +177,39 @@ def _flood_comparison(args: argparse.Namespace) -> int:
 
 
 class AppBench(NullObserver):
-    """The observer ``measure`` attaches to the explorer (see the module docstring). The window
-    thread's stages only: the render thread's frame parts come with each frame
-    (``worker.Rendered.parts``)."""
+    """The observer ``measure`` attaches to the explorer (see the module docstring): every span
+    of both threads (``breakdown_ms``), the frames and previews on screen."""
 
-    TIMED = (INPUT, SCENE, BLIT)
-
-    def __init__(self, seconds: float) -> None:
+    def __init__(self, seconds: float, size: tuple[int, int] | None = None) -> None:
         self.seconds = seconds
-        self.numbers = FrameNumbers()
+        self.numbers = FrameNumbers(size)
         self.ticks: list[float] = []
         """Seconds of ``input`` + ``scene`` (``Driver.advance`` and ``snapshot``) per tick."""
         self.app: Any = None
         self.last: dict[str, float] = {}
-        self._watches = {name: _Stopwatch(self, name) for name in self.TIMED}
+        self.spans: dict[str, list[float]] = {}
+        """Seconds of each span, by name, once the replay runs (the preparation does not count)."""
+        self._lock = threading.Lock()
 
     def span(self, name: str) -> AbstractContextManager[Any]:
-        watch = self._watches.get(name)
-        return watch if watch is not None else super().span(name)
+        return _Stopwatch(self, name)
 
     def record(self, name: str, seconds: float) -> None:
-        self.last[name] = seconds
-        if name == SCENE:  # the tick's input stages are over
-            self.ticks.append(self.last.get(INPUT, 0.0) + seconds)
+        with self._lock:
+            self.last[name] = seconds
+            if self.app is not None and self.app.explorer.clock is not None:
+                self.spans.setdefault(name, []).append(seconds)
+            if name == SCENE:  # the tick's input stages are over
+                self.ticks.append(self.last.get(INPUT, 0.0) + seconds)
+
+    def breakdown_ms(self) -> dict[str, float | None]:
+        """Median milliseconds of each stage per use (a tick's input and scene, a frame's passes,
+        read-back, hints and blit, one wait of the render thread), in ``STAGES`` order."""
+        with self._lock:
+            spans = {k: list(v) for k, v in self.spans.items()}
+        names = [INPUT, SCENE, *sorted(n for n in spans if n.startswith(PASS_PREFIX)), READBACK, HINTS,
+                 BLIT, WAIT]
+        return {name: _median_ms(spans.get(name, [])) for name in names}
 
     def mark(self, name: str, **values: Any) -> None:
         if name == START:
@@ -148,7 +218,9 @@ class AppBench(NullObserver):
         elif name == TICK and values["t"] >= self.seconds:
             self.app.stop()
         elif name == FRAME and values["t"] is not None:
-            self.numbers.add(values["rendered"], values["t"], self.last.get(BLIT, 0.0))
+            self.numbers.add(values["rendered"], values["t"], self.last.get(BLIT, 0.0), values.get("shows"))
+        elif name == PREVIEW:
+            self.numbers.add_preview(values["shows"], values["t"])
 
     @staticmethod
     def _start_replay_at_full_detail(app: Any) -> None:
@@ -169,20 +241,20 @@ def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, sec
             renderer: str | None = None, moving_scale: float = 0.5, flood: float = 0.0) -> dict[str, Any]:
     """One run of the bench; ``flood`` > 0 adds a TUIO flood of that many packets/s
     (``tuio_flood.FloodBench``) and its numbers under ``"tuio"``."""
-    from touchframe.commands.explorer.headless import bundled_tour
     from touchframe.commands.explorer.options import ExploreOptions
     from touchframe.commands.explorer.window import run_window
 
     if not any(os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")):
         os.environ["SDL_VIDEODRIVER"] = "offscreen"
-    bench = AppBench(seconds)
+    bench = AppBench(seconds, size)
     observer: Any = bench
     if flood > 0:
         from touchframe.commands.bench.tuio_flood import FloodBench
 
         observer = FloodBench(bench, flood)
-    options = ExploreOptions(replay=str(replay or bundled_tour()), size=size, renderer=renderer,
-                             quit_after_replay=True, moving_scale=moving_scale, observer=observer)
+    options = ExploreOptions(replay=str(replay or PINNED_TOUR), size=size, renderer=renderer,
+                             quit_after_replay=True, moving_scale=moving_scale, observer=observer,
+                             start_camera=None if replay else pinned_camera())
     try:
         rc = run_window(options)
     finally:
@@ -200,6 +272,11 @@ def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, sec
         "latency_ms_p90": round(1000 * sorted(latencies)[int(0.9 * (len(latencies) - 1))], 2)
         if latencies else None,
         "fps_median": round(1.0 / median_interval, 2) if median_interval else None,
+        "still_frame_ms": _median_ms(numbers.still_s),
+        "breakdown_ms": bench.breakdown_ms(),
+        "previews": numbers.previews,
+        "abandoned": app.explorer.worker.abandoned if app else None,
+        "load_1min": round(os.getloadavg()[0], 2),
         "frame_ms_median": _median_ms(numbers.frame_s),
         "pipeline_ms_median": _median_ms(ticks),
         "select_ms_median": _median_ms(numbers.parts["select"]),
@@ -254,6 +331,11 @@ def run(args: argparse.Namespace) -> int:
           f"{result['select_ms_median']} + render {result['render_ms_median']} + hints/read-back "
           f"{result['hints_read_ms_median']} (render thread); blit {result['blit_ms_median']}, pipeline "
           f"{result['pipeline_ms_median']} per tick (window thread)")
+    print(f"  still frame (full detail, window size, same run) {result['still_frame_ms']} ms; "
+          f"{result['previews']} 2-D previews, {result['abandoned']} still frames abandoned for a gesture; "
+          f"load {result['load_1min']}")
+    stages = ", ".join(f"{k} {v}" for k, v in result["breakdown_ms"].items())
+    print(f"  per stage (median ms per use): {stages}")
     print(f"  start: first frame (preview) after {result['first_frame_s']} s, full detail after "
           f"{result['full_detail_s']} s")
     print("  baseline: latency >= one frame + half a 60 Hz tick "

@@ -247,7 +247,7 @@ def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: A
     surface = surface_of(transport.surface if transport is not None else None, options.surface_mm,
                          Surface(*window_size))
     scene = Scene(bounds=bounds, aspect=surface.aspect,  # data files: framed, oblique
-                  camera=start_camera(spec, bounds, surface.aspect, settings),
+                  camera=options.start_camera or start_camera(spec, bounds, surface.aspect, settings),
                   selection=spec.style.selection)
     session = Session(settings, surface, scene, getattr(transport, "max_contacts", None),
                       collaborate=transport_collaborates(options.users, transport))

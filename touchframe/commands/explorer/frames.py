@@ -47,6 +47,29 @@ PREVIEW_STRIDE = 2
 """Voxel stride of the first, quick preparation (full detail follows)."""
 
 
+class Abandoned(Exception):
+    """A frame given up between two passes (``FrameMaker.frame(abandon=...)``)."""
+
+
+class _PassGate:
+    """The renderer's observer: before each pass it asks ``abandon`` whether the frame is still
+    wanted, and raises ``Abandoned`` if not. Why through the observer: it is the one hook a
+    renderer already calls at each pass boundary, where GL state is between passes, so no
+    renderer needs to know about abandoning (the print path's frames are never abandoned)."""
+
+    def __init__(self, maker: FrameMaker) -> None:
+        self.maker = maker
+
+    def span(self, name: str) -> Any:
+        abandon = self.maker.abandon
+        if abandon is not None and abandon():
+            raise Abandoned(name)
+        return self.maker.observer.span(name)
+
+    def mark(self, name: str, **values: Any) -> None:
+        self.maker.observer.mark(name, **values)
+
+
 @dataclass
 class FrameMaker:
     """A renderer on its own EGL context, drawing snapshots of one scene spec."""
@@ -76,6 +99,9 @@ class FrameMaker:
     observer: Observer = NULL
     """Told the frame's stages (``touchframe.instrument``): the renderer's passes (it is the
     renderers' observer too), the hints, the read-back."""
+    abandon: Callable[[], bool] | None = None
+    """While a frame that may be given up is drawn (``frame(abandon=...)``): true when it is no
+    longer wanted (a gesture started), asked before each pass."""
     pending_style: dict[str, str] | None = None
     """``[style]`` keys the window's keys set (``fibers``, ``clip``), applied on the render
     thread before its next frame (``restyle``): one assignment from the window's thread."""
@@ -83,7 +109,7 @@ class FrameMaker:
     def _create_renderer(self) -> Any:
         renderer = registry.create(self.renderer_name)
         if hasattr(renderer, "observer"):  # a renderer from an entry point may offer no hook
-            renderer.observer = self.observer
+            renderer.observer = _PassGate(self)
         return renderer
 
     def open(self) -> None:
@@ -196,11 +222,21 @@ class FrameMaker:
         return FrameState.from_scene(snap.scene, overlay=snap.overlay if hints else None, selected=selected,
                                      moving=hints and snap.state != "Idle", clipped=clipped)  # a gesture runs
 
-    def frame(self, snap: Snapshot, size: tuple[int, int], top_first: bool = True, coarse: bool = False
-              ) -> np.ndarray:
+    def frame(self, snap: Snapshot, size: tuple[int, int], top_first: bool = True, coarse: bool = False,
+              abandon: Callable[[], bool] | None = None) -> np.ndarray | None:
         """(H, W, 3) uint8: the snapshot at 1x with the gesture hints; rows top first, or in GL's
         order (bottom first, what a kivy texture takes without a copy) with ``top_first=False``.
-        ``coarse``: draw the preview level when there is one (during a gesture)."""
+        ``coarse``: draw the preview level when there is one (during a gesture). ``abandon``:
+        asked before each pass; when it says so the frame is given up and None comes back."""
+        self.abandon = abandon
+        try:
+            return self._frame(snap, size, top_first, coarse)
+        except Abandoned:
+            return None
+        finally:
+            self.abandon = None
+
+    def _frame(self, snap: Snapshot, size: tuple[int, int], top_first: bool, coarse: bool) -> np.ndarray:
         assert self.gl is not None and self.render_scene is not None, "prepare_next() first"
         w, h = size
         state = self.state(snap)
@@ -218,7 +254,7 @@ class FrameMaker:
                 raise
             self.preview = None  # its meshes were evicted from the extractor's cache: full level only
             renderer.release()
-            return self.frame(snap, size, top_first)
+            return self._frame(snap, size, top_first, False)
         t1 = time.perf_counter()
         if self._print_frame is None:
             self._print_frame = OffscreenFrame(self.gl)

@@ -14,6 +14,7 @@ texture (``gl_bridge``) and reading the window's pixels for a snapshot.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -22,7 +23,8 @@ import numpy as np
 from kivy.app import App
 from kivy.clock import Clock
 from kivy.core.window import Keyboard, Window
-from kivy.graphics import Color, Rectangle
+from kivy.graphics import Color, MatrixInstruction, PopMatrix, PushMatrix, Rectangle
+from kivy.graphics.transformation import Matrix
 from kivy.uix.floatlayout import FloatLayout
 from kivy.uix.label import Label
 from kivy.uix.widget import Widget
@@ -31,8 +33,9 @@ from touchframe.commands.explorer import keys
 from touchframe.commands.explorer.explorer import Explorer
 from touchframe.commands.explorer.gl_bridge import FrameTexture
 from touchframe.commands.explorer.hold import FULL_DETAIL
+from touchframe.commands.explorer.preview import Similarity, scene_similarity
 from touchframe.events import DOWN, MOVE, UP
-from touchframe.instrument import BLIT, FRAME, INPUT, SCENE, START, TICK
+from touchframe.instrument import BLIT, FRAME, INPUT, PREVIEW, SCENE, START, TICK
 
 TICK_HZ = 60.0
 
@@ -77,6 +80,12 @@ class ExplorerApp(App):  # type: ignore[misc]
         self.first_frame_s: float | None = None
         """Seconds from the app's start to its first frame on screen, and to full detail."""
         self.full_detail_s: float | None = None
+        self._frame: Any = None
+        """The ``worker.Rendered`` on screen (None: none yet)."""
+        self.preview: Similarity = Similarity()
+        """The 2-D map the frame on screen is drawn with (identity: as rendered)."""
+        self.shows_seq = -1
+        """``seq`` of the snapshot whose scene the screen reflects (the frame's, or a preview's)."""
         self.title = "touchframe explore"
 
     def now(self) -> float:
@@ -89,7 +98,10 @@ class ExplorerApp(App):  # type: ignore[misc]
         self.picture = Surface3D(self.touch)
         with self.picture.canvas:
             Color(1, 1, 1, 1)
+            PushMatrix()
+            self._matrix = MatrixInstruction()  # the preview's 2-D map (identity: the frame as is)
             self.rect = Rectangle(pos=(0, 0), size=Window.size)
+            PopMatrix()
         root.add_widget(self.picture)
         self.info = Label(text="", color=(0.1, 0.1, 0.1, 1), font_size="14sp", halign="left",
                           valign="bottom", size_hint=(1, None), height=60, pos=(10, 4))
@@ -145,8 +157,14 @@ class ExplorerApp(App):  # type: ignore[misc]
             if self.full_detail_s is None and rendered.detail == FULL_DETAIL:
                 self.full_detail_s = time.monotonic() - self._t0
             self.shown_detail = rendered.detail
+            self._frame = rendered
             ex.start_replay(time.monotonic())  # a replay starts now (else: already running)
-            observer.mark(FRAME, rendered=rendered, t=self.now() if ex.clock is not None else None)
+        shows = self._move_frame(snap)
+        if rendered is not None:
+            observer.mark(FRAME, rendered=rendered, t=self.now() if ex.clock is not None else None,
+                          shows=shows)
+        elif shows is not None and ex.clock is not None:
+            observer.mark(PREVIEW, shows=shows, t=self.now())
         shot = ex.hold.after_frame(self.shown_seq, self.shown_detail, snap.seq)
         if shot is not None:
             self.save_snapshot(shot)
@@ -162,6 +180,29 @@ class ExplorerApp(App):  # type: ignore[misc]
         text = ex.info_text(time.monotonic())
         if self.info.text != text:
             self.info.text = text
+
+    def _move_frame(self, snap: Any) -> Any:
+        """Draw the frame on screen moved in 2-D to ``snap``'s camera when only a pan, zoom or
+        turn about the view axis lies between them (``explorer.preview``), else as rendered.
+        Returns the snapshot the screen now reflects when that changed, else None."""
+        frame = self._frame
+        if frame is None:
+            return None
+        sim = scene_similarity(frame.snapshot.scene, snap.scene, self.explorer.settings.fov_deg)
+        target = snap if sim is not None else frame.snapshot
+        sim = sim if sim is not None else Similarity()
+        if sim != self.preview or self.rect.size != list(Window.size):
+            w, h = Window.size
+            scale, angle, sx, sy = sim.pixels(w, h)
+            m = Matrix().translate(w / 2 + sx, h / 2 + sy, 0)  # a.multiply(b) is a b: b acts first
+            m = m.multiply(Matrix().rotate(math.radians(angle), 0, 0, 1))
+            m = m.multiply(Matrix().scale(scale, scale, 1))
+            self._matrix.matrix = m.multiply(Matrix().translate(-w / 2, -h / 2, 0))
+            self.preview = sim
+        if target.seq == self.shows_seq:
+            return None
+        self.shows_seq = target.seq
+        return target
 
     def save_snapshot(self, t: float) -> None:
         """The window's pixels as they are now, saved as the picture of source time ``t``."""

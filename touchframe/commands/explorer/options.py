@@ -38,6 +38,9 @@ class ExploreOptions:
     snapshot_dir: str | None = None
     quit_after_replay: bool = False
     """Stop the app once the replay is over and every snapshot is taken."""
+    start_camera: Any = None
+    """A ``touchframe.camera.Camera`` to start from instead of the scene's framed start view:
+    ``bench app`` pins its tour's start, so a new start view does not move its numbers."""
     observer: Observer = NULL
     """Told the loop's stages and events (``touchframe.instrument``: the window thread's ticks,
     input, scene, blit and frames on screen, the render thread's passes, hints, read-back and

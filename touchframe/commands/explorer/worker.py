@@ -61,6 +61,9 @@ class RenderWorker:
     progress: str = "starting"
     error: str | None = None
     frames: int = 0
+    abandoned: int = 0
+    """Full-detail frames given up between passes because a gesture started: a still frame must
+    not stand between a finger and its first moving frame."""
     _pending: Snapshot | None = None
     _pending_size: tuple[int, int] | None = None
     _print_requests: list[tuple[Snapshot, Any, tuple[int, int]]] = field(default_factory=list)
@@ -169,8 +172,13 @@ class RenderWorker:
                 done(None, str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
         if snap is not None:
             started = time.perf_counter()
-            image = self.maker.frame(snap, size, top_first=self.top_first, coarse=self._moving(snap))
+            moving = self._moving(snap)
+            image = self.maker.frame(snap, size, top_first=self.top_first, coarse=moving,
+                                     abandon=None if moving else self._gesture_pending)
             now = time.perf_counter()
+            if image is None:  # a gesture started: the moving frame of its snapshot comes next
+                self.abandoned += 1
+                return True
             with self._cond:
                 parts = {k: self.maker.timings[k] for k in ("select", "render", "hints+read")
                          if k in self.maker.timings}
@@ -185,6 +193,11 @@ class RenderWorker:
         if snap is None:
             return False
         return self._last_drawn != (snap.seq, self._render_size(snap), self.maker.detail)
+
+    def _gesture_pending(self) -> bool:
+        """A full-detail frame in progress is in the way: a gesture's snapshot waits (or a stop)."""
+        pending = self._pending
+        return self._stop or (pending is not None and self._moving(pending))
 
     def _moving(self, snap: Snapshot) -> bool:
         return self.moving_scale < 1.0 and snap.state != "Idle"
