@@ -106,7 +106,7 @@ def test_the_loop_reports_its_stages_to_the_attached_observer(run):
     passes = {s for s in reported["spans"] if s.startswith(i.PASS_PREFIX)}
     planned = {i.pass_stage(p.name) for p in PASSES}
     assert {i.pass_stage("gbuffer"), i.pass_stage("hatching")} <= passes <= planned
-    assert set(reported["marks"]) == {i.START, i.TICK, i.FRAME}
+    assert {i.START, i.TICK, i.FRAME} <= set(reported["marks"]) <= {i.START, i.TICK, i.FRAME, i.PREVIEW}
 
 
 def test_the_windows_own_mouse_is_ignored_while_a_device_or_replay_is_the_input(run):

@@ -159,7 +159,7 @@ class ExplorerApp(App):  # type: ignore[misc]
             self.shown_detail = rendered.detail
             self._frame = rendered
             ex.start_replay(time.monotonic())  # a replay starts now (else: already running)
-        shows = self._move_frame(snap)
+        shows = self._move_frame(snap, rendered is not None)
         if rendered is not None:
             observer.mark(FRAME, rendered=rendered, t=self.now() if ex.clock is not None else None,
                           shows=shows)
@@ -181,15 +181,16 @@ class ExplorerApp(App):  # type: ignore[misc]
         if self.info.text != text:
             self.info.text = text
 
-    def _move_frame(self, snap: Any) -> Any:
+    def _move_frame(self, snap: Any, fresh: bool) -> Any:
         """Draw the frame on screen moved in 2-D to ``snap``'s camera when only a pan, zoom or
         turn about the view axis lies between them (``explorer.preview``), else as rendered.
-        Returns the snapshot the screen now reflects when that changed, else None."""
+        Returns the snapshot the screen now reflects when that is newer, else None (``fresh``: the
+        frame just came)."""
         frame = self._frame
         if frame is None:
             return None
         sim = scene_similarity(frame.snapshot.scene, snap.scene, self.explorer.settings.fov_deg)
-        target = snap if sim is not None else frame.snapshot
+        target = snap if sim is not None else frame.snapshot  # back to the frame as it is: no newer state
         sim = sim if sim is not None else Similarity()
         if sim != self.preview or self.rect.size != list(Window.size):
             w, h = Window.size
@@ -199,7 +200,7 @@ class ExplorerApp(App):  # type: ignore[misc]
             m = m.multiply(Matrix().scale(scale, scale, 1))
             self._matrix.matrix = m.multiply(Matrix().translate(-w / 2, -h / 2, 0))
             self.preview = sim
-        if target.seq == self.shows_seq:
+        if target.seq == self.shows_seq or (target is frame.snapshot and not fresh):
             return None
         self.shows_seq = target.seq
         return target
