@@ -65,7 +65,8 @@ def test_nothing_at_the_iso_value_is_an_empty_mesh():
 @pytest.mark.gl
 def test_surface_mesh_extracts_on_the_cpu_then_reads_the_disk_cache(gl, monkeypatch, tmp_path):
     monkeypatch.setenv(cpu.MODE_ENV, "cpu")
-    monkeypatch.setenv(mesh_cache.ENV, str(tmp_path))
+    monkeypatch.setenv(mesh_cache.ENV, str(tmp_path.parent / f"{tmp_path.name}-root"))
+    tmp_path = mesh_cache.cache_dir()  # meshes/ under the root
     volume, affine = _ball(), AFFINES["mirrored"]
     release_cache(gl.ctx)
     first = surface_mesh(gl.ctx, volume, affine, 3.0, 1)
@@ -96,7 +97,7 @@ def test_surface_mesh_on_the_gpu_when_asked(gl, monkeypatch, tmp_path):
     monkeypatch.setenv(mesh_cache.ENV, str(tmp_path))
     mesh = surface_mesh(gl.ctx, _ball(), AFFINES["plain"], 3.0, 2)
     assert "count" in mesh.timings and "transform feedback" in mesh.memory_entry("m").why
-    assert not list(tmp_path.iterdir())
+    assert not mesh_cache.cache_dir().exists() or not list(mesh_cache.cache_dir().iterdir())
     release_cache(gl.ctx)
 
 
@@ -104,5 +105,5 @@ def test_cache_dir_follows_xdg(monkeypatch, tmp_path):
     monkeypatch.delenv(mesh_cache.ENV, raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert mesh_cache.cache_dir() == tmp_path / "touchframe" / "meshes"
-    monkeypatch.setenv(mesh_cache.ENV, str(tmp_path / "x"))
-    assert mesh_cache.cache_dir() == tmp_path / "x"
+    monkeypatch.setenv(mesh_cache.ENV, str(tmp_path / "x"))  # the one root: meshes/ under it
+    assert mesh_cache.cache_dir() == tmp_path / "x" / "meshes"

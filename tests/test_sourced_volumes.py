@@ -25,7 +25,7 @@ gl = pytest.fixture(scope="module", name="gl")(gl_context)
 @pytest.fixture(autouse=True)
 def cache(tmp_path, monkeypatch):
     monkeypatch.setenv(mesh_cache.ENV, str(tmp_path / "cache"))
-    return tmp_path / "cache"
+    return mesh_cache.cache_dir()
 
 
 def _masks(scene) -> list[SourcedVolumeSurface]:

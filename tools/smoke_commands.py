@@ -75,6 +75,9 @@ def _cases(out: Path) -> list[Case]:
         # vtk is an optional extra: without it, one line and exit code 2
         Case(("bench", "vtk"), ("bench", "vtk", "--size", "96x72", "--runs", "1"),
              *((0, "") if vtk else (2, "needs VTK"))),
+        # the scratch folder's cache ($TOUCHFRAME_CACHE_DIR, _env): the user's own is never cleared
+        Case(("cache", "list"), ("cache", "list")),
+        Case(("cache", "clear"), ("cache", "clear")),
         Case(("devices", "list"), ("devices", "list")),
         Case(("devices", "decode"),
              ("devices", "decode", str(ROOT / "devices" / "hid" / "fixtures" / "smart_two_fingers.hid"))),
@@ -91,9 +94,11 @@ def _touchframe() -> list[str]:
     return [str(script)] if script.exists() else [sys.executable, "-m", "touchframe"]
 
 
-def _env() -> dict[str, str]:
-    """No display (CI has none; the commands must say so themselves, not crash)."""
-    return {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")}
+def _env(cwd: Path) -> dict[str, str]:
+    """No display (CI has none; the commands must say so themselves, not crash), and the
+    caches in the scratch folder (``cache clear`` is a case)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")}
+    return {**env, "TOUCHFRAME_CACHE_DIR": str(cwd / "cache")}
 
 
 def _problem(result: subprocess.CompletedProcess[str], exit_code: int, stderr_has: str) -> str | None:
@@ -116,7 +121,7 @@ def run(cases: list[Case], cwd: Path) -> int:
     for case in cases:
         start = time.perf_counter()
         try:
-            result = subprocess.run([*_touchframe(), *case.args], cwd=cwd, env=_env(), text=True,
+            result = subprocess.run([*_touchframe(), *case.args], cwd=cwd, env=_env(cwd), text=True,
                                     capture_output=True, timeout=TIMEOUT_S, stdin=subprocess.DEVNULL)
             problem = _problem(result, case.exit_code, case.stderr_has)
         except subprocess.TimeoutExpired:

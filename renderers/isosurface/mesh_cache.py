@@ -1,8 +1,8 @@
 """Extracted iso-surface meshes on disk, so a second launch starts from them.
 
-Where: ``$TOUCHFRAME_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/touchframe/meshes``, else
-``~/.cache/touchframe/meshes`` (the XDG base directory rule). Tests point the variable at a
-temporary folder.
+Where: ``meshes/`` under the project's one cache root (``touchframe.cache_dir``:
+``$TOUCHFRAME_CACHE_DIR``, else ``$XDG_CACHE_HOME/touchframe``, else the platform default).
+Tests point the variable at a temporary folder.
 
 Key: a BLAKE2 digest of what decides the mesh: the voxel array's content (the same digest as
 ``extract.volume_key``: a label mask's content is its label set, a re-saved file with the same
@@ -19,25 +19,22 @@ leaves a half mesh under a key. A file that does not parse is ignored (and overw
 from __future__ import annotations
 
 import hashlib
-import os
 import struct
 from pathlib import Path
 
 import numpy as np
 
 from renderers.mesh_normal import VERTEX_BYTES
+from touchframe import cache_dir as cache_root
 
-ENV = "TOUCHFRAME_CACHE_DIR"
+ENV = cache_root.ENV
 MAGIC = b"TFMESH01"
 _HEADER = struct.Struct("<8sQ6f")  # magic, vertex count, lo xyz, hi xyz (float32)
 
 
 def cache_dir() -> Path:
     """The folder meshes are kept in (not created here)."""
-    if os.environ.get(ENV):
-        return Path(os.environ[ENV])
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "touchframe" / "meshes"
+    return cache_root.cache_dir("meshes")
 
 
 def mesh_key(volume_digest: tuple[bytes, ...], iso: float, stride: int, version: int) -> str:

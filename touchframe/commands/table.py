@@ -25,6 +25,7 @@ class Command:
 GROUPS: dict[str, str] = {
     "bench": "measure performance",
     "scene": "scene files",
+    "cache": "the on-disk caches: meshes and packed tractograms",
     "devices": "list digitizers, decode hid-recorder files",
 }
 """Commands of two words: the first word's help."""
@@ -43,6 +44,10 @@ COMMANDS: tuple[Command, ...] = (
             "touchframe.commands.scene.check"),
     Command(("scene", "new"), "write the scene TOML that data files make, for editing",
             "touchframe.commands.scene.new"),
+    Command(("cache", "list"), "what the caches hold: meshes, tractogram entries (size, last use)",
+            "touchframe.commands.cache.list"),
+    Command(("cache", "clear"), "remove cached meshes and tractograms (entries in use stay)",
+            "touchframe.commands.cache.clear"),
     Command(("devices", "list"), "attached HID digitizers (vendor, product, path, usage)",
             "touchframe.commands.devices.list"),
     Command(("devices", "decode"), "print the touch log v1 of a hid-recorder file",

@@ -24,6 +24,9 @@ from touchframe.view_names import VIEWS
 SCENE_HELP = ("scene: 'sample' (default), a SCENE.toml, or data files and folders: volumes (NIfTI, "
               "MGH/MGZ), surfaces (lh.pial, .gii), tractograms ({tractograms}), a FreeSurfer subject")
 """The scene positional's help; ``{tractograms}``: the registry's suffixes (``_SceneItems.help``)."""
+VERIFY_ENV = "TOUCHFRAME_CACHE_VERIFY"
+"""Set (to 1) by ``--verify``: the tractogram cache hashes every byte of a file before it serves
+its entry (``touchframe.data.tractogram_cache``)."""
 LABELS_HELP = "a label map (e.g. aparc+aseg.mgz): its cortex labels become the stippled gray matter"
 
 
@@ -83,6 +86,18 @@ class _Labels(argparse.Action):
         setattr(namespace, self.dest, dataclasses.replace(request, labels=(*request.labels, str(values))))
 
 
+class _Verify(argparse.Action):
+    """``--verify``, kept in the environment rather than the namespace: every reader of a
+    tractogram in this process (and the workers it starts, a cohort's) sees it."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest, nargs=0, **kwargs)
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: Any, option_string: str | None = None) -> None:
+        os.environ[VERIFY_ENV] = "1"
+
+
 class _View(argparse.Action):
     def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
                  values: Any, option_string: str | None = None) -> None:
@@ -115,6 +130,9 @@ def add_scene_arguments(parser: argparse.ArgumentParser, dest: str = "scene",
                         metavar="SCENE", help=SCENE_HELP)
     parser.add_argument("--labels", dest=dest, action=_Labels, metavar="FILE", default=argparse.SUPPRESS,
                         help=LABELS_HELP)
+    parser.add_argument("--verify", action=_Verify, default=argparse.SUPPRESS,
+                        help="hash every byte of each tractogram before using its cache entry (an edit "
+                             "that keeps a file's size and mtime is otherwise not seen)")
     if view:
         parser.add_argument("--view", dest=dest, action=_View, choices=VIEWS, default=argparse.SUPPRESS,
                             help="start from this view, framed to fit what is shown (default: oblique for "

@@ -12,6 +12,10 @@ Why lazy: ``TractogramFile.from_path`` reads the header (format, streamline coun
 on first use of ``tractogram``. ``scene check`` on a big file uses the header and a sample
 (``facts``, ``check_points``), never the full read.
 
+Why a cache: a .tck, a .trk or a deflated .trx is parsed once (``touchframe.data.tractogram_cache``):
+the first read writes its points into a packed entry as it goes, later opens map it (no parse,
+file-backed pages instead of private memory); a stored .trx is mapped in place already.
+
 Checks, one line each: a file that cannot be read is a ``DataError``; an empty tractogram,
 single-point streamlines and points outside every volume of the scene (the classic
 voxel-vs-mm mix-up) are warnings.
@@ -19,6 +23,7 @@ voxel-vs-mm mix-up) are warnings.
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -28,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from touchframe.data import tractogram_formats
+from touchframe.data import tractogram_cache, tractogram_formats
 from touchframe.data.errors import DataError, warning
 from touchframe.data.tractogram_formats.base import TractogramFormat
 from touchframe.fibers.tractogram import Tractogram
@@ -47,8 +52,12 @@ OUTSIDE_WARN_FRACTION = 0.05
 class TractogramFile:
     """A tractogram file: header facts at once, points on first use of ``tractogram``."""
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+    def __init__(self, path: str | os.PathLike[str], verify: bool | None = None) -> None:
         self.path = Path(path)
+        self.verify = tractogram_cache.verify_requested() if verify is None else verify
+        """Hash every byte before trusting a cache entry (``--verify``)."""
+        self.cache_entry: tractogram_cache.PackedEntry | None = None
+        """The mapped cache entry the points come from, once read (None: read from the file)."""
         self.source = str(path)
         self.warnings: list[str] = []
         self.progress: Progress | None = None
@@ -64,8 +73,8 @@ class TractogramFile:
         self.header: dict[str, Any] = self.reader.header
 
     @classmethod
-    def from_path(cls, path: str | os.PathLike[str]) -> TractogramFile:
-        return cls(path)
+    def from_path(cls, path: str | os.PathLike[str], verify: bool | None = None) -> TractogramFile:
+        return cls(path, verify)
 
     @property
     def header_count(self) -> int | None:
@@ -79,15 +88,38 @@ class TractogramFile:
         ``self.progress`` (when set) is called with the done fraction while the points are read
         (.tck and .trk per chunk read, .trx per chunk of the finiteness scan that pages the
         memory-mapped points in). Without one, a read that
-        takes over a second draws a bar on stderr when it is a terminal (``TerminalBar``)."""
-        bar = TerminalBar(f"reading {self.path.name}") if self.progress is None else None
+        takes over a second draws a bar on stderr when it is a terminal (``TerminalBar``).
+
+        A cached file is mapped from its entry instead (its warnings as when it was read); an
+        uncached one is read into a new entry where the cache can take it (else into memory)."""
+        writer = None
+        if self.cacheable:
+            entry = tractogram_cache.open_entry(self.path, self.verify)
+            if entry is not None:
+                self.cache_entry = entry
+                self.warnings.extend(entry.warnings)
+                return entry.tractogram
+            with contextlib.suppress(tractogram_cache.CacheFull, OSError):
+                writer = tractogram_cache.PackWriter(self.path, self.verify)
+        before = len(self.warnings)
+        verb = "converting" if writer is not None else "reading"
+        bar = TerminalBar(f"{verb} {self.path.name}") if self.progress is None else None
         progress = self.progress or bar
         try:
             if progress is not None:
                 progress(0.0)
-            data, starts, lengths = self.reader.read(progress)
+            try:
+                data, starts, lengths = (self.reader.read(progress, writer.allocate) if writer is not None
+                                         else self.reader.read(progress))
+            except tractogram_cache.CacheFull:  # warned; read as without a cache
+                writer = None
+                data, starts, lengths = self.reader.read(progress)
             if progress is not None:
                 progress(1.0)
+        except BaseException:
+            if writer is not None:
+                writer.abandon()
+            raise
         finally:
             if bar is not None:
                 bar.close()
@@ -100,9 +132,26 @@ class TractogramFile:
             # every reader refused non-finite points while reading: not scanned again
             tractogram = Tractogram.from_packed(data.reshape(-1, 3), starts, lengths, finite=True)
         except ValueError as exc:
+            if writer is not None:
+                writer.abandon()
             raise DataError(self.path, f"inconsistent streamline data: {exc}") from None
         self._check(tractogram)
+        if writer is not None:
+            entry = writer.finish(tractogram, self.warnings[before:])
+            if entry is not None:  # the same points, mapped read-only from the renamed entry
+                self.cache_entry = entry
+                return entry.tractogram
         return tractogram
+
+    @property
+    def cacheable(self) -> bool:
+        """Read through the packed cache: a format that is not mapped in place, a file big
+        enough to be worth it (``tractogram_cache.MIN_FILE_BYTES``)."""
+        try:
+            big = self.path.stat().st_size >= tractogram_cache.MIN_FILE_BYTES
+        except OSError:
+            return False
+        return big and self.reader.cacheable
 
     @property
     def loaded(self) -> bool:

@@ -112,13 +112,23 @@ def coverage(full: Tractogram, subset: Tractogram, voxel_mm: float = 2.0) -> flo
     return float(np.isin(voxels(subset.points), every).sum() / len(every)) if len(every) else 1.0
 
 
+def display_cumsum(tractogram: Tractogram, order: np.ndarray) -> np.ndarray:
+    """(len(order),) int64: segments of the first k streamlines of ``order``, for each k."""
+    return np.cumsum(segments(tractogram)[order]) if len(order) else np.zeros(0, np.int64)
+
+
 class DisplaySubset:
-    """A tractogram's display order with its running segment counts, for prefix lookups."""
+    """A tractogram's display order with its running segment counts, for prefix lookups
+    (the default order is read from the tractogram's stored entry where it has one)."""
 
     def __init__(self, tractogram: Tractogram, seed: int = 0) -> None:
         self.tractogram = tractogram
-        self.order = display_order(tractogram, seed)
-        self.cumsum = np.cumsum(segments(tractogram)[self.order])
+        stored = tractogram.sidecar.display() if tractogram.sidecar is not None and seed == 0 else None
+        if stored is not None:
+            self.order, self.cumsum = stored
+        else:
+            self.order = display_order(tractogram, seed)
+            self.cumsum = display_cumsum(tractogram, self.order)
 
     def count(self, budget: int) -> int:
         """Streamlines drawn for ``budget`` segments (all of them when the budget covers all)."""

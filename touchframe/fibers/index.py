@@ -69,8 +69,20 @@ class FiberIndex:
         if self._grid is None:
             with self._build_lock:
                 if self._grid is None:
-                    self._grid = SegmentGrid.build(self.tractogram, self.cell_mm)
+                    self._grid = self._stored_or_built()
         return self._grid
+
+    def _stored_or_built(self) -> SegmentGrid:
+        """The grid saved with the tractogram's entry (mapped, no build), else built now and
+        saved there for the next open. A chosen ``cell_mm`` always builds."""
+        sidecar = self.tractogram.sidecar
+        if sidecar is None or self.cell_mm is not None:
+            return SegmentGrid.build(self.tractogram, self.cell_mm)
+        grid = sidecar.load_grid()
+        if grid is None:
+            grid = SegmentGrid.build(self.tractogram)
+            sidecar.save_grid(grid)
+        return grid
 
     def build(self) -> FiberIndex:
         """Build now (the benchmark times this; the explorer calls it in a background thread

@@ -14,7 +14,8 @@ matters and memory is not doubled where it does not.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import InitVar, dataclass
+from dataclasses import InitVar, dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -61,6 +62,22 @@ def count_not_finite(points: np.ndarray, progress: Callable[[float], None] | Non
     return bad
 
 
+class Sidecar(Protocol):
+    """What a stored tractogram keeps beside its points (``touchframe.data.tractogram_cache``):
+    answers that would otherwise be computed from every point on every open."""
+
+    bounds: tuple[tuple[float, float], ...] | None
+
+    def display(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(display order, its running segment counts), or None: compute them."""
+
+    def load_grid(self) -> Any:
+        """The saved selection grid (``touchframe.fibers.grid.SegmentGrid``), or None."""
+
+    def save_grid(self, grid: Any) -> bool:
+        """Keep a freshly built grid for the next open."""
+
+
 @dataclass(frozen=True, eq=False)
 class Tractogram:
     """Streamlines in RAS+ millimetres.
@@ -78,6 +95,9 @@ class Tractogram:
     """True: the caller has found every point finite already (the file readers check each chunk
     as they read it), so the points are not scanned a second time (0.42 s at 10^8 points, a
     sixth of a 10^6-streamline .tck read). Every other check still runs."""
+    sidecar: Sidecar | None = field(default=None, repr=False)
+    """The on-disk entry the points are mapped from, if any: bounds, display order and selection
+    grid stored with them (a subset or a copy has none)."""
 
     def __post_init__(self, finite: bool) -> None:
         points = np.asarray(self.points)
@@ -184,6 +204,8 @@ class Tractogram:
         """((xmin, xmax), (ymin, ymax), (zmin, zmax)) in mm; None for an empty tractogram."""
         if not len(self.points):
             return None
+        if self.sidecar is not None and self.sidecar.bounds is not None:
+            return self.sidecar.bounds
         lo, hi = self.points.min(axis=0), self.points.max(axis=0)
         return tuple((float(a), float(b)) for a, b in zip(lo, hi, strict=True))
 

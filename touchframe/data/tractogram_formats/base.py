@@ -19,7 +19,7 @@ import contextlib
 import os
 import struct
 import zlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -39,6 +39,13 @@ READ_ERRORS: tuple[type[BaseException], ...] = (
 
 Packed = tuple[np.ndarray, np.ndarray, np.ndarray]
 """(points (P, 3) float32 in RAS+ mm, starts (S,) int64, lengths (S,) int64)."""
+Allocate = Callable[[int], np.ndarray]
+"""Gives a reader its (rows, 3) float32 output (rows: its upper bound of the points): a fresh
+array, or one mapped over a cache file being written (``touchframe.data.tractogram_cache``)."""
+
+
+def allocate_in_memory(rows: int) -> np.ndarray:
+    return np.empty((rows, 3), dtype=np.float32)
 
 
 class TractogramFormat:
@@ -94,9 +101,15 @@ class TractogramFormat:
         """About ``n_points`` finite points (float32, RAS+ mm) in ``blocks`` evenly spaced runs."""
         raise NotImplementedError
 
-    def read(self, progress: Progress | None) -> Packed:
+    @property
+    def cacheable(self) -> bool:
+        """Worth converting into the packed cache: the points are not already mapped in place."""
+        return True
+
+    def read(self, progress: Progress | None, allocate: Allocate = allocate_in_memory) -> Packed:
         """Every point, packed; non-finite points are refused while reading (a ``DataError``).
-        ``progress`` (when given) is called with the done fraction as the read goes."""
+        ``progress`` (when given) is called with the done fraction as the read goes; the points
+        are written into ``allocate(rows)`` (a view of it is returned)."""
         raise NotImplementedError
 
     # -- shared by the formats -------------------------------------------------------------------

@@ -33,7 +33,13 @@ import numpy as np
 from nibabel.streamlines.tck import TckFile
 
 from touchframe.data.errors import library_warnings
-from touchframe.data.tractogram_formats.base import Packed, TractogramFormat, packed_starts
+from touchframe.data.tractogram_formats.base import (
+    Allocate,
+    Packed,
+    TractogramFormat,
+    allocate_in_memory,
+    packed_starts,
+)
 from touchframe.fibers.tractogram import finite_rows
 from touchframe.progress import Progress
 
@@ -51,7 +57,8 @@ def data_rows(path: str | os.PathLike[str], offset: int, itemsize: int = 4) -> i
 
 
 def read_tck_points(path: str | os.PathLike[str], offset: int, dtype: np.dtype,
-                    progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray]:
+                    progress: Progress | None = None,
+                    allocate: Allocate = allocate_in_memory) -> tuple[np.ndarray, np.ndarray]:
     """(points (P, 3) float32 native, lengths (S,) int64) of a .tck's data section.
 
     ``offset`` and ``dtype`` are the header's (``_offset_data``, ``_dtype``: '<f4' or '>f4').
@@ -74,7 +81,7 @@ def read_tck_points(path: str | os.PathLike[str], offset: int, dtype: np.dtype,
         if not np.isinf(np.frombuffer(f.read(row_bytes), dtype=dtype)).all():
             raise TckError("the file ends too early (truncated?): no end-of-file marker 'inf inf inf'")
         f.seek(offset)
-        out = np.empty((rows, 3), dtype=np.float32)  # points ≤ rows; the tail stays unused
+        out = allocate(rows)  # points ≤ rows; the tail stays unused
         chunk = np.empty((max(1, min(CHUNK_ROWS, rows)), 3), dtype=dtype)
         lengths: list[np.ndarray] = []
         n_points = run = done = bad = 0  # run: points since the last delimiter, across chunks
@@ -230,7 +237,7 @@ class TckFormat(TractogramFormat):
         with self.reading():
             return sample_tck_points(self.path, *self.data, n_points, blocks)
 
-    def read(self, progress: Progress | None) -> Packed:
+    def read(self, progress: Progress | None, allocate: Allocate = allocate_in_memory) -> Packed:
         with self.reading():
-            points, lengths = read_tck_points(self.path, *self.data, progress)
+            points, lengths = read_tck_points(self.path, *self.data, progress, allocate)
         return points, packed_starts(lengths), lengths

@@ -43,7 +43,13 @@ from nibabel.streamlines import Field
 from nibabel.streamlines.trk import TrkFile, get_affine_trackvis_to_rasmm
 
 from touchframe.data.errors import library_warnings, warning
-from touchframe.data.tractogram_formats.base import Packed, TractogramFormat, packed_starts
+from touchframe.data.tractogram_formats.base import (
+    Allocate,
+    Packed,
+    TractogramFormat,
+    allocate_in_memory,
+    packed_starts,
+)
 from touchframe.fibers.tractogram import finite_rows
 from touchframe.progress import Progress
 
@@ -174,7 +180,8 @@ def _points_of(floats: np.ndarray, starts: np.ndarray, lengths: np.ndarray, row:
 
 
 def read_trk_points(path: str | os.PathLike[str], header: dict[str, Any],
-                    progress: Progress | None = None) -> TrkPoints:
+                    progress: Progress | None = None,
+                    allocate: Allocate = allocate_in_memory) -> TrkPoints:
     """The streamlines of a .trk in RAS+ mm, as nibabel's eager load gives them, in chunks.
 
     ``header`` is nibabel's parsed header (``TrkFile._read_header``, or the ``header`` of a
@@ -190,7 +197,7 @@ def read_trk_points(path: str | os.PathLike[str], header: dict[str, Any],
     if data < 0:
         raise TrkError("the file ends before the data section (truncated?)")
     wanted = layout.count if layout.count > 0 else None
-    out = np.empty((data // (4 * row), 3), dtype=np.float32)  # points <= this; the tail stays unused
+    out = allocate(data // (4 * row))  # points <= this; the tail stays unused
     words_dtype = np.dtype(layout.endian + "i4")
     buf = bytearray(min(CHUNK_WORDS, max(data // 4, 1)) * 4)
     lengths: list[np.ndarray] = []
@@ -462,9 +469,9 @@ class TrkFormat(TractogramFormat):
         with self.reading():
             return sample_trk_points(self.path, self.header, n_points, blocks)
 
-    def read(self, progress: Progress | None) -> Packed:
+    def read(self, progress: Progress | None, allocate: Allocate = allocate_in_memory) -> Packed:
         with self.reading():
-            points, lengths, ignored = read_trk_points(self.path, self.header, progress)
+            points, lengths, ignored = read_trk_points(self.path, self.header, progress, allocate)
         if ignored:
             self.warnings.append(warning(self.source, f"{ignored} bytes after the header's "
                                                       f"{len(lengths)} streamlines are ignored"))

@@ -27,10 +27,13 @@ from typing import Any
 import numpy as np
 
 from touchframe.data.errors import DataError, library_warnings
-from touchframe.data.tractogram_formats.base import Packed, TractogramFormat
+from touchframe.data.tractogram_formats.base import Allocate, Packed, TractogramFormat, allocate_in_memory
 from touchframe.data.tractogram_formats.tck import sample_rows
 from touchframe.fibers.tractogram import count_not_finite
 from touchframe.progress import Progress
+
+COPY_ROWS = 1 << 20
+"""Points per copy into a cache file: bounded scratch."""
 
 
 def trx_available() -> bool:
@@ -78,10 +81,17 @@ class TrxFormat(TractogramFormat):
             offset, dtype = self.header["_positions"]  # a stored zip: the array's bytes, in place
             return sample_rows(self.path, offset, dtype, int(self.header["NB_VERTICES"]), n_points, blocks)
 
-    def read(self, progress: Progress | None) -> Packed:
+    @property
+    def cacheable(self) -> bool:
+        """A deflated zip only: a stored one's points are mapped where they lie already."""
+        return not self.samples_in_place
+
+    def read(self, progress: Progress | None, allocate: Allocate = allocate_in_memory) -> Packed:
         """trx-python parses and validates the file; the points stay memory-mapped (float32) or
         are converted once (float16/float64); the finiteness scan, chunk by chunk, is what
-        pages them in, so it reports the progress."""
+        pages them in, so it reports the progress. Given an ``allocate`` (a deflated zip being
+        converted into the cache) the points are copied into it, chunk by chunk, and
+        trx-python's inflated copy goes with its temporary folder."""
         from trx.trx_file_memmap import load as load_trx
 
         with self.reading(RuntimeError, zipfile.BadZipFile), library_warnings(self.source, self.warnings):
@@ -99,6 +109,11 @@ class TrxFormat(TractogramFormat):
         bad = count_not_finite(points, progress)
         if bad:
             raise DataError(self.path, f"{bad} points are not finite (NaN/inf)")
+        if allocate is not allocate_in_memory:
+            out = allocate(len(points))
+            for first in range(0, len(points), COPY_ROWS):
+                out[first: first + COPY_ROWS] = points[first: first + COPY_ROWS]
+            points = out
         return points, starts, lengths
 
 

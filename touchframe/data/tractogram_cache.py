@@ -1,0 +1,577 @@
+"""Packed tractograms on disk: converted once while the file is first read, mapped afterwards.
+
+Why: a .tck or .trk is re-parsed on every open (seconds per 10^6 streamlines) and its points
+land in private memory, as much as the file; a 10^7-streamline tractogram does not fit a
+laptop. The cache holds what every open needs, in the form it is used: the points (float32,
+RAS+ mm), the offsets, the bounds and the display order (``touchframe.fibers.display_subset``:
+the end-point strata's order and its running segment counts), and beside it the selection
+index (``touchframe.fibers.grid``). A second open maps them read-only: the pages are the page
+cache's (file-backed, shared, dropped under pressure), the private memory is what the app
+derives, and nothing is parsed.
+
+Layout, in ``tractograms/`` under the cache root (``touchframe.cache_dir``):
+
+- ``<name>.pack``: name = BLAKE2 of the resolved path (one entry per file); a 64 KiB header
+  (``MAGIC``, the JSON length, the JSON: version, the source's identity, counts, bounds, the
+  read's warnings, each array's offset/dtype/shape, a random ``uuid``, the total size), then
+  the points at ``POINTS_AT``, then the offsets, the order and its segment counts, each
+  4 KiB-aligned;
+- ``<name>.grid``: the selection index of that pack (its ``uuid``), the same kind of header,
+  then ``cell_start``, ``point``, ``count``, ``streamline``. Written after the first build.
+
+The key (``Identity``): path, size, mtime_ns, inode, and a BLAKE2 of the file's first and
+last ``BLOCK`` bytes. Limit: an edit in the middle of the file that keeps its size and mtime
+(a tool that restores mtimes) is not seen; ``--verify`` (``TOUCHFRAME_CACHE_VERIFY=1``)
+hashes every byte and converts again unless the entry was written from the same bytes. An
+entry whose identity, sizes or header do not match is never served: it is a miss, and the
+conversion replaces it.
+
+Faults: an entry is written under a temporary name (``.<name>.*.tmp``, held with an exclusive
+``flock`` while written) and renamed when complete, so a killed conversion leaves no entry; the
+next use removes temporaries no live writer holds. The points' space is reserved up front
+(``posix_fallocate``), so a full disk is an ``OSError`` before anything is read (not a SIGBUS
+in a mapping): the partial is deleted, one warning is printed, and the file is read as without
+a cache (``CacheFull``). Pruning (``prune``): least recently used first (an entry's mtime is
+touched on every use) above the cap (``TOUCHFRAME_CACHE_MAX_MB``, default the larger of twice
+the largest entry and ``FREE_SHARE`` of the free disk plus the cache); an entry mapped by a
+process holds a shared ``flock`` and is never pruned.
+
+A power cut between the rename and the kernel's write-back could leave a renamed entry with
+holes; the data is ``fdatasync``-ed before the rename, so it cannot.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import fcntl
+import hashlib
+import json
+import mmap
+import os
+import shutil
+import struct
+import sys
+import tempfile
+import time
+import uuid
+import weakref
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from touchframe.cache_dir import cache_dir
+from touchframe.data import scene_args
+from touchframe.fibers.tractogram import Tractogram
+
+MAGIC = b"TFPACK01"
+GRID_MAGIC = b"TFGRID01"
+VERSION = 1
+"""Bumped when the layout or what the arrays mean changes: an older entry is a miss."""
+POINTS_AT = 1 << 16
+"""Header bytes (the JSON must fit); the points start here."""
+ALIGN = 1 << 12
+BLOCK = 1 << 20
+"""Bytes hashed at each end of the source for its identity."""
+MIN_FILE_BYTES = 1 << 20
+"""Smaller files are read in milliseconds: not cached."""
+FREE_SHARE = 0.25
+"""Default cap: this share of the free disk plus the cache, or twice the largest entry."""
+VERIFY_ENV = scene_args.VERIFY_ENV
+CAP_ENV = "TOUCHFRAME_CACHE_MAX_MB"
+STALE_S = 5.0
+"""An empty temporary younger than this is left alone: its writer may not hold its lock yet
+(it locks before it reserves any byte, so a temporary with bytes and no lock is stale)."""
+HASH_CHUNK = 1 << 23
+_HEAD = struct.Struct("<8sQ")
+
+
+class CacheFull(Exception):
+    """The cache cannot take this entry (no space, or no way to reserve it); read without it.
+
+    Not an ``OSError``: the format readers turn those into ``DataError`` lines about the file."""
+
+
+def folder() -> Path:
+    return cache_dir("tractograms")
+
+
+def verify_requested() -> bool:
+    return os.environ.get(VERIFY_ENV, "") not in ("", "0")
+
+
+def entry_name(path: str | os.PathLike[str]) -> str:
+    return hashlib.blake2b(str(Path(path).resolve()).encode(), digest_size=16).hexdigest()
+
+
+def _align(n: int) -> int:
+    return -(-n // ALIGN) * ALIGN
+
+
+@dataclass(frozen=True)
+class Identity:
+    """What tells a source file's version apart, without reading all of it."""
+
+    path: str
+    size: int
+    mtime_ns: int
+    inode: int
+    ends: str
+    """BLAKE2 of the first and last ``BLOCK`` bytes (the header, where counts live, and the tail)."""
+
+    @classmethod
+    def of(cls, path: str | os.PathLike[str]) -> Identity:
+        path = Path(path).resolve()
+        st = path.stat()
+        h = hashlib.blake2b(digest_size=16)
+        with open(path, "rb") as f:
+            h.update(f.read(BLOCK))
+            if st.st_size > BLOCK:
+                f.seek(max(BLOCK, st.st_size - BLOCK))
+                h.update(f.read(BLOCK))
+        return cls(str(path), st.st_size, st.st_mtime_ns, st.st_ino, h.hexdigest())
+
+
+def full_hash(path: str | os.PathLike[str]) -> str:
+    """BLAKE2 of every byte (``--verify``)."""
+    h = hashlib.blake2b(digest_size=16)
+    with open(path, "rb") as f:
+        while chunk := f.read(HASH_CHUNK):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def warn_once(message: str) -> None:
+    """One line on stderr (the cache's faults are warnings, never errors)."""
+    sys.stderr.write(f"touchframe: warning: {message}\n")
+    sys.stderr.flush()
+
+
+# -- reading --------------------------------------------------------------------------------
+
+
+def _read_header(f: Any, magic: bytes) -> dict[str, Any] | None:
+    head = f.read(POINTS_AT)
+    if len(head) < _HEAD.size:
+        return None
+    found, length = _HEAD.unpack_from(head)
+    if found != magic or length > POINTS_AT - _HEAD.size:
+        return None
+    try:
+        header = json.loads(head[_HEAD.size: _HEAD.size + length])
+    except (ValueError, UnicodeDecodeError):
+        return None
+    return header if isinstance(header, dict) and header.get("version") == VERSION else None
+
+
+def _arrays(mm: mmap.mmap, header: dict[str, Any]) -> dict[str, np.ndarray] | None:
+    """The header's arrays over the map; None when one does not fit the file."""
+    out = {}
+    for key, (offset, dtype, shape) in header["arrays"].items():
+        dtype = np.dtype(dtype)
+        count = int(np.prod(shape))
+        if offset < POINTS_AT or offset + count * dtype.itemsize > len(mm):
+            return None
+        out[key] = np.frombuffer(mm, dtype, count, offset).reshape(shape)
+    return out
+
+
+class PackedEntry:
+    """One mapped entry: the tractogram over it, and what the app asks of it (the sidecar of
+    ``Tractogram``: bounds, display order, the saved index). Holds a shared lock while alive."""
+
+    def __init__(self, path: Path, handle: Any, mm: mmap.mmap, header: dict[str, Any],
+                 arrays: dict[str, np.ndarray]) -> None:
+        self.path = path
+        self._handle = handle  # the shared flock lives as long as this
+        self._mm = mm
+        self.header = header
+        self.arrays = arrays
+        self.warnings: list[str] = list(header.get("warnings", []))
+        bounds = header.get("bounds")
+        self.bounds = None if bounds is None else tuple((float(a), float(b)) for a, b in bounds)
+        self._tractogram: weakref.ref[Tractogram] | None = None
+
+    @property
+    def tractogram(self) -> Tractogram:
+        """The tractogram over the map. It holds the entry (and so the map and the lock); the
+        entry holds it weakly, so the lock goes as soon as the last user lets go (no cycle
+        waiting for the garbage collector)."""
+        tractogram = self._tractogram() if self._tractogram is not None else None
+        if tractogram is None:
+            tractogram = Tractogram(self.arrays["points"], self.arrays["offsets"], True, sidecar=self)
+            self._tractogram = weakref.ref(tractogram)
+        return tractogram
+
+    def display(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(order, running segment counts) of the display order, None when not stored."""
+        order, cumsum = self.arrays["order"], self.arrays["cumsum"]
+        return (order, cumsum) if len(order) == int(self.header["n_streamlines"]) and len(order) else None
+
+    @property
+    def grid_path(self) -> Path:
+        return self.path.with_suffix(".grid")
+
+    def load_grid(self) -> Any:
+        """The saved ``SegmentGrid`` of this entry, mapped; None when absent or not this pack's."""
+        from touchframe.fibers.grid import SegmentGrid
+
+        try:
+            with open(self.grid_path, "rb") as f:
+                header = _read_header(f, GRID_MAGIC)
+                if header is None or header.get("pack") != self.header["uuid"]:
+                    return None
+                if os.fstat(f.fileno()).st_size != header.get("total_bytes"):
+                    return None
+                mm = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+        except OSError:
+            return None
+        a = _arrays(mm, header)
+        if a is None or len(a["cell_start"]) != int(np.prod(header["dims"])) + 1:
+            return None
+        with contextlib.suppress(OSError):
+            os.utime(self.grid_path)
+        return SegmentGrid(np.array(header["origin"], np.float64), float(header["cell_mm"]),
+                           tuple(header["dims"]), a["cell_start"], a["point"], a["count"], a["streamline"])
+
+    def save_grid(self, grid: Any) -> bool:
+        """Write ``grid`` beside the pack (atomically); False (and one warning) when it cannot."""
+        arrays = {"cell_start": grid.cell_start, "point": grid.point, "count": grid.count,
+                  "streamline": grid.streamline}
+        meta = {"version": VERSION, "pack": self.header["uuid"], "origin": [float(v) for v in grid.origin],
+                "cell_mm": float(grid.cell_mm), "dims": [int(d) for d in grid.dims]}
+        try:
+            _write_arrays(self.grid_path, GRID_MAGIC, meta, arrays)
+        except OSError as exc:
+            warn_once(f"tractogram cache: the selection index of {self.header['identity']['path']} "
+                      f"was not saved ({exc.strerror or exc}); it is built again next time")
+            return False
+        return True
+
+
+def _layout(meta: dict[str, Any], arrays: dict[str, np.ndarray], at: int) -> int:
+    """Fill ``meta['arrays']`` for ``arrays`` placed from byte ``at``; return the total size."""
+    meta["arrays"] = {}
+    for key, a in arrays.items():
+        at = _align(at)
+        meta["arrays"][key] = [at, a.dtype.str, list(a.shape)]
+        at += a.nbytes
+    meta["total_bytes"] = at
+    return at
+
+
+def _write_header(fd: int, magic: bytes, meta: dict[str, Any]) -> None:
+    blob = json.dumps(meta).encode()
+    if len(blob) > POINTS_AT - _HEAD.size:
+        raise OSError(errno.EOVERFLOW, "cache header too long")
+    os.pwrite(fd, _HEAD.pack(magic, len(blob)) + blob, 0)
+
+
+def _pwrite_array(fd: int, a: np.ndarray, at: int) -> None:
+    view = memoryview(np.ascontiguousarray(a)).cast("B")
+    step = 1 << 26
+    for start in range(0, len(view), step):
+        part = view[start: start + step]
+        while part:
+            n = os.pwrite(fd, part, at + start + (len(view[start: start + step]) - len(part)))
+            part = part[n:]
+
+
+@contextlib.contextmanager
+def _temporary(final: Path) -> Iterator[tuple[int, Path]]:
+    """An exclusively locked temporary beside ``final``; renamed there by the caller, else removed."""
+    final.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    tmp = Path(name)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield fd, tmp
+    finally:
+        tmp.unlink(missing_ok=True)
+        os.close(fd)
+
+
+def _write_arrays(final: Path, magic: bytes, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+    with _temporary(final) as (fd, tmp):
+        total = _layout(meta, arrays, POINTS_AT)
+        _reserve(fd, total)
+        for key, a in arrays.items():
+            _pwrite_array(fd, a, meta["arrays"][key][0])
+        _write_header(fd, magic, meta)
+        os.fdatasync(fd)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, final)
+
+
+def _reserve(fd: int, size: int) -> None:
+    """Allocate the file's blocks now: a full disk is ENOSPC here, not a SIGBUS in a mapping."""
+    os.ftruncate(fd, size)
+    if size and hasattr(os, "posix_fallocate"):
+        os.posix_fallocate(fd, 0, size)
+
+
+def open_entry(source: str | os.PathLike[str], verify: bool = False) -> PackedEntry | None:
+    """The mapped entry of ``source`` when it is there and is this file's, else None."""
+    clean_stale()
+    path = folder() / f"{entry_name(source)}.pack"
+    try:
+        identity = Identity.of(source)
+        f = open(path, "rb")  # noqa: SIM115 - kept open by the entry: it holds the shared lock
+    except OSError:
+        return None
+    try:
+        fcntl.flock(f.fileno(), fcntl.LOCK_SH)
+        header = _read_header(f, MAGIC)
+        if header is None or header.get("identity") != asdict(identity):
+            return _close(f)
+        if verify and header.get("full_hash") != full_hash(source):
+            return _close(f)
+        if os.fstat(f.fileno()).st_size != header.get("total_bytes"):
+            return _close(f)
+        mm = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+        arrays = _arrays(mm, header)
+        n, p = int(header["n_streamlines"]), int(header["n_points"])
+        if (arrays is None or arrays["points"].shape != (p, 3) or arrays["offsets"].shape != (n + 1,)
+                or arrays["offsets"][0] != 0 or arrays["offsets"][-1] != p):
+            return _close(f)
+        entry = PackedEntry(path, f, mm, header, arrays)
+    except (OSError, ValueError, KeyError, TypeError):
+        return _close(f)
+    with contextlib.suppress(OSError):
+        os.utime(path)  # last use, for pruning
+    return entry
+
+
+def _close(f: Any) -> None:
+    f.close()
+    return None
+
+
+# -- writing --------------------------------------------------------------------------------
+
+
+class PackWriter:
+    """One conversion: ``allocate`` gives the reader its output array (over the temporary
+    file), ``finish`` writes the rest and renames; any failure leaves no entry."""
+
+    def __init__(self, source: str | os.PathLike[str], verify: bool = False) -> None:
+        self.source = Path(source)
+        self.identity = Identity.of(source)
+        self.full_hash = full_hash(source) if verify else None
+        self.final = folder() / f"{entry_name(source)}.pack"
+        self._stack = contextlib.ExitStack()
+        try:
+            self.fd, self.tmp = self._stack.enter_context(_temporary(self.final))
+        except OSError as exc:
+            raise self._full(exc) from None
+        self._mm: mmap.mmap | None = None
+
+    def _full(self, exc: BaseException) -> CacheFull:
+        self.abandon()
+        detail = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        warn_once(f"tractogram cache: {self.source} is not cached ({detail} in {folder()}); "
+                  "read from the file")
+        return CacheFull(detail)
+
+    def allocate(self, rows: int) -> np.ndarray:
+        """(rows, 3) float32 over the temporary file, its blocks reserved (``CacheFull`` if not)."""
+        try:
+            if not hasattr(os, "posix_fallocate"):
+                raise OSError(errno.EOPNOTSUPP, "no posix_fallocate on this system")
+            _reserve(self.fd, POINTS_AT + rows * 12)
+            if not rows:
+                return np.zeros((0, 3), np.float32)
+            self._mm = mmap.mmap(self.fd, POINTS_AT + rows * 12, access=mmap.ACCESS_WRITE)
+        except OSError as exc:
+            raise self._full(exc) from None
+        return np.frombuffer(self._mm, np.float32, rows * 3, POINTS_AT).reshape(rows, 3)
+
+    def finish(self, tractogram: Tractogram, warnings: list[str]) -> PackedEntry | None:
+        """Write the offsets, order and header, rename, and map the entry read-only; None (one
+        warning, nothing left) when that fails."""
+        from touchframe.fibers.display_subset import display_cumsum, display_order, drawn_whole
+
+        try:
+            if self._mm is None and tractogram.n_points:
+                raise OSError(errno.EINVAL, "the reader did not write into the cache")
+            order = np.zeros(0, np.int64)
+            if not drawn_whole(tractogram):
+                order = display_order(tractogram)
+            cumsum = display_cumsum(tractogram, order)
+            meta: dict[str, Any] = {
+                "version": VERSION, "identity": asdict(self.identity), "full_hash": self.full_hash,
+                "uuid": uuid.uuid4().hex, "n_streamlines": tractogram.n_streamlines,
+                "n_points": tractogram.n_points, "bounds": tractogram.bounds, "warnings": warnings[:50],
+                "written": time.time()}
+            # the points are in place (they were read into the map); the rest follows them
+            arrays = {"points": tractogram.points, "offsets": tractogram.offsets, "order": order,
+                      "cumsum": cumsum}
+            total = _layout(meta, arrays, POINTS_AT)
+            if meta["arrays"]["points"][0] != POINTS_AT:
+                raise OSError(errno.EINVAL, "points misplaced")
+            if self._mm is not None:
+                self._mm.flush()
+            os.ftruncate(self.fd, total)
+            if hasattr(os, "posix_fallocate") and total:
+                os.posix_fallocate(self.fd, 0, total)
+            for key in ("offsets", "order", "cumsum"):
+                _pwrite_array(self.fd, arrays[key], meta["arrays"][key][0])
+            _write_header(self.fd, MAGIC, meta)
+            os.fdatasync(self.fd)
+            os.chmod(self.tmp, 0o644)
+            os.replace(self.tmp, self.final)
+            # the writable map holds a dup of the fd, and with it the lock: let readers in
+            fcntl.flock(self.fd, fcntl.LOCK_UN)
+        except OSError as exc:
+            self._full(exc)
+            return None
+        self.abandon()
+        prune(keep={self.final.stem})
+        return open_entry(self.source)
+
+    def abandon(self) -> None:
+        """Remove the temporary (a renamed entry stays); the writable map goes with its arrays."""
+        self._mm = None
+        self._stack.close()
+
+
+# -- listing, pruning, clearing -------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class EntryInfo:
+    name: str
+    files: tuple[Path, ...]
+    bytes: int
+    last_used: float
+    source: str | None
+    streamlines: int | None
+    indexed: bool
+
+    @property
+    def in_use(self) -> bool:
+        """A process maps the pack (holds its shared lock)."""
+        return _locked(self.files[0]) if self.files[0].suffix == ".pack" else False
+
+
+def _locked(path: Path) -> bool:
+    try:
+        with open(path, "rb") as f:
+            try:
+                fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return True
+            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+    except OSError:
+        return False
+    return False
+
+
+def entries() -> list[EntryInfo]:
+    """Every entry of the tractogram cache (a pack and its index count as one), oldest use first."""
+    base = folder()
+    if not base.is_dir():
+        return []
+    groups: dict[str, list[Path]] = {}
+    for path in base.iterdir():
+        if path.suffix in (".pack", ".grid") and not path.name.startswith("."):
+            groups.setdefault(path.stem, []).append(path)
+    out = []
+    for name, files in groups.items():
+        files.sort(key=lambda p: p.suffix != ".pack")
+        source = streamlines = None
+        if files[0].suffix == ".pack":
+            with contextlib.suppress(OSError), open(files[0], "rb") as f:
+                header = _read_header(f, MAGIC) or {}
+                source = header.get("identity", {}).get("path")
+                streamlines = header.get("n_streamlines")
+        with contextlib.suppress(OSError):
+            sizes = [p.stat() for p in files]
+            out.append(EntryInfo(name, tuple(files), sum(s.st_size for s in sizes),
+                                 max(s.st_mtime for s in sizes), source, streamlines,
+                                 any(p.suffix == ".grid" for p in files)))
+    return sorted(out, key=lambda e: e.last_used)
+
+
+def default_cap(found: list[EntryInfo]) -> int:
+    """Bytes the cache may hold (see the module)."""
+    if os.environ.get(CAP_ENV):
+        return int(float(os.environ[CAP_ENV]) * 1e6)
+    total = sum(e.bytes for e in found)
+    largest = max((e.bytes for e in found), default=0)
+    existing = next((p for p in (folder(), *folder().parents) if p.exists()), Path("."))
+    try:
+        free = shutil.disk_usage(existing).free
+    except OSError:
+        free = 0
+    return int(max(2 * largest, FREE_SHARE * (free + total)))
+
+
+def _remove(entry: EntryInfo) -> bool:
+    """Delete an entry unless a process maps it (its shared lock held)."""
+    pack = entry.files[0]
+    try:
+        f = open(pack, "rb")  # noqa: SIM115 - closed below, after the files go (the lock with it)
+    except OSError:
+        f = None
+    try:
+        if f is not None:
+            try:
+                fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return False
+        for path in entry.files:
+            path.unlink(missing_ok=True)
+        return True
+    finally:
+        if f is not None:
+            f.close()
+
+
+def prune(cap: int | None = None, keep: set[str] | frozenset[str] = frozenset()) -> list[EntryInfo]:
+    """Remove least recently used entries until the cache is under ``cap``; returns them."""
+    found = entries()
+    limit = default_cap(found) if cap is None else cap
+    total = sum(e.bytes for e in found)
+    removed = []
+    for entry in found:
+        if total <= limit:
+            break
+        if entry.name in keep or not _remove(entry):
+            continue
+        total -= entry.bytes
+        removed.append(entry)
+    return removed
+
+
+def clear() -> tuple[int, int]:
+    """Remove every entry not in use: (entries removed, bytes freed)."""
+    clean_stale()
+    n = freed = 0
+    for entry in entries():
+        if _remove(entry):
+            n += 1
+            freed += entry.bytes
+    return n, freed
+
+
+def clean_stale() -> int:
+    """Remove temporaries whose writer is gone (no one holds their lock); how many."""
+    base = folder()
+    if not base.is_dir():
+        return 0
+    removed = 0
+    now = time.time()
+    for path in base.glob(".*.tmp"):
+        try:
+            st = path.stat()
+            if (st.st_size == 0 and now - st.st_mtime < STALE_S) or _locked(path):
+                continue
+            path.unlink()
+            removed += 1
+        except OSError:
+            continue
+    return removed
