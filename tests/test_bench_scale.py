@@ -8,7 +8,9 @@ from touchframe.commands.bench.scale import GOALS, _sizes, bench_scale, format_r
 from touchframe.console import UserError
 
 KEYS = {"load_s", "nibabel_load_s", "index_s", "peak_rss_mb", "nibabel_rss_mb", "gpu_mb", "still_frame_ms",
-        "moving_frame_ms", "query_ms_median", "baseline_still_ms", "baseline_moving_ms", "index_warmup_s"}
+        "moving_frame_ms", "query_ms_median", "baseline_still_ms", "baseline_moving_ms", "index_warmup_s",
+        "first_open_anon_mb", "first_open_file_mb", "second_open_anon_mb", "second_open_file_mb",
+        "second_open_first_frame_s", "nibabel_anon_mb"}
 
 
 @pytest.mark.gl
@@ -19,6 +21,7 @@ def test_bench_scale_reports_every_key_at_20000_streamlines(tmp_path):
     assert all(row[k] > 0 for k in KEYS)
     assert set(row["goals"]) == set(GOALS) and row["goals"]["query_ms_median"]
     assert row["drawn_streamlines"] < 20_000  # a display subset, not everything
+    assert row["second_open_mapped"] and row["second_open_index_mapped"]  # from the cache, no build
     assert list(tmp_path.iterdir()) == []  # the .tck is removed
     text = format_report(result)
     assert "N = 20000 streamlines" in text and "nibabel" in text and "of our load" in text

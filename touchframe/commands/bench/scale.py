@@ -16,7 +16,16 @@ written to a real .tck first, so loading is measured, then two fresh processes r
   ``renderers.gl.memory_report``), ``drawn_streamlines``, and ``peak_rss_mb`` (the process's
   peak resident memory: Python, GL, the sample's volumes, the points, the index, everything);
 - nibabel: ``nibabel_load_s`` and ``nibabel_rss_mb`` (``nibabel.streamlines.load`` of the same
-  file, eagerly, in its own process: its peak includes Python, numpy and nibabel).
+  file, eagerly, in its own process: its peak includes Python, numpy and nibabel), and
+  ``nibabel_anon_mb`` (its peak private memory, as below).
+- the packed cache (``touchframe.data.tractogram_cache``): ours runs on an empty cache, so
+  ``load_s`` is the first open, conversion included, and ``index_s`` the first build (saved);
+  ``first_open_anon_mb`` / ``first_open_file_mb`` are its peak private (``RssAnon``) and
+  file-backed (``RssFile``) memory while it loads (``/proc/self/status``, sampled every
+  ``SAMPLE_S``). A third fresh process opens the file again, mapped from the entry:
+  ``second_open_first_frame_s`` (from the open to the first frame of the sample plus the
+  tractogram, drawn and fenced), ``second_open_load_s``, ``second_open_index_s`` (the mapped
+  index) and ``second_open_anon_mb`` / ``second_open_file_mb`` (peaks, over all of that).
 
 ``baseline_still_ms`` / ``baseline_moving_ms``: the same frames of the sample alone, timed in
 the same process as ours (so on the same machine load). Goals (at 10^6 on a 2-core llvmpipe
@@ -36,14 +45,17 @@ import argparse
 import json
 import os
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 from typing import Any
 
+from touchframe.cache_dir import ENV
 from touchframe.commands.bench import add_runs_and_json
 from touchframe.commands.sizes import DEFAULT_SIZE, add_size_argument
 from touchframe.console import UserError, print_json
@@ -51,11 +63,56 @@ from touchframe.console import UserError, print_json
 DEFAULT_STREAMLINES = 100_000
 """Modest on purpose (a minute on 2 cores); the issue's 10^6 is ``--streamlines 1000000``."""
 GOALS = {"load_over_nibabel": 1.5, "index_over_load": 1.0, "rss_over_nibabel": 2.0,
-         "still_over_baseline": 3.0, "moving_over_baseline": 1.5, "query_ms_median": 16.0}
+         "still_over_baseline": 3.0, "moving_over_baseline": 1.5, "query_ms_median": 16.0,
+         "second_open_over_nibabel_load": 0.25, "second_open_anon_over_nibabel": 0.25}
+SAMPLE_S = 0.02
+"""How often the memory sampler reads ``/proc/self/status``."""
 
 
 def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: KiB
+
+
+def _status_mb() -> dict[str, float]:
+    """RssAnon and RssFile of this process now, MB (empty where /proc is not there)."""
+    out = {}
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                if key in ("RssAnon", "RssFile"):
+                    out[key] = int(value.split()[0]) / 1024.0
+    except OSError:
+        pass
+    return out
+
+
+class MemorySampler:
+    """Peak RssAnon / RssFile while the block runs: private memory has no high-water mark of
+    its own in ``/proc``, so a thread reads the current values every ``SAMPLE_S``."""
+
+    def __init__(self) -> None:
+        self.peak = {"RssAnon": 0.0, "RssFile": 0.0}
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _sample(self) -> None:
+        for key, value in _status_mb().items():
+            self.peak[key] = max(self.peak[key], value)
+
+    def _run(self) -> None:
+        while not self._stop.wait(SAMPLE_S):
+            self._sample()
+
+    def __enter__(self) -> MemorySampler:
+        self._sample()
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+        self._sample()
 
 
 def _frames(gl: Any, renderer: Any, scene: Any, bounds: Any, size: tuple[int, int], runs: int
@@ -105,9 +162,10 @@ def measure_ours(path: str, size: tuple[int, int], runs: int) -> dict[str, Any]:
     start = time.perf_counter()
     warm_up_index()
     warmup_s = time.perf_counter() - start
-    start = time.perf_counter()
-    tractogram = TractogramFile(path).tractogram
-    load_s = time.perf_counter() - start
+    with MemorySampler() as memory:
+        start = time.perf_counter()
+        tractogram = TractogramFile(path).tractogram
+        load_s = time.perf_counter() - start
     start = time.perf_counter()
     index = FiberIndex(tractogram).build()
     index_s = time.perf_counter() - start
@@ -127,18 +185,67 @@ def measure_ours(path: str, size: tuple[int, int], runs: int) -> dict[str, Any]:
             "index_mb": index.nbytes / 1e6, "query_ms_median": 1e3 * statistics.median(drag),
             "still_frame_ms": still, "moving_frame_ms": moving, "baseline_still_ms": baseline_still,
             "baseline_moving_ms": baseline_moving, "gpu_mb": gpu, "drawn_streamlines": int(drawn),
-            "peak_rss_mb": _peak_rss_mb()}
+            "peak_rss_mb": _peak_rss_mb(), "first_open_anon_mb": memory.peak["RssAnon"],
+            "first_open_file_mb": memory.peak["RssFile"]}
+
+
+def measure_second_open(path: str, size: tuple[int, int]) -> dict[str, Any]:
+    """A second open, in this fresh process: mapped from the cache entry ``measure_ours`` wrote,
+    to the first frame of the sample plus the tractogram; then the mapped index."""
+    from dataclasses import replace
+
+    from renderers.base import FiberSet, FrameState
+    from renderers.gl import GLContext
+    from renderers.illustrative import IllustrativeRenderer
+    from renderers.view import View
+    from touchframe.camera import Camera, Projection
+    from touchframe.commands.scene_inputs import render_scene
+    from touchframe.data.from_toml import load_scene
+    from touchframe.data.tractogram_files import TractogramFile
+    from touchframe.fibers.index import FiberIndex
+    from touchframe.settings import Settings
+
+    with MemorySampler() as memory:
+        start = time.perf_counter()
+        opened = TractogramFile(path)
+        tractogram = opened.tractogram
+        load_s = time.perf_counter() - start
+        spec = load_scene("sample")
+        bounds = spec.bounds(include_tractograms=False)
+        scene = render_scene(spec, bounds)
+        big = FiberSet("whole_brain", tractogram, (0.3, 0.3, 0.3, 1.0))
+        scene = replace(scene, fibers=(*scene.fibers, big))
+        gl = GLContext.create()
+        renderer = IllustrativeRenderer()
+        width, height = size
+        renderer.prepare(gl, scene)
+        gl.targets.resize((width, height), (width, height))
+        renderer.resize(width, height)
+        projection = Projection(Camera(), bounds.center, bounds.radius, width / height, Settings().fov_deg)
+        renderer.render(View.from_projection(projection, width, height, state=FrameState()),
+                        gl.targets.framebuffer(renderer.output_targets))
+        gl.ctx.finish()
+        first_frame_s = time.perf_counter() - start
+        renderer.release()
+        start = time.perf_counter()
+        index = FiberIndex(tractogram).build()
+        index_s = time.perf_counter() - start
+    return {"second_open_first_frame_s": first_frame_s, "second_open_load_s": load_s,
+            "second_open_index_s": index_s, "second_open_mapped": opened.cache_entry is not None,
+            "second_open_index_mapped": not index.grid.point.flags.writeable,
+            "second_open_anon_mb": memory.peak["RssAnon"], "second_open_file_mb": memory.peak["RssFile"]}
 
 
 def measure_nibabel(path: str) -> dict[str, Any]:
     """nibabel's eager load of ``path``, in this process."""
     import nibabel as nib
 
-    start = time.perf_counter()
-    loaded = nib.streamlines.load(path, lazy_load=False)
-    seconds = time.perf_counter() - start
+    with MemorySampler() as memory:
+        start = time.perf_counter()
+        loaded = nib.streamlines.load(path, lazy_load=False)
+        seconds = time.perf_counter() - start
     return {"nibabel_load_s": seconds, "nibabel_streamlines": len(loaded.streamlines),
-            "nibabel_rss_mb": _peak_rss_mb()}
+            "nibabel_rss_mb": _peak_rss_mb(), "nibabel_anon_mb": memory.peak["RssAnon"]}
 
 
 def write_file(path: str, n: int, seed: int) -> dict[str, Any]:
@@ -151,10 +258,12 @@ def write_file(path: str, n: int, seed: int) -> dict[str, Any]:
     return {"write_s": time.perf_counter() - start}
 
 
-def _child(call: str) -> dict[str, Any]:
-    """Run ``touchframe.commands.bench.scale.<call>`` in a fresh Python; its last stdout line is JSON."""
+def _child(call: str, cache: str | None = None) -> dict[str, Any]:
+    """Run ``touchframe.commands.bench.scale.<call>`` in a fresh Python (with ``cache`` as its
+    cache folder); its last stdout line is JSON."""
     code = f"import json, touchframe.commands.bench.scale as b; print(json.dumps(b.{call}))"
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    env = dict(os.environ) if cache is None else {**os.environ, ENV: cache}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False, env=env)
     if done.returncode != 0:
         tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
         raise UserError(f"bench scale: a measuring process failed: {tail}")
@@ -171,16 +280,23 @@ def bench_scale(sizes: list[int], size: tuple[int, int] = DEFAULT_SIZE, runs: in
             # written by a child too: a process's peak RSS is inherited through fork and exec
             # (getrusage(2)), so a parent that held the points would lend its peak to both
             _child(f"write_file({path!r}, {n}, {seed})")
-            ours = _child(f"measure_ours({path!r}, {tuple(size)!r}, {runs})")
+            cache = os.path.join(tmp, f"cache_{n}")  # empty: ours converts, the second open maps
+            ours = _child(f"measure_ours({path!r}, {tuple(size)!r}, {runs})", cache)
+            second = _child(f"measure_second_open({path!r}, {tuple(size)!r})", cache)
             theirs = _child(f"measure_nibabel({path!r})")
             os.remove(path)
-            row = {**ours, **theirs}
+            shutil.rmtree(cache, ignore_errors=True)
+            row = {**ours, **second, **theirs}
             ratios = {"load_over_nibabel": row["load_s"] / row["nibabel_load_s"],
                       "index_over_load": row["index_s"] / row["load_s"],
                       "rss_over_nibabel": row["peak_rss_mb"] / row["nibabel_rss_mb"],
                       "still_over_baseline": row["still_frame_ms"] / row["baseline_still_ms"],
                       "moving_over_baseline": row["moving_frame_ms"] / row["baseline_moving_ms"],
-                      "query_ms_median": row["query_ms_median"]}
+                      "query_ms_median": row["query_ms_median"],
+                      "second_open_over_nibabel_load":
+                          row["second_open_first_frame_s"] / row["nibabel_load_s"],
+                      "second_open_anon_over_nibabel":
+                          row["second_open_anon_mb"] / max(row["nibabel_anon_mb"], 1e-9)}
             row["ratios"] = ratios
             row["goals"] = {k: bool(v <= GOALS[k]) for k, v in ratios.items()}
             rows.append(row)
@@ -208,6 +324,14 @@ def format_report(result: dict[str, Any]) -> str:
             f"  moving    {r['moving_frame_ms']:7.1f} ms  baseline {r['baseline_moving_ms']:7.1f} ms  "
             f"x{q['moving_over_baseline']:.2f} ({ok['moving_over_baseline']})",
             f"  GPU       {r['gpu_mb']:7.1f} MB, {r['drawn_streamlines']} streamlines drawn at rest",
+            f"  private   first open {r['first_open_anon_mb']:7.0f} MB (file-backed "
+            f"{r['first_open_file_mb']:.0f} MB), nibabel {r['nibabel_anon_mb']:.0f} MB",
+            f"  second    first frame {r['second_open_first_frame_s']:6.2f} s (open "
+            f"{r['second_open_load_s']:.2f} s, mapped index {r['second_open_index_s']:.2f} s): "
+            f"x{q['second_open_over_nibabel_load']:.2f} of nibabel's load "
+            f"({ok['second_open_over_nibabel_load']}); private {r['second_open_anon_mb']:.0f} MB "
+            f"x{q['second_open_anon_over_nibabel']:.2f} ({ok['second_open_anon_over_nibabel']}), "
+            f"file-backed {r['second_open_file_mb']:.0f} MB",
         ]
     return "\n".join(lines)
 
