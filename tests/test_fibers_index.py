@@ -243,3 +243,26 @@ def test_queries_split_over_threads_equal_brute_force(monkeypatch):
         for include in ([a, b], [a, s], [s]):
             assert index.query(include).tolist() == reference(tr, include).tolist()
     assert len(index.query([a])) > 0
+
+
+def test_a_moving_query_on_a_big_tractogram_is_the_exact_answer_among_the_display_prefix(monkeypatch):
+    """``select_moving``: below the threshold exact; above it, exactly the selected streamlines
+    among the first ``PREFIX_STREAMLINES`` of the display order (never one outside the answer)."""
+    from touchframe.fibers import index as index_module
+    from touchframe.fibers.display_subset import display_order
+
+    rng = np.random.default_rng(5)
+    starts = rng.uniform(-40, 40, (6000, 1, 3))
+    tractogram = Tractogram.from_arrays(list(starts + np.cumsum(rng.normal(0, 1, (6000, 20, 3)), axis=1)))
+    boxes = [Box((-4.0, -4.0, -4.0), (20.0, 20.0, 20.0)), Box((4.0, 4.0, 4.0), (20.0, 20.0, 20.0))]
+    exact = select_bruteforce(tractogram, boxes)
+    index = FiberIndex(tractogram)
+    small, small_exact = index.select_moving(boxes)  # 6000 < PREFIX_MIN_STREAMLINES: exact
+    assert small_exact and np.array_equal(small, exact)
+    monkeypatch.setattr(index_module, "PREFIX_MIN_STREAMLINES", 1000)
+    monkeypatch.setattr(index_module, "PREFIX_STREAMLINES", 1500)
+    mask, is_exact = FiberIndex(tractogram).select_moving(boxes)
+    prefix = np.zeros(6000, bool)
+    prefix[display_order(tractogram)[:1500]] = True
+    assert not is_exact and exact.sum() > mask.sum() > 0
+    assert np.array_equal(mask, exact & prefix)

@@ -44,6 +44,12 @@ box's streamlines) mostly skips an entry after one lookup, so it splits only abo
 (splitting pays at 10^7 streamlines, not at 10^6)."""
 CACHE_BOXES = 8
 """Full per-box answers kept (one bool per streamline each: 1 MB at 10^6 streamlines)."""
+PREFIX_MIN_STREAMLINES = 2_000_000
+"""From this many streamlines a query while a region moves runs on the display prefix
+(``select_moving``): below it the exact drag query stays within a frame (1.6-2.0 ms at 10^6)."""
+PREFIX_STREAMLINES = 250_000
+"""Streamlines of the display order the moving query sees: a copy of their points and a grid
+of its own (~0.4 GB at 100 points each), queried in about a 40th of the full index's time."""
 
 
 class FiberIndex:
@@ -57,6 +63,7 @@ class FiberIndex:
         """One build: a query arriving while a background thread builds waits for that build."""
         self._cache: OrderedDict[tuple[RegionKey, bool], np.ndarray] = OrderedDict()
         self._previous: set[tuple[RegionKey, bool]] = set()
+        self._prefix: tuple[FiberIndex, np.ndarray] | None = None
 
     # building ------------------------------------------------------------------------------
 
@@ -175,6 +182,29 @@ class FiberIndex:
             mask &= ~(full if full is not None else self._box_mask(key[0], mask, vertex_only))
         self._previous = set(inc) | set(exc)
         return mask
+
+    def select_moving(self, include: Iterable[Region], exclude: Iterable[Region] = (),
+                      vertex_only: bool = False) -> tuple[np.ndarray, bool]:
+        """(mask, exact) for a frame while a region moves: on a big tractogram the answer among
+        the first ``PREFIX_STREAMLINES`` of the display order (``exact`` False: the streamlines
+        drawn first, every bundle's among them), else ``select``'s. The caller asks ``select``
+        again when the region stops."""
+        n = self.tractogram.n_streamlines
+        if n < PREFIX_MIN_STREAMLINES:
+            return self.select(include, exclude, vertex_only), True
+        index, streamlines = self.prefix_index()
+        mask = np.zeros(n, dtype=bool)
+        mask[streamlines[index.select(include, exclude, vertex_only)]] = True
+        return mask, False
+
+    def prefix_index(self) -> tuple[FiberIndex, np.ndarray]:
+        """(index of the display prefix as its own tractogram, its streamlines' numbers here)."""
+        if self._prefix is None:
+            from touchframe.fibers.display_subset import DisplaySubset
+
+            streamlines = np.asarray(DisplaySubset(self.tractogram).order[:PREFIX_STREAMLINES], np.int64)
+            self._prefix = (FiberIndex(self.tractogram.subset(streamlines), self.cell_mm), streamlines)
+        return self._prefix
 
     def query(self, include: Iterable[Region], exclude: Iterable[Region] = (),
               vertex_only: bool = False) -> np.ndarray:

@@ -47,12 +47,15 @@ PREVIEW_STRIDE = 2
 """Voxel stride of the first, quick preparation (full detail follows)."""
 
 
-def select_fibers(scene: Scene, render: RenderScene, indexes: dict[str, Any]) -> dict[str, np.ndarray] | None:
+def select_fibers(scene: Scene, render: RenderScene, indexes: dict[str, Any],
+                  moving: bool = False, approximate: list[str] | None = None) -> dict[str, np.ndarray] | None:
     """Streamline masks through both boxes (or spheres: ``Scene.regions``), per fiber set, in
     selection mode (else None).
 
     ``indexes`` caches one ``FiberIndex`` per set (built lazily by the first query, in the
-    thread that calls this: never the window's)."""
+    thread that calls this: never the window's). ``moving`` (a gesture runs): a big set is
+    queried on its display prefix (``FiberIndex.select_moving``) and its name is appended to
+    ``approximate``; the frame after the gesture asks again, exactly."""
     if not scene.selection_mode or not render.fibers:
         return None
     from touchframe.fibers.index import FiberIndex
@@ -62,7 +65,12 @@ def select_fibers(scene: Scene, render: RenderScene, indexes: dict[str, Any]) ->
         index = indexes.get(fs.name)
         if index is None:
             index = indexes[fs.name] = FiberIndex(fs.tractogram)
-        out[fs.name] = index.select(scene.regions or ())
+        if moving:
+            out[fs.name], exact = index.select_moving(scene.regions or ())
+            if not exact and approximate is not None:
+                approximate.append(fs.name)
+        else:
+            out[fs.name] = index.select(scene.regions or ())
     return out
 
 
@@ -92,6 +100,8 @@ class FrameMaker:
     """Told what a long step is doing (reading a tractogram: its percentage); the worker puts it
     on the progress line."""
     _index_threads: dict[str, threading.Thread] = field(default_factory=dict)
+    _approximate: bool = False
+    """The last frame's selection came from a display prefix (``select_fibers``)."""
     observer: Observer = NULL
     """Told the frame's stages (``touchframe.instrument``): the renderer's passes (it is the
     renderers' observer too), the hints, the read-back."""
@@ -182,8 +192,16 @@ class FrameMaker:
         waiting = self.index_progress
         if waiting is not None and snap.scene.selection_mode and self.on_progress is not None:
             self.on_progress(waiting)
-        selected = select_fibers(snap.scene, self.render_scene, self._indexes)
+        moving = snap.state != "Idle"
+        approximate: list[str] = []
+        selected = select_fibers(snap.scene, self.render_scene, self._indexes, moving, approximate)
         self.timings["select"] = time.perf_counter() - t0
+        if self.on_progress is not None and bool(approximate) != self._approximate:
+            # the hint, once per gesture, until the exact answer (said once too)
+            self.on_progress(f"selection approximate while moving ({', '.join(approximate)}: the "
+                             "first streamlines of the display order); exact on release"
+                             if approximate else "selection exact")
+        self._approximate = bool(approximate)
         return FrameState.from_scene(snap.scene, overlay=snap.overlay if hints else None, selected=selected,
                                      moving=hints and snap.state != "Idle")  # a gesture runs
 
