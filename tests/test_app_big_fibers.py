@@ -13,6 +13,7 @@ from touchframe.commands.explorer.loop import Snapshot
 from touchframe.data.from_toml import load_scene
 from touchframe.data.tractogram_formats import tck
 from touchframe.data.tractogram_formats.tck import write_tck
+from touchframe.fibers import index as index_module
 from touchframe.fibers.select import select_bruteforce
 from touchframe.scene import Box, Scene
 
@@ -46,5 +47,17 @@ def test_reads_with_progress_then_builds_the_index_behind_the_first_frame(tmp_pa
         assert np.array_equal(state.selected[name], select_bruteforce(loaded, list(boxes)))
         maker._index_threads[name].join(30)
         assert maker.index_progress is None and maker._indexes[name].built
+        # a big set while a box moves (thresholds scaled down): the display prefix, said once,
+        # then exact on release
+        monkeypatch.setattr(index_module, "PREFIX_MIN_STREAMLINES", 10_000)
+        monkeypatch.setattr(index_module, "PREFIX_STREAMLINES", 4_000)
+        exact = state.selected[name]
+        said.clear()
+        moving = [maker.state(Snapshot(2.0 + i, 2 + i, selecting, None, "MoveBox")) for i in range(2)]
+        assert all(np.array_equal(m.selected[name], moving[0].selected[name]) for m in moving)
+        assert not (moving[0].selected[name] & ~exact).any() and moving[0].selected[name].sum() < exact.sum()
+        assert [s for s in said if "approximate" in s] == [said[0]] and len(said) == 1
+        released = maker.state(Snapshot(5.0, 5, selecting, None, "Idle"))
+        assert np.array_equal(released.selected[name], exact) and said[-1] == "selection exact"
     finally:
         maker.release()
