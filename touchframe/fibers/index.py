@@ -64,6 +64,7 @@ class FiberIndex:
         self._cache: OrderedDict[tuple[RegionKey, bool], np.ndarray] = OrderedDict()
         self._previous: set[tuple[RegionKey, bool]] = set()
         self._prefix: tuple[FiberIndex, np.ndarray] | None = None
+        self._prefix_lock = threading.Lock()
 
     # building ------------------------------------------------------------------------------
 
@@ -183,6 +184,14 @@ class FiberIndex:
         self._previous = set(inc) | set(exc)
         return mask
 
+    def build_all(self) -> FiberIndex:
+        """``build``, then the display prefix's index where moving queries use one (the
+        explorer's background thread: the first drag then waits for nothing)."""
+        self.build()
+        if self.tractogram.n_streamlines >= PREFIX_MIN_STREAMLINES:
+            self.prefix_index()[0].build()
+        return self
+
     def select_moving(self, include: Iterable[Region], exclude: Iterable[Region] = (),
                       vertex_only: bool = False) -> tuple[np.ndarray, bool]:
         """(mask, exact) for a frame while a region moves: on a big tractogram the answer among
@@ -199,12 +208,14 @@ class FiberIndex:
 
     def prefix_index(self) -> tuple[FiberIndex, np.ndarray]:
         """(index of the display prefix as its own tractogram, its streamlines' numbers here)."""
-        if self._prefix is None:
-            from touchframe.fibers.display_subset import DisplaySubset
+        with self._prefix_lock:  # the explorer's background build and a first drag: one copy
+            if self._prefix is None:
+                from touchframe.fibers.display_subset import DisplaySubset
 
-            streamlines = np.asarray(DisplaySubset(self.tractogram).order[:PREFIX_STREAMLINES], np.int64)
-            self._prefix = (FiberIndex(self.tractogram.subset(streamlines), self.cell_mm), streamlines)
-        return self._prefix
+                order = DisplaySubset(self.tractogram).order[:PREFIX_STREAMLINES]
+                streamlines = np.asarray(order, np.int64)
+                self._prefix = (FiberIndex(self.tractogram.subset(streamlines), self.cell_mm), streamlines)
+            return self._prefix
 
     def query(self, include: Iterable[Region], exclude: Iterable[Region] = (),
               vertex_only: bool = False) -> np.ndarray:

@@ -169,7 +169,7 @@ class FrameMaker:
             if fs.name in self._indexes or not fs.tractogram.n_streamlines:
                 continue
             index = self._indexes[fs.name] = FiberIndex(fs.tractogram)
-            thread = threading.Thread(target=index.build, name=f"touchframe-index-{fs.name}", daemon=True)
+            thread = threading.Thread(target=index.build_all, name=f"touchframe-index-{fs.name}", daemon=True)
             self._index_threads[fs.name] = thread
             thread.start()
 
