@@ -9,7 +9,9 @@ written to a real .tck first, so loading is measured, then two fresh processes r
   grid, ``touchframe.fibers.grid_build``'s compiled walks; their one-time load from numba's
   cache, or their compilation on the first run after an install, is ``index_warmup_s``,
   ``select.warm_up_index``, timed first), ``query_ms_median`` (a 20 mm box dragged past another,
-  ``touchframe bench select``'s drag), ``still_frame_ms`` / ``moving_frame_ms`` (the sample
+  ``touchframe bench select``'s drag; ``moving_query_ms_median``: the same drag as the explorer
+  asks it while the box moves, on the display prefix from ``index.PREFIX_MIN_STREAMLINES``,
+  whose index takes ``prefix_index_s``), ``still_frame_ms`` / ``moving_frame_ms`` (the sample
   scene plus the tractogram, illustrative renderer, ``--size``, median of ``--runs``; a big
   set draws its display subset, ``touchframe.fibers.display_subset``), ``gpu_mb`` (every GPU allocation of
   the frame,
@@ -73,11 +75,12 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: KiB
 
 
-def _status_mb() -> dict[str, float]:
-    """RssAnon and RssFile of this process now, MB (empty where /proc is not there)."""
+def _status_mb(status: str = "/proc/self/status") -> dict[str, float]:
+    """RssAnon and RssFile of a process now (this one by default), MB (empty where /proc is
+    not there, or the process is gone)."""
     out = {}
     try:
-        with open("/proc/self/status") as f:
+        with open(status) as f:
             for line in f:
                 key, _, value = line.partition(":")
                 if key in ("RssAnon", "RssFile"):
@@ -89,15 +92,17 @@ def _status_mb() -> dict[str, float]:
 
 class MemorySampler:
     """Peak RssAnon / RssFile while the block runs: private memory has no high-water mark of
-    its own in ``/proc``, so a thread reads the current values every ``SAMPLE_S``."""
+    its own in ``/proc``, so a thread reads the current values every ``SAMPLE_S``. ``pid``: of
+    another process (a command run as a user runs it) instead of this one."""
 
-    def __init__(self) -> None:
+    def __init__(self, pid: int | None = None) -> None:
+        self.status = f"/proc/{pid if pid is not None else 'self'}/status"
         self.peak = {"RssAnon": 0.0, "RssFile": 0.0}
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
     def _sample(self) -> None:
-        for key, value in _status_mb().items():
+        for key, value in _status_mb(self.status).items():
             self.peak[key] = max(self.peak[key], value)
 
     def _run(self) -> None:
@@ -170,6 +175,10 @@ def measure_ours(path: str, size: tuple[int, int], runs: int) -> dict[str, Any]:
     index = FiberIndex(tractogram).build()
     index_s = time.perf_counter() - start
     drag, _ = drag_queries(index, 1)
+    start = time.perf_counter()
+    index.build_all()  # the display prefix's own index, where moving queries use one
+    prefix_s = time.perf_counter() - start
+    moving_drag, _ = drag_queries(index, 1, moving=True)
     renderer = IllustrativeRenderer()
     big = replace(scene, fibers=(*scene.fibers, FiberSet("whole_brain", tractogram, (0.3, 0.3, 0.3, 1.0))))
     try:
@@ -183,6 +192,7 @@ def measure_ours(path: str, size: tuple[int, int], runs: int) -> dict[str, Any]:
             "file_mb": Path(path).stat().st_size / 1e6, "load_s": load_s, "index_s": index_s,
             "index_warmup_s": warmup_s,
             "index_mb": index.nbytes / 1e6, "query_ms_median": 1e3 * statistics.median(drag),
+            "moving_query_ms_median": 1e3 * statistics.median(moving_drag), "prefix_index_s": prefix_s,
             "still_frame_ms": still, "moving_frame_ms": moving, "baseline_still_ms": baseline_still,
             "baseline_moving_ms": baseline_moving, "gpu_mb": gpu, "drawn_streamlines": int(drawn),
             "peak_rss_mb": _peak_rss_mb(), "first_open_anon_mb": memory.peak["RssAnon"],
@@ -318,7 +328,9 @@ def format_report(result: dict[str, Any]) -> str:
             f"  index     {r['index_s']:7.2f} s   x{q['index_over_load']:.2f} of our load "
             f"({ok['index_over_load']}), {r['index_mb']:.0f} MB, compiled code loaded in "
             f"{r['index_warmup_s']:.2f} s",
-            f"  query     {r['query_ms_median']:7.2f} ms median ({ok['query_ms_median']})",
+            f"  query     {r['query_ms_median']:7.2f} ms median ({ok['query_ms_median']}), while moving "
+            f"{r['moving_query_ms_median']:.2f} ms (display prefix where used; its index "
+            f"{r['prefix_index_s']:.2f} s)",
             f"  still     {r['still_frame_ms']:7.1f} ms  baseline {r['baseline_still_ms']:7.1f} ms  "
             f"x{q['still_over_baseline']:.2f} ({ok['still_over_baseline']})",
             f"  moving    {r['moving_frame_ms']:7.1f} ms  baseline {r['baseline_moving_ms']:7.1f} ms  "

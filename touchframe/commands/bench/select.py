@@ -52,8 +52,11 @@ def warm_up_index() -> None:
     FiberIndex(synthetic_tractogram(5)).query([((-1e3, -1e3, -1e3), (1e3, 1e3, 1e3))])
 
 
-def drag_queries(index: FiberIndex, runs: int, vertex_only: bool = False) -> tuple[list[float], float]:
-    """Query times (s) over ``runs`` drags of box B; and the first query of the first drag."""
+def drag_queries(index: FiberIndex, runs: int, vertex_only: bool = False,
+                 moving: bool = False) -> tuple[list[float], float]:
+    """Query times (s) over ``runs`` drags of box B; and the first query of the first drag.
+    ``moving``: the explorer's query while the box moves (``FiberIndex.select_moving``)."""
+    query = index.select_moving if moving else index.query
     a = _box(-25.0, 0.0)
     times: list[float] = []
     first = 0.0
@@ -61,7 +64,7 @@ def drag_queries(index: FiberIndex, runs: int, vertex_only: bool = False) -> tup
         index.clear_cache()
         for step in range(DRAG_STEPS):
             b = _box(25.0, step - DRAG_STEPS / 2)
-            seconds, _ = _timed(index.query, [a, b], vertex_only=vertex_only)
+            seconds, _ = _timed(query, [a, b], vertex_only=vertex_only)
             times.append(seconds)
             if run == 0 and step == 0:
                 first = seconds
