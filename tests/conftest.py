@@ -15,7 +15,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 RECORDINGS = ROOT / "recordings"
 os.environ.setdefault("TOUCHFRAME_STRICT_UNIFORMS", "1")  # unknown uniforms fail (illustrative.context)
-if "TOUCHFRAME_CACHE_DIR" not in os.environ:  # the mesh cache (renderers.isosurface.mesh_cache): per run
+if "TOUCHFRAME_CACHE_DIR" not in os.environ:  # every cache (touchframe.cache_dir): one per run
     os.environ["TOUCHFRAME_CACHE_DIR"] = tempfile.mkdtemp(prefix="touchframe-test-cache-")
     atexit.register(shutil.rmtree, os.environ["TOUCHFRAME_CACHE_DIR"], True)
 

@@ -274,3 +274,17 @@ def test_cache_list_and_clear(cache, tmp_path):
     cleared = run_cli("cache", "clear", "--kind", "tractograms")
     assert "tractograms: removed 1 entries" in cleared.stdout and "meshes" not in cleared.stdout
     assert not list(cache.iterdir())
+
+
+def test_verify_on_the_command_line_reaches_every_reader(monkeypatch):
+    import argparse
+
+    from touchframe.data.scene_args import add_scene_arguments
+
+    monkeypatch.delenv(tractogram_cache.VERIFY_ENV, raising=False)
+    parser = argparse.ArgumentParser()
+    add_scene_arguments(parser)
+    parser.parse_args(["a.tck"])
+    assert not tractogram_cache.verify_requested()
+    parser.parse_args(["a.tck", "--verify"])
+    assert tractogram_cache.verify_requested()  # in the environment: a cohort's workers inherit it
