@@ -288,3 +288,17 @@ def test_verify_on_the_command_line_reaches_every_reader(monkeypatch):
     assert not tractogram_cache.verify_requested()
     parser.parse_args(["a.tck", "--verify"])
     assert tractogram_cache.verify_requested()  # in the environment: a cohort's workers inherit it
+
+
+def test_points_gathered_after_the_read_are_written_into_the_entry(cache, tmp_path):
+    """A tractogram that gathered its points elsewhere (empty streamlines dropped) does not
+    leave the reader's rows in the entry."""
+    from touchframe.fibers.tractogram import Tractogram
+
+    path = write(tmp_path / "a.tck", lines())
+    writer = tractogram_cache.PackWriter(path)
+    writer.allocate(200_000)[:] = 7.0  # what the reader wrote, then dropped
+    other = Tractogram.from_arrays(lines(3000, seed=2))
+    entry = writer.finish(other, [])
+    assert entry is not None and np.array_equal(entry.tractogram.points, other.points)
+    assert np.array_equal(tractogram_cache.open_entry(path).tractogram.offsets, other.offsets)

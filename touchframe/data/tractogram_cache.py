@@ -368,6 +368,7 @@ class PackWriter:
         except OSError as exc:
             raise self._full(exc) from None
         self._mm: mmap.mmap | None = None
+        self._points: np.ndarray | None = None
 
     def _full(self, exc: BaseException) -> CacheFull:
         self.abandon()
@@ -387,7 +388,8 @@ class PackWriter:
             self._mm = mmap.mmap(self.fd, POINTS_AT + rows * 12, access=mmap.ACCESS_WRITE)
         except OSError as exc:
             raise self._full(exc) from None
-        return np.frombuffer(self._mm, np.float32, rows * 3, POINTS_AT).reshape(rows, 3)
+        self._points = np.frombuffer(self._mm, np.float32, rows * 3, POINTS_AT).reshape(rows, 3)
+        return self._points
 
     def finish(self, tractogram: Tractogram, warnings: list[str]) -> PackedEntry | None:
         """Write the offsets, order and header, rename, and map the entry read-only; None (one
@@ -395,8 +397,11 @@ class PackWriter:
         from touchframe.fibers.display_subset import display_cumsum, display_order, drawn_whole
 
         try:
-            if self._mm is None and tractogram.n_points:
-                raise OSError(errno.EINVAL, "the reader did not write into the cache")
+            # the points are where the reader wrote them, unless the tractogram had to gather
+            # them (empty streamlines dropped): then they are written over that
+            in_place = self._points is not None and (not tractogram.n_points or (
+                tractogram.points.__array_interface__["data"][0]
+                == self._points.__array_interface__["data"][0]))
             order = np.zeros(0, np.int64)
             if not drawn_whole(tractogram):
                 order = display_order(tractogram)
@@ -406,7 +411,6 @@ class PackWriter:
                 "uuid": uuid.uuid4().hex, "n_streamlines": tractogram.n_streamlines,
                 "n_points": tractogram.n_points, "bounds": tractogram.bounds, "warnings": warnings[:50],
                 "written": time.time()}
-            # the points are in place (they were read into the map); the rest follows them
             arrays = {"points": tractogram.points, "offsets": tractogram.offsets, "order": order,
                       "cumsum": cumsum}
             total = _layout(meta, arrays, POINTS_AT)
@@ -417,7 +421,7 @@ class PackWriter:
             os.ftruncate(self.fd, total)
             if hasattr(os, "posix_fallocate") and total:
                 os.posix_fallocate(self.fd, 0, total)
-            for key in ("offsets", "order", "cumsum"):
+            for key in ("offsets", "order", "cumsum") if in_place else arrays:
                 _pwrite_array(self.fd, arrays[key], meta["arrays"][key][0])
             _write_header(self.fd, MAGIC, meta)
             os.fdatasync(self.fd)
