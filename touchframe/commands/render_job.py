@@ -273,13 +273,16 @@ def frame_state(final: dict | None, bounds, source: str = "camera", render: Any 
     return FrameState.from_scene(scene, selected=selected, clipped=clip_fibers(scene, render, selected))
 
 
-def select_fibers(scene, render, indexes: dict[str, Any]) -> dict[str, Any] | None:
+def select_fibers(scene, render, indexes: dict[str, Any], moving: bool = False,
+                  approximate: list[str] | None = None) -> dict[str, Any] | None:
     """Streamline masks through every region in use (boxes or spheres: ``Scene.regions``), per
     fiber set, in selection mode (else None): what the explorer draws each frame and what
     ``render --camera/--replay`` draws of a saved selection.
 
     ``indexes`` caches one ``FiberIndex`` per set (built lazily by the first query, in the
-    thread that calls this: never the window's)."""
+    thread that calls this: never the window's). ``moving`` (a gesture runs): a big set is
+    queried on its display prefix (``FiberIndex.select_moving``) and its name is appended to
+    ``approximate``; the frame after the gesture asks again, exactly."""
     if not scene.selection_mode or not render.fibers:
         return None
     from touchframe.fibers.index import FiberIndex
@@ -289,7 +292,12 @@ def select_fibers(scene, render, indexes: dict[str, Any]) -> dict[str, Any] | No
         index = indexes.get(fs.name)
         if index is None:
             index = indexes[fs.name] = FiberIndex(fs.tractogram)
-        out[fs.name] = index.select(scene.regions or ())
+        if moving:
+            out[fs.name], exact = index.select_moving(scene.regions or ())
+            if not exact and approximate is not None:
+                approximate.append(fs.name)
+        else:
+            out[fs.name] = index.select(scene.regions or ())
     return out
 
 

@@ -96,6 +96,8 @@ class FrameMaker:
     """Told what a long step is doing (reading a tractogram: its percentage); the worker puts it
     on the progress line."""
     _index_threads: dict[str, threading.Thread] = field(default_factory=dict)
+    _approximate: bool = False
+    """The last frame's selection came from a display prefix (``select_fibers``)."""
     observer: Observer = NULL
     """Told the frame's stages (``touchframe.instrument``): the renderer's passes (it is the
     renderers' observer too), the hints, the read-back."""
@@ -169,7 +171,7 @@ class FrameMaker:
             if fs.name in self._indexes or not fs.tractogram.n_streamlines:
                 continue
             index = self._indexes[fs.name] = FiberIndex(fs.tractogram)
-            thread = threading.Thread(target=index.build, name=f"touchframe-index-{fs.name}", daemon=True)
+            thread = threading.Thread(target=index.build_all, name=f"touchframe-index-{fs.name}", daemon=True)
             self._index_threads[fs.name] = thread
             thread.start()
 
@@ -216,9 +218,17 @@ class FrameMaker:
         waiting = self.index_progress
         if waiting is not None and snap.scene.selection_mode and self.on_progress is not None:
             self.on_progress(waiting)
-        selected = select_fibers(snap.scene, self.render_scene, self._indexes)
+        moving = snap.state != "Idle"
+        approximate: list[str] = []
+        selected = select_fibers(snap.scene, self.render_scene, self._indexes, moving, approximate)
         clipped = clip_fibers(snap.scene, self.render_scene, selected)
         self.timings["select"] = time.perf_counter() - t0
+        if self.on_progress is not None and bool(approximate) != self._approximate:
+            # the hint, once per gesture, until the exact answer (said once too)
+            self.on_progress(f"selection approximate while moving ({', '.join(approximate)}: the "
+                             "first streamlines of the display order); exact on release"
+                             if approximate else "selection exact")
+        self._approximate = bool(approximate)
         return FrameState.from_scene(snap.scene, overlay=snap.overlay if hints else None, selected=selected,
                                      moving=hints and snap.state != "Idle", clipped=clipped)  # a gesture runs
 
