@@ -266,3 +266,16 @@ def test_a_moving_query_on_a_big_tractogram_is_the_exact_answer_among_the_displa
     prefix[display_order(tractogram)[:1500]] = True
     assert not is_exact and exact.sum() > mask.sum() > 0
     assert np.array_equal(mask, exact & prefix)
+
+
+def test_the_build_reports_its_progress_and_a_stored_grid_none():
+    """A command shows the index build as a bar (``FiberIndex(progress=…)``): a third per walk
+    (count, place, order), ending at 1; the explorer's background builds pass nothing."""
+    from touchframe.commands.bench.tractogram_synth import synthetic_tractogram
+
+    heard: list[float] = []
+    index = FiberIndex(synthetic_tractogram(300, seed=2), progress=heard.append)
+    index.build()
+    assert heard == pytest.approx([1 / 3, 2 / 3, 1.0])
+    quiet = FiberIndex(synthetic_tractogram(300, seed=2))
+    assert quiet.progress is None and quiet.build().built

@@ -3,8 +3,9 @@
 Why a callback and not printing in the worker: the same read runs under ``touchframe render``
 (a bar on stderr), in the explorer (its progress line) and in tests (nothing). The long
 commands show the same bar: a tractogram's read (the conversion into packed points),
-``touchframe batch`` (tasks), ``bench tradeoffs`` (trades) and a tiled render (a step per
-tile). The bar appears only once a task has taken
+``touchframe batch`` (tasks), ``bench tradeoffs`` (trades), a tiled render (a step per
+tile) and a selection index built in the foreground (``render`` of a saved selection: a third
+per walk). The bar appears only once a task has taken
 ``DELAY_S`` (anything faster is not worth a line), only when the stream is a terminal, and is
 cleared when the task ends, so piped output and logs stay clean. Lines that must stay (batch's
 one line per finished task, which cluster logs read) go through ``TerminalBar.line``: written

@@ -269,7 +269,21 @@ def frame_state(final: dict | None, bounds, source: str = "camera", render: Any 
             shape = final["selection"]
     scene = Scene(bounds=bounds, planes=planes, boxes=boxes, selection_mode=selection, spheres=spheres,
                   selection=shape)
-    selected = None if render is None else select_fibers(scene, render, {} if indexes is None else indexes)
+    selected = None
+    if render is not None and indexes is None and scene.selection_mode:
+        # one picture of a command: the index is built here, in the foreground, with the bar
+        from contextlib import ExitStack
+
+        from touchframe.fibers.index import FiberIndex
+        from touchframe.progress import TerminalBar
+
+        with ExitStack() as bars:
+            indexes = {fs.name: FiberIndex(fs.tractogram,
+                                           progress=bars.enter_context(TerminalBar(f"indexing {fs.name}")))
+                       for fs in render.fibers}
+            selected = select_fibers(scene, render, indexes)
+    elif render is not None:
+        selected = select_fibers(scene, render, {} if indexes is None else indexes)
     return FrameState.from_scene(scene, selected=selected, clipped=clip_fibers(scene, render, selected))
 
 

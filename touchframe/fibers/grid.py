@@ -37,6 +37,7 @@ import numpy as np
 
 from touchframe.fibers import parallel
 from touchframe.fibers.tractogram import Tractogram
+from touchframe.progress import Progress
 
 BUILD_THREAD_POINTS = 1 << 20
 """Below this many points a build walks on the calling thread alone (a thread's start costs
@@ -159,13 +160,16 @@ class SegmentGrid:
     # build ---------------------------------------------------------------------------------
 
     @classmethod
-    def build(cls, tractogram: Tractogram, cell_mm: float | None = None) -> SegmentGrid:
-        """Grid over every segment of ``tractogram``; ``cell_mm`` None = ``default_cell_mm``."""
+    def build(cls, tractogram: Tractogram, cell_mm: float | None = None,
+              progress: Progress | None = None) -> SegmentGrid:
+        """Grid over every segment of ``tractogram``; ``cell_mm`` None = ``default_cell_mm``.
+        ``progress`` hears the fraction done after each of the build's three walks (count,
+        place, order): a build of 10^8 points takes seconds, a command shows it."""
         with no_hugepage_advice():
-            return cls._build(tractogram, cell_mm)
+            return cls._build(tractogram, cell_mm, progress or (lambda fraction: None))
 
     @classmethod
-    def _build(cls, tractogram: Tractogram, cell_mm: float | None) -> SegmentGrid:
+    def _build(cls, tractogram: Tractogram, cell_mm: float | None, progress: Progress) -> SegmentGrid:
         if cell_mm is None:
             cell_mm = default_cell_mm(tractogram)
         if not (np.isfinite(cell_mm) and cell_mm > 0):
@@ -211,6 +215,7 @@ class SegmentGrid:
                  per_thread[t], no_i64, no_i32, no_u8, no_i32, no_u8)
 
         parallel.run(count_range, len(ranges), "grid-build")
+        progress(1 / 3)
         cell_start = np.zeros(n_cells + 1, np.int64)
         np.cumsum(per_thread.sum(axis=0)[:n_cells], out=cell_start[1:])
         # thread t's first slot in a bucket: the bucket's start + the entries of the ranges
@@ -229,6 +234,7 @@ class SegmentGrid:
                  no_i64, bucket_free[t], point, count, streamline, low)
 
         parallel.run(place_range, len(ranges), "grid-build")
+        progress(2 / 3)
         # buckets split between the threads by entries
         bucket_end = cell_start[np.minimum((np.arange(n_buckets) + 1) << BUCKET_BITS, n_cells)]
         buckets = parallel.even_slices(bucket_end, len(ranges))
@@ -237,4 +243,5 @@ class SegmentGrid:
             sort_buckets(cell_start, buckets[t][0], buckets[t][1], point, count, streamline, low)
 
         parallel.run(sort_range, len(buckets), "grid-build")
+        progress(1.0)
         return cls(origin, float(cell_mm), dims, cell_start, point, count, streamline)

@@ -35,6 +35,7 @@ from touchframe.fibers.regions import (
 )
 from touchframe.fibers.spheres import SphereBounds
 from touchframe.fibers.tractogram import Tractogram
+from touchframe.progress import Progress
 
 QUERY_SPLIT_ENTRIES = 1 << 15
 """Covered entries above which a query's runs are split over the cores (~5 ms of work, where a
@@ -55,9 +56,13 @@ of its own (~0.4 GB at 100 points each), queried in about a 40th of the full ind
 class FiberIndex:
     """Streamline selection by include/exclude boxes, exact, with a lazily built grid."""
 
-    def __init__(self, tractogram: Tractogram, cell_mm: float | None = None) -> None:
+    def __init__(self, tractogram: Tractogram, cell_mm: float | None = None,
+                 progress: Progress | None = None) -> None:
         self.tractogram = tractogram
         self.cell_mm = cell_mm
+        self.progress = progress
+        """Hears the build's progress (``SegmentGrid.build``): a command's bar; None in the explorer,
+        which builds on a background thread."""
         self._grid: SegmentGrid | None = None
         self._build_lock = threading.Lock()
         """One build: a query arriving while a background thread builds waits for that build."""
@@ -85,10 +90,10 @@ class FiberIndex:
         saved there for the next open. A chosen ``cell_mm`` always builds."""
         sidecar = self.tractogram.sidecar
         if sidecar is None or self.cell_mm is not None:
-            return SegmentGrid.build(self.tractogram, self.cell_mm)
+            return SegmentGrid.build(self.tractogram, self.cell_mm, self.progress)
         grid = sidecar.load_grid()
         if grid is None:
-            grid = SegmentGrid.build(self.tractogram)
+            grid = SegmentGrid.build(self.tractogram, progress=self.progress)
             sidecar.save_grid(grid)
         return grid
 
