@@ -101,11 +101,13 @@ class Refusal(NamedTuple):
 
 
 class Said(NamedTuple):
-    """One item of a person's output: ``applies`` is False for what the scene must not get
-    (a refused gesture's commands, a double tap that changes no one else's view)."""
+    """A run of one person's output: ``applies`` is False for what the scene must not get
+    (a refused gesture's commands, a double tap that changes no one else's view);
+    ``refused`` is for the run's transitions (into a gesture refused just now).  A run, not
+    an item each: an event's output is nearly always one run, and this is its hottest loop."""
 
     user: int
-    item: Transition | Command
+    items: list[Transition | Command]
     applies: bool
     refused: Refusal | None
 
@@ -247,9 +249,9 @@ class Crowd:
             if isinstance(item, ToggleSelection):
                 before = self.selection_mode
                 person.selection_mode = not person.selection_mode
-                out.append(Said(person.user, item, self.selection_mode != before, None))
+                out.append(Said(person.user, [item], self.selection_mode != before, None))
             else:
-                out.append(Said(person.user, item, True, None))
+                out.append(Said(person.user, [item], True, None))
         return out
 
     def _person_handle(self, person: Person, e: TouchEvent, scene: Scene, holding: bool) -> list[Said]:
@@ -268,10 +270,7 @@ class Crowd:
                 refused_now = self._take(person, needs(record))
         if not items:
             return []
-        applies = person.refused is None
-        user = person.user
-        return [Said(user, item, applies, refused_now if type(item) is Transition else None)
-                for item in items]
+        return [Said(person.user, items, person.refused is None, refused_now)]
 
     def _take(self, person: Person, need: frozenset[str]) -> Refusal | None:
         if need == person.holds:

@@ -44,6 +44,8 @@ class Session:
     crowd: Crowd | None = field(init=False, default=None)
     user: int | None = field(init=False, default=None)
     refused: Refusal | None = field(init=False, default=None)
+    _run: Callable[[list[TouchEvent]], None] = field(init=False, repr=False)
+    """What the pipeline's events go through: one machine, or the people stage."""
 
     def __post_init__(self) -> None:
         self.pipeline = Pipeline(self.settings, self.surface, self.max_contacts,
@@ -52,25 +54,33 @@ class Session:
         if self.collaborate:
             self.crowd = Crowd(self.settings, self.surface, left_mode=self.scene.selection_mode)
             self._track_user: dict[int, int] = {}
+        self._run = self._run_crowd if self.collaborate else self._run_one
 
     def _run_crowd(self, events: list[TouchEvent]) -> None:
         crowd, settings, on_item = self.crowd, self.settings, self.on_item
         assert crowd is not None
         track_user = self._track_user
+        handle = crowd.handle
         for e in events:
-            said = crowd.handle(e, self.scene, False, track_user.get(e[1]) if e[2] == DOWN else None)
-            if crowd.last is not None:
-                self.machine = crowd.last.machine
+            said = handle(e, self.scene, False, track_user.get(e[1]) if e[2] == DOWN else None)
+            last = crowd.last
+            if last is not None:
+                self.machine = last.machine
             if not said:
                 continue
-            applied = [s.item for s in said if s.applies]
-            if applied:
-                self.scene = apply_all(self.scene, applied, settings, skip=Transition)  # type: ignore[arg-type]
-            if on_item is not None:
-                for s in said:  # a refused gesture's commands never happened
-                    if s.applies or type(s.item) is Transition or type(s.item) is ToggleSelection:
-                        self.user, self.refused = s.user, s.refused
-                        on_item(e.t, s.item)
+            for user, items, applies, refused in said:
+                if applies:
+                    self.scene = apply_all(self.scene, items, settings, skip=Transition)  # type: ignore[arg-type]
+                if on_item is not None:
+                    self.user = user
+                    for item in items:  # a refused gesture's commands never happened
+                        kind = type(item)
+                        if kind is Transition:
+                            self.refused = refused
+                            on_item(e.t, item)
+                        elif applies or kind is ToggleSelection:
+                            self.refused = None
+                            on_item(e.t, item)
         self.user = self.refused = None
 
     def set_selection_mode(self, on: bool) -> None:
@@ -80,10 +90,7 @@ class Session:
         if self.scene.selection_mode != on:
             self.scene = apply_all(self.scene, (ToggleSelection(),), self.settings)
 
-    def _run(self, events: list[TouchEvent]) -> None:
-        if self.crowd is not None:
-            self._run_crowd(events)
-            return
+    def _run_one(self, events: list[TouchEvent]) -> None:
         settings, machine, on_item = self.settings, self.machine, self.on_item
         holding = self.pipeline.holding
         for e in events:

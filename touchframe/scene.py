@@ -177,6 +177,7 @@ def _clamp_point(bounds: Bounds, p: Vec3) -> Vec3:
 _isfinite = math.isfinite
 _new = object.__new__
 _setattr = object.__setattr__
+_compose = qt.compose
 
 
 def _record(cls: type, fields: dict[str, Any]) -> Any:
@@ -192,75 +193,38 @@ def _record(cls: type, fields: dict[str, Any]) -> Any:
 
 
 class _Edit:
-    """One scene being changed by a run of commands, as plain mutable fields.
+    """One scene's planes, regions and selection mode being changed by a run of commands, as
+    plain mutable fields (the camera's are ``apply_all``'s locals).
 
     Every command of a run edits these fields in order; ``done()`` builds the new ``Scene``
-    (and ``Camera``) once.  One touch event's commands come as a run (an RST step is a pan, a
-    rotation, a pan, a zoom and a pan), and building frozen records is most of what a command
-    costs, so a run costs one record instead of one per command.  Each command still sees the
-    result of the previous one, exactly as ``apply`` called once per command would.
+    once.  Building frozen records is most of what a command costs, so a run costs one record
+    instead of one per command, and each command still sees the result of the previous one,
+    exactly as ``apply`` called once per command would.
     """
 
-    __slots__ = ("boxes", "camera", "pan_x", "pan_y", "planes", "rotation", "scene",
-                 "selection_mode", "spheres", "zoom")
+    __slots__ = ("boxes", "planes", "scene", "selection_mode", "spheres")
 
     def __init__(self, scene: Scene) -> None:
         self.scene = scene
-        cam = self.camera = scene.camera
-        self.rotation = cam.rotation
-        self.pan_x, self.pan_y = cam.pan
-        self.zoom = cam.zoom
         self.planes = scene.planes
         self.boxes = scene.boxes
         self.spheres = scene.spheres
         self.selection_mode = scene.selection_mode
 
-    def done(self) -> Scene:
-        scene, cam = self.scene, self.camera
-        if cam is None:  # some command moved the camera
-            cam = _record(Camera, {"rotation": self.rotation, "pan": (self.pan_x, self.pan_y),
-                                   "zoom": self.zoom})
-        elif (self.planes is scene.planes and self.boxes is scene.boxes
-              and self.spheres is scene.spheres and self.selection_mode is scene.selection_mode):
+    def done(self, cam: Camera) -> Scene:
+        scene = self.scene
+        if (cam is scene.camera and self.planes is scene.planes and self.boxes is scene.boxes
+                and self.spheres is scene.spheres and self.selection_mode is scene.selection_mode):
             return scene  # every command was ignored (non-finite amounts)
-        return _record(Scene, {"bounds": scene.bounds, "camera": cam, "planes": self.planes,
-                               "boxes": self.boxes, "selection_mode": self.selection_mode,
-                               "aspect": scene.aspect, "spheres": self.spheres,
-                               "selection": scene.selection})
+        return _scene(scene, cam, self.planes, self.boxes, self.spheres, self.selection_mode)
 
 
-def _pan(edit: _Edit, command: Pan, settings: Settings) -> None:
-    dx, dy = command
-    if not (_isfinite(dx) and _isfinite(dy)):
-        return
-    limit = 1e3 * edit.scene.bounds.radius  # pans further than this show nothing at all
-    edit.pan_x = clamp(edit.pan_x + dx, -limit, limit)
-    edit.pan_y = clamp(edit.pan_y + dy, -limit, limit)
-    edit.camera = None
-
-
-def _zoom(edit: _Edit, command: Zoom, settings: Settings) -> None:
-    factor = command.factor
-    if not (_isfinite(factor) and factor > 0.0):
-        return
-    edit.zoom = clamp(edit.zoom * factor, settings.zoom_min, settings.zoom_max)
-    edit.camera = None
-
-
-def _rotate(edit: _Edit, command: Rotate, settings: Settings) -> None:
-    w, x, y, z = q = command.q
-    if not (_isfinite(w) and _isfinite(x) and _isfinite(y) and _isfinite(z)) or not any(q):
-        return  # a zero quaternion is no rotation at all: ignore, do not reset
-    edit.rotation = qt.compose(q, edit.rotation)
-    edit.camera = None
-
-
-def _rotate_z(edit: _Edit, command: RotateZ, settings: Settings) -> None:
-    if not _isfinite(command.angle):
-        return
-    dq = qt.from_axis_angle((0.0, 0.0, 1.0), command.angle)
-    edit.rotation = qt.compose(dq, edit.rotation)
-    edit.camera = None
+def _scene(scene: Scene, cam: Camera, planes: Any, boxes: Any, spheres: Any,
+           selection_mode: bool) -> Scene:
+    return _record(Scene, {"bounds": scene.bounds, "camera": cam, "planes": planes,
+                           "boxes": boxes, "selection_mode": selection_mode,
+                           "aspect": scene.aspect, "spheres": spheres,
+                           "selection": scene.selection})
 
 
 def _move_plane(edit: _Edit, command: MovePlane, settings: Settings) -> None:
@@ -324,10 +288,10 @@ def _toggle_selection(edit: _Edit, command: ToggleSelection, settings: Settings)
     edit.selection_mode = not edit.selection_mode
 
 
-_APPLY = {Pan: _pan, Zoom: _zoom, Rotate: _rotate, RotateZ: _rotate_z, MovePlane: _move_plane,
-          MoveBox: _move_box, PlaceBoxes: _place_boxes, MoveSphere: _move_sphere,
-          PlaceSpheres: _place_spheres, ResizeSphere: _resize_sphere,
+_APPLY = {MovePlane: _move_plane, MoveBox: _move_box, PlaceBoxes: _place_boxes,
+          MoveSphere: _move_sphere, PlaceSpheres: _place_spheres, ResizeSphere: _resize_sphere,
           ToggleSelection: _toggle_selection}
+"""The commands that change the scene but not its camera (``_Edit``)."""
 
 
 def apply_all(scene: Scene, commands: Iterable[Command], settings: Settings,
@@ -338,19 +302,63 @@ def apply_all(scene: Scene, commands: Iterable[Command], settings: Settings,
     gesture machine's output has its transitions in it); anything else is a ``TypeError``.
 
     This runs for every touch event of a replay or the app, the hottest loop of the
-    interaction core: commands dispatch on their type, and records are built directly
-    rather than through ``dataclasses.replace`` (3x slower).
+    interaction core: the camera commands (nearly every event's) change local variables,
+    with no call per command; the others go through an ``_Edit``, made only for them; and
+    records are built directly rather than through ``dataclasses.replace`` (3x slower).
+    Non-finite amounts, and a zero quaternion (no rotation at all), are ignored.
     """
-    edit = _Edit(scene)
-    get = _APPLY.get
+    cam = scene.camera
+    rotation = cam.rotation
+    pan_x, pan_y = cam.pan
+    zoom = cam.zoom
+    moved = False
+    edit = None
     for command in commands:
-        handler = get(type(command))
-        if handler is None:
-            if type(command) is skip:
-                continue
-            raise TypeError(f"not a scene command: {command!r}")
-        handler(edit, command, settings)  # type: ignore[operator]
-    return edit.done()
+        kind = type(command)
+        if kind is Pan:
+            dx, dy = command
+            if _isfinite(dx) and _isfinite(dy):
+                limit = 1e3 * scene.bounds.radius  # pans further than this show nothing at all
+                low = -limit
+                pan_x += dx  # clamp(pan_x + dx, low, limit), written out: most events
+                pan_x = low if low > pan_x else pan_x
+                pan_x = limit if limit < pan_x else pan_x
+                pan_y += dy
+                pan_y = low if low > pan_y else pan_y
+                pan_y = limit if limit < pan_y else pan_y
+                moved = True
+        elif kind is skip:
+            continue
+        elif kind is Rotate:
+            w, x, y, z = q = command.q
+            if _isfinite(w) and _isfinite(x) and _isfinite(y) and _isfinite(z) and any(q):
+                rotation = _compose(q, rotation)
+                moved = True
+        elif kind is Zoom:
+            factor = command.factor
+            if _isfinite(factor) and factor > 0.0:
+                zoom = clamp(zoom * factor, settings.zoom_min, settings.zoom_max)
+                moved = True
+        elif kind is RotateZ:
+            if _isfinite(command.angle):
+                rotation = _compose(qt.from_axis_angle((0.0, 0.0, 1.0), command.angle), rotation)
+                moved = True
+        else:
+            handler = _APPLY.get(kind)
+            if handler is None:
+                raise TypeError(f"not a scene command: {command!r}")
+            if edit is None:
+                edit = _Edit(scene)
+            handler(edit, command, settings)  # type: ignore[operator]
+    if moved:
+        cam = _record(Camera, {"rotation": rotation, "pan": (pan_x, pan_y), "zoom": zoom})
+    if edit is not None:
+        return edit.done(cam)
+    if not moved:
+        return scene
+    fields = scene.__dict__.copy()  # a Scene's __dict__ is its fields (``_record``)
+    fields["camera"] = cam
+    return _record(Scene, fields)
 
 
 def apply(scene: Scene, command: Command, settings: Settings) -> Scene:

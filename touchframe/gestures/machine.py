@@ -23,7 +23,6 @@ from __future__ import annotations
 import logging
 from collections.abc import Mapping
 
-from touchframe.camera import touch_to_view
 from touchframe.events import CANCEL, DOUBLE_TAP, DOWN, MOVE, UP, TouchEvent
 from touchframe.gestures.classify import Event, Lift, Touch, classify
 from touchframe.gestures.context import Context, Handler, Output, Why
@@ -101,7 +100,8 @@ class GestureMachine:
                 return []  # a zero-length move changes nothing, in any state
             touch.x, touch.y = x, y
             touch.pu, touch.pv = touch.u, touch.v
-            touch.u, touch.v = touch_to_view(x, y, ctx.aspect)
+            touch.u = (2.0 * x - 1.0) * ctx.aspect  # touch_to_view, without a call: most events
+            touch.v = 1.0 - 2.0 * y
             event = touch
         elif kind == DOWN:
             if ident in touches:

@@ -44,7 +44,7 @@ class Continuity:
 
     def feed_contact(self, c: Contact) -> list[TouchEvent]:
         t, ident, kind, x, y, _user = c
-        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(t)):
+        if x * 0.0 + y * 0.0 + t * 0.0 != 0.0:  # a NaN or an infinity makes it NaN: no calls
             self.dropped += 1
             return []
         x = 0.0 if x < 0.0 else 1.0 if x > 1.0 else x

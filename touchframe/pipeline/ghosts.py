@@ -66,6 +66,10 @@ class Ghosts:
                    for _, lx, ly in self.lifts)
 
     def feed(self, events: list[TouchEvent], t: float) -> list[TouchEvent]:
+        if len(events) == 1 and t < self.next_deadline:  # most samples: one finger's move
+            _, ident, kind, _, _ = events[0]
+            if kind == MOVE and ident in self.active:
+                return events  # passed on as it is (the lists are never changed)
         out: list[TouchEvent] = []
         for e in events:
             if e.t >= self.next_deadline:

@@ -146,6 +146,15 @@ class Retain:
         return best
 
     def feed(self, events: list[TouchEvent], t: float) -> list[TouchEvent]:
+        if len(events) == 1 and t < self.next_deadline:  # most samples: a drag's move
+            te, eid, kind, x, y = events[0]
+            if kind == MOVE and te < self.next_deadline and eid not in self.alias:
+                track = self.active.get(eid)
+                if track is not None:  # nothing held, no alias: passed on as it is
+                    if track.travel <= self.s.tap_max_mm:  # still a tap, if it stops here
+                        travel = math.hypot((x - track.x0) * self.w, (y - track.y0) * self.h)
+                        track.travel = travel if travel > track.travel else track.travel
+                    return events
         out: list[TouchEvent] = []
         tap_max_mm = self.s.tap_max_mm
         for e in events:
