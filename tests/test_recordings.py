@@ -27,7 +27,7 @@ RECORDINGS = ROOT / "recordings"
 LOGS = sorted(RECORDINGS.glob("*.jsonl"))
 GENERATOR = ROOT / "tools" / "make_recordings.py"
 
-EXPECT_KEYS = {"path", "commands", "present", "absent", "stats", "checks"}
+EXPECT_KEYS = {"path", "users", "commands", "present", "absent", "stats", "checks"}
 COUNTERS = ("dropped_samples", "id_swaps", "ghosts", "retained_lifts")
 COMPARE = {"==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.le,
            ">": operator.gt, ">=": operator.ge}
@@ -97,8 +97,10 @@ def check_expect(expect: dict, trace: list[dict], final: dict, initial: dict,
     ``stats`` None (the CLI prints none) skips the pipeline counters."""
     bad: list[str] = []
     path = [item["to"] for item in trace if "to" in item]
-    if path != expect["path"]:
+    if "path" in expect and path != expect["path"]:
         bad.append(f"path {path} != expected {expect['path']}")
+    if "users" in expect:
+        bad += _check_users(expect["users"], trace, final)
     names = sorted({item["command"] for item in trace if "command" in item})
     if names != sorted(expect["commands"]):
         bad.append(f"commands {names} != expected {sorted(expect['commands'])}")
@@ -143,6 +145,26 @@ def check_expect(expect: dict, trace: list[dict], final: dict, initial: dict,
     return bad
 
 
+def _check_users(users: dict[str, dict], trace: list[dict], final: dict) -> list[str]:
+    """Each person's own path, commands and selection mode, and nobody else acting."""
+    bad = []
+    acted = sorted({str(item.get("user")) for item in trace})
+    if acted != sorted(users):
+        bad.append(f"users {acted} acted, expected {sorted(users)}")
+    modes = {str(u["user"]): u["selection_mode"] for u in final.get("users", [])}
+    for user, want in users.items():
+        mine = [item for item in trace if str(item.get("user")) == user]
+        path = [item["to"] for item in mine if "to" in item]
+        if path != want["path"]:
+            bad.append(f"user {user}: path {path} != expected {want['path']}")
+        names = sorted({item["command"] for item in mine if "command" in item})
+        if names != sorted(want["commands"]):
+            bad.append(f"user {user}: commands {names} != expected {sorted(want['commands'])}")
+        if modes.get(user) != want["selection_mode"]:
+            bad.append(f"user {user}: selection mode {modes.get(user)}, expected {want['selection_mode']}")
+    return bad
+
+
 def _replay(path: Path) -> tuple[dict, list[dict], dict, dict, dict]:
     log = read_touchlog(path)
     assert not log.warnings, log.warnings
@@ -166,6 +188,9 @@ REQUIRED = {
     "glitch_lift_40ms", "glitch_jitter_inside", "glitch_ghost", "glitch_id_swap",
     "exact_corner_00", "exact_right_x1", "exact_bottom_y1", "exact_border_lines", "tour",
     "sphere_place", "sphere_drag", "sphere_resize",
+    *(f"people_{name}" for name in ("pan_and_plane", "two_planes", "camera_conflict",
+                                    "plane_conflict", "selection_mode", "hand_over",
+                                    "one_person_two_hands", "five_ten_fingers")),
 }
 
 
@@ -207,7 +232,9 @@ def test_recording_has_a_well_formed_expectation(path: Path):
     expect = log.header.get("expect")
     assert isinstance(expect, dict), f"{path.name} has no 'expect' in its header"
     assert set(expect) <= EXPECT_KEYS, set(expect) - EXPECT_KEYS
-    assert isinstance(expect["path"], list) and expect["path"][-1:] == ["Idle"]
+    paths = [expect["path"]] if "path" in expect else [u["path"] for u in expect["users"].values()]
+    assert ("path" in expect) != ("users" in expect), "one path, or one per person"
+    assert paths and all(isinstance(p, list) and p[-1:] == ["Idle"] for p in paths)
     assert isinstance(expect["commands"], list)
     assert set(expect.get("stats", {})) <= set(COUNTERS)
     for check in expect.get("checks", []):

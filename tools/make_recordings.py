@@ -54,6 +54,7 @@ DISTANCE = RADIUS / math.sin(math.radians(FOV_DEG / 2))
 BOX_SIZE = 20.0
 DEFAULT_BOXES = ((CENTER[0] - 25.0, CENTER[1], CENTER[2]), (CENTER[0] + 25.0, CENTER[1], CENTER[2]))
 SPHERE_RADIUS = 10.0      # touchframe.scene.DEFAULT_SPHERE_RADIUS: the spheres start where the boxes do
+CAMERA = "camera"  # touchframe.crowd.CAMERA: what a camera gesture holds
 DEVICE = {"kind": "smartboard", "name": "SMART Board (DViT, two cameras)", "max_contacts": 2}
 
 Vec = tuple[float, ...]
@@ -415,6 +416,10 @@ class Recording:
         self.absent: list[dict[str, Any]] = []
         self.checks: list[list[Any]] = []
         self.stats: dict[str, int] = {}
+        self.person: int | None = None
+        """Whose gestures ``expect`` describes, on a wall several people share (user numbers
+        count people in the order of their first touch); None: one person, one path."""
+        self.users: dict[int, dict[str, Any]] = {}
 
     def header_extra(self) -> dict[str, Any]:
         """Header keys besides the expectation: ``selection`` for a log made with spheres (the
@@ -428,8 +433,23 @@ class Recording:
         return f
 
     def expect(self, *states: str, commands: tuple[str, ...] = ()) -> None:
-        self.path.extend(states)
         self.commands.update(commands)
+        if self.person is None:
+            self.path.extend(states)
+            return
+        user = self.users.setdefault(self.person, {"path": [], "commands": set(),
+                                                   "selection_mode": False})
+        user["path"].extend(states)
+        user["commands"].update(commands)
+
+    def by(self, user: int) -> Recording:
+        """This recording, with ``user`` the person whose gestures come next."""
+        self.person = user
+        return self
+
+    def refused(self, to: str, thing: str, holder: int) -> None:
+        """The current person's gesture into ``to`` needed ``thing``, held by ``holder``."""
+        self.present.append({"to": to, "user": self.person, "refused": thing, "held_by": holder})
 
     def check(self, quantity: str, op: str, *args: Any) -> None:
         self.checks.append([quantity, op, *(_clean(a) for a in args)])
@@ -442,7 +462,7 @@ class Recording:
                 continue
             busy = {g.ids[0][1] for g in self.fingers
                     if g is not f and g.ids[0][1] is not None and g.k0 <= f.k0 <= g.k_up}
-            f.ids[0] = (f.k0, min(i for i in range(1, 10) if i not in busy))
+            f.ids[0] = (f.k0, min(i for i in range(1, 33) if i not in busy))
 
     def contacts(self) -> list[Contact]:
         self._allocate_ids()
@@ -456,7 +476,11 @@ class Recording:
                 for k, _, ident, kind, x, y in rows]
 
     def expect_json(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"path": self.path, "commands": sorted(self.commands)}
+        out: dict[str, Any] = {"path": self.path} if not self.users else {}
+        out["commands"] = sorted(self.commands)
+        if self.users:
+            out["users"] = {str(u): {**user, "commands": sorted(user["commands"])}
+                            for u, user in sorted(self.users.items())}
         if self.present:
             out["present"] = self.present
         if self.absent:
@@ -559,7 +583,7 @@ def do_double_tap(rec: Recording, t: float, x: float, y: float) -> float:
         f = rec.finger(t, x + dx, y).hold(0.09).lift()
         t = f.t + 0.15
     rec.view.selection = not rec.view.selection
-    rec.commands.add("toggle_selection")
+    rec.expect(commands=("toggle_selection",))
     return f.t
 
 
@@ -839,23 +863,31 @@ def _box_drag_view(rec: Recording) -> None:
            "30 deg counter-clockwise and their centre moves 50 mm right: zoom 2x, rotate_z 30 deg, "
            "and the scene centre stays under the fingers' centre.")
 def _rst(rec: Recording) -> None:
-    cx, cy = 575.0, 325.0
+    do_spread_turn(rec, 60.0, 1.2)
+
+
+def do_spread_turn(rec: Recording, r0: float, seconds: float) -> None:
+    """Two fingers inside, ``2 r0`` mm apart about the board's centre, spread to twice that
+    while turning 30 deg and moving 50 mm right: RST, zoom x2, rotate_z 30 deg, and the centre
+    point stays under the centroid."""
+    board = rec.board
+    cx, cy = board.w / 2, board.h / 2
 
     def pair(sign: float) -> Callable[[float], tuple[float, float]]:
         def path(s: float) -> tuple[float, float]:
-            r, a = 60 + 60 * s, math.radians(30) * s
+            r, a = r0 + r0 * s, math.radians(30) * s
             return cx + 50 * s + sign * r * math.cos(a), cy - sign * r * math.sin(a)
         return path
 
     a = rec.finger(0.2, *pair(-1)(0.0))
     b = rec.finger(0.5, *pair(1)(0.0)).hold(0.3)
-    a.hold(b.t - a.t).follow(1.2, pair(-1)).hold(0.1).lift()
-    b.follow(1.2, pair(1)).hold(0.1).lift()
+    a.hold(b.t - a.t).follow(seconds, pair(-1)).hold(0.1).lift()
+    b.follow(seconds, pair(1)).hold(0.1).lift()
     rec.expect("Trackball", "RST", "Trackball", "Idle", commands=("pan", "rotate_z", "zoom"))
     view = rec.view
     view.zoom = 2.0
     view.rotate_z(math.radians(30))
-    view.pan = (50 / SMART.unit * view.mpu, 0.0)  # the centre point stays under the centroid
+    view.pan = (50 / board.unit * view.mpu, 0.0)  # the centre point stays under the centroid
     expect_zoom(rec)
     expect_rotation(rec, tol_deg=1.0)
     expect_pan(rec)
@@ -1322,6 +1354,154 @@ def _sphere_resize(rec: Recording) -> None:
 
 
 # --- output ------------------------------------------------------------------------------------
+# --- several people at one wall ----------------------------------------------------------------
+WALL = Board(3840, 1440, 4000.0, 1500.0,
+             {"kind": "hid", "name": "4 x 1.5 m ten-point touch wall", "max_contacts": 10})
+"""Room for five people: each person's fingers lie within ``reach_mm`` (600) of each other
+and more than that from anyone else's."""
+
+
+def people(name: str, title: str) -> Callable[[Callable[[Recording], None]], Callable[[Recording], None]]:
+    return recording(f"people_{name}", title, board=WALL)
+
+
+def expect_moved_planes(rec: Recording, moved: dict[str, float]) -> None:
+    """Planes ``moved`` (axis -> finger mm to scene mm) within the finger tolerance, the
+    others exactly where they were."""
+    for i, axis in enumerate("xyz"):
+        if axis in moved:
+            rec.check(f"final.planes.{axis}", "approx", rec.view.planes[i], FINGER_TOL_MM * moved[axis])
+        else:
+            rec.check(f"final.planes.{axis}", "==", rec.view.planes[i])
+
+
+def refused_plane_drag(rec: Recording, t: float, edge: tuple[float, float],
+                       inside: tuple[float, float], dx: float, dy: float) -> float:
+    """Edge + inside drag of a plane that another person holds: the same path as a plane drag,
+    and nothing moves."""
+    first = rec.finger(t, *edge)
+    sec = rec.finger(t + 0.4, *inside).hold(0.15).move(dx, dy).hold(0.1).lift()
+    first.hold(sec.t - first.t + 0.4).lift()
+    rec.expect("Border", "PlaneChoose", "PlaneDrag", "Border", "Idle")
+    return first.t
+
+
+@people("pan_and_plane", "Two people at once: one translates from the left edge, 200 mm across "
+        "it; the other, 2.5 m away, drags the x plane (bottom edge + a finger inside, 110 mm "
+        "right). Each comes out as it would alone: the pan follows the first, the x plane the "
+        "second.")
+def _people_pan_and_plane(rec: Recording) -> None:
+    k = rec.view.k()
+    do_translate(rec.by(1), 0.2, WALL.left(750), 200, 20)
+    do_plane_drag(rec.by(2), 0.3, WALL.bottom(2500), (2500, 1050), 110, 6)
+    expect_pan(rec)
+    expect_moved_planes(rec, {"x": k})
+
+
+@people("two_planes", "Two people drag two planes at once: the left one the x plane (left edge + "
+        "inside, 110 mm right), the other the y plane (bottom edge + inside, 100 mm up).")
+def _people_two_planes(rec: Recording) -> None:
+    k = rec.view.k()
+    do_plane_drag(rec.by(1), 0.2, WALL.left(500), (400, 600), 110, 6)
+    do_plane_drag(rec.by(2), 0.3, WALL.bottom(2500), (2500, 1050), 5, -100)
+    expect_moved_planes(rec, {"x": k, "y": k})
+
+
+@people("camera_conflict", "One person translates (the camera is theirs); meanwhile another, "
+        "2.5 m away, drags a trackball: refused (camera held by user 1), it turns nothing until "
+        "its finger lifts. Only the pan happens.")
+def _people_camera_conflict(rec: Recording) -> None:
+    do_translate(rec.by(1), 0.2, WALL.left(750), 200, 20)
+    rec.person = 2
+    rec.finger(0.9, 2500, 750).hold(0.1).move(150, 0).hold(0.1).lift()
+    rec.expect("Trackball", "Idle")
+    rec.refused("Trackball", CAMERA, 1)
+    rec.absent.append({"command": "rotate"})
+    expect_pan(rec)
+    expect_rotation(rec, tol_deg=0.0)
+
+
+@people("plane_conflict", "Both people ask for the x plane: the first drags it (left edge + inside, "
+        "200 mm right); the second's drag of it (bottom edge + inside, 110 mm right) starts while "
+        "the first holds it: refused (plane x held by user 1), it moves nothing.")
+def _people_plane_conflict(rec: Recording) -> None:
+    k = rec.view.k()
+    do_plane_drag(rec.by(1), 0.2, WALL.left(750), (400, 800), 200, 6)
+    refused_plane_drag(rec.by(2), 0.9, WALL.bottom(2500), (2500, 1050), 110, 6)
+    rec.refused("PlaneDrag", "plane x", 1)
+    rec.absent.append({"command": "move_plane", "user": 2})
+    expect_moved_planes(rec, {"x": k})
+
+
+@people("selection_mode", "One person double-taps (selection mode is theirs alone); half a second "
+        "later another person drags a finger 150 mm right from box 1's centre: not in selection mode, "
+        "that is a trackball (a box drag in the first person's mode).")
+def _people_selection_mode(rec: Recording) -> None:
+    view = rec.view
+    t = do_double_tap(rec.by(1), 0.2, 600, 750)
+    rec.users[1]["selection_mode"] = True
+    start = view.to_screen(tuple(view.boxes[0]))
+    assert view.pick(*start) is not None, "box 1's centre is on box 1"
+    view.selection = False  # the second person's mode
+    do_trackball(rec.by(2), t + 0.5, start, 150, 0)
+    view.selection = True
+    rec.absent.append({"command": "move_box"})
+    expect_rotation(rec)
+
+
+@people("hand_over", "One person translates from the left edge; a second person's finger waits on "
+        "the right edge meanwhile (undecided: it holds nothing) and, once the first has lifted, "
+        "drags 150 mm left: the camera is handed over, both pans happen.")
+def _people_hand_over(rec: Recording) -> None:
+    lifted = do_translate(rec.by(1), 0.2, WALL.left(750), 200, 20)
+    rec.person = 2
+    f = rec.finger(1.0, *WALL.right(750)).hold(lifted - 1.0 + 0.5).move(-150, -10).hold(0.1).lift()
+    assert f.t > lifted
+    k = rec.view.k()
+    rec.view.pan = (rec.view.pan[0] - 150 * k, rec.view.pan[1] + 10 * k)
+    rec.expect("Border", "Translate", "Idle", commands=("pan",))
+    rec.check("final.camera.pan", "approx", list(rec.view.pan), 2 * FINGER_TOL_MM * k)
+
+
+@people("one_person_two_hands", "One person's two hands, 350 mm apart (within reach_mm, 600), "
+        "spread to 700 mm while turning 30 deg and moving 50 mm right: one person's RST (zoom x2, "
+        "rotate_z 30 deg, the centre stays under the centroid), not two people's trackballs.")
+def _people_two_hands(rec: Recording) -> None:
+    do_spread_turn(rec.by(1), 175.0, 1.5)
+
+
+@people("five_ten_fingers", "Ten fingers of five people at once: user 1 moves two fingers 200 mm "
+        "right together (a pan: the camera is theirs), user 2 drags the x plane, user 3 the y plane, "
+        "user 4 the x plane too (refused: user 2 holds it), user 5 two fingers inside (refused: "
+        "user 1 holds the camera). Only users 1-3 change anything.")
+def _people_five(rec: Recording) -> None:
+    cx, cy, view = WALL.w / 2, WALL.h / 2, rec.view
+    k = view.k()
+
+    rec.person = 1  # fingers on one line, moved alike: no turn; a hair of zoom between samples
+    a = rec.finger(0.2, cx - 75, cy, tremor=False)
+    b = rec.finger(0.5, cx + 75, cy, tremor=False).hold(0.3)
+    a.hold(b.t - a.t).move(200, 0).hold(0.1).lift()
+    b.move(200, 0).hold(0.1).lift()
+    rec.expect("Trackball", "RST", "Trackball", "Idle", commands=("pan", "zoom"))
+    view.pan = (200 * k, 0.0)
+    do_plane_drag(rec.by(2), 0.3, WALL.left(600), (350, 700), 110, 6)
+    do_plane_drag(rec.by(3), 0.35, WALL.bottom(1200), (1200, 1050), 5, -100)
+    refused_plane_drag(rec.by(4), 0.9, WALL.bottom(2800), (2800, 1050), 110, 6)
+    rec.refused("PlaneDrag", "plane x", 2)
+    rec.person = 5
+    c = rec.finger(1.0, 3500, 700)
+    d = rec.finger(1.2, 3700, 700).hold(0.2).move(-60, 40).hold(0.1).lift()
+    c.hold(d.t - c.t + 0.3).lift()
+    rec.expect("Trackball", "RST", "Trackball", "Idle")
+    rec.refused("Trackball", CAMERA, 1)
+    rec.check("final.camera.zoom", "approx", 1.0, 0.02)
+    expect_pan(rec)
+    expect_rotation(rec, tol_deg=0.0)
+    expect_moved_planes(rec, {"x": k, "y": k})
+
+
+
 LANGUAGE = """\
 ## The `expect` header
 
@@ -1330,6 +1510,11 @@ Each log's header has an `"expect"` object (the reader ignores unknown header ke
 
 - `path` — the exact list of the `to` states of every transition, in order.
 - `commands` — the exact set of command names that occur (no others may).
+- `users` — on a wall several people share, instead of `path`: for each person (user numbers
+  in the order of their first touch, no others may act) the exact `path` of their
+  transitions, the exact set of their `commands` and their final `selection_mode` (the
+  `--final` JSON's `users`).  A refused gesture is a `present` filter on its transition
+  (`{"to": "Trackball", "user": 2, "refused": "camera", "held_by": 1}`).
 - `present` / `absent` — filters on trace items (`{"command": "move_plane", "axis": "x"}`,
   `{"to": "Invalid"}`): each `present` filter matches at least one item, each `absent` none.
 - `stats` — pipeline counters `dropped_samples`, `id_swaps`, `ghosts`, `retained_lifts`;
@@ -1354,8 +1539,12 @@ board is mpu / 325 mm = K_MM mm in the scene's centre plane.
 
 
 def _describe(expect: dict[str, Any]) -> list[str]:
-    lines = [f"- path: {' → '.join(expect['path'])}",
-             f"- commands: {', '.join(expect['commands']) or 'none'}"]
+    lines = [f"- path: {' → '.join(expect['path'])}"] if "path" in expect else []
+    for user, want in expect.get("users", {}).items():
+        mode = ", selection mode on" if want["selection_mode"] else ""
+        lines.append(f"- user {user}: {' → '.join(want['path'])} "
+                     f"({', '.join(want['commands']) or 'no commands'}{mode})")
+    lines.append(f"- commands: {', '.join(expect['commands']) or 'none'}")
     for key in ("present", "absent"):
         for item in expect.get(key, []):
             lines.append(f"- {key}: `{_json(item)}`")
