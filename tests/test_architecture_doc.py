@@ -138,9 +138,11 @@ def test_the_backward_transitions_are_drawn():
 @pytest.mark.parametrize("log", sorted(p.name for p in RECORDINGS.glob("*.jsonl")))
 def test_each_recorded_state_path_follows_the_diagram(log):
     with open(RECORDINGS / log, encoding="utf-8") as stream:
-        path = json.loads(stream.readline())["expect"]["path"]
+        expect = json.loads(stream.readline())["expect"]
+    # several people: each person's machine goes its own path
+    paths = [expect["path"]] if "path" in expect else [u["path"] for u in expect["users"].values()]
     # back to Idle from anywhere is the diagram's note (last touch up, cancel)
-    missing = [(a, b) for a, b in zip(["Idle", *path], path, strict=False)
+    missing = [(a, b) for path in paths for a, b in zip(["Idle", *path], path, strict=False)
                if b != "Idle" and not _reaches(a, b)]
     assert missing == [], f"{log}: transitions the diagram does not draw"
 
