@@ -30,6 +30,33 @@ class Camera:
     """Millimetres in the view plane, x right, y up."""
     zoom: float = 1.0
 
+    def to_json(self) -> dict:
+        """The camera as ``replay --final`` writes it and a touch log's header records it."""
+        return {"rotation": list(self.rotation), "pan": list(self.pan), "zoom": self.zoom}
+
+
+def _finite(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def camera_from_json(obj: object) -> Camera:
+    """The ``Camera`` of a ``{"rotation", "pan", "zoom"}`` object (``Camera.to_json``; pan and
+    zoom may be left out). Camera JSON comes from files people pass and logs people edit, so a
+    bad value is a ``ValueError`` whose message says which key and what it got, for the caller to
+    put in its one-line error."""
+    if not isinstance(obj, dict):
+        raise ValueError("camera must be a JSON object with rotation, pan, zoom")
+    rotation, pan, zoom = obj.get("rotation"), obj.get("pan", [0.0, 0.0]), obj.get("zoom", 1.0)
+    if not (isinstance(rotation, list) and len(rotation) == 4 and all(map(_finite, rotation))
+            and any(rotation)):
+        raise ValueError(f"camera.rotation must be 4 finite numbers (w, x, y, z), got {rotation!r}"[:200])
+    if not (isinstance(pan, list) and len(pan) == 2 and all(map(_finite, pan))):
+        raise ValueError(f"camera.pan must be 2 finite numbers (mm), got {pan!r}"[:200])
+    if not (_finite(zoom) and zoom > 0):
+        raise ValueError(f"camera.zoom must be a positive number, got {zoom!r}"[:200])
+    return Camera(qt.normalize(tuple(float(c) for c in rotation)),  # type: ignore[arg-type]
+                  (float(pan[0]), float(pan[1])), float(zoom))
+
 
 def mm_per_unit_at_zoom_1(radius: float, fov_deg: float) -> float:
     """``Projection.mm_per_unit`` times the zoom: it depends on the bounds and the field of

@@ -10,6 +10,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+from touchframe.camera import Camera
 from touchframe.crowd import Crowd, Refusal
 from touchframe.events import DOWN, Contact, TouchEvent
 from touchframe.gestures import GestureMachine, Transition
@@ -150,14 +151,16 @@ def trace_json(t: float, item: Transition | Command, user: int | None = None,
 
 def replay(contacts: Iterable[Contact], surface: Surface, settings: Settings | None = None,
            bounds: Bounds | None = None, max_contacts: int | None = None,
-           selection: str = "boxes", collaborate: bool = False,
+           selection: str = "boxes", collaborate: bool = False, camera: Camera | None = None,
            ) -> tuple[list[TraceItem], dict[str, Any], PipelineStats]:
     """Replay samples; returns (trace, final scene JSON, pipeline stats).  ``selection``: the
     selection regions of the scene, ``boxes`` or ``spheres`` (``Scene.selection``);
-    ``collaborate``: several people share the wall (``Session``)."""
+    ``collaborate``: several people share the wall (``Session``); ``camera``: the start camera
+    (a log's ``TouchLog.start_camera``; None: ``Camera()``)."""
     trace: list[TraceItem] = []
     session = Session(settings or Settings(), surface,
-                      Scene(bounds=bounds or Bounds(), aspect=surface.aspect, selection=selection),
+                      Scene(bounds=bounds or Bounds(), aspect=surface.aspect, selection=selection,
+                            camera=camera or Camera()),
                       max_contacts, collaborate=collaborate,
                       on_item=lambda t, item: trace.append(
                           trace_json(t, item, session.user, session.refused)))

@@ -158,11 +158,10 @@ class Scene:
                           self.aspect, settings.fov_deg)
 
     def to_json(self, state: str) -> dict:
-        cam = self.camera
         return {
             "state": state,
             "selection_mode": self.selection_mode,
-            "camera": {"rotation": list(cam.rotation), "pan": list(cam.pan), "zoom": cam.zoom},
+            "camera": self.camera.to_json(),
             "planes": dict(zip(AXES, self.planes, strict=True)),  # type: ignore[arg-type]
             "boxes": [{"center": list(b.center), "size": list(b.size)} for b in self.boxes],  # type: ignore[union-attr]
             "spheres": [{"center": list(s.center), "radius": s.radius} for s in self.spheres],  # type: ignore[union-attr]

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
+from touchframe.camera import Camera, camera_from_json
 from touchframe.console import UserError
 from touchframe.events import CONTACT_TYPES, DOWN, MOVE, UP, Contact
 from touchframe.textlines import utf8_lines
@@ -47,6 +48,14 @@ class TouchLog:
     def device(self) -> dict[str, Any]:
         device = self.header.get("device")
         return device if isinstance(device, dict) else {}
+
+    @property
+    def start_camera(self) -> Camera | None:
+        """The camera the session was recorded from (header ``camera``; ``parse_header`` has
+        checked it), or None: a log without one replays from ``Camera()``, the start view every
+        log had before logs recorded theirs."""
+        camera = self.header.get("camera")
+        return None if camera is None else camera_from_json(camera)
 
     @property
     def max_contacts(self) -> int | None:
@@ -111,6 +120,11 @@ def parse_header(text: str, source: str) -> tuple[dict[str, Any], Surface]:
     if type(version) is not int or version != VERSION:  # (True == 1 in Python)
         raise TouchLogError(source, 1, f"unsupported touch log version {version!r} "
                                        f"(this reader knows version {VERSION})")
+    if header.get("camera") is not None:  # checked here: a bad start camera is the header's defect
+        try:
+            camera_from_json(header["camera"])
+        except ValueError as exc:
+            raise TouchLogError(source, 1, f"header {exc}") from None
     return header, _surface_from_header(header.get("surface"), source)
 
 

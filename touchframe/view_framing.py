@@ -128,12 +128,17 @@ def frame(points: np.ndarray, center: Vec3, radius: float, aspect: float, fov_de
     return camera
 
 
-def start_camera(spec, bounds, aspect: float, settings, view: str | None = None) -> Camera:
-    """The camera a session starts with: ``view`` (else ``spec.view``) framed to fit what ``spec``
-    shows; without either, a scene of data files is framed from ``oblique`` (with the default cut open, its
-    fibers show) and a TOML scene or the sample keeps ``Camera()`` (the golden images' and the
-    recorded tours' start). ``spec``: ``touchframe.data.spec.SceneSpec``; ``bounds``: its
-    ``Bounds``, which centre the projection."""
+def start_camera(spec, bounds, aspect: float, settings, view: str | None = None, log=None) -> Camera:
+    """The camera a session starts with. A replayed touch log (``log``, a
+    ``touchframe.touchlog.TouchLog``) starts where it was recorded: the camera its header
+    records, else ``Camera()``, so a log's gestures mean what they meant when it was made.
+    Otherwise ``view`` (else ``spec.view``) framed to fit what ``spec`` shows; without either, a
+    scene of data files is framed from ``oblique`` (with the default cut open, its fibers show)
+    and a TOML scene without a ``view`` keeps ``Camera()``. The sample names ``oblique``: the
+    first picture anyone sees is framed as their own files are. ``spec``:
+    ``touchframe.data.spec.SceneSpec``; ``bounds``: its ``Bounds``, which centre the projection."""
+    if log is not None:
+        return log.start_camera or Camera()
     view = view or spec.view or (FILES_VIEW if spec.from_files else None)
     if view is None:
         return Camera()

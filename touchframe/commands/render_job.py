@@ -162,23 +162,14 @@ def _number(value: Any) -> bool:
 
 def camera_from_json(obj: Any, source: str):
     """A ``Camera`` from ``replay --final`` output or its ``camera`` object."""
-    from touchframe import quaternion as qt
-    from touchframe.camera import Camera
+    from touchframe import camera
 
     if isinstance(obj, dict) and isinstance(obj.get("camera"), dict):
         obj = obj["camera"]
-    if not isinstance(obj, dict):
-        raise UserError(f"{source}: camera must be a JSON object with rotation, pan, zoom")
-    rotation, pan, zoom = obj.get("rotation"), obj.get("pan", [0.0, 0.0]), obj.get("zoom", 1.0)
-    if not (isinstance(rotation, list) and len(rotation) == 4 and all(map(_number, rotation))
-            and any(rotation)):
-        raise UserError(f"{source}: camera.rotation must be 4 finite numbers (w, x, y, z), got {rotation!r}")
-    if not (isinstance(pan, list) and len(pan) == 2 and all(map(_number, pan))):
-        raise UserError(f"{source}: camera.pan must be 2 finite numbers (mm), got {pan!r}")
-    if not (_number(zoom) and zoom > 0):
-        raise UserError(f"{source}: camera.zoom must be a positive number, got {zoom!r}")
-    return Camera(qt.normalize(tuple(float(c) for c in rotation)), (float(pan[0]), float(pan[1])),
-                  float(zoom))
+    try:
+        return camera.camera_from_json(obj)
+    except ValueError as exc:
+        raise UserError(f"{source}: {exc}") from None
 
 
 def _camera(request: RenderRequest, bounds, framed, warn: Callable[[str], None]):
@@ -210,7 +201,7 @@ def _camera(request: RenderRequest, bounds, framed, warn: Callable[[str], None])
         clip = header_choice(log, "clip", CLIP_MODES, None, request.replay)
         source.start()
         _, final, _ = replay(source.poll(), source.surface, bounds=bounds, max_contacts=source.max_contacts,
-                             selection=selection)
+                             selection=selection, camera=log.start_camera)
         return camera_from_json(final, request.replay), {**final, "clip": clip}
     return framed(), None
 

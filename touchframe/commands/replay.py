@@ -52,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"touchframe: warning: {warning}", file=sys.stderr)
     trace, final, stats = replay(log.contacts, log.surface, bounds=args.bounds,
                                  max_contacts=log.max_contacts, selection=log_selection(args, log),
-                                 collaborate=log_collaborates(args.users, log.header, log.max_contacts))
+                                 collaborate=log_collaborates(args.users, log.header, log.max_contacts),
+                                 camera=log.start_camera)
     final["clip"] = log_clip(args, log)
     if args.trace:
         for item in trace:

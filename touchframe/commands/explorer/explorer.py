@@ -230,11 +230,14 @@ def write_print(path: Path, image: np.ndarray | None, error: str | None) -> str:
     return f"touchframe: saved the print image {path} ({image.shape[1]}x{image.shape[0]})"
 
 
-def log_style(scene: Scene, maker: FrameMaker) -> dict[str, str]:
+def log_style(scene: Scene, maker: FrameMaker) -> dict[str, Any]:
     """What a recording's header says of the scene (``touchframe replay``'s ``log_selection`` and
-    ``log_clip`` read it): the selection regions and the partial selection in use."""
+    ``log_clip`` read it, and every replay starts from its ``camera``): the selection regions,
+    the partial selection in use and the camera when recording starts, so the log replays into
+    the pictures the window showed."""
     return {"selection": scene.selection,
-            "clip": (maker.pending_style or {}).get("clip", maker.spec.style.clip)}
+            "clip": (maker.pending_style or {}).get("clip", maker.spec.style.clip),
+            "camera": scene.camera.to_json()}
 
 
 def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: Any, device: str,
@@ -246,8 +249,9 @@ def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: A
     recorder = Recorder(device, status.say, header=lambda: log_style(driver.session.scene, maker))
     surface = surface_of(transport.surface if transport is not None else None, options.surface_mm,
                          Surface(*window_size))
-    scene = Scene(bounds=bounds, aspect=surface.aspect,  # data files: framed, oblique
-                  camera=options.start_camera or start_camera(spec, bounds, surface.aspect, settings),
+    replayed = getattr(transport, "log", None) if options.replay else None  # a log starts where it was recorded
+    scene = Scene(bounds=bounds, aspect=surface.aspect,
+                  camera=options.start_camera or start_camera(spec, bounds, surface.aspect, settings, log=replayed),
                   selection=spec.style.selection)
     session = Session(settings, surface, scene, getattr(transport, "max_contacts", None),
                       collaborate=transport_collaborates(options.users, transport))

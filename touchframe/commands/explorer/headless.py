@@ -86,8 +86,8 @@ def run_headless(scene_name: str = "sample", log_path: str | None = None, out_di
     spec = load_scene(scene_name)
     bounds = spec.bounds(include_tractograms=False)
     source = LogReplay.from_path(log)
-    start_scene = Scene(bounds=bounds, aspect=source.surface.aspect,  # data files: framed, oblique
-                        camera=start_camera(spec, bounds, source.surface.aspect, settings),
+    start_scene = Scene(bounds=bounds, aspect=source.surface.aspect,  # where the log was recorded
+                        camera=start_camera(spec, bounds, source.surface.aspect, settings, log=source.log),
                         selection=spec.style.selection)
     aspect = source.surface.aspect
     frame_size, final_size = _size(FRAME_HEIGHT, aspect), _size(FINAL_HEIGHT, aspect)
