@@ -24,6 +24,7 @@ from touchframe.data.from_toml import load_scene
 from touchframe.events import DOWN, MOVE, UP, Contact
 from touchframe.touch_surface import Surface
 from touchframe.touchlog import read_touchlog
+from touchframe.view_framing import view_rotation
 
 TOUR = RECORDINGS / "tour.jsonl"
 PREVIEW = "preview (voxel stride 2)"
@@ -141,9 +142,11 @@ def test_the_mouse_is_the_input_once_the_clock_runs_and_is_recorded(sample, tmp_
 def test_view_actions_resize_and_status_line(sample, tmp_path, capsys):
     ex = _mouse_explorer(sample, tmp_path)
     session = ex.driver.session
+    start = session.scene.camera
+    assert start == ex.start_camera and start.rotation == pytest.approx(view_rotation("oblique"))  # the sample framed
     session.scene = dataclasses.replace(session.scene, camera=Camera(pan=(5.0, 0.0), zoom=2.0))
     ex.reset_view()
-    assert ex.driver.session.scene.camera == Camera()
+    assert ex.driver.session.scene.camera == start
     ex.toggle_selection()
     assert ex.driver.session.scene.selection_mode is True
     ex.toggle_pause(0.0)  # not a replay: no pause

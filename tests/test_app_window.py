@@ -4,8 +4,8 @@ tour, the window's own pixels read back at given replay times.
 One app run in a subprocess serves every assertion (kivy's window and event loop are process
 globals: a second App in one process is fragile), ~8 s. Times in the tour (see
 ``touchframe replay recordings/tour.jsonl``): idle until 0.50 s, a left-edge touch (Border ->
-Translate at 0.88 s), the bottom edge + a second finger from 9.23 s (PlaneDrag of the y plane
-at 9.93-10.61 s).
+Translate at 0.80 s), the bottom edge + a second finger from 8.21 s (PlaneDrag of the z plane
+at 8.91-9.59 s), a trackball from 10.67 s.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from touchframe.touchlog import read_touchlog
 pytestmark = [pytest.mark.display, pytest.mark.gl]
 
 W, H = 880, 720
-TIMES = (0.3, 1.0, 9.0, 10.5, 11.3)
+TIMES = (0.3, 1.0, 8.0, 9.3, 10.3)
 WATCH = """
 import json, sys
 from touchframe.commands.explorer.options import ExploreOptions
@@ -112,8 +112,9 @@ def test_the_loop_reports_its_stages_to_the_attached_observer(run):
 def test_the_windows_own_mouse_is_ignored_while_a_device_or_replay_is_the_input(run):
     status, shots = run
     assert status["mouse_events"] == 12  # dragged across the middle while the replay ran
-    for t in (0.3, 1.0):
-        assert shots[t][1]["camera"]["rotation"] == [1.0, 0.0, 0.0, 0.0]  # no trackball from it
+    start = read_touchlog(RECORDINGS / "tour.jsonl").start_camera  # the tour's framed start
+    for t in (0.3, 1.0):  # no trackball from it
+        assert shots[t][1]["camera"]["rotation"] == pytest.approx(list(start.rotation), abs=1e-9)
     assert shots[0.3][1]["state"] == "Idle" and shots[1.0][1]["state"] == "Translate"  # the log's
 
 
@@ -152,10 +153,10 @@ def test_border_touch_shows_the_edge_icon(run):
 
 def test_plane_gesture_moves_the_plane_and_the_slice(run):
     shots = run[1]
-    (before, s0), (during, s1), (after, s2) = shots[9.0], shots[10.5], shots[11.3]
+    (before, s0), (during, s1), (after, s2) = shots[8.0], shots[9.3], shots[10.3]
     assert s0["state"] == s2["state"] == "Idle" and s1["state"] == "PlaneDrag"
-    assert s2["planes"]["y"] > s0["planes"]["y"] + 10  # dragged ~+20 mm
-    assert s2["planes"]["x"] == s0["planes"]["x"] and s2["planes"]["z"] == s0["planes"]["z"]
+    assert s2["planes"]["z"] > s0["planes"]["z"] + 10  # dragged ~+20 mm
+    assert s2["planes"]["x"] == s0["planes"]["x"] and s2["planes"]["y"] == s0["planes"]["y"]
     assert s2["camera"] == s0["camera"]  # so every changed pixel is the slice's
     changed = np.abs(after - before).max(axis=2) > 60
     assert changed[80:660, 40:840].mean() > 0.005, changed.mean()

@@ -148,9 +148,9 @@ def _replay(path: Path) -> tuple[dict, list[dict], dict, dict, dict]:
     assert not log.warnings, log.warnings
     selection = log.header.get("selection", "boxes")
     trace, final, stats = replay(log.contacts, log.surface, max_contacts=log.max_contacts,
-                                 selection=selection,
+                                 selection=selection, camera=log.start_camera,
                                  collaborate=log_collaborates("auto", log.header, log.max_contacts))
-    initial = replay([], log.surface, selection=selection)[1]
+    initial = replay([], log.surface, selection=selection, camera=log.start_camera)[1]
     normal = json.loads(json.dumps({"trace": trace, "final": final, "initial": initial}))
     counters = {name: getattr(stats, name) for name in (*COUNTERS, "jitter_moves")}
     return log.header, normal["trace"], normal["final"], normal["initial"], counters

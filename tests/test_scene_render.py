@@ -235,13 +235,18 @@ def test_hidden_segmentation_gives_the_slices_of_a_surface_scene(gl, subject):
 
 
 def test_start_camera_frames_files_and_keeps_the_start_view_of_scenes(subject):
-    """explore and render start from the same camera: oblique and framed for data files, the
-    plain start view (``Camera()``, what the recorded tours replay from) for a TOML scene."""
+    """explore and render start from the same camera: oblique and framed for data files and for
+    the sample (its ``view``), the plain start view (``Camera()``) for a TOML scene without one."""
+    import dataclasses
+
     from touchframe.camera import Camera
     from touchframe.settings import Settings
 
     sample = load_scene("sample")
-    assert start_camera(sample, sample.bounds(include_tractograms=False), 16 / 9, Settings()) == Camera()
+    sample_bounds = sample.bounds(include_tractograms=False)
+    assert sample.view == "oblique"
+    assert start_camera(sample, sample_bounds, 16 / 9, Settings()).rotation == pytest.approx(view_rotation("oblique"))
+    assert start_camera(dataclasses.replace(sample, view=None), sample_bounds, 16 / 9, Settings()) == Camera()
     spec = load_scene([str(subject)])
     bounds = spec.bounds(include_tractograms=False)
     camera = start_camera(spec, bounds, 16 / 9, Settings())

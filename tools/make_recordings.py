@@ -415,11 +415,20 @@ class Recording:
         self.absent: list[dict[str, Any]] = []
         self.checks: list[list[Any]] = []
         self.stats: dict[str, int] = {}
+        self.camera: dict[str, Any] | None = None
+        """The start camera the header records (``start_from``); None: ``Camera()``."""
 
     def header_extra(self) -> dict[str, Any]:
         """Header keys besides the expectation: ``selection`` for a log made with spheres (the
-        replay takes the scene's selection shape from it)."""
-        return {"selection": self.view.shape} if self.view.shape != "boxes" else {}
+        replay takes the scene's selection shape from it), ``camera`` for one that starts from
+        another view than ``Camera()`` (every replay starts from it)."""
+        extra: dict[str, Any] = {"selection": self.view.shape} if self.view.shape != "boxes" else {}
+        return extra if self.camera is None else {**extra, "camera": self.camera}
+
+    def start_from(self, rotation: Vec, pan: tuple[float, float], zoom: float) -> None:
+        """Draw the session from this start camera, and record it in the header."""
+        self.view.rot, self.view.pan, self.view.zoom = rotation, pan, zoom
+        self.camera = _clean({"rotation": list(rotation), "pan": list(pan), "zoom": zoom})
 
     def finger(self, t: float, x: float, y: float, ident: int | None = None,
                tremor: bool = True) -> Finger:
@@ -474,6 +483,8 @@ def _clean(value: Any) -> Any:
         return round(value, 6)
     if isinstance(value, list | tuple):
         return [_clean(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
     return value
 
 
@@ -1206,17 +1217,26 @@ def _invalid_third(rec: Recording) -> None:
     expect_pan(rec)
 
 
-@recording("tour", "A 16 s demo session: translate, zoom in, double tap, place both boxes, double "
-           "tap back, drag the y plane, turn the brain with the trackball, rotate about the view "
-           "axis. The README's main command replays it.")
+TOUR_START = ((0.386078, -0.192530, 0.402602, 0.807334), (2.910660, -3.320385), 1.674656)
+"""The tour's start camera: the explorer's first view of the sample on this wall (oblique, framed
+to 90 %, ``touchframe.view_framing.start_camera``; tests/test_recordings.py checks it still is),
+so the demo starts from the picture a new user sees first."""
+
+
+@recording("tour", "A 16 s demo session from the sample's framed oblique start view: translate, zoom "
+           "in, double tap, place both boxes, double tap back, drag a plane, turn the brain with the "
+           "trackball, rotate about the view axis. The README's main command replays it.")
 def _tour(rec: Recording) -> None:
     view = rec.view
-    t = do_translate(rec, 0.5, SMART.left(200), 150, 30)
-    t = do_zoom(rec, t + 0.8, "top-right", [(-90, 60)])
+    rec.start_from(*TOUR_START)
+    t = do_translate(rec, 0.5, SMART.left(200), 70, 15)
+    t = do_zoom(rec, t + 0.8, "top-right", [(-45, 30)])
     t = do_double_tap(rec, t + 0.8, 300, 450)
     # box place at the zoomed, panned view
     p1 = view.to_screen((-40.0, 10.0, CENTER[2]))
     p2 = view.to_screen((40.0, -60.0, CENTER[2]))
+    for x, y in (p1, p2):
+        assert BORDER_MM < x < SMART.w - BORDER_MM and BORDER_MM < y < SMART.h - BORDER_MM, (x, y)
     assert view.pick(*p1) is None
     first = rec.finger(t + 0.8, *p1)
     sec = rec.finger(t + 1.2, *p2).hold(0.3).move(-35, 20).hold(0.2)
@@ -1227,15 +1247,15 @@ def _tour(rec: Recording) -> None:
     rec.expect(_inside_state(rec, sec.x, sec.y), "Idle", commands=("place_boxes",))
     t = do_double_tap(rec, sec.t + 0.8, 300, 450)
     k_plane = view.k()
+    before = list(view.planes)
     t, _ = do_plane_drag(rec, t + 0.8, SMART.bottom(575), (300, 380), 4, -80)
+    moved = "xyz"[next(i for i in range(3) if view.planes[i] != before[i])]
     t = do_trackball(rec, t + 0.8, (575 - 130, 325), 260, 0)
     t = do_rotate_z(rec, t + 0.8, SMART.top(400), 250, 2)
     expect_pan(rec)
     expect_zoom(rec)
     expect_rotation(rec)
-    rec.check("final.planes.y", "approx", view.planes[1], FINGER_TOL_MM * k_plane)
-    rec.check("final.planes.x", "==", view.planes[0])
-    rec.check("final.planes.z", "==", view.planes[2])
+    expect_planes(rec, moved, k_plane)
     for i in range(2):
         rec.check(f"final.boxes.{i}.center", "approx", view.boxes[i], FINGER_TOL_MM * k_plane)
     rec.check("count.toggle_selection", "==", 2)

@@ -81,6 +81,8 @@ class Explorer:
     """``devices.mouse.MouseEmulator`` when the window's mouse is the input, else None."""
     device_t0: float | None = None
     """``time.monotonic()`` when ``run_window`` started the device (its samples count from there)."""
+    start_camera: Camera = Camera()
+    """The first view (framed, or where a replayed log was recorded): the reset key goes back to it."""
     clock: ReplayClock | None = None
     """Wall -> source time; None until it starts (a replay starts with its first frame on screen)."""
 
@@ -143,7 +145,7 @@ class Explorer:
     # -- actions (keys.BINDINGS; help and quit are the window's) --------------------------------
     def reset_view(self) -> None:
         session = self.driver.session
-        session.scene = dataclasses.replace(session.scene, camera=Camera())
+        session.scene = dataclasses.replace(session.scene, camera=self.start_camera)
 
     def toggle_selection(self) -> None:
         session = self.driver.session  # for everyone at the wall
@@ -265,4 +267,4 @@ def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: A
                        keep_preview=options.moving_scale < 1.0, observer=options.observer)
     worker = RenderWorker(maker, tuple(window_size), top_first=False, moving_scale=options.moving_scale)
     return Explorer(options, settings, driver, worker, SnapshotHold(options.snapshots), recorder, status,
-                    emulator, device_t0)
+                    emulator, device_t0, scene.camera)
