@@ -143,7 +143,8 @@ def test_view_actions_resize_and_status_line(sample, tmp_path, capsys):
     ex = _mouse_explorer(sample, tmp_path)
     session = ex.driver.session
     start = session.scene.camera
-    assert start == ex.start_camera and start.rotation == pytest.approx(view_rotation("oblique"))  # the sample framed
+    assert start == ex.start_camera  # the sample's first view: framed, oblique
+    assert start.rotation == pytest.approx(view_rotation("oblique"))
     session.scene = dataclasses.replace(session.scene, camera=Camera(pan=(5.0, 0.0), zoom=2.0))
     ex.reset_view()
     assert ex.driver.session.scene.camera == start

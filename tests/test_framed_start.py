@@ -72,8 +72,9 @@ def test_the_header_camera_is_the_logs_start_camera_and_is_checked():
     assert log.start_camera.rotation == pytest.approx(TURNED.rotation, abs=1e-12)
     assert (log.start_camera.pan, log.start_camera.zoom) == (TURNED.pan, TURNED.zoom)
     assert parse_touchlog(io.StringIO(_log(None)), "plain.jsonl").start_camera is None
-    for bad, said in (({"rotation": [0, 0, 0, 0]}, "camera.rotation"), ({"rotation": [1, 0, 0, 0], "zoom": -1},
-                      "camera.zoom"), ({"rotation": [1, 0, 0, 0], "pan": [1]}, "camera.pan"), ([1, 2], "object")):
+    for bad, said in (({"rotation": [0, 0, 0, 0]}, "camera.rotation"),
+                      ({"rotation": [1, 0, 0, 0], "zoom": -1}, "camera.zoom"),
+                      ({"rotation": [1, 0, 0, 0], "pan": [1]}, "camera.pan"), ([1, 2], "object")):
         header = {**make_header(WALL), "camera": bad}
         with pytest.raises(TouchLogError) as err:
             parse_touchlog(io.StringIO(json.dumps(header) + "\n"), "bad.jsonl")
@@ -84,8 +85,8 @@ def test_the_header_camera_is_the_logs_start_camera_and_is_checked():
 def _pan_contacts() -> list[Contact]:
     """A left-edge drag of 0.1 of the width: a pan."""
     xs = [0.02 + 0.01 * i for i in range(11)]
-    return [Contact(0.0, 1, DOWN, xs[0], 0.5), *(Contact(0.3 + 0.02 * i, 1, MOVE, x, 0.5) for i, x in enumerate(xs)),
-            Contact(0.6, 1, UP, xs[-1], 0.5)]
+    moves = [Contact(0.3 + 0.02 * i, 1, MOVE, x, 0.5) for i, x in enumerate(xs)]
+    return [Contact(0.0, 1, DOWN, xs[0], 0.5), *moves, Contact(0.6, 1, UP, xs[-1], 0.5)]
 
 
 def test_replay_starts_from_the_header_camera_else_from_camera(tmp_path, cli):
@@ -97,7 +98,8 @@ def test_replay_starts_from_the_header_camera_else_from_camera(tmp_path, cli):
         result = cli("replay", "--final", str(path))
         assert result.returncode == 0, result.stderr
         finals[path.name] = json.loads(result.stdout.splitlines()[-1])["camera"]
-    assert finals["turned.jsonl"]["rotation"] == pytest.approx(list(read_touchlog(turned).start_camera.rotation))
+    start = read_touchlog(turned).start_camera
+    assert finals["turned.jsonl"]["rotation"] == pytest.approx(list(start.rotation))
     assert finals["turned.jsonl"]["zoom"] == TURNED.zoom
     assert finals["plain.jsonl"]["rotation"] == [1.0, 0.0, 0.0, 0.0] and finals["plain.jsonl"]["zoom"] == 1.0
     # the same pan, in mm at the centre plane: divided by the zoom it was made at
@@ -133,7 +135,8 @@ def test_the_explorers_recording_writes_its_start_camera_and_replays_from_it(sam
     first = ex.driver.session.scene.camera  # the sample's first view: framed, oblique
     assert first.rotation == pytest.approx(view_rotation("oblique"))
     assert first == start_camera(spec, bounds, 880 / 720, Settings())
-    ex.driver.session.scene = dataclasses.replace(ex.driver.session.scene, camera=TURNED)  # moved before
+    session = ex.driver.session
+    session.scene = dataclasses.replace(session.scene, camera=TURNED)  # moved before recording
     ex.recorder.start(tmp_path / "rec.jsonl", ex.driver.session.surface, 0.0)
     ex.recorder.stop(1.0)
     log = read_touchlog(tmp_path / "rec.jsonl")
@@ -156,6 +159,7 @@ def test_the_tour_starts_from_the_samples_first_view_on_its_wall(sample):
     framed = start_camera(spec, bounds, log.surface.aspect, Settings())
     start = log.start_camera
     assert start.rotation == pytest.approx(framed.rotation, abs=1e-5)
-    assert start.pan == pytest.approx(framed.pan, abs=1e-5) and start.zoom == pytest.approx(framed.zoom, abs=1e-5)
+    assert start.pan == pytest.approx(framed.pan, abs=1e-5)
+    assert start.zoom == pytest.approx(framed.zoom, abs=1e-5)
     _, final, _ = replay([], log.surface, camera=start)
     assert final["camera"]["zoom"] == start.zoom

@@ -245,7 +245,8 @@ def test_start_camera_frames_files_and_keeps_the_start_view_of_scenes(subject):
     sample = load_scene("sample")
     sample_bounds = sample.bounds(include_tractograms=False)
     assert sample.view == "oblique"
-    assert start_camera(sample, sample_bounds, 16 / 9, Settings()).rotation == pytest.approx(view_rotation("oblique"))
+    framed = start_camera(sample, sample_bounds, 16 / 9, Settings())
+    assert framed.rotation == pytest.approx(view_rotation("oblique"))
     assert start_camera(dataclasses.replace(sample, view=None), sample_bounds, 16 / 9, Settings()) == Camera()
     spec = load_scene([str(subject)])
     bounds = spec.bounds(include_tractograms=False)

@@ -5,7 +5,7 @@
 Run it only when a renderer's look changes on purpose (a new style default, a shader fix
 that moves strokes, a changed embedded sample or default camera), after checking the new
 images by eye; never to make a failing test pass without knowing why it failed. The images
-are small (96x80, 1x SSAA, the embedded sample from the default view) so they stay a few KB
+are small (96x80, 1x SSAA, the embedded sample from its start view) so they stay a few KB
 in git and render in about a second each on llvmpipe; they are written by the CLI itself
 (``touchframe render``, i.e. ``renderers.png.write_png``), the same path the test renders.
 """

@@ -21,7 +21,7 @@ import json
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -81,7 +81,7 @@ class Explorer:
     """``devices.mouse.MouseEmulator`` when the window's mouse is the input, else None."""
     device_t0: float | None = None
     """``time.monotonic()`` when ``run_window`` started the device (its samples count from there)."""
-    start_camera: Camera = Camera()
+    start_camera: Camera = field(default_factory=Camera)
     """The first view (framed, or where a replayed log was recorded): the reset key goes back to it."""
     clock: ReplayClock | None = None
     """Wall -> source time; None until it starts (a replay starts with its first frame on screen)."""
@@ -251,9 +251,9 @@ def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: A
     recorder = Recorder(device, status.say, header=lambda: log_style(driver.session.scene, maker))
     surface = surface_of(transport.surface if transport is not None else None, options.surface_mm,
                          Surface(*window_size))
-    replayed = getattr(transport, "log", None) if options.replay else None  # a log starts where it was recorded
-    scene = Scene(bounds=bounds, aspect=surface.aspect,
-                  camera=options.start_camera or start_camera(spec, bounds, surface.aspect, settings, log=replayed),
+    replayed = getattr(transport, "log", None) if options.replay else None  # starts where it was recorded
+    first = options.start_camera or start_camera(spec, bounds, surface.aspect, settings, log=replayed)
+    scene = Scene(bounds=bounds, aspect=surface.aspect, camera=first,
                   selection=spec.style.selection)
     session = Session(settings, surface, scene, getattr(transport, "max_contacts", None),
                       collaborate=transport_collaborates(options.users, transport))
