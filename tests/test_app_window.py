@@ -20,7 +20,10 @@ import pytest
 from conftest import RECORDINGS, ROOT
 
 from renderers.png import read_png
+from touchframe.data.from_toml import load_scene
+from touchframe.settings import Settings
 from touchframe.touchlog import read_touchlog
+from touchframe.view_framing import start_camera
 
 pytestmark = [pytest.mark.display, pytest.mark.gl]
 
@@ -269,7 +272,9 @@ def test_keys_help_selection_reset_record_and_print(mouse_run):
     k = status["keys"]
     assert k["h"]["help"] == 1  # the on-screen help is shown
     assert k["s"]["selection"] is True
-    assert k["0"]["pan"] == [0.0, 0.0]  # the pan of the drag is undone
+    spec = load_scene("sample")
+    first = start_camera(spec, spec.bounds(include_tractograms=False), W / H, Settings())
+    assert k["0"]["pan"] == pytest.approx(list(first.pan), abs=1e-9)  # the drag's pan undone: the first view
     assert k["r"]["recording"] is False  # the second r stopped it (the first started it)
     logs = list(folder.glob("recording-*.jsonl"))
     assert len(logs) == 1

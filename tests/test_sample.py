@@ -27,7 +27,8 @@ def test_sample_scene_loads_lazily():
     assert scene.objects[0].hatching != scene.contexts[0].hatching  # its own style
     assert len(scene.tractograms) == 3 and scene.caches.empty
     bounds = scene.bounds(include_tractograms=False)
-    assert bounds.ranges == ((-98.5, 98.5), (-134.5, 98.5), (-72.5, 116.5))
+    # framed (view = "oblique"): bounded by what it shows, as a scene of files is, not by the grids
+    assert bounds.ranges == ((-73.0, 73.0), (-109.0, 75.0), (-73.0, 85.0))
 
 
 def test_sample_fibers_lie_in_the_brain_mask():
@@ -66,5 +67,5 @@ def test_scene_check_sample_cli(cli):
     assert out.count("dims 197x233x189") == 5
     assert "tractogram arcuate_left: af_l.trk  TRK  250 streamlines  5000 points" in out
     assert "total: 5 volumes, 3 tractograms, 750 streamlines" in out
-    assert "scene bounds x -98.5..98.5  y -134.5..98.5  z -72.5..116.5 mm" in out
+    assert "scene bounds x -73..73  y -109..75  z -73..86.5 mm" in out  # what it shows, fibers too
     assert "warnings: 0" in out

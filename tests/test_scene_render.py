@@ -180,13 +180,14 @@ def test_each_file_kind_renders(tmp_path, subject, capsys, item):
 
 @pytest.mark.gl
 def test_render_view_frames_the_sample_too(tmp_path):
-    """A TOML scene keeps its start view unless --view is given (the golden images' view)."""
+    """The sample's own view (oblique) and one --view gives are framed alike, and differ."""
     plain, framed = tmp_path / "plain.png", tmp_path / "framed.png"
     common = ("--size", "96x72", "--ssaa", "1", "--renderer", "shaded")
     run_render(_args("sample", "--out", str(plain), *common))
     run_render(_args("sample", "--out", str(framed), "--view", "top", *common))
     heights = [_silhouette(_ink(p))[0] for p in (plain, framed)]
-    assert heights[1] == pytest.approx(FILL, abs=0.04) and heights[0] < heights[1] - 0.1
+    assert heights == pytest.approx([FILL, FILL], abs=0.04)
+    assert (_ink(plain) != _ink(framed)).mean() > 0.1
 
 
 def test_shown_points_cover_the_drawn_things(subject):
