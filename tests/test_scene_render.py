@@ -180,13 +180,14 @@ def test_each_file_kind_renders(tmp_path, subject, capsys, item):
 
 @pytest.mark.gl
 def test_render_view_frames_the_sample_too(tmp_path):
-    """A TOML scene keeps its start view unless --view is given (the golden images' view)."""
+    """The sample's own view (oblique) and one --view gives are framed alike, and differ."""
     plain, framed = tmp_path / "plain.png", tmp_path / "framed.png"
     common = ("--size", "96x72", "--ssaa", "1", "--renderer", "shaded")
     run_render(_args("sample", "--out", str(plain), *common))
     run_render(_args("sample", "--out", str(framed), "--view", "top", *common))
     heights = [_silhouette(_ink(p))[0] for p in (plain, framed)]
-    assert heights[1] == pytest.approx(FILL, abs=0.04) and heights[0] < heights[1] - 0.1
+    assert heights == pytest.approx([FILL, FILL], abs=0.04)
+    assert (_ink(plain) != _ink(framed)).mean() > 0.1
 
 
 def test_shown_points_cover_the_drawn_things(subject):
@@ -235,13 +236,19 @@ def test_hidden_segmentation_gives_the_slices_of_a_surface_scene(gl, subject):
 
 
 def test_start_camera_frames_files_and_keeps_the_start_view_of_scenes(subject):
-    """explore and render start from the same camera: oblique and framed for data files, the
-    plain start view (``Camera()``, what the recorded tours replay from) for a TOML scene."""
+    """explore and render start from the same camera: oblique and framed for data files and for
+    the sample (its ``view``), the plain start view (``Camera()``) for a TOML scene without one."""
+    import dataclasses
+
     from touchframe.camera import Camera
     from touchframe.settings import Settings
 
     sample = load_scene("sample")
-    assert start_camera(sample, sample.bounds(include_tractograms=False), 16 / 9, Settings()) == Camera()
+    sample_bounds = sample.bounds(include_tractograms=False)
+    assert sample.view == "oblique"
+    framed = start_camera(sample, sample_bounds, 16 / 9, Settings())
+    assert framed.rotation == pytest.approx(view_rotation("oblique"))
+    assert start_camera(dataclasses.replace(sample, view=None), sample_bounds, 16 / 9, Settings()) == Camera()
     spec = load_scene([str(subject)])
     bounds = spec.bounds(include_tractograms=False)
     camera = start_camera(spec, bounds, 16 / 9, Settings())

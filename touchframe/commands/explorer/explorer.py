@@ -21,7 +21,7 @@ import json
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -81,6 +81,8 @@ class Explorer:
     """``devices.mouse.MouseEmulator`` when the window's mouse is the input, else None."""
     device_t0: float | None = None
     """``time.monotonic()`` when ``run_window`` started the device (its samples count from there)."""
+    start_camera: Camera = field(default_factory=Camera)
+    """The first view (framed, or where a replayed log was recorded): the reset key goes back to it."""
     clock: ReplayClock | None = None
     """Wall -> source time; None until it starts (a replay starts with its first frame on screen)."""
 
@@ -143,7 +145,7 @@ class Explorer:
     # -- actions (keys.BINDINGS; help and quit are the window's) --------------------------------
     def reset_view(self) -> None:
         session = self.driver.session
-        session.scene = dataclasses.replace(session.scene, camera=Camera())
+        session.scene = dataclasses.replace(session.scene, camera=self.start_camera)
 
     def toggle_selection(self) -> None:
         session = self.driver.session  # for everyone at the wall
@@ -230,11 +232,14 @@ def write_print(path: Path, image: np.ndarray | None, error: str | None) -> str:
     return f"touchframe: saved the print image {path} ({image.shape[1]}x{image.shape[0]})"
 
 
-def log_style(scene: Scene, maker: FrameMaker) -> dict[str, str]:
+def log_style(scene: Scene, maker: FrameMaker) -> dict[str, Any]:
     """What a recording's header says of the scene (``touchframe replay``'s ``log_selection`` and
-    ``log_clip`` read it): the selection regions and the partial selection in use."""
+    ``log_clip`` read it, and every replay starts from its ``camera``): the selection regions,
+    the partial selection in use and the camera when recording starts, so the log replays into
+    the pictures the window showed."""
     return {"selection": scene.selection,
-            "clip": (maker.pending_style or {}).get("clip", maker.spec.style.clip)}
+            "clip": (maker.pending_style or {}).get("clip", maker.spec.style.clip),
+            "camera": scene.camera.to_json()}
 
 
 def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: Any, device: str,
@@ -246,8 +251,9 @@ def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: A
     recorder = Recorder(device, status.say, header=lambda: log_style(driver.session.scene, maker))
     surface = surface_of(transport.surface if transport is not None else None, options.surface_mm,
                          Surface(*window_size))
-    scene = Scene(bounds=bounds, aspect=surface.aspect,  # data files: framed, oblique
-                  camera=options.start_camera or start_camera(spec, bounds, surface.aspect, settings),
+    replayed = getattr(transport, "log", None) if options.replay else None  # starts where it was recorded
+    first = options.start_camera or start_camera(spec, bounds, surface.aspect, settings, log=replayed)
+    scene = Scene(bounds=bounds, aspect=surface.aspect, camera=first,
                   selection=spec.style.selection)
     session = Session(settings, surface, scene, getattr(transport, "max_contacts", None),
                       collaborate=transport_collaborates(options.users, transport))
@@ -261,4 +267,4 @@ def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: A
                        keep_preview=options.moving_scale < 1.0, observer=options.observer)
     worker = RenderWorker(maker, tuple(window_size), top_first=False, moving_scale=options.moving_scale)
     return Explorer(options, settings, driver, worker, SnapshotHold(options.snapshots), recorder, status,
-                    emulator, device_t0)
+                    emulator, device_t0, scene.camera)
