@@ -6,7 +6,8 @@ cache" must find one folder. The root is ``$TOUCHFRAME_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/touchframe`` (honoured on every OS: a user who sets it means it), else the
 platform's default (``~/.cache/touchframe`` on Linux, ``~/Library/Caches/touchframe`` on macOS,
 ``%LOCALAPPDATA%\\touchframe\\Cache`` on Windows). Each kind has its folder under it
-(``KINDS``): ``meshes/`` (iso-surface meshes and smoothed masks, ``renderers.isosurface``) and
+(``KINDS``): ``meshes/`` (iso-surface meshes and smoothed masks, ``renderers.isosurface``; the
+framing points of what a scene shows, ``touchframe.data.shown``) and
 ``tractograms/`` (packed tractograms and their selection index, ``touchframe.data.tractogram_cache``).
 
 This is core: the renderers import it, the application's ``touchframe cache`` lists and clears

@@ -7,13 +7,27 @@ its labels, on a grid of every other voxel, and fiber points), so ``touchframe.v
 frames what will be drawn, the same for ``render`` and ``explore``; ``shown_box`` bounds a
 framed scene (``SceneSpec.bounds``). The unsmoothed masks differ from the drawn, smoothed
 surfaces by under a voxel.
+
+The anatomy's points are kept on disk too, under the meshes' cache folder
+(``touchframe.cache_dir``), keyed by the shown entries and their files' size and mtime: a
+framed scene's bounds and start view need them before the first frame, and a second launch
+should not rebuild label masks that its meshes, read from the same cache, no longer need.
+The stored points are the computed ones, bit for bit, so a cached start frames exactly as a
+cold one.
 """
 
 from __future__ import annotations
 
+import hashlib
+import io
+import os
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from touchframe.atomic import atomic_write
+from touchframe.cache_dir import cache_dir
 
 if TYPE_CHECKING:  # spec.py imports this module (SceneSpec.bounds of a framed scene)
     from touchframe.data.spec import SceneSpec
@@ -73,11 +87,53 @@ def shown_box(spec: SceneSpec, tractograms: bool = True) -> np.ndarray | None:
 
 def _all_points(spec: SceneSpec, tractograms: bool) -> np.ndarray:
     """Every shown point, the anatomy's computed once per spec (``SceneCaches.shown``)."""
-    anatomy = spec.caches.shown.get("anatomy", lambda: _anatomy(spec))
+    anatomy = spec.caches.shown.get("anatomy", lambda: _stored_anatomy(spec))
     fibers = [np.asarray(spec.tractogram_file(t.path).check_points(), dtype=np.float64)
               for t in spec.tractograms if t.show and tractograms]
     fibers = [f for f in fibers if len(f)]
     return np.concatenate([anatomy, *fibers]) if fibers else anatomy
+
+
+SHOWN_VERSION = 1
+"""Bumped when ``_anatomy`` changes what it returns: older stored points are then not read."""
+
+
+def _anatomy_key(spec: SceneSpec) -> str:
+    """What the anatomy's points depend on: each shown entry (its fields) and its file's
+    identity (resolved path, size, mtime_ns)."""
+    digest = hashlib.blake2b(digest_size=16)
+    digest.update(f"shown-{SHOWN_VERSION}".encode())
+    for entry in [*(c for c in spec.contexts if c.show), *(o for o in spec.objects if o.show)]:
+        path = Path(entry.path).resolve()
+        stat = path.stat()
+        digest.update(repr((entry, str(path), stat.st_size, stat.st_mtime_ns)).encode())
+    return digest.hexdigest()
+
+
+def _stored_anatomy(spec: SceneSpec) -> np.ndarray:
+    """``_anatomy``, from the disk cache when a launch before made it (written atomically;
+    a cache that cannot be read or written is no error, only slower)."""
+    try:
+        path: Path | None = cache_dir("meshes") / f"{_anatomy_key(spec)}.shown.npy"
+    except OSError:  # a file gone since the scene was read: its own read says so, in one line
+        path = None
+    if path is not None and path.is_file():
+        try:
+            points = np.load(path, allow_pickle=False)
+            if points.ndim == 2 and points.shape[1] == 3 and points.dtype == np.float64:
+                return points
+        except (OSError, ValueError):
+            pass  # a damaged entry: made again below, and replaced
+    points = _anatomy(spec)
+    if path is not None:
+        try:
+            os.makedirs(path.parent, exist_ok=True)
+            buffer = io.BytesIO()
+            np.save(buffer, points, allow_pickle=False)
+            atomic_write(path, buffer.getvalue())
+        except OSError:
+            pass
+    return points
 
 
 def _anatomy(spec: SceneSpec) -> np.ndarray:
