@@ -29,6 +29,7 @@ from typing import Any, NamedTuple
 from touchframe.events import CANCEL, DOUBLE_TAP, DOWN, TAP, TouchEvent
 from touchframe.gestures import GestureMachine, State, Transition
 from touchframe.gestures.frame_zones import frame_zone
+from touchframe.gestures.overlay import Overlay
 from touchframe.gestures.records import (
     RST,
     BoxDrag,
@@ -298,6 +299,15 @@ class Crowd:
     def users_json(self) -> list[dict[str, Any]]:
         return [{"user": p.user, "state": p.machine.state.value, "selection_mode": p.selection_mode}
                 for p in self.people.values()]
+
+    def overlay(self) -> Overlay | None:
+        """Everyone's hints at the wall, in user order, each with its user, fingers and refusal
+        (``gestures.overlay``); None while nobody is there."""
+        marks = [p.machine.overlay()._replace(
+                     user=p.user, fingers=tuple((t.x, t.y) for t in p.machine.touches.values()),
+                     refused=p.refused.thing if p.refused is not None else None)
+                 for _, p in sorted(self.present.items())]
+        return marks[0]._replace(others=tuple(marks[1:])) if marks else None
 
     def state(self) -> str:
         """One state for the whole wall: the last person's who is not idle, else Idle."""

@@ -13,6 +13,7 @@ from typing import Any
 from touchframe.crowd import Crowd, Refusal
 from touchframe.events import DOWN, Contact, TouchEvent
 from touchframe.gestures import GestureMachine, Transition
+from touchframe.gestures.overlay import Overlay
 from touchframe.pipeline import Pipeline
 from touchframe.pipeline.chain import PipelineStats
 from touchframe.scene import Bounds, Scene, apply_all
@@ -126,6 +127,12 @@ class Session:
             last = c.t
         # Let every hold expire: the log is over, nobody is touching any more.
         self.tick(last + 10.0)
+
+    def overlay(self) -> Overlay:
+        """The hints to draw: the one machine's, or, where several people share the wall,
+        everyone's at it (``Crowd.overlay``), not only the last one to act."""
+        everyone = self.crowd.overlay() if self.crowd is not None else None
+        return everyone if everyone is not None else self.machine.overlay()
 
     @property
     def stats(self) -> PipelineStats:

@@ -14,6 +14,12 @@ picture inside stays clean; glyphs, boxes and sphere outlines are black; the act
 decided edge gesture, the zoom corner, the chosen plane, the lit box face, the grabbed sphere) is
 drawn in one accent colour
 dark enough to stay black in a 1-bit print (``renderers.png.to_bw``).
+
+Several people at one wall: each person's hints (icons, plane lines, lit box face or sphere)
+and a touch mark at each of their fingers are drawn in their own line pattern (``PATTERNS``,
+by user number), since colour would vanish in the print and the screen is ink on paper; a
+gesture refused because another person holds what it needs gets its touch marks struck
+through.  One person's hints carry no user and are drawn exactly as before.
 """
 
 from __future__ import annotations
@@ -49,6 +55,22 @@ ICON_MIN_PX = 12.0
 PLANE_LINE_FRACTION = 0.2
 """A plane line of screen length 1 (axis in the view plane) reaches this fraction of the image
 height either side of the second finger (shorter as the axis turns towards the eye)."""
+
+PATTERNS = ("solid", "dashed", "dotted", "double", "hatched")
+"""The line of user 1, 2, …, 5 (then round again): five that stay apart at a glance and in a
+1-bit print, as long runs of ink, runs of 6 px, single dots, two thin lines, ticks across."""
+DASH_PX = (6.0, 4.0)
+"""A dashed line's ink and gap lengths (image px, times the scale)."""
+DOT_GAP = 2.5
+"""A dotted line's gap, in line widths: a dot is as long as the line is wide."""
+DOUBLE_PX = (1.0, 1.75)
+"""A double line: each line's width and its centre's offset from the stroke's."""
+HATCH_PX = (4.0, 3.0)
+"""A hatched line: the ticks' spacing along it, and how far each reaches either side."""
+PATTERN_MIN_PX = 16.0
+"""Strokes shorter than this stay solid (axis letters, arrow tips): a dash there reads as noise."""
+TOUCH_MARK_PX = 14.0
+"""Radius of the ring at each finger of a person (times the scale): outside a fingertip."""
 
 EDGE_NORMALS = {"top": (0.0, 1.0), "bottom": (0.0, -1.0), "left": (1.0, 0.0), "right": (-1.0, 0.0)}
 """Inward normal of each edge, image pixels (y down)."""
@@ -270,6 +292,111 @@ def plane_lines_shapes(lines: tuple[PlaneLine, ...], origin: tuple[float, float]
     return Shapes(with_halo(strokes, scale), [])
 
 
+# -- whose is whose --------------------------------------------------------------------------------
+
+
+def pattern_of(user: int | None) -> str:
+    """The pattern of a person's hints: solid for one person at the wall (``user`` None)."""
+    return "solid" if user is None else PATTERNS[(user - 1) % len(PATTERNS)]
+
+
+def _path(stroke: Stroke) -> tuple[np.ndarray, np.ndarray]:
+    """The stroke's points (closed ones back to the start) and the arclength at each."""
+    pts = np.asarray(stroke.points, dtype=np.float64)
+    if stroke.closed and len(pts) > 2:
+        pts = np.vstack([pts, pts[:1]])
+    return pts, np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+
+
+def _at(pts: np.ndarray, arc: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points and unit normals at arclengths ``s`` along the path."""
+    i = np.clip(np.searchsorted(arc, s, side="right") - 1, 0, len(pts) - 2)
+    seg = pts[i + 1] - pts[i]
+    length = np.maximum(arc[i + 1] - arc[i], 1e-12)
+    p = pts[i] + seg * ((s - arc[i]) / length)[:, None]
+    u = seg / length[:, None]
+    return p, np.stack([-u[:, 1], u[:, 0]], axis=1)
+
+
+def _runs(stroke: Stroke, pts: np.ndarray, arc: np.ndarray, ink: float, gap: float) -> list[Stroke]:
+    """Pieces ``ink`` px long (caps included) every ``ink + gap`` px along the path."""
+    centre = max(ink - stroke.width, 1e-3)  # square caps add half the width at each end
+    out = []
+    for start in np.arange(0.5 * stroke.width, arc[-1], ink + gap):
+        end = min(start + centre, arc[-1])
+        inner = arc[(arc > start) & (arc < end)]
+        s = np.concatenate([[start], inner, [max(end, start + 1e-3)]])
+        out.append(Stroke(_at(pts, arc, s)[0], stroke.width, stroke.color))
+    return out
+
+
+def _offset(pts: np.ndarray, arc: np.ndarray, d: float) -> np.ndarray:
+    """The path moved ``d`` px along its normal (averaged at the joints)."""
+    seg = np.diff(pts, axis=0) / np.maximum(np.diff(arc), 1e-12)[:, None]
+    normals = np.stack([-seg[:, 1], seg[:, 0]], axis=1)
+    at = np.vstack([normals[:1], normals[:-1] + normals[1:], normals[-1:]])
+    if np.allclose(pts[0], pts[-1]):  # a closed path: the joint at its start has both
+        at[0] = at[-1] = normals[0] + normals[-1]
+    return pts + d * at / np.maximum(np.linalg.norm(at, axis=1), 1e-12)[:, None]
+
+
+def patterned(strokes: list[Stroke], pattern: str, scale: float = 1.0) -> list[Stroke]:
+    """``strokes`` drawn in ``pattern`` (``PATTERNS``); solid ones and short ones as they are."""
+    if pattern == "solid":
+        return strokes
+    out: list[Stroke] = []
+    for stroke in strokes:
+        pts, arc = _path(stroke)
+        if arc[-1] < PATTERN_MIN_PX * scale:
+            out.append(stroke)
+        elif pattern == "dashed":
+            out += _runs(stroke, pts, arc, DASH_PX[0] * scale, DASH_PX[1] * scale)
+        elif pattern == "dotted":
+            out += _runs(stroke, pts, arc, stroke.width, DOT_GAP * stroke.width)
+        elif pattern == "double":
+            width, d = DOUBLE_PX[0] * scale, DOUBLE_PX[1] * scale
+            out += [Stroke(_offset(pts, arc, side * d), width, stroke.color) for side in (-1.0, 1.0)]
+        else:  # hatched: the line, and ticks across it
+            spacing, reach = HATCH_PX[0] * scale, HATCH_PX[1] * scale
+            p, n = _at(pts, arc, np.arange(0.5 * spacing, arc[-1], spacing))
+            out.append(Stroke(stroke.points, min(stroke.width, LINE_WIDTH * scale), stroke.color,
+                              stroke.closed))
+            out += [Stroke(np.array([a - v * reach, a + v * reach]), FRAME_WIDTH * scale, stroke.color)
+                    for a, v in zip(p, n, strict=True)]
+    return out
+
+
+def fan(rim: np.ndarray, color: Rgba) -> Fill:
+    """The inside of a closed outline (convex, around its mean), as triangles."""
+    centre = rim.mean(axis=0)
+    nxt = np.roll(rim, -1, axis=0)
+    return Fill(np.stack([np.broadcast_to(centre, rim.shape), rim, nxt], axis=1).reshape(-1, 2), color)
+
+
+def disc(center: np.ndarray, radius: float, color: Rgba, segments: int = 24) -> Fill:
+    angles = np.linspace(0.0, 2.0 * math.pi, segments, endpoint=False)
+    return fan(center + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1), color)
+
+
+def touch_marks(fingers: tuple[tuple[float, float], ...], pattern: str, refused: bool,
+                size: tuple[float, float], scale: float = 1.0) -> Shapes:
+    """A ring in the person's pattern around each finger, on a paper disc (so the pattern reads
+    on hatching as on paper); struck through with a cross while the gesture is refused."""
+    radius, width = TOUCH_MARK_PX * scale, ACTIVE_WIDTH * scale
+    angles = np.linspace(0.0, 2.0 * math.pi, 49)[:-1]
+    circle = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    out = Shapes([], [])
+    for x, y in fingers:
+        c = np.array([x * size[0], y * size[1]])
+        out.fills.append(disc(c, radius + 2.0 * width + HATCH_PX[1] * scale, PAPER))
+        out.strokes += patterned([Stroke(c + radius * circle, width, INK, closed=True)], pattern, scale)
+        if refused:
+            k = radius * math.sqrt(0.5)
+            for d in (np.array([k, k]), np.array([k, -k])):
+                out.strokes.append(Stroke(np.array([c - d, c + d]), width, INK))
+    return out
+
+
 # -- boxes ------------------------------------------------------------------------------------------
 
 BOX_EDGES = tuple((i, i ^ bit) for i in range(8) for bit in (1, 2, 4) if i < i ^ bit)
@@ -302,22 +429,25 @@ def project(view: View, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def box_shapes(view: View, boxes: tuple[Box, ...], lit_face: tuple[int, int, int] | None,
-               scale: float = 1.0) -> Shapes:
+               scale: float = 1.0, lit_faces: tuple[tuple[tuple[int, int, int], str], ...] = ()) -> Shapes:
     """Each box's 12 edges (edges with a corner behind the near plane are left out), and the lit
-    face filled and outlined in the accent colour."""
+    face filled and outlined in the accent colour; ``lit_faces``: (face, pattern) each, where
+    several people each hold a box."""
     strokes: list[Stroke] = []
     fills: list[Fill] = []
+    lit = (((lit_face, "solid"),) if lit_face is not None else ()) + lit_faces
     for index, box in enumerate(boxes):
         px, ok = project(view, box_corners(box))
         for i, j in BOX_EDGES:
             if ok[i] and ok[j]:
                 strokes.append(Stroke(px[[i, j]], LINE_WIDTH * scale, INK))
-        if lit_face is not None and lit_face[0] == index and lit_face[1] in (0, 1, 2):
-            face = list(box_face(lit_face[1], lit_face[2]))
-            if ok[face].all():
+        for (box_index, axis, sign), pattern in lit:
+            face = list(box_face(axis, sign)) if box_index == index and axis in (0, 1, 2) else None
+            if face is not None and ok[face].all():
                 quad = px[face]
                 fills.append(Fill(quad[[0, 1, 2, 0, 2, 3]], LIT))
-                strokes.append(Stroke(quad, ACTIVE_WIDTH * scale, ACCENT, closed=True))
+                outline = Stroke(quad, ACTIVE_WIDTH * scale, ACCENT, closed=True)
+                strokes += patterned([outline], pattern, scale)
     return Shapes(with_halo(strokes, scale), fills)
 
 
@@ -359,21 +489,22 @@ def sphere_outline(view: View, sphere: Sphere, segments: int = SPHERE_SEGMENTS) 
     return px if ok.all() else None
 
 
-def sphere_shapes(view: View, spheres: tuple[Sphere, ...], lit: int | None, scale: float = 1.0) -> Shapes:
-    """Each sphere's silhouette; the grabbed one (``lit``) filled and outlined in the accent
-    colour, as a lit box face is."""
+def sphere_shapes(view: View, spheres: tuple[Sphere, ...], lit: int | None, scale: float = 1.0,
+                  patterns: dict[int, str] | None = None) -> Shapes:
+    """Each sphere's silhouette; the grabbed one (``lit``, or each in ``patterns``: sphere ->
+    its grabber's pattern) filled and outlined in the accent colour, as a lit box face is."""
     strokes: list[Stroke] = []
     fills: list[Fill] = []
+    grabbed = {lit: "solid"} if lit is not None else {}
+    grabbed.update(patterns or {})
     for index, sphere in enumerate(spheres):
         px = sphere_outline(view, sphere)
         if px is None:
             continue
-        if index == lit:
-            centre = px.mean(axis=0)
-            nxt = np.roll(px, -1, axis=0)
-            fan = np.stack([np.broadcast_to(centre, px.shape), px, nxt], axis=1).reshape(-1, 2)
-            fills.append(Fill(fan, LIT))
-            strokes.append(Stroke(px, ACTIVE_WIDTH * scale, ACCENT, closed=True))
+        if index in grabbed:
+            fills.append(fan(px, LIT))
+            outline = Stroke(px, ACTIVE_WIDTH * scale, ACCENT, closed=True)
+            strokes += patterned([outline], grabbed[index], scale)
         else:
             strokes.append(Stroke(px, LINE_WIDTH * scale, INK, closed=True))
     return Shapes(with_halo(strokes, scale), fills)
@@ -382,28 +513,52 @@ def sphere_shapes(view: View, spheres: tuple[Sphere, ...], lit: int | None, scal
 # -- all of it --------------------------------------------------------------------------------------
 
 
+def people(view: View) -> tuple[Overlay, ...]:
+    """The hints of everyone at the wall: the frame state's overlay and its ``others``."""
+    ov = view.state.overlay
+    return () if ov is None else (ov, *ov.others)
+
+
 def boxes_shown(view: View) -> bool:
     """Boxes are drawn in selection mode (when boxes select) and while one is grabbed (a lit face)."""
     state = view.state
-    grabbed = state.overlay is not None and state.overlay.lit_face is not None
+    grabbed = any(p.lit_face is not None for p in people(view))
     return bool(state.boxes) and ((state.selection_mode and state.selection == "boxes") or grabbed)
-
-
-def lit_sphere(view: View) -> int | None:
-    ov = view.state.overlay
-    return getattr(ov, "lit_sphere", None) if ov is not None else None
 
 
 def spheres_shown(view: View) -> bool:
     """Spheres are drawn in selection mode when spheres select, and while one is grabbed."""
     state = view.state
-    return bool(state.spheres) and ((state.selection_mode and state.selection == "spheres")
-                                    or lit_sphere(view) is not None)
+    grabbed = any(getattr(p, "lit_sphere", None) is not None for p in people(view))
+    return bool(state.spheres) and ((state.selection_mode and state.selection == "spheres") or grabbed)
 
 
 def overlay_wanted(view: View) -> bool:
     """Whether ``overlay_shapes`` can draw anything: the frame never builds a painter otherwise."""
     return view.state.overlay is not None or boxes_shown(view) or spheres_shown(view)
+
+
+def person_shapes(ov: Overlay, size: tuple[float, float], scale: float) -> Shapes:
+    """One person's icons and plane lines, in their pattern, and their touch marks."""
+    out = Shapes([], [])
+
+    def add(part: Shapes) -> None:
+        out.strokes.extend(part.strokes)
+        out.fills.extend(part.fills)
+
+    if ov.edge_icon is not None:
+        edge, kind, x, y = ov.edge_icon
+        add(edge_icon(edge, kind, x, y, ov.border, size, scale))  # type: ignore[arg-type]
+    if ov.zoom_corner is not None:
+        add(zoom_icon(ov.zoom_corner, ov.border, size, scale))  # type: ignore[arg-type]
+    if ov.plane_lines and ov.plane_origin is not None:
+        add(plane_lines_shapes(ov.plane_lines, ov.plane_origin, ov.chosen_plane, ov.border,
+                               size, scale))  # type: ignore[arg-type]
+    if ov.user is None:
+        return out
+    pattern = pattern_of(ov.user)
+    marks = touch_marks(ov.fingers, pattern, ov.refused is not None, size, scale)
+    return Shapes(patterned(out.strokes, pattern, scale) + marks.strokes, out.fills + marks.fills)
 
 
 def overlay_shapes(view: View) -> Shapes:
@@ -417,20 +572,17 @@ def overlay_shapes(view: View) -> Shapes:
         out.fills.extend(part.fills)
 
     ov: Overlay | None = view.state.overlay
+    everyone = people(view)
     if boxes_shown(view):
-        add(box_shapes(view, view.state.boxes, ov.lit_face if ov is not None else None, scale))
+        faces = tuple((p.lit_face, pattern_of(p.user)) for p in everyone if p.lit_face is not None)
+        add(box_shapes(view, view.state.boxes, None, scale, faces))
     if spheres_shown(view):
-        add(sphere_shapes(view, view.state.spheres, lit_sphere(view), scale))
+        grabbed = {p.lit_sphere: pattern_of(p.user) for p in everyone if p.lit_sphere is not None}
+        add(sphere_shapes(view, view.state.spheres, None, scale, grabbed))
     if ov is not None:
         add(frame_shapes(ov.border, size, scale))  # type: ignore[arg-type]
-        if ov.edge_icon is not None:
-            edge, kind, x, y = ov.edge_icon
-            add(edge_icon(edge, kind, x, y, ov.border, size, scale))  # type: ignore[arg-type]
-        if ov.zoom_corner is not None:
-            add(zoom_icon(ov.zoom_corner, ov.border, size, scale))  # type: ignore[arg-type]
-        if ov.plane_lines and ov.plane_origin is not None:
-            add(plane_lines_shapes(ov.plane_lines, ov.plane_origin, ov.chosen_plane, ov.border,
-                                   size, scale))  # type: ignore[arg-type]
+    for person in everyone:
+        add(person_shapes(person, size, scale))  # type: ignore[arg-type]
     return out
 
 

@@ -130,7 +130,7 @@ class Driver:
 
     def snapshot(self, t: float) -> Snapshot:
         scene = self.session.scene
-        overlay = self.session.machine.overlay()
+        overlay = self.session.overlay()
         if self._last is None or self._last[0] is not scene or self._last[1] != overlay:
             self.seq += 1
             self._last = (scene, overlay)
