@@ -389,7 +389,7 @@ def touch_marks(fingers: tuple[tuple[float, float], ...], pattern: str, refused:
     for x, y in fingers:
         c = np.array([x * size[0], y * size[1]])
         out.fills.append(disc(c, radius + 2.0 * width + HATCH_PX[1] * scale, PAPER))
-        out.strokes += patterned([Stroke(c + radius * circle, width, INK, closed=True)], pattern, scale)
+        out.strokes.extend(patterned([Stroke(c + radius * circle, width, INK, closed=True)], pattern, scale))
         if refused:
             k = radius * math.sqrt(0.5)
             for d in (np.array([k, k]), np.array([k, -k])):
