@@ -12,7 +12,7 @@ raises ``DeviceError`` when the device cannot be opened at all.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Protocol, runtime_checkable
+from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 from touchframe.console import UserError
 from touchframe.events import Contact
@@ -48,3 +48,11 @@ class Transport(Protocol):
         """Samples (and status changes) that arrived since the last poll, in time order."""
 
     def stop(self) -> None: ...
+
+
+def due(items: list[Any], until: float) -> tuple[list[Any], list[Any]]:
+    """(the items with ``t <= until``, the later ones), of items in time order: a transport's
+    ``poll`` hands out the first and holds the others for a later poll, so a replay paced by a
+    clock never sees a sample from its future."""
+    cut = next((index for index, item in enumerate(items) if item.t > until), len(items))
+    return items[:cut], items[cut:]

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
 
-from devices.base import BACK, LOST, DeviceError, DeviceStatus
+from devices.base import BACK, LOST, DeviceError, DeviceStatus, due
 from touchframe.events import Contact
 from touchframe.touch_surface import Surface
 
@@ -354,13 +354,8 @@ class HidTransport:
                 items.append(self._queue.get_nowait())
             except queue.Empty:
                 break
-        cut = len(items)
-        for index, item in enumerate(items):
-            if item.t > until:
-                cut = index
-                break
-        self._held = items[cut:]
-        return items[:cut]
+        ready, self._held = due(items, until)
+        return ready
 
     def stop(self) -> None:
         self._stop.set()

@@ -52,7 +52,7 @@ from urllib.parse import urlsplit
 from pythonosc.osc_message import OscMessage, ParseError
 from pythonosc.parsing import osc_types
 
-from devices.base import DeviceError, DeviceStatus
+from devices.base import DeviceError, DeviceStatus, due
 from touchframe.events import DOWN, MOVE, UP, Contact
 from touchframe.touch_surface import Surface
 
@@ -438,13 +438,8 @@ class TuioTransport:
         """The coalesced samples with ``t <= until``, in time order; later ones wait."""
         with self._lock:
             items = self._held + self._pending.take()
-        cut = len(items)
-        for index, item in enumerate(items):
-            if item.t > until:
-                cut = index
-                break
-        self._held = items[cut:]
-        return list(items[:cut])
+        ready, self._held = due(items, until)
+        return ready
 
     # ------------------------------------------------------------------ the reader thread
     def _now(self) -> float:
