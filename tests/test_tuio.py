@@ -339,3 +339,13 @@ def test_one_surface_flag_opens_a_tuio_listener_and_sizes_any_other_device_after
     assert (sized.width_mm, sized.height_mm) == (1650.0, 930.0)
     with pytest.raises(UserError, match="--surface"):
         device_options(argparse.Namespace(device="hid:1:2", tuio_allow=None, surface="big"))
+
+
+def test_users_auto_shares_a_tuio_wall():
+    """A TUIO tracker reports every finger (up to its 64 alive), so ``--users auto`` turns
+    collaboration on for it, and its 2.0 user ids can say who touched."""
+    from touchframe.commands.people_args import transport_collaborates
+
+    transport = TuioTransport.from_spec("tuio://127.0.0.1:0")
+    assert transport.max_contacts == 64
+    assert transport_collaborates("auto", transport) and not transport_collaborates("1", transport)

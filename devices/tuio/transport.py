@@ -381,7 +381,10 @@ class TuioTransport:
 
     @property
     def max_contacts(self) -> int | None:
-        return None
+        """The most contacts a frame may hold alive (more is dropped as out of range): a tabletop
+        or IR frame tracks every finger, so ``--users auto`` shares the wall, and a TUIO 2.0
+        pointer's user id says who touched."""
+        return MAX_CONTACTS
 
     @property
     def address(self) -> tuple[str, int]:
