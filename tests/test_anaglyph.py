@@ -470,9 +470,9 @@ def quadrant_ink(image: np.ndarray) -> np.ndarray:
 
 @pytest.mark.gl
 def test_cli_anaglyph_of_the_sample_opens_one_quadrant_for_both_eyes_tiled_or_not(tmp_path):
-    """``touchframe render --anaglyph`` on the sample seen from above (``--view top``): the cut opened the upper left
-    quadrant for the left eye and the upper right for the right eye (160x120: ink 13.5 % / 28.3 %
-    and 32.8 % / 13.3 %); now both eyes open the same one, and ``--tile`` renders the same."""
+    """``touchframe render --anaglyph`` on the sample seen from above (``--view top``): each eye
+    once opened its own quadrant (upper left for the left eye, upper right for the right); both
+    eyes must open the same one, and ``--tile`` render the same."""
     paths = [tmp_path / "whole.png", tmp_path / "tiled.png"]
     for path, tile in zip(paths, ((), ("--tile", "100")), strict=True):
         assert run("--out", str(path), "--size", "160x120", "--ssaa", "1", "--renderer", "illustrative",
