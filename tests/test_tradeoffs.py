@@ -14,7 +14,7 @@ from touchframe.commands.bench.trade import Trade, TradeSpec, num
 pytestmark = pytest.mark.gl
 
 KEYS = ["iso_stride", "ssao_samples", "supersampling", "position_bits", "selection", "simplification",
-        "display_budget", "retain", "stipples", "anatomy_tone", "hatching"]
+        "display_budget", "retain", "stipples", "anatomy_tone", "hatching", "moving_detail"]
 
 
 @pytest.fixture(scope="module")
@@ -209,3 +209,17 @@ def test_the_command_shows_one_bar_over_the_trades_on_a_terminal(tmp_path, monke
     steps = [part.split("] ")[-1] for part in text.split("\r") if part.startswith("bench tradeoffs [")]
     assert steps == ["1/2 trades", "2/2 trades"] and text.endswith("\r")
     assert capsys.readouterr().out.startswith("touchframe bench tradeoffs (tiny")
+
+
+def test_moving_detail_measures_each_knob_against_the_still_styles(report):
+    from renderers.illustrative import MovingStyle
+    from touchframe.commands.bench.moving_trade import SETTINGS
+
+    t = _trade(report[0], "moving_detail")
+    rows = {r["setting"]: r for r in t["rows"]}
+    assert list(rows) == [name for name, _ in SETTINGS] + ["default"]
+    assert rows["still styles"]["mae"] == 0.0 and rows["still styles"]["ink_iou"] == 1.0
+    assert all(r["mae"] > 0 for name, r in rows.items() if name not in ("still styles", "stipples x0.5"))
+    assert rows["ssao 4"]["mae"] >= rows["ssao 8"]["mae"]
+    assert t["default_style"] == {f: getattr(MovingStyle(), f) for f in MovingStyle.__dataclass_fields__}
+    assert all(r["ms"] > 0 and r["stipple_ms"] >= 0 for r in t["rows"])

@@ -118,7 +118,7 @@ from touchframe.instrument import NULL, Observer, pass_stage
 
 SHADERS = ShaderSource((Path(__file__).resolve().parent / "glsl", GLSL_DIR))
 __all__ = ["MAX_OBJECTS", "MAX_WIDTH_PX", "PASSES", "SHADERS", "STYLE_CODES", "HatchStyle",
-           "IllustrativeRenderer", "SsaoStyle"]
+           "IllustrativeRenderer", "MovingStyle", "SsaoStyle"]
 
 
 def _hatched(scene: RenderScene) -> bool:
@@ -209,6 +209,26 @@ class SsaoStyle:
     ``touchframe bench tradeoffs``."""
 
 
+@dataclass(frozen=True)
+class MovingStyle:
+    """What a frame drawn while the view moves (``FrameState.moving``: a hand is on the
+    screen) draws with less: the eye follows the motion, not the texture, and the still frame
+    with everything comes when the hand stops. Each field is a knob of ``touchframe bench
+    tradeoffs`` (trade ``moving_detail``), measured against the same frame drawn with the still
+    frame's styles; None or 1 keeps the still frame's. A print and a golden are never moving, so
+    they never see these."""
+
+    ssao_samples: int | None = None
+    """SSAO samples per pixel while moving (None: ``SsaoStyle.samples``)."""
+    stipple_density: float = 0.0
+    """Gray-matter and anatomy stipples while moving, relative to the still frame's (0: none).
+    None while moving: at the explorer's moving size the pass drops from ~2.7 to ~0.4 ms and the
+    picture moves by 0.18 of 255 levels (ink IoU 0.99); fewer SSAO samples and no halos save
+    1-2 ms each but change 7-12 % of the ink, so they stay the still frame's."""
+    halo_px: float | None = None
+    """Fiber halo width while moving (None: the still frame's; 0: cores only)."""
+
+
 @dataclass
 class _Mesh:
     source: VolumeSurface | TriangleMesh
@@ -238,6 +258,8 @@ class IllustrativeRenderer:
     """Fiber lines, halos, end points and their effect on the context (read every frame; ``fibers.py``)."""
     stipple: StippleStyle = field(default_factory=StippleStyle)
     """Gray-matter stipple size and density (read every frame; ``slices.py``)."""
+    moving: MovingStyle = field(default_factory=MovingStyle)
+    """What a moving frame draws with less (read every frame)."""
     anatomy_tone: AnatomyTone = field(default_factory=AnatomyTone)
     """An anatomy volume's intensity -> stipple density (read every frame; ``slices.py``)."""
     position_bits: int = 32
@@ -377,8 +399,10 @@ class IllustrativeRenderer:
         assert self.pass_context is not None
         return self.pass_context.program("gbuffer.glsl", {"GB_HALF": self.pass_context.gb_half})
 
-    def _ssao_defines(self) -> dict[str, object]:
-        return {"SAMPLES": self.ssao.samples, "STIPPLED": self._stippled(), "MAX_OBJECTS": MAX_OBJECTS}
+    def _ssao_defines(self, view: View) -> dict[str, object]:
+        samples = self.moving.ssao_samples if view.state.moving else None
+        return {"SAMPLES": samples or self.ssao.samples, "STIPPLED": self._stippled(),
+                "MAX_OBJECTS": MAX_OBJECTS}
 
     def _ink_defines(self, hatched: int) -> dict[str, object]:
         assert self.fiber_layer is not None and self.slice_layer is not None
@@ -446,7 +470,7 @@ class IllustrativeRenderer:
         assert self.scene is not None and self.pass_context is not None
         passes = self.pass_context
         passes.target_fbo(("ao",), view)
-        program, vao = passes.fullscreen("ssao.glsl", self._ssao_defines())
+        program, vao = passes.fullscreen("ssao.glsl", self._ssao_defines(view))
         passes.bind(program, {"u_gbuffer": passes.position})
         s = self.ssao
         passes.set(program, u_radius_mm=s.radius * self.scene.bounds.radius,
@@ -508,11 +532,15 @@ class IllustrativeRenderer:
 
     def _pass_stipple(self, view: View, framebuffer: Any) -> None:
         assert self.slice_layer is not None
-        self.slice_layer.draw_stipples(view, self.stipple)
+        style = self.stipple
+        if view.state.moving and self.moving.stipple_density != 1.0:
+            style = replace(style, per_px2=style.per_px2 * self.moving.stipple_density)
+        self.slice_layer.draw_stipples(view, style)
 
     def _pass_fibers(self, view: View, framebuffer: Any) -> None:
         assert self.fiber_layer is not None
-        self.fiber_layer.draw(view, self.fibers)
+        halo = self.moving.halo_px if view.state.moving else None
+        self.fiber_layer.draw(view, self.fibers if halo is None else replace(self.fibers, halo_px=halo))
 
     def _pass_fibers_paper(self, view: View, framebuffer: Any) -> None:
         assert self.fiber_layer is not None

@@ -78,15 +78,16 @@ def _targets_mb(gl: GLContext) -> float:
     return sum(e.bytes for e in gl.targets.memory()) / 1e6
 
 
-def sample_scene() -> tuple[Any, Projection]:
-    """The embedded sample (its surfaces and fibers) and the default view of it, aspect 1."""
+def sample_scene(stride: int = 1) -> tuple[Any, Projection]:
+    """The embedded sample (its surfaces and fibers, iso-surfaces at voxel ``stride``: 2 is the
+    explorer's level while moving) and the default view of it, aspect 1."""
     from touchframe.commands.scene_inputs import render_scene
     from touchframe.data.from_toml import load_scene
     from touchframe.settings import Settings
 
     spec = load_scene("sample")
     bounds = spec.bounds(include_tractograms=False)
-    return render_scene(spec, bounds), Projection(Camera(), bounds.center, bounds.radius, 1.0,
+    return render_scene(spec, bounds, stride=stride), Projection(Camera(), bounds.center, bounds.radius, 1.0,
                                                   Settings().fov_deg)
 
 

@@ -17,6 +17,7 @@ default sits where it does). ``REGISTRY`` lists them, in the report's order:
     9 anatomy_tone     touchframe.commands.bench.anatomy_trade.trade_rows
     10 hatching        touchframe.commands.bench.render_trades.trade_hatching                (a style choice:
     no error)
+    11 moving_detail   touchframe.commands.bench.moving_trade.trade_rows
 
 This is the one runner of the trades (``run``); the modules above only measure. A trade that
 raises is kept in the report as ``failed: <why>`` instead of losing the others (the test run
@@ -69,6 +70,8 @@ class Sizes:
     """The anatomy tone trade: render px and gammas (each at every window)."""
     hatch_size: tuple[int, int] | None = None
     """The hatching trade's image (None: ``ss_size``); at 48x40 the spheres show no strokes."""
+    moving: tuple[tuple[int, int], int] = ((440, 360), 7)
+    """The moving-detail trade: the explorer's moving frame (half its 880x720 window), rounds."""
     display: tuple[int, tuple[int, int], tuple[float, ...]] = (3_000, (440, 360), (0.5, 1.0))
     """The display-budget trade: streamlines, image, densities (the reference, all, is added);
     the image must be big enough that the budgets pass the 100 000-segment floor."""
@@ -76,7 +79,7 @@ class Sizes:
 
 SIZES = {
     "tiny": Sizes(1, 32, False, (48, 40), 32, (48, 40), (64, 64), (10_000,), 60, 300, "spheres",
-                  hatch_size=(96, 80), anatomy=((480, 480), (1.0, 2.0))),
+                  hatch_size=(96, 80), anatomy=((480, 480), (1.0, 2.0)), moving=((220, 180), 1)),
     "quick": Sizes(2, 64, True, (110, 90), 64, (110, 90), (128, 128), (100_000,), 400,
                    display=(10_000, (880, 720), (0.25, 0.5, 1.0))),
     "full": Sizes(7, 128, True, (220, 180), 128, (220, 180), (256, 256), (100_000, 1_000_000), 400,
@@ -616,6 +619,72 @@ def hatching(gl: Any, sizes: Sizes, say: Callable[[str], None]) -> Trade:
         rows=rows, why_default=why, default_ok=None, series="wide_px", extra={"size": r["size"]})
 
 
+# -- 11. moving detail ----------------------------------------------------------------------------
+
+MOVING_IOU_FLOOR = 0.95
+"""A knob is worth taking while moving when the moving frame keeps this much of the still styles'
+ink (IoU) ..."""
+MOVING_MIN_SAVING_MS = 1.0
+"""... and saves at least this much of the passes it changes (less is within a frame's noise)."""
+
+
+def moving_detail(gl: Any, sizes: Sizes, say: Callable[[str], None]) -> Trade:
+    from renderers.illustrative import MovingStyle
+    from touchframe.commands.bench.moving_trade import KNOB_PASSES, trade_rows
+
+    size, runs = sizes.moving
+    default = MovingStyle()
+    rows = trade_rows(gl, size, runs, default)
+    why, ok = _why_moving(rows, default)
+    return Trade(
+        knob="IllustrativeRenderer.moving (MovingStyle: ssao_samples, stipple_density, halo_px)",
+        setting="setting", default="default", time_key="ms",
+        time_label="moving frame ms (fenced passes, median each, summed)", error_key="mae",
+        error_label="mean |moving - still styles| (8-bit levels)",
+        reference="the same moving frame (sample, three planes through its centre, coarse iso-surfaces, "
+                  f"simplified fibers, {size[0]}x{size[1]}) drawn with the still frame's styles",
+        error="mae: mean absolute difference in 8-bit levels over all pixels; ink_iou: ink pixels (< 128) "
+              "in both over ink in either",
+        columns=[("setting", "setting"), ("ms", "ms"),
+                 *((f"{p}_ms", f"{p} ms") for p in KNOB_PASSES.values()), ("mae", "MAE"),
+                 ("ink_iou", "ink IoU")],
+        rows=rows, why_default=why, default_ok=ok,
+        extra={"size": list(size), "default_style": {f: getattr(default, f)
+                                                     for f in MovingStyle.__dataclass_fields__}})
+
+
+def _why_moving(rows: list[dict[str, Any]], default: Any) -> tuple[str, bool | None]:
+    """The rule: a field takes the mildest of its measured values (``moving_trade.SETTINGS``
+    order) that keeps ``MOVING_IOU_FLOOR`` of the ink and saves ``MOVING_MIN_SAVING_MS`` of the
+    pass it changes; ok when the default takes exactly those."""
+    from renderers.illustrative import MovingStyle
+    from touchframe.commands.bench.moving_trade import KNOB_PASSES, SETTINGS, STILL
+
+    ref = rows[0]
+    said, worth = [], {}
+    for (name, fields), row in zip(SETTINGS[1:], rows[1:], strict=False):
+        (field_name, value), = fields.items()  # one knob a row
+        pass_name = KNOB_PASSES[field_name]
+        saved = ref[f"{pass_name}_ms"] - row[f"{pass_name}_ms"]
+        if row["ink_iou"] >= MOVING_IOU_FLOOR and saved >= MOVING_MIN_SAVING_MS:
+            worth.setdefault(field_name, value)
+        said.append(f"{name} saves {num(saved, '.1f')} of the {pass_name} pass's "
+                    f"{num(ref[f'{pass_name}_ms'], '.1f')} ms for {num(row['mae'], '.2f')} levels (ink IoU "
+                    f"{num(row['ink_iou'], '.3f')})")
+    taken = {f: getattr(default, f) for f in MovingStyle.__dataclass_fields__
+             if getattr(default, f) != STILL[f]}
+    mine = next(r for r in rows if r["setting"] == "default")
+    ok = taken == worth
+    text = (f"The moving frame's passes take {num(ref['ms'], '.1f')} ms: " + "; ".join(said)
+            + f". Taken while moving when the ink IoU stays >= {MOVING_IOU_FLOOR} and the saving "
+            f">= {MOVING_MIN_SAVING_MS} ms: "
+            + (", ".join(f"{f}={v}" for f, v in worth.items()) or "none")
+            + f". The default ({', '.join(f'{f}={v}' for f, v in taken.items()) or 'the still styles'}) "
+            f"draws in {num(mine['ms'], '.1f')} ms at {num(mine['mae'], '.2f')} levels"
+            + ("." if ok else ": NOT what the rule picks from these numbers -- CHECK the default."))
+    return text, ok
+
+
 # -- the registry and the run ------------------------------------------------------------------
 
 REGISTRY: tuple[TradeSpec, ...] = (
@@ -630,6 +699,8 @@ REGISTRY: tuple[TradeSpec, ...] = (
     TradeSpec("stipples", "Stipple density and Wang-tile depth", stipples),
     TradeSpec("anatomy_tone", "Anatomy on the cuts: intensity to stipple density", anatomy_tone),
     TradeSpec("hatching", "Hatching distance functions and AO-widened strokes", hatching),
+    TradeSpec("moving_detail", "What a moving frame leaves out: SSAO samples, stipples, halos",
+              moving_detail),
 )
 """Every trade, in the report's order: key (file names, JSON), title, measurement."""
 

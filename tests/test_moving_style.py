@@ -1,0 +1,71 @@
+"""A moving frame leaves out what ``MovingStyle`` says, and only a moving frame: still frames
+(prints, goldens) are drawn as before whatever its fields."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from render_rig import gl_context
+
+from renderers.base import FrameState
+from renderers.frame import OffscreenFrame
+from renderers.illustrative import IllustrativeRenderer, MovingStyle
+from touchframe.commands.bench import moving_trade
+from touchframe.commands.bench.render_trades import sample_scene
+
+pytestmark = pytest.mark.gl
+gl = pytest.fixture(scope="module", name="gl")(gl_context)
+
+SIZE = (160, 128)
+LEAVE_ALL_OUT = MovingStyle(ssao_samples=4, stipple_density=0.0, halo_px=0.0)
+
+
+@pytest.fixture(scope="module")
+def sample():
+    scene, projection = sample_scene(2)
+    return scene, replace(projection, aspect=SIZE[0] / SIZE[1])
+
+
+def _draw(gl, sample, moving_style, moving):
+    scene, projection = sample
+    renderer = IllustrativeRenderer(moving=moving_style)
+    renderer.prepare(gl, scene)
+    frame = OffscreenFrame(gl)
+    state = FrameState(planes=tuple(float(c) for c in scene.bounds.center), moving=moving)
+    try:
+        image = frame.render(renderer, projection, SIZE, 1, state=state, overlays=False)
+        return image, renderer.slice_layer.count
+    finally:
+        frame.release()
+        renderer.release()
+        gl.targets.release()
+
+
+def test_a_still_frame_ignores_the_moving_style(gl, sample):
+    default, dots = _draw(gl, sample, MovingStyle(), moving=False)
+    stripped, same_dots = _draw(gl, sample, LEAVE_ALL_OUT, moving=False)
+    assert np.array_equal(default, stripped) and dots == same_dots > 0
+
+
+def test_a_moving_frame_leaves_out_each_knob(gl, sample):
+    still = MovingStyle(**moving_trade.STILL)
+    full, dots = _draw(gl, sample, still, moving=True)
+    assert dots > 0
+    no_dots, none = _draw(gl, sample, replace(still, stipple_density=0.0), moving=True)
+    assert none == 0 and not np.array_equal(full, no_dots)
+    for knob in ({"ssao_samples": 4}, {"halo_px": 0.0}):
+        image, _ = _draw(gl, sample, replace(still, **knob), moving=True)
+        assert not np.array_equal(full, image), knob
+
+
+def test_compare_counts_shared_ink():
+    paper = np.full((2, 2, 3), 255, np.uint8)
+    ink = paper.copy()
+    ink[0, 0] = 0
+    more = ink.copy()
+    more[1, 1] = 0
+    assert moving_trade.compare(ink, ink) == {"mae": 0.0, "ink_iou": 1.0}
+    assert moving_trade.compare(more, ink) == {"mae": round(255 / 4, 3), "ink_iou": 0.5}
+    assert moving_trade.compare(paper, paper)["ink_iou"] == 1.0
