@@ -60,6 +60,7 @@ from touchframe.fibers.display_subset import (
     budget_segments,
     drawn_whole,
 )
+from touchframe.fibers.ends import end_points
 from touchframe.fibers.simplify import simplify_tractogram
 from touchframe.fibers.tractogram import Tractogram
 
@@ -155,11 +156,10 @@ the hatching reads as a dot, not as a blot among the strokes."""
 def _ends(tractogram: Tractogram, placed: np.ndarray | None = None) -> Tractogram:
     """Each streamline's first and last point (or where ``placed`` puts them: ``FiberSet.ends``),
     as a two-point streamline."""
-    o = tractogram.offsets
     if placed is not None:
         return Tractogram(np.asarray(placed, dtype=np.float64).reshape(-1, 3),
                           np.arange(0, 2 * tractogram.n_streamlines + 1, 2))
-    pts = np.stack([tractogram.points[o[:-1]], tractogram.points[o[1:] - 1]], axis=1).reshape(-1, 3)
+    pts = end_points(tractogram.points, tractogram.offsets)
     return Tractogram(pts, np.arange(0, 2 * tractogram.n_streamlines + 1, 2))
 
 

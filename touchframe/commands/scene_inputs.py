@@ -23,8 +23,6 @@ A scene without gray matter stipples its first continuous volume on the cuts by 
 
 from __future__ import annotations
 
-import hashlib
-
 import numpy as np
 
 from renderers import voxel_cache
@@ -40,6 +38,7 @@ from renderers.base import (
     TriangleMesh,
     VolumeSurface,
 )
+from touchframe.cache_dir import file_digest
 from touchframe.data.errors import warning
 from touchframe.data.iso import iso_problem
 from touchframe.data.shown import volume_mask
@@ -95,14 +94,7 @@ are not found."""
 def _file_digest(spec: SceneSpec, path) -> bytes:
     """BLAKE2 of the file's bytes (a few ms for a .nii.gz of a few MB), once per scene: a
     changed file gets a new key even where its size and time stamp stay."""
-    def make() -> bytes:
-        h = hashlib.blake2b(digest_size=16)
-        with open(path, "rb") as handle:
-            for block in iter(lambda: handle.read(1 << 20), b""):
-                h.update(block)
-        return h.digest()
-
-    return spec.caches.file_digests.get(path, make)
+    return spec.caches.file_digests.get(path, lambda: file_digest(path))
 
 
 def _smoothed(spec: SceneSpec, path, labels: tuple[int, ...], key: tuple[bytes, ...]

@@ -63,7 +63,7 @@ from typing import Any
 
 import numpy as np
 
-from touchframe.cache_dir import cache_dir
+from touchframe.cache_dir import cache_dir, file_digest
 from touchframe.data import scene_args
 from touchframe.fibers.tractogram import Tractogram
 
@@ -85,7 +85,6 @@ CAP_ENV = "TOUCHFRAME_CACHE_MAX_MB"
 STALE_S = 5.0
 """An empty temporary younger than this is left alone: its writer may not hold its lock yet
 (it locks before it reserves any byte, so a temporary with bytes and no lock is stale)."""
-HASH_CHUNK = 1 << 23
 _HEAD = struct.Struct("<8sQ")
 
 
@@ -136,15 +135,11 @@ class Identity:
 
 
 def full_hash(path: str | os.PathLike[str]) -> str:
-    """BLAKE2 of every byte (``--verify``)."""
-    h = hashlib.blake2b(digest_size=16)
-    with open(path, "rb") as f:
-        while chunk := f.read(HASH_CHUNK):
-            h.update(chunk)
-    return h.hexdigest()
+    """BLAKE2 of every byte (``--verify``): ``file_digest`` in hex."""
+    return file_digest(path).hex()
 
 
-def warn_once(message: str) -> None:
+def warn(message: str) -> None:
     """One line on stderr (the cache's faults are warnings, never errors)."""
     sys.stderr.write(f"touchframe: warning: {message}\n")
     sys.stderr.flush()
@@ -246,7 +241,7 @@ class PackedEntry:
         try:
             _write_arrays(self.grid_path, GRID_MAGIC, meta, arrays)
         except OSError as exc:
-            warn_once(f"tractogram cache: the selection index of {self.header['identity']['path']} "
+            warn(f"tractogram cache: the selection index of {self.header['identity']['path']} "
                       f"was not saved ({exc.strerror or exc}); it is built again next time")
             return False
         return True
@@ -300,10 +295,15 @@ def _write_arrays(final: Path, magic: bytes, meta: dict[str, Any], arrays: dict[
         _reserve(fd, total)
         for key, a in arrays.items():
             _pwrite_array(fd, a, meta["arrays"][key][0])
-        _write_header(fd, magic, meta)
-        os.fdatasync(fd)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, final)
+        _commit(fd, tmp, final, magic, meta)
+
+
+def _commit(fd: int, tmp: Path, final: Path, magic: bytes, meta: dict[str, Any]) -> None:
+    """Write the header, sync the data and rename ``tmp`` to ``final``: the entry appears complete."""
+    _write_header(fd, magic, meta)
+    os.fdatasync(fd)
+    os.chmod(tmp, 0o644)
+    os.replace(tmp, final)
 
 
 def _reserve(fd: int, size: int) -> None:
@@ -313,12 +313,15 @@ def _reserve(fd: int, size: int) -> None:
         os.posix_fallocate(fd, 0, size)
 
 
-def open_entry(source: str | os.PathLike[str], verify: bool = False) -> PackedEntry | None:
-    """The mapped entry of ``source`` when it is there and is this file's, else None."""
+def open_entry(source: str | os.PathLike[str], verify: bool = False,
+               identity: Identity | None = None) -> PackedEntry | None:
+    """The mapped entry of ``source`` when it is there and is this file's, else None.
+    ``identity``: ``Identity.of(source)`` when the caller has just taken it (else taken here)."""
     clean_stale()
     path = folder() / f"{entry_name(source)}.pack"
     try:
-        identity = Identity.of(source)
+        if identity is None:
+            identity = Identity.of(source)
         f = open(path, "rb")  # noqa: SIM115 - kept open by the entry: it holds the shared lock
     except OSError:
         return None
@@ -357,9 +360,12 @@ class PackWriter:
     """One conversion: ``allocate`` gives the reader its output array (over the temporary
     file), ``finish`` writes the rest and renames; any failure leaves no entry."""
 
-    def __init__(self, source: str | os.PathLike[str], verify: bool = False) -> None:
+    def __init__(self, source: str | os.PathLike[str], verify: bool = False,
+                 identity: Identity | None = None) -> None:
+        """``identity``: ``Identity.of(source)`` taken before the read starts (else taken here);
+        ``finish`` maps the entry only where it is still the file's."""
         self.source = Path(source)
-        self.identity = Identity.of(source)
+        self.identity = Identity.of(source) if identity is None else identity
         self.full_hash = full_hash(source) if verify else None
         self.final = folder() / f"{entry_name(source)}.pack"
         self._stack = contextlib.ExitStack()
@@ -373,7 +379,7 @@ class PackWriter:
     def _full(self, exc: BaseException) -> CacheFull:
         self.abandon()
         detail = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        warn_once(f"tractogram cache: {self.source} is not cached ({detail} in {folder()}); "
+        warn(f"tractogram cache: {self.source} is not cached ({detail} in {folder()}); "
                   "read from the file")
         return CacheFull(detail)
 
@@ -418,15 +424,10 @@ class PackWriter:
                 raise OSError(errno.EINVAL, "points misplaced")
             if self._mm is not None:
                 self._mm.flush()
-            os.ftruncate(self.fd, total)
-            if hasattr(os, "posix_fallocate") and total:
-                os.posix_fallocate(self.fd, 0, total)
+            _reserve(self.fd, total)
             for key in ("offsets", "order", "cumsum") if in_place else arrays:
                 _pwrite_array(self.fd, arrays[key], meta["arrays"][key][0])
-            _write_header(self.fd, MAGIC, meta)
-            os.fdatasync(self.fd)
-            os.chmod(self.tmp, 0o644)
-            os.replace(self.tmp, self.final)
+            _commit(self.fd, self.tmp, self.final, MAGIC, meta)
             # the writable map holds a dup of the fd, and with it the lock: let readers in
             fcntl.flock(self.fd, fcntl.LOCK_UN)
         except OSError as exc:

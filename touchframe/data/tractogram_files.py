@@ -94,13 +94,16 @@ class TractogramFile:
         uncached one is read into a new entry where the cache can take it (else into memory)."""
         writer = None
         if self.cacheable:
-            entry = tractogram_cache.open_entry(self.path, self.verify)
+            identity = None  # taken once for the lookup and the conversion (None: each tries again)
+            with contextlib.suppress(OSError):
+                identity = tractogram_cache.Identity.of(self.path)
+            entry = tractogram_cache.open_entry(self.path, self.verify, identity)
             if entry is not None:
                 self.cache_entry = entry
                 self.warnings.extend(entry.warnings)
                 return entry.tractogram
             with contextlib.suppress(tractogram_cache.CacheFull, OSError):
-                writer = tractogram_cache.PackWriter(self.path, self.verify)
+                writer = tractogram_cache.PackWriter(self.path, self.verify, identity)
         before = len(self.warnings)
         verb = "converting" if writer is not None else "reading"
         bar = TerminalBar(f"{verb} {self.path.name}") if self.progress is None else None
