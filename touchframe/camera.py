@@ -35,7 +35,8 @@ class Camera:
         return {"rotation": list(self.rotation), "pan": list(self.pan), "zoom": self.zoom}
 
 
-def _finite(value: object) -> bool:
+def finite_number(value: object) -> bool:
+    """A JSON number that is finite (an int or a float, never a bool, NaN or an infinity)."""
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
@@ -47,12 +48,12 @@ def camera_from_json(obj: object) -> Camera:
     if not isinstance(obj, dict):
         raise ValueError("camera must be a JSON object with rotation, pan, zoom")
     rotation, pan, zoom = obj.get("rotation"), obj.get("pan", [0.0, 0.0]), obj.get("zoom", 1.0)
-    if not (isinstance(rotation, list) and len(rotation) == 4 and all(map(_finite, rotation))
+    if not (isinstance(rotation, list) and len(rotation) == 4 and all(map(finite_number, rotation))
             and any(rotation)):
         raise ValueError(f"camera.rotation must be 4 finite numbers (w, x, y, z), got {rotation!r}"[:200])
-    if not (isinstance(pan, list) and len(pan) == 2 and all(map(_finite, pan))):
+    if not (isinstance(pan, list) and len(pan) == 2 and all(map(finite_number, pan))):
         raise ValueError(f"camera.pan must be 2 finite numbers (mm), got {pan!r}"[:200])
-    if not (_finite(zoom) and zoom > 0):
+    if not (finite_number(zoom) and zoom > 0):
         raise ValueError(f"camera.zoom must be a positive number, got {zoom!r}"[:200])
     return Camera(qt.normalize(tuple(float(c) for c in rotation)),  # type: ignore[arg-type]
                   (float(pan[0]), float(pan[1])), float(zoom))

@@ -22,7 +22,6 @@ handed the thing halfway.  Everything is measured in surface millimetres.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -159,12 +158,12 @@ class Crowd:
             user = self.device_users.get(device_user)
             person = self.people.get(user) if user is not None else None
             if person is None:
-                person = self._new(t, device_user)
+                person = self._new(device_user)
                 self.device_users[device_user] = person.user
         else:
             person = (self._within_reach(x, y)
                       or (frame_zone(x, y, self.th).where is None and self._frame_holder())
-                      or self._new(t, None))
+                      or self._new(None))
         self.present[person.user] = person
         self.owner[touch] = person.user
         person.lifted = None
@@ -172,7 +171,7 @@ class Crowd:
 
     def _within_reach(self, x: float, y: float) -> Person | None:
         best, best_d = None, self.settings.reach_mm
-        w, h = self.w, self.h
+        distance_mm = self.th.distance_mm
         for person in self.present.values():
             if person.device_user is not None:
                 continue  # the device says who its touches are: never guess one in
@@ -180,7 +179,7 @@ class Crowd:
             points = ([(p.x, p.y) for p in touches.values()] if touches
                       else [person.lifted[1:]] if person.lifted is not None else [])
             for px, py in points:
-                d = math.hypot((x - px) * w, (y - py) * h)
+                d = distance_mm(px, py, x, y)
                 if d <= best_d:
                     best, best_d = person, d
         return best
@@ -191,7 +190,7 @@ class Crowd:
             return touching[0]
         return None
 
-    def _new(self, t: float, device_user: int | None) -> Person:
+    def _new(self, device_user: int | None) -> Person:
         user = len(self.people) + 1
         person = Person(user, GestureMachine(self.settings, self.surface), device_user=device_user)
         if not self.present:  # an empty wall: whoever left it hands over their mode

@@ -46,8 +46,7 @@ class TouchLog:
 
     @property
     def device(self) -> dict[str, Any]:
-        device = self.header.get("device")
-        return device if isinstance(device, dict) else {}
+        return header_device(self.header)
 
     @property
     def start_camera(self) -> Camera | None:
@@ -59,10 +58,14 @@ class TouchLog:
 
     @property
     def max_contacts(self) -> int | None:
-        device = self.header.get("device")
-        if isinstance(device, dict) and isinstance(device.get("max_contacts"), int):
-            return device["max_contacts"]
-        return None
+        max_contacts = self.device.get("max_contacts")
+        return max_contacts if isinstance(max_contacts, int) else None
+
+
+def header_device(header: dict[str, Any]) -> dict[str, Any]:
+    """A log header's ``device`` object, or ``{}`` where it has none (or not an object)."""
+    device = header.get("device")
+    return device if isinstance(device, dict) else {}
 
 
 def _is_number(value: Any) -> bool:

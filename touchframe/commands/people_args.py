@@ -10,6 +10,7 @@ from typing import Any
 from touchframe.commands.sizes import parse_surface
 from touchframe.crowd import USERS, collaborates
 from touchframe.touch_surface import Surface
+from touchframe.touchlog import header_device
 
 
 def add_people_arguments(parser: argparse.ArgumentParser) -> None:
@@ -40,9 +41,8 @@ def header_users(header: dict[str, Any]) -> str:
 
 
 def log_collaborates(users: str, header: dict[str, Any], max_contacts: int | None) -> bool:
-    device = header.get("device")
     chosen = "1" if users == "1" else header_users(header)
-    return collaborates(chosen, device if isinstance(device, dict) else None, max_contacts)
+    return collaborates(chosen, header_device(header), max_contacts)
 
 
 def transport_collaborates(users: str, transport: Any) -> bool:

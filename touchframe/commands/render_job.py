@@ -156,10 +156,6 @@ def _stderr(line: str) -> None:
     print(line, file=sys.stderr)
 
 
-def _number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
 def camera_from_json(obj: Any, source: str):
     """A ``Camera`` from ``replay --final`` output or its ``camera`` object."""
     from touchframe import camera
@@ -232,6 +228,7 @@ def frame_state(final: dict | None, bounds, source: str = "camera", render: Any 
     the regions select (``select_fibers``), so a replayed or saved selection draws only those,
     as the explorer does."""
     from renderers.base import FrameState
+    from touchframe.camera import finite_number
     from touchframe.scene import AXES, SELECTIONS, Box, Scene, Sphere
 
     scene = Scene(bounds=bounds)
@@ -239,7 +236,7 @@ def frame_state(final: dict | None, bounds, source: str = "camera", render: Any 
     spheres, shape = scene.spheres, scene.selection
     if final:
         p = final.get("planes")
-        if isinstance(p, dict) and all(_number(p.get(a)) for a in AXES):
+        if isinstance(p, dict) and all(finite_number(p.get(a)) for a in AXES):
             planes = tuple(bounds.clamp(i, float(p[a])) for i, a in enumerate(AXES))
         b = final.get("boxes")
         if isinstance(b, list) and b:

@@ -116,7 +116,7 @@ def _sphere_under(proj: Projection, touch: Touch, scene: Scene) -> tuple[SphereH
     if hit is None:
         return None, None
     center = spheres[hit.sphere].center
-    p = view_plane_point(proj, touch, center)
+    p = ray_view_plane(origin, direction, proj.view_axis(), center)  # view_plane_point's, on this ray
     if p is None:
         return hit, None
     return hit, (center[0] - p[0], center[1] - p[1], center[2] - p[2])

@@ -79,6 +79,7 @@ class Retain:
         person's: only touches within ``reach_mm`` (where they went down) make it no tap."""
         s = th.settings
         self.reach_mm = s.reach_mm if per_person else math.inf
+        self.th = th
         self.w = th.width_mm
         self.h = th.height_mm
         self.s = s
@@ -127,7 +128,9 @@ class Retain:
         self.next_deadline = min((h.deadline for h in self.held.values()), default=math.inf)
 
     def _within_reach(self, x0: float, y0: float, x1: float, y1: float) -> bool:
-        return math.hypot((x1 - x0) * self.w, (y1 - y0) * self.h) <= self.reach_mm
+        if self.reach_mm == math.inf:
+            return True
+        return self.th.distance_mm(x0, y0, x1, y1) <= self.reach_mm
 
     def _near(self, x: float, y: float) -> list[_Track]:
         """The touches down that may be the same person's as one at (x, y): all of them,
