@@ -146,8 +146,7 @@ class Crowd:
     """The selection mode of a wall nobody has touched yet (the scene's, at the start)."""
 
     def __post_init__(self) -> None:
-        th = self.th = self.settings.resolve(self.surface)
-        self.w, self.h = th.width_mm, th.height_mm
+        self.th = self.settings.resolve(self.surface)
 
     # ------------------------------------------------------------------ who touched
     def assign(self, touch: int, x: float, y: float, t: float, device_user: int | None) -> Person:
