@@ -9,7 +9,6 @@ but the loopback address and ends by itself: a test or bench must never spray a 
 from __future__ import annotations
 
 import contextlib
-import ipaddress
 import os
 import signal
 import socket
@@ -23,6 +22,8 @@ from typing import Any
 
 from pythonosc.osc_bundle_builder import IMMEDIATELY, OscBundleBuilder
 from pythonosc.osc_message_builder import OscMessageBuilder
+
+from devices.tuio.transport import is_loopback
 
 Point = tuple[int, float, float]
 """(session id, x, y), x and y normalized."""
@@ -65,7 +66,7 @@ def ptr_bundle(frame: int, points: Sequence[Point], user: int = 0, alive: Iterab
 
 def loopback_socket(source: str = "127.0.0.1") -> socket.socket:
     """A UDP socket bound to a loopback address (any of 127.0.0.0/8: a second sender)."""
-    if not ipaddress.ip_address(source).is_loopback:
+    if not is_loopback(source):
         raise ValueError(f"send from the loopback address only, not {source}")
     sock = socket.socket(socket.AF_INET6 if ":" in source else socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind((source, 0))
@@ -77,7 +78,7 @@ def send_paced(sock: socket.socket, to: tuple[str, int], packets: Sequence[bytes
     """Send ``packets`` round-robin at ``rate`` per second for ``seconds`` (both bounded) to the
     loopback address ``to``; returns how many were sent.  Paced in batches of a millisecond's
     worth, so the sender does not become the CPU hog it is meant to simulate."""
-    if not ipaddress.ip_address(to[0]).is_loopback:
+    if not is_loopback(to[0]):
         raise ValueError(f"send to the loopback address only, not {to[0]}")
     if not (0 < rate <= 1_000_000 and 0 < seconds <= 60):
         raise ValueError("rate must be in (0, 1e6] packets/s and seconds in (0, 60]")
@@ -102,7 +103,7 @@ class Flood:
     ``stop()`` return how many packets it sent.  The child ends by itself after ``seconds``."""
 
     def __init__(self, to: tuple[str, int], rate: float, seconds: float, cursors: int = 10) -> None:
-        if not ipaddress.ip_address(to[0]).is_loopback:
+        if not is_loopback(to[0]):
             raise ValueError(f"send to the loopback address only, not {to[0]}")
         self.args = [sys.executable, "-m", "devices.tuio.encode", to[0], str(to[1]), str(rate),
                      str(seconds), str(cursors)]

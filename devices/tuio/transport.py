@@ -139,7 +139,8 @@ def parse_allow(text: str) -> tuple[Network, ...]:
     return tuple(nets)
 
 
-def _is_loopback(address: str) -> bool:
+def is_loopback(address: str) -> bool:
+    """Whether the IP address ``address`` is a loopback one (``ValueError`` for a non-address)."""
     return ipaddress.ip_address(address).is_loopback
 
 
@@ -158,7 +159,7 @@ def parse_spec(spec: str, allow: str | None = None) -> TuioConfig:
     except ValueError:
         raise DeviceError(f"{spec!r}: bind to an IP address (e.g. 0.0.0.0), not the name {bind!r}") \
             from None
-    if allow is None and not _is_loopback(bind):
+    if allow is None and not is_loopback(bind):
         raise DeviceError(f"{spec}: listening beyond the loopback address needs --tuio-allow "
                           f"ADDR|CIDR[,…] (the trackers that may send)")
     nets = parse_allow(allow) if allow is not None else LOOPBACK

@@ -428,20 +428,19 @@ def project(view: View, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return px, depth >= view.near
 
 
-def box_shapes(view: View, boxes: tuple[Box, ...], lit_face: tuple[int, int, int] | None,
-               scale: float = 1.0, lit_faces: tuple[tuple[tuple[int, int, int], str], ...] = ()) -> Shapes:
-    """Each box's 12 edges (edges with a corner behind the near plane are left out), and the lit
+def box_shapes(view: View, boxes: tuple[Box, ...], scale: float = 1.0,
+               lit_faces: tuple[tuple[tuple[int, int, int], str], ...] = ()) -> Shapes:
+    """Each box's 12 edges (edges with a corner behind the near plane are left out), and each lit
     face filled and outlined in the accent colour; ``lit_faces``: (face, pattern) each, where
     several people each hold a box."""
     strokes: list[Stroke] = []
     fills: list[Fill] = []
-    lit = (((lit_face, "solid"),) if lit_face is not None else ()) + lit_faces
     for index, box in enumerate(boxes):
         px, ok = project(view, box_corners(box))
         for i, j in BOX_EDGES:
             if ok[i] and ok[j]:
                 strokes.append(Stroke(px[[i, j]], LINE_WIDTH * scale, INK))
-        for (box_index, axis, sign), pattern in lit:
+        for (box_index, axis, sign), pattern in lit_faces:
             face = list(box_face(axis, sign)) if box_index == index and axis in (0, 1, 2) else None
             if face is not None and ok[face].all():
                 quad = px[face]
@@ -489,14 +488,13 @@ def sphere_outline(view: View, sphere: Sphere, segments: int = SPHERE_SEGMENTS) 
     return px if ok.all() else None
 
 
-def sphere_shapes(view: View, spheres: tuple[Sphere, ...], lit: int | None, scale: float = 1.0,
+def sphere_shapes(view: View, spheres: tuple[Sphere, ...], scale: float = 1.0,
                   patterns: dict[int, str] | None = None) -> Shapes:
-    """Each sphere's silhouette; the grabbed one (``lit``, or each in ``patterns``: sphere ->
-    its grabber's pattern) filled and outlined in the accent colour, as a lit box face is."""
+    """Each sphere's silhouette; each grabbed one (in ``patterns``: sphere -> its grabber's
+    pattern) filled and outlined in the accent colour, as a lit box face is."""
     strokes: list[Stroke] = []
     fills: list[Fill] = []
-    grabbed = {lit: "solid"} if lit is not None else {}
-    grabbed.update(patterns or {})
+    grabbed = patterns or {}
     for index, sphere in enumerate(spheres):
         px = sphere_outline(view, sphere)
         if px is None:
@@ -529,7 +527,7 @@ def boxes_shown(view: View) -> bool:
 def spheres_shown(view: View) -> bool:
     """Spheres are drawn in selection mode when spheres select, and while one is grabbed."""
     state = view.state
-    grabbed = any(getattr(p, "lit_sphere", None) is not None for p in people(view))
+    grabbed = any(p.lit_sphere is not None for p in people(view))
     return bool(state.spheres) and ((state.selection_mode and state.selection == "spheres") or grabbed)
 
 
@@ -538,22 +536,23 @@ def overlay_wanted(view: View) -> bool:
     return view.state.overlay is not None or boxes_shown(view) or spheres_shown(view)
 
 
+def _extend(out: Shapes, part: Shapes) -> None:
+    """Append ``part``'s strokes and fills to ``out``'s."""
+    out.strokes.extend(part.strokes)
+    out.fills.extend(part.fills)
+
+
 def person_shapes(ov: Overlay, size: tuple[float, float], scale: float) -> Shapes:
     """One person's icons and plane lines, in their pattern, and their touch marks."""
     out = Shapes([], [])
-
-    def add(part: Shapes) -> None:
-        out.strokes.extend(part.strokes)
-        out.fills.extend(part.fills)
-
     if ov.edge_icon is not None:
         edge, kind, x, y = ov.edge_icon
-        add(edge_icon(edge, kind, x, y, ov.border, size, scale))  # type: ignore[arg-type]
+        _extend(out, edge_icon(edge, kind, x, y, ov.border, size, scale))  # type: ignore[arg-type]
     if ov.zoom_corner is not None:
-        add(zoom_icon(ov.zoom_corner, ov.border, size, scale))  # type: ignore[arg-type]
+        _extend(out, zoom_icon(ov.zoom_corner, ov.border, size, scale))  # type: ignore[arg-type]
     if ov.plane_lines and ov.plane_origin is not None:
-        add(plane_lines_shapes(ov.plane_lines, ov.plane_origin, ov.chosen_plane, ov.border,
-                               size, scale))  # type: ignore[arg-type]
+        _extend(out, plane_lines_shapes(ov.plane_lines, ov.plane_origin, ov.chosen_plane,
+                                        ov.border, size, scale))  # type: ignore[arg-type]
     if ov.user is None:
         return out
     pattern = pattern_of(ov.user)
@@ -566,23 +565,18 @@ def overlay_shapes(view: View) -> Shapes:
     size = tuple(float(s) for s in view.image_size)
     scale = float(view.pixel_scale)
     out = Shapes([], [])
-
-    def add(part: Shapes) -> None:
-        out.strokes.extend(part.strokes)
-        out.fills.extend(part.fills)
-
     ov: Overlay | None = view.state.overlay
     everyone = people(view)
     if boxes_shown(view):
         faces = tuple((p.lit_face, pattern_of(p.user)) for p in everyone if p.lit_face is not None)
-        add(box_shapes(view, view.state.boxes, None, scale, faces))
+        _extend(out, box_shapes(view, view.state.boxes, scale, faces))
     if spheres_shown(view):
         grabbed = {p.lit_sphere: pattern_of(p.user) for p in everyone if p.lit_sphere is not None}
-        add(sphere_shapes(view, view.state.spheres, None, scale, grabbed))
+        _extend(out, sphere_shapes(view, view.state.spheres, scale, grabbed))
     if ov is not None:
-        add(frame_shapes(ov.border, size, scale))  # type: ignore[arg-type]
+        _extend(out, frame_shapes(ov.border, size, scale))  # type: ignore[arg-type]
     for person in everyone:
-        add(person_shapes(person, size, scale))  # type: ignore[arg-type]
+        _extend(out, person_shapes(person, size, scale))  # type: ignore[arg-type]
     return out
 
 

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from touchframe.commands.explorer.frames import FULL_DETAIL, PARTS
 from touchframe.commands.sizes import DEFAULT_SIZE, add_size_argument
 from touchframe.console import UserError, print_json
 from touchframe.instrument import (
@@ -67,10 +68,6 @@ def pinned_camera() -> Any:
 
 def _median_ms(values: list[float]) -> float | None:
     return round(1000 * statistics.median(values), 2) if values else None
-
-
-PARTS = ("select", "render", "hints+read")
-"""``worker.Rendered.parts``: the render thread's frame, part by part."""
 
 
 def scene_state(scene: Any) -> tuple[Any, ...]:
@@ -109,8 +106,6 @@ class FrameNumbers:
     def add(self, rendered: Any, shown_t: float, blit_s: float, shows: Any = None) -> None:
         """One frame on screen (``AppBench``'s ``FRAME`` mark): ``rendered`` is not kept;
         ``shows``: the snapshot the screen reflects (default: the frame's own)."""
-        from touchframe.commands.explorer.hold import FULL_DETAIL
-
         self.frames += 1
         self.shown(shows if shows is not None else rendered.snapshot, shown_t)
         self.frame_s.append(rendered.render_s)
@@ -225,8 +220,6 @@ class AppBench(NullObserver):
     @staticmethod
     def _start_replay_at_full_detail(app: Any) -> None:
         """The replay starts with the first full-detail frame on screen, not the first frame."""
-        from touchframe.commands.explorer.hold import FULL_DETAIL
-
         explorer = app.explorer
         start = explorer.start_replay
 

@@ -46,6 +46,13 @@ from touchframe.settings import Settings
 PREVIEW_STRIDE = 2
 """Voxel stride of the first, quick preparation (full detail follows)."""
 
+FULL_DETAIL = "full detail"
+"""``FrameMaker.detail`` of a frame from the full-resolution meshes (``worker.Rendered.detail``)."""
+
+PARTS = ("select", "render", "hints+read")
+"""The last frame's parts that ``FrameMaker.frame`` times in ``FrameMaker.timings``
+(``worker.Rendered.parts``): the render thread's frame, part by part."""
+
 
 class Abandoned(Exception):
     """A frame given up between two passes (``FrameMaker.frame(abandon=...)``)."""
@@ -125,7 +132,7 @@ class FrameMaker:
         if self.stage == 0:
             return "loading"
         stride = self.stages[self.stage - 1]
-        return "full detail" if stride == 1 else f"preview (voxel stride {stride})"
+        return FULL_DETAIL if stride == 1 else f"preview (voxel stride {stride})"
 
     @property
     def done(self) -> bool:
@@ -230,7 +237,7 @@ class FrameMaker:
                              if approximate else "selection exact")
         self._approximate = bool(approximate)
         return FrameState.from_scene(snap.scene, overlay=snap.overlay if hints else None, selected=selected,
-                                     moving=hints and snap.state != "Idle", clipped=clipped)  # a gesture runs
+                                     moving=hints and moving, clipped=clipped)  # a gesture runs
 
     def frame(self, snap: Snapshot, size: tuple[int, int], top_first: bool = True, coarse: bool = False,
               abandon: Callable[[], bool] | None = None) -> np.ndarray | None:
@@ -266,9 +273,7 @@ class FrameMaker:
             renderer.release()
             return self._frame(snap, size, top_first, False)
         t1 = time.perf_counter()
-        if self._print_frame is None:
-            self._print_frame = OffscreenFrame(self.gl)
-        framebuffer, _ = self._print_frame.resolved(renderer, framebuffer, 1, size)  # one-channel ink -> RGB
+        framebuffer, _ = self._offscreen().resolved(renderer, framebuffer, 1, size)  # one-channel ink -> RGB
         if self.painter is not None:
             with self.observer.span(HINTS):
                 self.painter.draw(view, framebuffer)
@@ -289,10 +294,14 @@ class FrameMaker:
         ``touchframe render`` after loading and preparing (both eyes through ``OffscreenFrame.render``,
         so they share the cyclopean decisions)."""
         assert self.gl is not None and self.render_scene is not None, "prepare_next() first"
+        return draw(self._offscreen(), self.renderer, self.render_scene, self.projection(snap.scene, size),
+                    size, ssaa, self.state(snap, hints=False))
+
+    def _offscreen(self) -> OffscreenFrame:
+        """The frame that resolves a picture (``frame``) and draws the print image, made on first use."""
         if self._print_frame is None:
             self._print_frame = OffscreenFrame(self.gl)
-        return draw(self._print_frame, self.renderer, self.render_scene, self.projection(snap.scene, size),
-                    size, ssaa, self.state(snap, hints=False))
+        return self._print_frame
 
     def warnings(self) -> list[str]:
         scene_warnings = self.render_scene.warnings if self.render_scene is not None else []

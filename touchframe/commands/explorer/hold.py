@@ -20,8 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-FULL_DETAIL = "full detail"
-"""``FrameMaker.detail`` of a frame from the full-resolution meshes (``worker.Rendered.detail``)."""
+from touchframe.commands.explorer.frames import FULL_DETAIL
 
 DRAW_TICKS = 2
 """Ticks between the one that finds the held frame on screen and the one that reads the pixels."""

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from touchframe.commands.explorer.frames import FrameMaker
+from touchframe.commands.explorer.frames import PARTS, FrameMaker
 from touchframe.commands.explorer.loop import Snapshot
 from touchframe.commands.sizes import DEFAULT_SIZE
 from touchframe.instrument import WAIT
@@ -180,8 +180,7 @@ class RenderWorker:
                 self.abandoned += 1
                 return True
             with self._cond:
-                parts = {k: self.maker.timings[k] for k in ("select", "render", "hints+read")
-                         if k in self.maker.timings}
+                parts = {k: self.maker.timings[k] for k in PARTS if k in self.maker.timings}
                 self._result = Rendered(snap, image, size, self.maker.detail, now, now - started, parts)
                 self._last_drawn = (snap.seq, size, self.maker.detail)
                 self.frames += 1
