@@ -33,7 +33,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from touchframe.commands.explorer.frames import FULL_DETAIL, PARTS
+from touchframe.commands.explorer.frames import PARTS
+from touchframe.commands.explorer.hold import FULL_DETAIL
 from touchframe.commands.sizes import DEFAULT_SIZE, add_size_argument
 from touchframe.console import UserError, print_json
 from touchframe.instrument import (

@@ -34,6 +34,7 @@ from renderers.gl import GLContext
 from renderers.overlay import OverlayPainter
 from renderers.view import View
 from touchframe.camera import Projection
+from touchframe.commands.explorer.hold import FULL_DETAIL
 from touchframe.commands.explorer.loop import Snapshot
 from touchframe.commands.render_job import clip_fibers, draw, select_fibers
 from touchframe.commands.scene_inputs import render_scene
@@ -46,8 +47,6 @@ from touchframe.settings import Settings
 PREVIEW_STRIDE = 2
 """Voxel stride of the first, quick preparation (full detail follows)."""
 
-FULL_DETAIL = "full detail"
-"""``FrameMaker.detail`` of a frame from the full-resolution meshes (``worker.Rendered.detail``)."""
 
 PARTS = ("select", "render", "hints+read")
 """The last frame's parts that ``FrameMaker.frame`` times in ``FrameMaker.timings``

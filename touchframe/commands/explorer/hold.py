@@ -20,7 +20,9 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from touchframe.commands.explorer.frames import FULL_DETAIL
+FULL_DETAIL = "full detail"
+"""What a frame at full detail says it is (``FrameMaker.detail``); the hold waits for it."""
+
 
 DRAW_TICKS = 2
 """Ticks between the one that finds the held frame on screen and the one that reads the pixels."""

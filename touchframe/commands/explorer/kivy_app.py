@@ -31,8 +31,8 @@ from kivy.uix.widget import Widget
 
 from touchframe.commands.explorer import keys
 from touchframe.commands.explorer.explorer import Explorer
-from touchframe.commands.explorer.frames import FULL_DETAIL
 from touchframe.commands.explorer.gl_bridge import FrameTexture
+from touchframe.commands.explorer.hold import FULL_DETAIL
 from touchframe.commands.explorer.preview import Similarity, scene_similarity
 from touchframe.events import DOWN, MOVE, UP
 from touchframe.instrument import BLIT, FRAME, INPUT, PREVIEW, SCENE, START, TICK
