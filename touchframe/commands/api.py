@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from touchframe.commands.render_job import DEFAULT_DPI, RenderRequest, render_image
+from touchframe.commands.render_job import DEFAULT_DPI, DEFAULT_SSAA, RenderRequest, render_image
 from touchframe.commands.sizes import DEFAULT_SIZE
 from touchframe.console import UserError
 from touchframe.data.scene_args import SceneRequest
@@ -49,8 +49,9 @@ __all__ = ["render"]
 
 def render(source: Any = "sample", *, size: tuple[int, int] = DEFAULT_SIZE, view: str | None = None,
            camera: str | os.PathLike[str] | dict | None = None, replay: str | os.PathLike[str] | None = None,
-           renderer: str | None = None, ssaa: int = 2, fibers: str | None = None, clip: str | None = None,
-           labels: Any = None, out: str | os.PathLike[str] | None = None) -> np.ndarray:
+           renderer: str | None = None, ssaa: int = DEFAULT_SSAA, fibers: str | None = None,
+           clip: str | None = None, labels: Any = None,
+           out: str | os.PathLike[str] | None = None) -> np.ndarray:
     """The picture of ``source`` as a (H, W, 3) uint8 array; ``size`` is (W, H), as ``--size``.
 
     ``view``: a named view framed to fit (``--view``); ``camera``: camera JSON (a path) or the

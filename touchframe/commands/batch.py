@@ -22,7 +22,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from touchframe.commands.sizes import add_size_argument
+from touchframe.commands.render_job import DEFAULT_DPI, DEFAULT_SSAA
+from touchframe.commands.sizes import add_size_argument, parse_size
 from touchframe.console import UserError
 from touchframe.style_names import OVERRIDES
 from touchframe.view_names import VIEWS
@@ -47,8 +48,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     cam.add_argument("--camera", default=None, help="camera JSON (replay --final) for every subject")
     cam.add_argument("--replay", default=None, help="touch log whose final camera every subject gets")
     add_size_argument(parser, "image size")
-    parser.add_argument("--ssaa", type=int, default=2, help="supersampling factor 1-4 (default 2)")
-    parser.add_argument("--dpi", type=float, default=300.0, help="DPI written to the PNGs (default 300)")
+    parser.add_argument("--ssaa", type=int, default=DEFAULT_SSAA,
+                        help=f"supersampling factor 1-4 (default {DEFAULT_SSAA})")
+    parser.add_argument("--dpi", type=float, default=DEFAULT_DPI,
+                        help=f"DPI written to the PNGs (default {DEFAULT_DPI:g})")
     parser.add_argument("--bw", action="store_true", help="1-bit black-and-white PNGs")
     parser.add_argument("--renderer", default=None, help="renderer name (default illustrative)")
     for key, values in OVERRIDES.items():
@@ -68,7 +71,6 @@ def _stderr(line: str) -> None:
 def options_of(args: argparse.Namespace):
     """The batch's ``Options`` from the flags, checked (a usage error is one line)."""
     from touchframe.commands.cohort.tasks import Options
-    from touchframe.commands.render import parse_size
     from touchframe.commands.render_job import RenderRequest
 
     size = parse_size(args.size)

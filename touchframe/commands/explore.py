@@ -52,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from touchframe.commands.render import parse_size
+    from touchframe.commands.sizes import parse_size
 
     if not (math.isfinite(args.speed) and args.speed > 0):
         raise UserError(f"--speed must be a positive number, got {args.speed}")
@@ -66,12 +66,8 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--replay {args.replay}: no such file")
     if args.renderer is not None:
         from renderers import registry
-        from renderers.base import RendererError
 
-        try:
-            registry.factory(args.renderer)
-        except RendererError as exc:
-            raise UserError(str(exc)) from None
+        registry.factory(args.renderer)  # an unknown one is a RendererError, one line
     from touchframe.atomic import check_out_dir
     from touchframe.commands.explorer.window_system import no_display_reason
 

@@ -52,13 +52,9 @@ def build_parser(selected: tuple[str, ...] | None = None) -> argparse.ArgumentPa
     return parser
 
 
-def _words(argv: Sequence[str]) -> tuple[str, ...]:
-    return tuple(argv[:2])
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    command = find(_words(argv))
+    command = find(tuple(argv[:2]))
     parser = build_parser(command.words if command else ())
     args, extra = parser.parse_known_args(argv)
     if extra and not merge_scene_items(args, extra):

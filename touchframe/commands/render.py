@@ -27,13 +27,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from touchframe.commands.render_job import (  # noqa: F401  (re-exported: the names render's callers know)
+from touchframe.commands.render_job import (
     DEFAULT_DPI,
-    DEFAULT_SIZE,
     DEFAULT_SSAA,
     RenderRequest,
-    camera_from_json,
-    frame_state,
+    camera_from_json,  # noqa: F401  (re-exported: tests/test_render_cli.py imports it from here)
     render,
 )
 from touchframe.commands.sizes import add_size_argument, parse_size
@@ -46,8 +44,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scene_arguments(parser, view=True)
     parser.add_argument("--out", required=True, help="PNG file to write (atomically)")
     add_size_argument(parser, "image size")
-    parser.add_argument("--ssaa", type=int, default=2, help="supersampling factor 1-4 (default 2)")
-    parser.add_argument("--dpi", type=float, default=300.0, help="DPI written to the PNG (default 300)")
+    parser.add_argument("--ssaa", type=int, default=DEFAULT_SSAA,
+                        help=f"supersampling factor 1-4 (default {DEFAULT_SSAA})")
+    parser.add_argument("--dpi", type=float, default=DEFAULT_DPI,
+                        help=f"DPI written to the PNG (default {DEFAULT_DPI:g})")
     parser.add_argument("--bw", action="store_true", help="write a 1-bit black-and-white PNG")
     parser.add_argument("--renderer", default=None,
                         help="renderer name (entry point group touchframe.renderers; default illustrative)")

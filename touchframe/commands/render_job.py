@@ -347,7 +347,6 @@ def render_image(request: RenderRequest, report: Callable[[str], None] | None = 
     that ``render`` writes, written to ``request.out`` too when it names a file. The Python API
     (``touchframe.commands.api``) takes the picture; the commands take the file."""
     from renderers import registry
-    from renderers.base import RendererError
     from renderers.frame import OffscreenFrame
     from renderers.gl import GLContext, memory_report
     from renderers.png import to_bw, write_png
@@ -389,25 +388,22 @@ def render_image(request: RenderRequest, report: Callable[[str], None] | None = 
     for note in iso_notes(spec):
         notes.append(note)
         say(f"touchframe: {note}")
+    renderer = registry.create(request.renderer or registry.DEFAULT)
+    gl = GLContext.create()
     try:
-        renderer = registry.create(request.renderer or registry.DEFAULT)
-        gl = GLContext.create()
-        try:
-            renderer.prepare(gl, scene)
-            frame = OffscreenFrame(gl)
-            anaglyph = bool(request.anaglyph or scene.style.anaglyph)
-            with TerminalBar(f"rendering {out.name if out else 'the picture'}") as bar:  # a step per tile
-                image = draw(frame, renderer, scene, projection, (width, height), request.ssaa, state,
-                             tile=request.tile, anaglyph=request.anaglyph, progress=bar)
-            entries = memory_report(gl, renderer) + frame.memory()
-            for warning in [*scene.warnings, *getattr(renderer, "warnings", [])]:
-                warn(warning)
-            frame.release()
-            renderer.release()
-        finally:
-            gl.release()
-    except RendererError as exc:
-        raise UserError(str(exc)) from None
+        renderer.prepare(gl, scene)
+        frame = OffscreenFrame(gl)
+        anaglyph = bool(request.anaglyph or scene.style.anaglyph)
+        with TerminalBar(f"rendering {out.name if out else 'the picture'}") as bar:  # a step per tile
+            image = draw(frame, renderer, scene, projection, (width, height), request.ssaa, state,
+                         tile=request.tile, anaglyph=anaglyph, progress=bar)
+        entries = memory_report(gl, renderer) + frame.memory()
+        for warning in [*scene.warnings, *getattr(renderer, "warnings", [])]:
+            warn(warning)
+        frame.release()
+        renderer.release()
+    finally:
+        gl.release()
     picture = to_bw(image) if request.bw else image
     if out is not None:
         write_png(out, picture, dpi=request.dpi)

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-COMMANDS_PACKAGE = "touchframe.commands"
-
 
 @dataclass(frozen=True)
 class Command:

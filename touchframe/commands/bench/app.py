@@ -304,7 +304,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from touchframe.commands.render import parse_size
+    from touchframe.commands.sizes import parse_size
 
     if not (args.seconds > 0 and 0.1 <= args.moving_scale <= 1):
         raise UserError(f"--seconds must be > 0 and --moving-scale in 0.1..1, got {args.seconds}, "

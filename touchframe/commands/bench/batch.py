@@ -118,7 +118,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from touchframe.commands.render import parse_size
+    from touchframe.commands.sizes import parse_size
 
     counts = _worker_counts(args.workers)
     if args.subjects < 1:

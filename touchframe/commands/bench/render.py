@@ -426,7 +426,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from renderers.base import RendererError
     from renderers.frame import MAX_SSAA
     from touchframe.commands.bench.phantoms import GYROID_MIN_TRIANGLES
 
@@ -442,11 +441,8 @@ def run(args: argparse.Namespace) -> int:
     mesh_triangles = getattr(args, "mesh_triangles", 0) or 0
     if mesh_triangles and mesh_triangles < GYROID_MIN_TRIANGLES:
         raise UserError(f"--mesh-triangles must be at least {GYROID_MIN_TRIANGLES}, got {mesh_triangles}")
-    try:
-        result = bench_render(size, ssaa, getattr(args, "renderer", None), runs,
-                              fibers=getattr(args, "fibers", 0) or 0, full=getattr(args, "full", False),
-                              mesh_triangles=mesh_triangles)
-    except RendererError as exc:
-        raise UserError(str(exc)) from None
+    result = bench_render(size, ssaa, getattr(args, "renderer", None), runs,
+                          fibers=getattr(args, "fibers", 0) or 0, full=getattr(args, "full", False),
+                          mesh_triangles=mesh_triangles)
     print(json.dumps(result) if getattr(args, "json", False) else format_report(result))
     return 0

@@ -420,11 +420,6 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--out must name a .png file, got {out!r}")
     if out and not Path(out).resolve().parent.is_dir():
         raise UserError(f"--out: folder {str(Path(out).parent)!r} does not exist")
-    from renderers.base import RendererError
-
-    try:
-        result = bench_vtk(size, runs, mesh_triangles, out, vtk)
-    except RendererError as exc:
-        raise UserError(str(exc)) from None
+    result = bench_vtk(size, runs, mesh_triangles, out, vtk)
     print(json.dumps(result) if getattr(args, "json", False) else format_report(result))
     return 0

@@ -14,13 +14,11 @@ from typing import IO
 from devices.hid.recorder import (
     MAX_WARNINGS,
     Decoded,
-    HidRecordingError,
     choose_device,
     decode_recording,
     parse_surface,
     read_recordings_path,
 )
-from touchframe.console import UserError
 from touchframe.touchlog import format_contact
 
 
@@ -45,10 +43,7 @@ def print_warnings(decoded: Decoded, source: str, stream: IO[str]) -> None:
 def run(args: argparse.Namespace) -> int:
     """``touchframe devices decode FILE.hid [--surface WxH]``: the touch log v1 on stdout."""
     surface_px = parse_surface(args.surface)
-    try:
-        recordings = read_recordings_path(args.file)
-    except HidRecordingError as exc:
-        raise UserError(str(exc)) from None
+    recordings = read_recordings_path(args.file)
     recording, decoder = choose_device(recordings)
     if len(recordings) > 1:
         print(f"touchframe: note: {args.file}: {len(recordings)} devices recorded; decoding "

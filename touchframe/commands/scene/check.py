@@ -15,8 +15,7 @@ import argparse
 
 import numpy as np
 
-from touchframe.console import UserError
-from touchframe.data.errors import DataError, warning
+from touchframe.data.errors import warning
 from touchframe.data.from_toml import load_scene
 from touchframe.data.iso import iso_problem
 from touchframe.data.spec import SceneSpec
@@ -68,9 +67,11 @@ def report(scene: SceneSpec) -> tuple[list[str], list[str]]:
                      f"{len(surface.vertices)} vertices  {len(surface.faces)} triangles{shift}")
         lines.append(f"  bounds {_range(surface.world_bounds())} mm")
     tractogram_warnings = scene.tractogram_warnings()
+    total = 0
     for spec in scene.tractograms:
         opened = scene.tractogram_file(spec.path)
         facts = opened.facts()  # a big .tck: header counts, bounds of a sample
+        total += facts.n_streamlines
         box = facts.bounds
         where = f"bounds {_range(box)} mm" if box is not None else "no points"
         where += "" if facts.exact else " (header counts; bounds of a sample)"
@@ -79,7 +80,6 @@ def report(scene: SceneSpec) -> tuple[list[str], list[str]]:
     for opened in [*scene.volumes(), *scene.surfaces()]:
         warnings.extend(opened.warnings)
     warnings.extend(tractogram_warnings)
-    total = sum(scene.tractogram_file(s.path).facts().n_streamlines for s in scene.tractograms)
     surfaces = f"{len(scene.surface_entries())} surfaces, " if scene.surface_entries() else ""
     lines.append(f"total: {len(scene.volume_entries())} volumes, {surfaces}"
                  f"{len(scene.tractograms)} tractograms, {total} streamlines")
@@ -95,10 +95,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    try:
-        lines, warnings = report(load_scene(args.scene_file))
-    except DataError as exc:
-        raise UserError(str(exc)) from None
+    lines, warnings = report(load_scene(args.scene_file))
     for line in lines + warnings:
         print(line)
     return 0

@@ -16,7 +16,6 @@ from pathlib import Path
 
 from touchframe.commands.scene.check import report
 from touchframe.console import UserError
-from touchframe.data.errors import DataError
 from touchframe.data.from_toml import load_scene
 from touchframe.data.to_toml import scene_toml
 
@@ -35,14 +34,11 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else None
     if out is not None and not out.parent.is_dir():
         raise UserError(f"{out}: folder {out.parent} does not exist")
-    try:
-        spec = load_scene(args.scene_file)
-        if not spec.from_files:
-            raise UserError(f"{args.scene_file}: scene new takes data files and folders, not a scene")
-        report(spec)  # every file read as scene check reads it; the first bad one is a DataError
-        text = scene_toml(spec, out.resolve().parent if out else Path.cwd())
-    except DataError as exc:
-        raise UserError(str(exc)) from None
+    spec = load_scene(args.scene_file)
+    if not spec.from_files:
+        raise UserError(f"{args.scene_file}: scene new takes data files and folders, not a scene")
+    report(spec)  # every file read as scene check reads it; the first bad one is a DataError
+    text = scene_toml(spec, out.resolve().parent if out else Path.cwd())
     if out is None:
         print(text, end="")
     else:
