@@ -22,8 +22,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from touchframe.commands.render_job import DEFAULT_DPI, DEFAULT_SSAA
-from touchframe.commands.sizes import add_size_argument, parse_size
+from touchframe.commands.render import add_picture_arguments
+from touchframe.commands.sizes import parse_size
 from touchframe.console import UserError
 from touchframe.style_names import OVERRIDES
 from touchframe.view_names import VIEWS
@@ -47,13 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     cam = parser.add_mutually_exclusive_group()
     cam.add_argument("--camera", default=None, help="camera JSON (replay --final) for every subject")
     cam.add_argument("--replay", default=None, help="touch log whose final camera every subject gets")
-    add_size_argument(parser, "image size")
-    parser.add_argument("--ssaa", type=int, default=DEFAULT_SSAA,
-                        help=f"supersampling factor 1-4 (default {DEFAULT_SSAA})")
-    parser.add_argument("--dpi", type=float, default=DEFAULT_DPI,
-                        help=f"DPI written to the PNGs (default {DEFAULT_DPI:g})")
-    parser.add_argument("--bw", action="store_true", help="1-bit black-and-white PNGs")
-    parser.add_argument("--renderer", default=None, help="renderer name (default illustrative)")
+    add_picture_arguments(parser, "the PNGs")
     for key, values in OVERRIDES.items():
         parser.add_argument(f"--{key}", choices=values, default=None,
                             help=f"every subject's [style] {key} (as render's --{key})")

@@ -37,20 +37,26 @@ from touchframe.commands.render_job import (
 from touchframe.commands.sizes import add_size_argument, parse_size
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The ``render`` flags (the same lines as in ``touchframe.commands.main.build_parser``)."""
-    from touchframe.data.scene_args import add_scene_arguments  # stdlib only
-
-    add_scene_arguments(parser, view=True)
-    parser.add_argument("--out", required=True, help="PNG file to write (atomically)")
+def add_picture_arguments(parser: argparse.ArgumentParser, pngs: str = "the PNG") -> None:
+    """How each picture is made, the same flags for ``render`` (one PNG) and ``batch`` (one per
+    subject): ``--size``, ``--ssaa``, ``--dpi``, ``--bw``, ``--renderer``."""
     add_size_argument(parser, "image size")
     parser.add_argument("--ssaa", type=int, default=DEFAULT_SSAA,
                         help=f"supersampling factor 1-4 (default {DEFAULT_SSAA})")
     parser.add_argument("--dpi", type=float, default=DEFAULT_DPI,
-                        help=f"DPI written to the PNG (default {DEFAULT_DPI:g})")
-    parser.add_argument("--bw", action="store_true", help="write a 1-bit black-and-white PNG")
+                        help=f"DPI written to {pngs} (default {DEFAULT_DPI:g})")
+    parser.add_argument("--bw", action="store_true", help=f"write {pngs} as 1-bit black and white")
     parser.add_argument("--renderer", default=None,
                         help="renderer name (entry point group touchframe.renderers; default illustrative)")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The ``render`` flags: the scene, the file, the picture, its camera."""
+    from touchframe.data.scene_args import add_scene_arguments  # stdlib only
+
+    add_scene_arguments(parser, view=True)
+    parser.add_argument("--out", required=True, help="PNG file to write (atomically)")
+    add_picture_arguments(parser)
     cam = parser.add_mutually_exclusive_group()
     cam.add_argument("--camera", default=None,
                      help="camera JSON: the output of 'touchframe replay --final' or its 'camera'")
