@@ -51,7 +51,7 @@ def made(monkeypatch) -> Counter:
     monkeypatch.setattr(shown, "_anatomy", counting("anatomy", shown._anatomy, lambda s: s.name))
     monkeypatch.setattr(scene_inputs, "smooth_mask", counting("smooth", scene_inputs.smooth_mask,
                                                               lambda m, sigma: m.shape))
-    monkeypatch.setattr(scene_inputs, "open", counting("digest", open), raising=False)
+    monkeypatch.setattr(scene_inputs, "file_digest", counting("digest", scene_inputs.file_digest))
     return made
 
 
