@@ -122,6 +122,23 @@ def test_header_defects_are_errors_on_line_1(text, fragment):
     assert_error(text, 1, fragment)
 
 
+@pytest.mark.parametrize("value", [True, False, 0, -1, "3", 1.5, 2.0, [2]])
+def test_header_max_contacts_must_be_a_positive_integer(value):
+    text = header_with(device={"kind": "hid", "max_contacts": value}) + "\n" + E2 + "\n"
+    err = assert_error(text, 1, "device.max_contacts must be a positive integer")
+    assert err.message.endswith(f"got {value!r}")
+
+
+@pytest.mark.parametrize("value,expected", [(1, 1), (10, 10), (None, None)])
+def test_header_max_contacts_positive_or_null_is_read(value, expected):
+    log = parse(header_with(device={"kind": "hid", "max_contacts": value}) + "\n")
+    assert log.max_contacts == expected
+
+
+def test_header_device_must_be_an_object():
+    assert_error(header_with(device=[10]) + "\n", 1, "'device' must be an object, got [10]")
+
+
 def test_json_dumps_really_writes_nan_literals():
     """The NaN/Infinity cases above rely on json writing (and json.loads accepting) literals."""
     assert "NaN" in surface_with(width_mm=math.nan)
@@ -498,6 +515,13 @@ def test_cli_bad_log_exits_2_with_one_line(tmp_path, text, line):
     proc = run_replay(path)
     assert_one_line_error(proc, f"{path}:{line}: ")
     assert proc.stdout == ""
+
+
+def test_cli_max_contacts_zero_exits_2_with_one_line(tmp_path):
+    path = tmp_path / "zero.jsonl"
+    path.write_text(header_with(device={"max_contacts": 0}) + "\n" + E2 + "\n")
+    proc = run_replay(path)
+    assert_one_line_error(proc, f"{path}:1: header device.max_contacts must be a positive integer, got 0")
 
 
 def test_cli_missing_file_exits_2_with_one_line(tmp_path):

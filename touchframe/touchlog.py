@@ -58,6 +58,7 @@ class TouchLog:
 
     @property
     def max_contacts(self) -> int | None:
+        """The device's contact limit (``parse_header`` has checked it is a positive integer)."""
         max_contacts = self.device.get("max_contacts")
         return max_contacts if isinstance(max_contacts, int) else None
 
@@ -128,7 +129,22 @@ def parse_header(text: str, source: str) -> tuple[dict[str, Any], Surface]:
             camera_from_json(header["camera"])
         except ValueError as exc:
             raise TouchLogError(source, 1, f"header {exc}") from None
+    _check_device(header.get("device"), source)
     return header, _surface_from_header(header.get("surface"), source)
+
+
+def _check_device(device: Any, source: str) -> None:
+    """A header ``device`` whose ``max_contacts`` is not a positive integer is refused, not
+    skipped: with 0 the ghost filter would drop every contact without a word, and ``true``
+    (an int to Python) would read as a limit of 1."""
+    if device is None:
+        return
+    if not isinstance(device, dict):
+        raise TouchLogError(source, 1, f"header 'device' must be an object, got {device!r}"[:200])
+    value = device.get("max_contacts")
+    if value is not None and (type(value) is not int or value < 1):
+        raise TouchLogError(source, 1, f"header device.max_contacts must be a positive integer, "
+                                       f"got {value!r}"[:200])
 
 
 def parse_contact(text: str, source: str, line: int, last_t: float) -> Contact:
