@@ -135,6 +135,30 @@ def test_header_max_contacts_positive_or_null_is_read(value, expected):
     assert log.max_contacts == expected
 
 
+@pytest.mark.parametrize("value", [1, True, 1.0, "2", ["1"]])
+def test_header_users_must_be_the_string_1_or_auto(value):
+    assert_error(header_with(users=value) + "\n", 1, f"'users' must be \"1\" or \"auto\", got {value!r}")
+
+
+@pytest.mark.parametrize("value", ["1", "auto", None])
+def test_header_users_1_auto_or_null_is_read(value):
+    assert parse(header_with(users=value) + "\n").header.get("users") == value
+
+
+BOOL_AS_NUMBER = {  # Python counts booleans as ints: each of these must still be refused
+    "height_px true": (surface_with(height_px=True), "'height_px' must be a positive"),
+    "width_mm true": (surface_with(width_mm=True, height_mm=True), "'width_mm' must be a positive"),
+    "camera zoom true": (header_with(camera={"rotation": [1, 0, 0, 0], "zoom": True}), "camera.zoom"),
+    "camera rotation true": (header_with(camera={"rotation": [True, 0, 0, 0]}), "camera.rotation"),
+    "camera pan false": (header_with(camera={"rotation": [1, 0, 0, 0], "pan": [False, 0]}), "camera.pan"),
+}
+
+
+@pytest.mark.parametrize("text,fragment", list(BOOL_AS_NUMBER.values()), ids=list(BOOL_AS_NUMBER))
+def test_header_booleans_are_not_numbers(text, fragment):
+    assert_error(text + "\n", 1, fragment)
+
+
 def test_header_device_must_be_an_object():
     assert_error(header_with(device=[10]) + "\n", 1, "'device' must be an object, got [10]")
 

@@ -130,6 +130,9 @@ def parse_header(text: str, source: str) -> tuple[dict[str, Any], Surface]:
         except ValueError as exc:
             raise TouchLogError(source, 1, f"header {exc}") from None
     _check_device(header.get("device"), source)
+    users = header.get("users")
+    if users is not None and users not in ("1", "auto"):  # 1 or true would be read as "auto"
+        raise TouchLogError(source, 1, f"header 'users' must be \"1\" or \"auto\", got {users!r}"[:200])
     return header, _surface_from_header(header.get("surface"), source)
 
 
