@@ -127,13 +127,16 @@ def default_spheres(bounds: Bounds) -> tuple[Sphere, Sphere]:
 class Scene:
     bounds: Bounds = field(default_factory=Bounds)
     camera: Camera = field(default_factory=Camera)
-    planes: Vec3 | None = None
-    """Positions (mm) of the x, y and z cutting planes; None means the bounds centre."""
-    boxes: tuple[Box, ...] | None = None
+    # planes, boxes and spheres are always set once built: None (the default) is only what
+    # the constructor takes for "the default for these bounds" (``__post_init__``), so they are
+    # typed as what they hold and readers need no None check.
+    planes: Vec3 = None  # type: ignore[assignment]
+    """Positions (mm) of the x, y and z cutting planes; None (the default) means the bounds centre."""
+    boxes: tuple[Box, ...] = None  # type: ignore[assignment]
     selection_mode: bool = False
     aspect: float = 16.0 / 9.0
     """Width / height of the view (the display surface)."""
-    spheres: tuple[Sphere, ...] | None = None
+    spheres: tuple[Sphere, ...] = None  # type: ignore[assignment]
     selection: str = "boxes"
     """Which regions select fibers in selection mode: ``boxes`` or ``spheres`` (``SELECTIONS``);
     both pairs are kept, only this one is shown and edited."""
@@ -151,7 +154,7 @@ class Scene:
     @property
     def regions(self) -> tuple[Box, ...] | tuple[Sphere, ...]:
         """The selection regions in use (``selection``): fibers through all of them are shown."""
-        return self.spheres if self.selection == "spheres" else self.boxes  # type: ignore[return-value]
+        return self.spheres if self.selection == "spheres" else self.boxes
 
     def projection(self, settings: Settings) -> Projection:
         return Projection(self.camera, self.bounds.center, self.bounds.radius,
@@ -162,9 +165,9 @@ class Scene:
             "state": state,
             "selection_mode": self.selection_mode,
             "camera": self.camera.to_json(),
-            "planes": dict(zip(AXES, self.planes, strict=True)),  # type: ignore[arg-type]
-            "boxes": [{"center": list(b.center), "size": list(b.size)} for b in self.boxes],  # type: ignore[union-attr]
-            "spheres": [{"center": list(s.center), "radius": s.radius} for s in self.spheres],  # type: ignore[union-attr]
+            "planes": dict(zip(AXES, self.planes, strict=True)),
+            "boxes": [{"center": list(b.center), "size": list(b.size)} for b in self.boxes],
+            "spheres": [{"center": list(s.center), "radius": s.radius} for s in self.spheres],
             "selection": self.selection,
         }
 
@@ -186,7 +189,7 @@ def _record(cls: type, fields: dict[str, Any]) -> Any:
     about 1,300 machine instructions a field on CPython 3.11: a Camera and a Scene per touch
     event cost more than the rest of the event's scene update.  The result is the same:
     equal, hashable, ``dataclasses.replace``-able, still frozen."""
-    obj = _new(cls)
+    obj: Any = _new(cls)
     _setattr(obj, "__dict__", fields)
     return obj
 
@@ -230,9 +233,9 @@ def _move_plane(edit: _Edit, command: MovePlane, settings: Settings) -> None:
     i = AXES.index(command.axis)
     if not _isfinite(command.delta):
         return
-    planes = list(edit.planes)  # type: ignore[arg-type]
+    planes = list(edit.planes)
     planes[i] = edit.scene.bounds.clamp(i, planes[i] + command.delta)
-    edit.planes = tuple(planes)  # type: ignore[assignment]
+    edit.planes = (planes[0], planes[1], planes[2])
 
 
 def _move_region(edit: _Edit, kind: str, index: int, delta: Vec3) -> None:
@@ -276,7 +279,7 @@ def _resize_sphere(edit: _Edit, command: ResizeSphere, settings: Settings) -> No
     factor = command.factor
     if not (_isfinite(factor) and factor > 0.0):
         return
-    spheres = list(edit.spheres)  # type: ignore[arg-type]
+    spheres = list(edit.spheres)
     s = spheres[command.index]
     radius = clamp(s.radius * factor, settings.sphere_radius_min_mm, settings.sphere_radius_max_mm)
     spheres[command.index] = Sphere(s.center, radius)
@@ -312,6 +315,7 @@ def apply_all(scene: Scene, commands: Iterable[Command], settings: Settings,
     zoom = cam.zoom
     moved = False
     edit = None
+    command: Any  # dispatched on ``kind is ...`` below, which a type checker does not narrow by
     for command in commands:
         kind = type(command)
         if kind is Pan:
