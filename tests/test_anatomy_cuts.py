@@ -188,3 +188,41 @@ def test_a_tone_keeps_that_share_of_the_walks_ranked_dots():
         px = view.world_to_pixel(kept[:, :3])
         inside = px[(px[:, 0] >= 0) & (px[:, 0] < size[0]) & (px[:, 1] >= 0) & (px[:, 1] < size[1])]
         assert nn_stats(inside, size, 3.0 / np.sqrt(0.05 * t)).nn_cv < 0.4  # blue noise, not random (0.52)
+
+
+def test_the_tone_window_is_taken_once_per_anatomy_cut_and_percentiles(gl, monkeypatch, tmp_path):
+    """One cache of the window (the uploaded anatomy's ``window_of``, holding the cut, not an
+    ``id()``): frames with the same inputs take it once; new percentiles take it again and
+    upload the anatomy again; a new gamma alone does neither."""
+    import renderers.illustrative.slices as slices
+
+    calls = []
+    real = slices.tone_window
+
+    def counted(anatomy, cut, tone):
+        calls.append((tone.low_pct, tone.high_pct))
+        return real(anatomy, cut, tone)
+
+    monkeypatch.setattr(slices, "tone_window", counted)
+    path = tmp_path / "T1w.nii.gz"
+    nib.save(nib.Nifti1Image(*head()), path)
+    scene = render_scene(scene_from_files([str(path)]))
+    size = (64, 48)
+    renderer = IllustrativeRenderer()
+    stipples(gl, renderer, scene, size)
+    held = renderer.slice_layer._volumes["anatomy"]
+    stipples(gl, renderer, scene, size)
+    assert calls == [(10.0, 90.0)]
+    assert renderer.slice_layer._volumes["anatomy"] is held
+    assert held.window_of[0] is slice_volume(scene) and held.window_of[1:] == (10.0, 90.0)
+    renderer.anatomy_tone = AnatomyTone(10.0, 90.0, 1.0)
+    stipples(gl, renderer, scene, size)
+    assert calls == [(10.0, 90.0)] and renderer.slice_layer._volumes["anatomy"] is held
+    renderer.anatomy_tone = AnatomyTone(0.0, 100.0, 1.0)
+    stipples(gl, renderer, scene, size)
+    again = renderer.slice_layer._volumes["anatomy"]
+    assert calls == [(10.0, 90.0), (0.0, 100.0)]
+    assert again is not held
+    assert again.window == real(scene.anatomy, slice_volume(scene), AnatomyTone(0.0, 100.0))
+    assert again.window != held.window
+    renderer.release()

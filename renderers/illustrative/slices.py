@@ -187,6 +187,9 @@ class _Volume:
     name: str
     window: tuple[float, float] | None = None
     """An anatomy's tone window (``tone_window``): a new one uploads it again."""
+    window_of: tuple[Any, float, float] | None = None
+    """(cut, low_pct, high_pct) that ``window`` was taken for: the one cache of the window. The
+    cut is held, not its ``id()``: an id-keyed cache can answer for a freed object's successor."""
 
 
 # -- the cut ---------------------------------------------------------------------------------------
@@ -306,8 +309,6 @@ class SliceLayer:
         self.stats = WalkStats()
         self.tiles: TileSet | None = None
         self._volumes: dict[str, _Volume] = {}
-        self._windows: dict[tuple[int, int], tuple[float, float]] = {}
-        self._tone_pct: tuple[float, float] | None = None
         self.tone = AnatomyTone()
         """The anatomy's tone mapping this frame (``begin``)."""
         self._cut_vaos: dict[int, tuple[Any, Any]] = {}
@@ -390,8 +391,8 @@ class SliceLayer:
 
     def volumes(self) -> tuple[_Volume, _Volume | None, _Volume | None]:
         """The context (and gray-matter or anatomy) textures, uploaded on first use, kept for the
-        same inputs; the anatomy's for the same ``tone`` percentiles too (its window is taken
-        once per source and percentiles)."""
+        same inputs; the anatomy's for the same window too (taken again only when the anatomy,
+        the cut or the ``tone`` percentiles change: ``_Volume.window_of``)."""
         assert self.scene is not None
         surface = slice_volume(self.scene)
         assert surface is not None
@@ -399,31 +400,32 @@ class SliceLayer:
         if self.scene.gray_matter is not None:
             wanted["gray"] = self.scene.gray_matter
         anatomy = anatomy_of(self.scene)
-        tone = self.tone
+        window_of = (surface, self.tone.low_pct, self.tone.high_pct)
+        window = None
         if anatomy is not None:
             wanted["anatomy"] = anatomy
-        if (tone.low_pct, tone.high_pct) != self._tone_pct:
-            self._windows.clear()
-        self._tone_pct = (tone.low_pct, tone.high_pct)
+            window = self._window(anatomy, window_of)
         for key in list(self._volumes):
             v = self._volumes[key]
-            stale = key == "anatomy" and v.window != self._window(anatomy, surface, tone)
-            if v.source is not wanted.get(key) or stale:
+            if v.source is not wanted.get(key) or (key == "anatomy" and v.window != window):
                 self._volumes.pop(key).texture.release()
         for key, src in wanted.items():
             if key not in self._volumes:
-                window = self._window(src, surface, tone) if key == "anatomy" else None
-                self._volumes[key] = self._upload(f"volume:{src.name}", src, window)
+                self._volumes[key] = self._upload(f"volume:{src.name}", src,
+                                                  window if key == "anatomy" else None)
+        if anatomy is not None:
+            self._volumes["anatomy"].window_of = window_of
         return self._volumes["context"], self._volumes.get("gray"), self._volumes.get("anatomy")
 
-    def _window(self, anatomy: Any, cut: VolumeSurface, tone: AnatomyTone) -> tuple[float, float] | None:
-        """``tone_window`` of ``anatomy`` in ``cut``, computed once per (anatomy, cut, percentiles)."""
-        if not isinstance(anatomy, AnatomyMap):
-            return None
-        key = (id(anatomy), id(cut))
-        if key not in self._windows:
-            self._windows[key] = tone_window(anatomy, cut, tone)
-        return self._windows[key]
+    def _window(self, anatomy: AnatomyMap, window_of: tuple[Any, float, float]) -> tuple[float, float]:
+        """``tone_window`` of ``anatomy`` in the cut at the percentiles of ``window_of``: the
+        uploaded anatomy's own where it was taken for the same three, else computed afresh."""
+        held = self._volumes.get("anatomy")
+        if (held is not None and held.source is anatomy and held.window is not None
+                and held.window_of is not None and held.window_of[0] is window_of[0]
+                and held.window_of[1:] == window_of[1:]):
+            return held.window
+        return tone_window(anatomy, window_of[0], self.tone)  # window_of holds this tone's percentiles
 
     def _write(self, stream: _Stream, data: np.ndarray, program: Any, layout: str, *names: str) -> Any:
         """``stream``'s vbo holding ``data`` (grown by doubling, never shrunk) and its vertex array."""
