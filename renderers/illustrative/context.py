@@ -67,8 +67,6 @@ class PassContext:
         self.passes = tuple(passes)
         """The pass table: the variants a strict context admits."""
         self.strict = strict_default() if strict is None else strict
-        self.position = "gb_texel"
-        """The G-buffer texel target the passes bind as ``u_gbuffer``."""
         self.half_depth = False
         """The G-buffer writers round the depth to float16 (``IllustrativeRenderer(position_bits=16)``,
         the precision trade-off): the same target and bytes, only a shader define differs."""

@@ -383,7 +383,7 @@ class FiberLayer:
         program = passes.program("fibers.glsl", defines)
         passes.set(program, u_view=matrices["u_view"], u_proj=matrices["u_proj"])
         if defines["SURFACES"]:
-            passes.bind(program, {"u_gbuffer": passes.position})
+            passes.bind(program, {"u_gbuffer": "gb_texel"})
         passes.set(program, u_viewport=(float(view.width), float(view.height)), u_core_px=core,
                    u_total_px=total, u_depth=(p22, p32),
                    u_push=-style.halo_depth * self.scene.bounds.radius / (2.0 * p32 * total),
@@ -416,7 +416,7 @@ class FiberLayer:
             ends = passes.program("fibers_ends.glsl", defines)
             passes.set(ends, u_view=matrices["u_view"], u_proj=matrices["u_proj"])
             if defines["SURFACES"]:
-                passes.bind(ends, {"u_gbuffer": passes.position})
+                passes.bind(ends, {"u_gbuffer": "gb_texel"})
             passes.set(ends, u_viewport=(float(view.width), float(view.height)),
                        u_dot_px=style.endpoint_px * view.pixel_scale, u_lift_mm=style.endpoint_lift_mm,
                        u_paper=tuple(float(c) for c in self.scene.background[:3]))

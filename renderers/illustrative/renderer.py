@@ -440,7 +440,7 @@ class IllustrativeRenderer:
 
         assert self.pass_context is not None and self.slice_layer is not None and self.scene is not None
         passes = self.pass_context
-        fbo = passes.target_fbo((passes.position, "gb_depth"), view)
+        fbo = passes.target_fbo(("gb_texel", "gb_depth"), view)
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         ctx = passes.ctx
         ctx.enable(moderngl.DEPTH_TEST)
@@ -471,7 +471,7 @@ class IllustrativeRenderer:
         passes = self.pass_context
         passes.target_fbo(("ao",), view)
         program, vao = passes.fullscreen("ssao.glsl", self._ssao_defines(view))
-        passes.bind(program, {"u_gbuffer": passes.position})
+        passes.bind(program, {"u_gbuffer": "gb_texel"})
         s = self.ssao
         passes.set(program, u_radius_mm=s.radius * self.scene.bounds.radius,
                    u_px_per_mm=self._px_per_mm_at_unit_depth(view),
@@ -516,7 +516,7 @@ class IllustrativeRenderer:
         passes.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         stroke_radii(self.base_style, view.pixel_scale)  # a one-line error before any GL work
         program, vao = passes.fullscreen("hatching.glsl", self._ink_defines(hatched))
-        passes.bind(program, {"u_gbuffer": passes.position, **({"u_ao": "ao"} if hatched else {})})
+        passes.bind(program, {"u_gbuffer": "gb_texel", **({"u_ao": "ao"} if hatched else {})})
         passes.bind(program, self.slice_layer.compose_targets())  # cutting planes (slices.py)
         if self.fiber_layer.context_define(self.fibers):  # fibers: covered pixels, thinning (fibers.py)
             self.fiber_layer.context_uniforms(program, self.fibers)

@@ -465,7 +465,7 @@ class SliceLayer:
         targets = passes.gl.targets
         targets.framebuffer(("slice",)).use()
         targets.framebuffer(("slice",)).clear(0.0, 0.0, 0.0, 0.0)
-        passes.target_fbo((passes.position, "slice", "gb_depth"), view)
+        passes.target_fbo(("gb_texel", "slice", "gb_depth"), view)
         ctx = passes.ctx
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_mask = True
