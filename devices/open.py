@@ -90,11 +90,20 @@ def open_device(spec: str, **options: Any) -> Transport:
     factory = factory_for(scheme)
     if factory is None:
         raise _bad(spec)
-    given = {name: value for name, value in options.items() if value is not None}
-    for name in given:
-        if not _takes(factory, name):
-            raise DeviceError(f"{OPTION_FLAGS.get(name, name)} does not apply to {scheme} devices")
+    given = given_options(options, lambda name: _takes(factory, name), f"{scheme} devices")
     return factory(spec.strip(), **given)
+
+
+def given_options(options: dict[str, Any], applies: Callable[[str], bool], to: str) -> dict[str, Any]:
+    """The ``options`` that were given (not None); a ``DeviceError``, ``FLAG does not apply to
+    TO``, for the first (by name) that does not ``apply``.  The one check of it: ``open_device``
+    asks it for a device's factory, the explorer for the mouse (no option applies to it), so a
+    flag beside any input never silently does nothing, with the same words."""
+    given = {name: value for name, value in options.items() if value is not None}
+    for name in sorted(given):
+        if not applies(name):
+            raise DeviceError(f"{OPTION_FLAGS.get(name, name)} does not apply to {to}")
+    return given
 
 
 # --------------------------------------------------------------------- built-in factories

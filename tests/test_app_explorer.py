@@ -204,6 +204,37 @@ def test_snapshot_and_print_files(sample, tmp_path):
         f"touchframe: cannot write {tmp_path / 'a-file' / 'p.png'}: ")
 
 
+# -- device flags beside the mouse ---------------------------------------------------------------
+
+def test_a_device_flag_beside_the_mouse_is_one_line_exit_2_before_any_window():
+    """The one check of device flags (``devices.open.given_options``) refuses --tuio-allow for
+    the mouse in the words it uses for a device kind, exit 2, and kivy is never loaded. The
+    display probe says "a display" so ``explore`` takes the window path even where there is none."""
+    code = """
+import sys
+import touchframe.commands.explorer.window_system as ws
+ws.no_display_reason = lambda: None
+from touchframe.commands.main import main
+rc = main(["explore", "--device", "mouse", "--tuio-allow", "10.0.0.1"])
+print(rc, sorted(m for m in sys.modules if m.split(".")[0] == "kivy"))
+"""
+    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                            timeout=120)
+    assert result.stdout.strip().splitlines()[-1] == "2 []", (result.stdout, result.stderr[-2000:])
+    assert result.stderr.splitlines() == ["touchframe: error: --tuio-allow does not apply to the mouse"]
+
+
+def test_device_flags_are_checked_in_one_place_with_the_same_words():
+    from devices.base import DeviceError
+    from devices.open import given_options, open_device
+
+    assert given_options({"allow": None, "surface": None}, lambda name: False, "the mouse") == {}
+    with pytest.raises(DeviceError, match=r"^--tuio-allow does not apply to the mouse$"):
+        given_options({"surface": (1.0, 2.0), "allow": "10.0.0.1"}, lambda name: False, "the mouse")
+    with pytest.raises(DeviceError, match=r"^--tuio-allow does not apply to replay devices$"):
+        open_device(f"replay:{TOUR}", allow="10.0.0.1")
+
+
 # -- kivy stays out until a window opens -------------------------------------------------------
 
 def test_help_and_the_app_modules_do_not_load_kivy():

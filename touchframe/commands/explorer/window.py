@@ -68,15 +68,11 @@ def run_window(options: ExploreOptions) -> int:
     else:
         if device == "auto":
             device = auto_device()
-        given = sorted(name for name, value in options.device_options.items() if value is not None)
-        if device == "mouse" and given:
-            from devices.open import OPTION_FLAGS
-            from touchframe.console import UserError
+        from devices.open import given_options, open_device
 
-            raise UserError(f"{OPTION_FLAGS[given[0]]} does not apply to the mouse")
-        if device != "mouse":
-            from devices.open import open_device
-
+        if device == "mouse":
+            given_options(options.device_options, lambda name: False, "the mouse")
+        else:
             transport = open_device(device, **options.device_options)
     device_t0 = None
     if transport is not None and not options.replay:
