@@ -119,3 +119,27 @@ def test_touch_events_become_gesture_events(monkeypatch):
         ("lift", 2, (1, (INSIDE, None))),
     ]
     assert rig.machine.touches == {}
+
+
+def test_the_machine_classifies_with_its_contexts_one_projection_per_scene(monkeypatch):
+    """A finger landing on a sphere, a second landing beside it and lifting: each classify hit-tests
+    with the gesture context's cached projection (``Context.proj``), so one scene (a down and a
+    lift change nothing) builds one projection in all, not one more per classify."""
+    scene = Scene(aspect=ASPECT, selection="spheres", selection_mode=True)
+    built = []
+    real = Scene.projection
+
+    def counted(self, settings):
+        built.append(self)
+        return real(self, settings)
+
+    rig = Rig(scene)
+    x, y = on_screen(scene, scene.spheres[0].center)
+    monkeypatch.setattr(Scene, "projection", counted)
+    rig.down(1, x, y)
+    rig.down(2, 0.5, 0.5)
+    rig.send("up", 2, 0.5, 0.5)
+    assert rig.scene is scene and built == [scene]
+    assert rig.machine.state == State.SphereDrag
+    assert classify(at(x, y), scene, TH, projection=lambda: real(scene, SETTINGS)).sphere.sphere == 0
+    assert built == [scene]  # a given projection is the one used

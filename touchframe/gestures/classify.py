@@ -19,6 +19,7 @@ every state (``GestureMachine.handle``); they reach no handler.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 from touchframe.camera import Projection, touch_to_view
@@ -88,10 +89,13 @@ Event = Touch | Down | Lift
 """A gesture event.  A move is the moved ``Touch`` itself, where it is now."""
 
 
-def classify(touch: Touch, scene: Scene, th: Thresholds, selection_mode: bool | None = None) -> Down:
+def classify(touch: Touch, scene: Scene, th: Thresholds, selection_mode: bool | None = None,
+             projection: Callable[[], Projection] | None = None) -> Down:
     """What ``touch`` is on in ``scene``: its frame zone, and the selection region under it.
     ``selection_mode``: the touching person's (several people at one wall each have their
-    own); None: the scene's."""
+    own); None: the scene's. ``projection``: ``scene``'s projection, asked for only where a
+    region is hit-tested; the gesture machine passes its ``Context.proj``, built once per scene
+    for the whole event, rather than a second one here; None: built here."""
     if selection_mode is None:
         selection_mode = scene.selection_mode
     zone = frame_zone(touch.x, touch.y, th)
@@ -100,7 +104,7 @@ def classify(touch: Touch, scene: Scene, th: Thresholds, selection_mode: bool | 
     grab: Vec3 | None = None
     spheres = scene.selection == "spheres"
     if spheres or (selection_mode and zone.where is None):
-        proj = scene.projection(th.settings)
+        proj = scene.projection(th.settings) if projection is None else projection()
         if spheres:
             sphere, grab = _sphere_under(proj, touch, scene)
         else:

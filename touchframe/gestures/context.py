@@ -73,6 +73,10 @@ class Context:
             self._proj_scene = scene
         return proj
 
+    def projection(self) -> Projection:
+        """``proj`` as a call: ``classify`` asks for it only where it hit-tests a region."""
+        return self.proj
+
     @property
     def mpu(self) -> float:
         """``proj.mm_per_unit`` without building the projection: pans and drags need it on

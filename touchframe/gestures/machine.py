@@ -107,14 +107,15 @@ class GestureMachine:
             if ident in touches:
                 return []  # cannot happen after the pipeline; never let it corrupt state
             touch = touches[ident] = Touch(ident, x, y, ctx.aspect)
-            event = classify(touch, scene, ctx.th, mode)
+            event = classify(touch, scene, ctx.th, mode, ctx.projection)
         elif kind == UP:
             lifted = touches.pop(ident, None)
             if lifted is None:
                 return []
             if not touches:
                 return self._enter(IDLE, Why(ident, "released"))
-            rest = classify(next(iter(touches.values())), scene, ctx.th, mode) if len(touches) == 1 else None
+            rest = (classify(next(iter(touches.values())), scene, ctx.th, mode, ctx.projection)
+                    if len(touches) == 1 else None)
             event = Lift(lifted, rest)
         elif kind == CANCEL:
             touches.clear()
