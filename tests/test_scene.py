@@ -46,6 +46,16 @@ def test_built_records_are_ordinary_frozen_dataclasses():
     assert dataclasses.replace(scene, selection_mode=True).camera is scene.camera
 
 
+def test_a_camera_run_and_an_edit_run_build_their_scene_the_one_same_way():
+    names = [f.name for f in dataclasses.fields(Scene)]
+    start = Scene(selection="spheres", aspect=1.5)
+    camera_only = apply_all(start, [cmd.Zoom(2.0)], S)
+    edited = apply_all(start, [cmd.Zoom(2.0), cmd.ToggleSelection()], S)
+    assert list(vars(camera_only)) == list(vars(edited)) == names
+    assert camera_only == dataclasses.replace(start, camera=camera_only.camera)
+    assert edited == dataclasses.replace(start, camera=camera_only.camera, selection_mode=True)
+
+
 def test_ignored_commands_give_the_same_scene():
     scene = Scene()
     ignored = [cmd.Pan(float("nan"), 0.0), cmd.Zoom(-1.0), cmd.RotateZ(float("inf"))]

@@ -221,8 +221,10 @@ class _Edit:
         return _scene(scene, cam, self.planes, self.boxes, self.spheres, self.selection_mode)
 
 
-def _scene(scene: Scene, cam: Camera, planes: Any, boxes: Any, spheres: Any,
+def _scene(scene: Scene, cam: Camera, planes: Vec3, boxes: tuple[Box, ...], spheres: tuple[Sphere, ...],
            selection_mode: bool) -> Scene:
+    """``scene`` with these camera, planes, regions and selection mode: the one way ``apply_all``
+    builds a new Scene (a camera-only run and an ``_Edit`` alike)."""
     return _record(Scene, {"bounds": scene.bounds, "camera": cam, "planes": planes,
                            "boxes": boxes, "selection_mode": selection_mode,
                            "aspect": scene.aspect, "spheres": spheres,
@@ -359,9 +361,7 @@ def apply_all(scene: Scene, commands: Iterable[Command], settings: Settings,
         return edit.done(cam)
     if not moved:
         return scene
-    fields = scene.__dict__.copy()  # a Scene's __dict__ is its fields (``_record``)
-    fields["camera"] = cam
-    return _record(Scene, fields)
+    return _scene(scene, cam, scene.planes, scene.boxes, scene.spheres, scene.selection_mode)
 
 
 def apply(scene: Scene, command: Command, settings: Settings) -> Scene:
