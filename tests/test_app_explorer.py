@@ -204,6 +204,27 @@ def test_snapshot_and_print_files(sample, tmp_path):
         f"touchframe: cannot write {tmp_path / 'a-file' / 'p.png'}: ")
 
 
+# -- no thread outlives the frame maker ---------------------------------------------------------
+
+@pytest.mark.gl
+def test_a_short_multi_user_replay_leaves_no_index_thread_behind(tmp_path):
+    """``explore --headless --replay`` of a short people log ends before the sample's selection
+    indexes are built: releasing the frame maker stops their builds and joins the threads, so
+    none (daemon or not) outlives it, and the grid that was being built is not half saved."""
+    code = f"""
+import threading
+from touchframe.commands.explorer.headless import run_headless
+run_headless("sample", {str(RECORDINGS / "people_camera_conflict.jsonl")!r}, {str(tmp_path / "out")!r},
+             say=lambda line: None)
+print([(t.name, t.daemon) for t in threading.enumerate() if t is not threading.main_thread()])
+"""
+    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.strip().splitlines()[-1] == "[]"
+    assert (tmp_path / "out" / "final.png").exists()
+
+
 # -- device flags beside the mouse ---------------------------------------------------------------
 
 def test_a_device_flag_beside_the_mouse_is_one_line_exit_2_before_any_window():

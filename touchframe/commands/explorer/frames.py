@@ -76,6 +76,10 @@ class _PassGate:
         self.maker.observer.mark(name, **values)
 
 
+class IndexStopped(Exception):
+    """A background index build given up because the frame maker is being released."""
+
+
 @dataclass
 class FrameMaker:
     """A renderer on its own EGL context, drawing snapshots of one scene spec."""
@@ -102,6 +106,8 @@ class FrameMaker:
     """Told what a long step is doing (reading a tractogram: its percentage); the worker puts it
     on the progress line."""
     _index_threads: dict[str, threading.Thread] = field(default_factory=dict)
+    _index_stop: threading.Event = field(default_factory=threading.Event)
+    """Set by ``release``: the background index builds give up at their next step (``_build_index``)."""
     _approximate: bool = False
     """The last frame's selection came from a display prefix (``select_fibers``)."""
     observer: Observer = NULL
@@ -176,10 +182,36 @@ class FrameMaker:
         for fs in self.render_scene.fibers:
             if fs.name in self._indexes or not fs.tractogram.n_streamlines:
                 continue
-            index = self._indexes[fs.name] = FiberIndex(fs.tractogram)
-            thread = threading.Thread(target=index.build_all, name=f"touchframe-index-{fs.name}", daemon=True)
+            index = self._indexes[fs.name] = FiberIndex(fs.tractogram, progress=self._check_index_stop)
+            thread = threading.Thread(target=self._build_index, args=(index,),
+                                      name=f"touchframe-index-{fs.name}", daemon=True)
             self._index_threads[fs.name] = thread
             thread.start()
+
+    def _check_index_stop(self, fraction: float) -> None:
+        """The indexes' ``progress``: told after each of a grid build's walks, it ends the build
+        (``IndexStopped``, before the grid is saved) once ``release`` asked the builds to stop."""
+        if self._index_stop.is_set():
+            raise IndexStopped(fraction)
+
+    def _build_index(self, index: Any) -> None:
+        """A background thread's work: ``FiberIndex.build_all``, unless ``release`` stops it."""
+        try:
+            index.build()
+            if not self._index_stop.is_set():
+                index.build_all()  # the display prefix's index (the grid is built: no second build)
+        except IndexStopped:
+            pass
+
+    def stop_indexes(self) -> None:
+        """Stop the background index builds and wait for their threads: a short session (a
+        replay of a few seconds) ends before the sample's indexes are built, and a thread left
+        running at exit would still be writing the grid's cache file, or be killed mid-walk."""
+        self._index_stop.set()
+        for thread in self._index_threads.values():
+            thread.join()
+        self._index_threads.clear()
+        self._index_stop.clear()  # a stopped index builds on its first query, should one come
 
     @property
     def index_progress(self) -> str | None:
@@ -307,6 +339,7 @@ class FrameMaker:
         return list(dict.fromkeys([*scene_warnings, *getattr(self.renderer, "warnings", [])]))
 
     def release(self) -> None:
+        self.stop_indexes()
         if self._print_frame is not None:
             self._print_frame.release()
             self._print_frame = None
