@@ -184,6 +184,25 @@ def test_replay_explorer_ignores_the_window_and_pauses(sample, tmp_path):
     assert ex.info_text(11.3).endswith("replay 1.0 s x2")  # held for a snapshot: its time, no "paused"
 
 
+def test_the_info_line_says_what_each_person_at_a_shared_wall_does(sample, tmp_path):
+    """A multi-user log: the window's line names both people busy at once, not only the last
+    one to act; a one-person replay (the tour) has no such line."""
+    spec, bounds = sample
+    log = RECORDINGS / "people_pan_and_plane.jsonl"
+    ex = build(ExploreOptions(replay=str(log), out_dir=str(tmp_path)), spec, bounds, LogReplay.from_path(log),
+               f"replay:{log}", None, (880, 720))
+    ex.driver.start()
+    ex.driver.advance(1.5)
+    assert "1: pan · 2: plane x" in ex.info_text(0.0).splitlines()
+    ex.driver.advance(3.0)
+    assert not any(": pan" in line or ": edge" in line for line in ex.info_text(0.0).splitlines())
+    tour = build(ExploreOptions(replay=str(TOUR), out_dir=str(tmp_path)), spec, bounds,
+                 LogReplay.from_path(TOUR), f"replay:{TOUR}", None, (880, 720))
+    tour.driver.start()
+    tour.driver.advance(1.5)
+    assert tour.driver.session.crowd is None and "1: " not in tour.info_text(0.0)
+
+
 def test_snapshot_and_print_files(sample, tmp_path):
     ex = _mouse_explorer(sample, tmp_path)
     ex.options.snapshot_dir = str(tmp_path / "snaps")

@@ -210,3 +210,33 @@ def test_single_person_replays_keep_their_trace_without_user_keys():
     trace, final, _ = replay(pan(300, 0.0, 1), WALL)
     assert trace and not any("user" in i for i in trace)
     assert "users" not in final
+
+
+def _activity_at(name: str, times: tuple[float, ...]) -> list[str]:
+    """The status line (``Crowd.activity_line``) of the recording ``name`` at each of ``times``."""
+    from conftest import RECORDINGS
+
+    from devices.logreplay import LogReplay
+    from touchframe.commands.people_args import transport_collaborates
+    from touchframe.replay import Session
+    from touchframe.scene import Scene
+
+    source = LogReplay.from_path(RECORDINGS / name)
+    session = Session(Settings(), source.surface, Scene(aspect=source.surface.aspect), source.max_contacts,
+                      collaborate=transport_collaborates("auto", source))
+    assert session.crowd is not None
+    source.start()
+    lines = []
+    for t in times:
+        for c in source.poll(t):
+            session.push(c)
+        session.tick(t)
+        lines.append(session.crowd.activity_line())
+    return lines
+
+
+def test_the_status_line_names_everyone_busy_at_the_wall_not_only_the_last_one():
+    assert _activity_at("people_two_planes.jsonl", (0.0, 0.25, 0.8, 1.4, 2.22, 3.0)) == [
+        "", "1: edge", "1: choosing a plane · 2: choosing a plane", "1: plane x · 2: plane y", "2: edge", ""]
+    assert _activity_at("people_pan_and_plane.jsonl", (1.5,)) == ["1: pan · 2: plane x"]
+    assert _activity_at("people_camera_conflict.jsonl", (1.5,)) == ["1: pan · 2: turn (refused)"]

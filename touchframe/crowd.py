@@ -91,6 +91,11 @@ def needs(record: Record) -> frozenset[str]:
 
 
 _CAMERA_GESTURES = (Translate, RotateZ, Zoom, Trackball, RST)
+_GROUPS = {_BOXES: "boxes", _SPHERES: "spheres"}
+_WORDS = {State.Trackball: "turn", State.Border: "edge", State.Translate: "pan", State.RotateZ: "rotate",
+          State.Zoom: "zoom", State.PlaneChoose: "choosing a plane", State.RST: "turn and zoom",
+          State.Invalid: "invalid"}
+"""A gesture that holds no region or plane (or none yet), in the status line's words."""
 
 
 class Refusal(NamedTuple):
@@ -141,7 +146,7 @@ class Crowd:
     device_users: dict[int, int] = field(default_factory=dict)
     """A device's user id -> our user number."""
     last: Person | None = None
-    """Whoever acted last (the explorer's status line shows their state)."""
+    """Whoever acted last (``Session.machine`` is theirs; the status line shows everyone: ``activity``)."""
     left_mode: bool = False
     """The selection mode of a wall nobody has touched yet (the scene's, at the start)."""
 
@@ -306,6 +311,27 @@ class Crowd:
                      refused=p.refused.thing if p.refused is not None else None)
                  for _, p in sorted(self.present.items())]
         return marks[0]._replace(others=tuple(marks[1:])) if marks else None
+
+    def activity(self) -> list[tuple[int, str]]:
+        """(user, what they do) of everyone at the wall who is not idle, in user order: the
+        region or plane a gesture holds (``plane x``, ``box 1``, ``sphere 2``, ``boxes``), else
+        the gesture in words (``zoom``, ``pan``); ``(refused)`` after one refused."""
+        out = []
+        for user, p in sorted(self.present.items()):
+            state = p.machine.state
+            if state is State.Idle:
+                continue
+            need = needs(p.machine.record)
+            what = (_GROUPS.get(need) or ", ".join(sorted(need))) if need and need != _CAMERA \
+                else _WORDS.get(state, state.value.lower())
+            out.append((user, what + (" (refused)" if p.refused is not None else "")))
+        return out
+
+    def activity_line(self) -> str:
+        """``activity`` as the explorer's status line: ``1: zoom · 2: plane x`` (``""``: nobody
+        busy). Everyone's, not only the last one to act: at a shared wall the others' gestures
+        go on while one person starts another."""
+        return " · ".join(f"{user}: {what}" for user, what in self.activity())
 
     def state(self) -> str:
         """One state for the whole wall: the last person's who is not idle, else Idle."""

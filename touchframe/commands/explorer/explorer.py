@@ -199,7 +199,8 @@ class Explorer:
     # -- the info line -------------------------------------------------------------------------
     def info_text(self, wall: float) -> str:
         """The lines at the window's bottom: preparation progress or a render error, the
-        recording, the replay's time, the newest status line."""
+        recording, the replay's time, what each person at a shared wall does (``1: zoom ·
+        2: plane x``, ``Crowd.activity_line``), the newest status line."""
         lines = []
         if not self.worker.maker.done or self.worker.progress.startswith("render error"):
             lines.append(self.worker.progress)
@@ -212,6 +213,10 @@ class Explorer:
             paused = " (paused)" if self.clock.paused_at is not None and held is None else ""
             shown = held if held is not None else self.now(wall)
             lines.append(f"replay {shown:.1f} s x{self.options.speed:g}{paused}")
+        crowd = self.driver.session.crowd
+        people = crowd.activity_line() if crowd is not None else ""
+        if people:
+            lines.append(people)
         status = self.status.current(wall)
         if status:
             lines.append(status)
