@@ -136,6 +136,13 @@ class Session:
         return everyone if everyone is not None else self.machine.overlay()
 
     @property
+    def state(self) -> str:
+        """The wall's gesture state: the one machine's, or, where several people share the
+        wall, the last busy person's (``Crowd.state``): Idle only when nobody is in a gesture,
+        so a frame is drawn moving while anyone's hand moves, not only the last actor's."""
+        return self.crowd.state() if self.crowd is not None else self.machine.state.value
+
+    @property
     def stats(self) -> PipelineStats:
         return self.pipeline.stats()
 

@@ -134,7 +134,7 @@ class Driver:
         if self._last is None or self._last[0] is not scene or self._last[1] != overlay:
             self.seq += 1
             self._last = (scene, overlay)
-        return Snapshot(t, self.seq, scene, overlay, self.session.machine.state.value, self.last_input_t)
+        return Snapshot(t, self.seq, scene, overlay, self.session.state, self.last_input_t)
 
     def _feed(self, c: Contact) -> None:
         self.samples += 1
