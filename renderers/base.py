@@ -271,15 +271,18 @@ class FrameState:
     """Fiber set name -> the pieces of its selected streamlines inside or between the regions
     (``[style] clip``), drawn as its lines instead of the whole selected streamlines; the end
     dots stay the selected streamlines' own (where the tract ends). None: whole fibers."""
+    approximate: bool = False
+    """``selected`` came from a display prefix while a finger moves (a big tractogram): the
+    overlay marks the regions with "≈" until the exact answer of the released hand arrives."""
 
     @classmethod
     def from_scene(cls, scene: Scene, *, cut: bool = True, overlay: Overlay | None = None,
                    selected: dict[str, np.ndarray] | None = None, moving: bool = False,
-                   clipped: dict[str, Tractogram] | None = None) -> FrameState:
+                   clipped: dict[str, Tractogram] | None = None, approximate: bool = False) -> FrameState:
         """The state of ``touchframe.scene.Scene`` (planes, boxes or spheres, selection mode)."""
         return cls(tuple(scene.planes) if cut else None, tuple(scene.boxes or ()),  # type: ignore[arg-type]
                    scene.selection_mode, selected, overlay, moving, tuple(scene.spheres or ()),
-                   scene.selection, clipped)
+                   scene.selection, clipped, approximate)
 
 
 # -- meshes on the GPU ---------------------------------------------------------------------------

@@ -43,6 +43,12 @@ BLIT = "blit"
 """The frame uploaded into the window's texture."""
 WAIT = "wait"
 """The render thread idle, waiting for a snapshot to draw."""
+OVERLAY = "overlay"
+"""The window's overlay of the newest snapshot made (and uploaded when its shapes changed)."""
+TRACKBALL = "trackball"
+"""Span: the trackball preview's map fitted in the window's tick (``explorer.trackball``).
+Mark: the frame on screen went up moved by that approximate map to ``shows`` (a newer camera,
+``t``: the source time); not a picture of that state (``bench app``'s latency ignores it)."""
 STAGES = (INPUT, SCENE, PASS_PREFIX + "NAME", READBACK, HINTS, BLIT, WAIT)
 """The stages a per-stage breakdown reports, in the order a frame goes through them."""
 

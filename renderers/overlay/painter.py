@@ -22,6 +22,8 @@ if TYPE_CHECKING:
     from renderers.view import View
 
 SHADERS = ShaderSource((Path(__file__).resolve().parent / "glsl", GLSL_DIR))
+ES2_SOURCE = Path(__file__).resolve().parent / "glsl" / "overlay_es2.glsl"
+"""``overlay.glsl`` for kivy's shaders (GLSL ES 2): the explorer window draws the same vertices."""
 
 
 class OverlayPainter:

@@ -508,6 +508,50 @@ def sphere_shapes(view: View, spheres: tuple[Sphere, ...], scale: float = 1.0,
     return Shapes(with_halo(strokes, scale), fills)
 
 
+# -- an approximate selection ----------------------------------------------------------------------
+
+APPROX_PX = (7.0, 2.2, 4.0)
+"""The "≈" mark: half its width, its waves' amplitude and the gap between its two waves (image px,
+times the scale)."""
+APPROX_OFFSET_PX = 6.0
+"""How far beside a region's top-right extent the mark stands (clear of its outline)."""
+
+
+def approx_mark(at: np.ndarray, scale: float = 1.0, segments: int = 12) -> list[Stroke]:
+    """"≈" (two waves, one above the other) with its left end's middle at ``at``, in ink."""
+    half, amp, gap = (v * scale for v in APPROX_PX)
+    x = np.linspace(0.0, 2.0 * half, segments + 1)
+    wave = -amp * np.sin(x * math.pi / half)  # y down: up first
+    return [Stroke(np.stack([at[0] + x, at[1] + dy + wave], axis=1), LINE_WIDTH * scale, INK)
+            for dy in (-0.5 * gap, 0.5 * gap)]
+
+
+def approx_marks(outlines: list[np.ndarray], scale: float = 1.0) -> list[Stroke]:
+    """A "≈" beside each region's outline ((N, 2) px), right of its top-right extent: the
+    selection drawn is the display prefix's (``FrameState.approximate``), not yet exact."""
+    out: list[Stroke] = []
+    for px in outlines:
+        if len(px):
+            top_right = np.array([px[:, 0].max(), px[:, 1].min()])
+            out += approx_mark(top_right + APPROX_OFFSET_PX * scale, scale)
+    return out
+
+
+def region_outlines(view: View) -> list[np.ndarray]:
+    """The screen points of each shown region (box corners in front of the eye, sphere outlines)."""
+    out = []
+    if boxes_shown(view):
+        for box in view.state.boxes:
+            px, ok = project(view, box_corners(box))
+            out.append(px[ok])
+    if spheres_shown(view):
+        for sphere in view.state.spheres:
+            px = sphere_outline(view, sphere)
+            if px is not None:
+                out.append(px)
+    return out
+
+
 # -- all of it --------------------------------------------------------------------------------------
 
 
@@ -573,6 +617,8 @@ def overlay_shapes(view: View) -> Shapes:
     if spheres_shown(view):
         grabbed = {p.lit_sphere: pattern_of(p.user) for p in everyone if p.lit_sphere is not None}
         _extend(out, sphere_shapes(view, view.state.spheres, scale, grabbed))
+    if view.state.approximate and view.state.selection_mode:
+        out.strokes.extend(with_halo(approx_marks(region_outlines(view), scale), scale))
     if ov is not None:
         _extend(out, frame_shapes(ov.border, size, scale))  # type: ignore[arg-type]
     for person in everyone:

@@ -3,7 +3,7 @@ nothing.
 
 ``build`` makes them before the kivy App exists, from what ``window.run_window`` opened (the
 scene spec, the transport or none): the ``loop.Driver`` (session, pipeline, gestures, scene),
-the ``worker.RenderWorker`` (frames, with the overlay painter inside its ``FrameMaker``), the
+the ``worker.RenderWorker`` (frames without the overlay: the window draws it), the
 mouse emulator when the mouse is the input (``pointer``), the ``recording.Recorder``, the
 ``hold.SnapshotHold`` and the status line. ``kivy_app.ExplorerApp`` gets the ``Explorer`` and is
 left with what needs kivy: widgets, the Clock, window events, the texture, reading its pixels.
@@ -264,7 +264,8 @@ def build(options: ExploreOptions, spec: SceneSpec, bounds: Bounds, transport: A
 
         emulator = MouseEmulator(surface, settings)
     maker = FrameMaker(spec, bounds, options.renderer or registry.DEFAULT, settings,
-                       keep_preview=options.moving_scale < 1.0, observer=options.observer)
+                       keep_preview=options.moving_scale < 1.0, observer=options.observer,
+                       overlay_in_frames=False)  # the window draws it at input rate (window_overlay)
     worker = RenderWorker(maker, tuple(window_size), top_first=False, moving_scale=options.moving_scale)
     return Explorer(options, settings, driver, worker, SnapshotHold(options.snapshots), recorder, status,
                     emulator, device_t0, scene.camera)

@@ -102,8 +102,11 @@ class FrameMaker:
     """Told what a long step is doing (reading a tractogram: its percentage); the worker puts it
     on the progress line."""
     _index_threads: dict[str, threading.Thread] = field(default_factory=dict)
-    _approximate: bool = False
-    """The last frame's selection came from a display prefix (``select_fibers``)."""
+    approximate: tuple[str, ...] = ()
+    """Fiber sets whose last frame's selection came from a display prefix (``select_fibers``)."""
+    overlay_in_frames: bool = True
+    """Draw the overlay into each frame (``explore --headless``, tests); the window draws it
+    itself at input rate (``window_overlay``), so its frames skip that pass."""
     observer: Observer = NULL
     """Told the frame's stages (``touchframe.instrument``): the renderer's passes (it is the
     renderers' observer too), the hints, the read-back."""
@@ -229,14 +232,15 @@ class FrameMaker:
         selected = select_fibers(snap.scene, self.render_scene, self._indexes, moving, approximate)
         clipped = clip_fibers(snap.scene, self.render_scene, selected)
         self.timings["select"] = time.perf_counter() - t0
-        if self.on_progress is not None and bool(approximate) != self._approximate:
+        if self.on_progress is not None and bool(approximate) != bool(self.approximate):
             # the hint, once per gesture, until the exact answer (said once too)
             self.on_progress(f"selection approximate while moving ({', '.join(approximate)}: the "
                              "first streamlines of the display order); exact on release"
                              if approximate else "selection exact")
-        self._approximate = bool(approximate)
+        self.approximate = tuple(approximate)
         return FrameState.from_scene(snap.scene, overlay=snap.overlay if hints else None, selected=selected,
-                                     moving=hints and moving, clipped=clipped)  # a gesture runs
+                                     moving=hints and moving, clipped=clipped,  # a gesture runs
+                                     approximate=hints and bool(approximate))
 
     def frame(self, snap: Snapshot, size: tuple[int, int], top_first: bool = True, coarse: bool = False,
               abandon: Callable[[], bool] | None = None) -> np.ndarray | None:
@@ -273,7 +277,7 @@ class FrameMaker:
             return self._frame(snap, size, top_first, False)
         t1 = time.perf_counter()
         framebuffer, _ = self._offscreen().resolved(renderer, framebuffer, 1, size)  # one-channel ink -> RGB
-        if self.painter is not None:
+        if self.painter is not None and self.overlay_in_frames:
             with self.observer.span(HINTS):
                 self.painter.draw(view, framebuffer)
         data = bytearray(w * h * 3)  # writable: kivy's blit_buffer takes a writable buffer only

@@ -14,7 +14,6 @@ texture (``gl_bridge``) and reading the window's pixels for a snapshot.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -33,9 +32,12 @@ from touchframe.commands.explorer import keys
 from touchframe.commands.explorer.explorer import Explorer
 from touchframe.commands.explorer.gl_bridge import FrameTexture
 from touchframe.commands.explorer.hold import FULL_DETAIL
-from touchframe.commands.explorer.preview import Similarity, scene_similarity
+from touchframe.commands.explorer.overlay_canvas import OverlayCanvas
+from touchframe.commands.explorer.preview import Affine, Similarity, scene_similarity
+from touchframe.commands.explorer.trackball import scene_map
+from touchframe.commands.explorer.window_overlay import WindowOverlay
 from touchframe.events import DOWN, MOVE, UP
-from touchframe.instrument import BLIT, FRAME, INPUT, PREVIEW, SCENE, START, TICK
+from touchframe.instrument import BLIT, FRAME, INPUT, OVERLAY, PREVIEW, SCENE, START, TICK, TRACKBALL
 
 TICK_HZ = 60.0
 
@@ -83,7 +85,14 @@ class ExplorerApp(App):  # type: ignore[misc]
         self._frame: Any = None
         """The ``worker.Rendered`` on screen (None: none yet)."""
         self.preview: Similarity = Similarity()
-        """The 2-D map the frame on screen is drawn with (identity: as rendered)."""
+        """The exact 2-D map the frame on screen is drawn with (identity: as rendered, or moved
+        by the trackball's approximate map)."""
+        self.trackball: Affine | None = None
+        """The trackball preview's approximate map the frame is drawn with (None: none)."""
+        self._drawn_map: tuple[Affine, tuple[int, int]] | None = None
+        self._trackball_for: tuple[int, int] | None = None
+        """(frame seq, snapshot seq) that ``trackball`` was fitted for: one fit per new pair."""
+        self.overlay = WindowOverlay(explorer.worker.maker.bounds, explorer.settings.fov_deg)
         self.shows_seq = -1
         """``seq`` of the snapshot whose scene the screen reflects (the frame's, or a preview's)."""
         self.title = "touchframe explore"
@@ -102,6 +111,9 @@ class ExplorerApp(App):  # type: ignore[misc]
             self._matrix = MatrixInstruction()  # the preview's 2-D map (identity: the frame as is)
             self.rect = Rectangle(pos=(0, 0), size=Window.size)
             PopMatrix()
+        self.overlay_canvas = OverlayCanvas()  # the newest snapshot's hints, over the moved frame
+        self.picture.canvas.add(self.overlay_canvas.context)
+        Window.clearcolor = (1, 1, 1, 1)  # paper where a moved frame leaves the window uncovered
         root.add_widget(self.picture)
         self.info = Label(text="", color=(0.1, 0.1, 0.1, 1), font_size="14sp", halign="left",
                           valign="bottom", size_hint=(1, None), height=60, pos=(10, 4))
@@ -160,6 +172,8 @@ class ExplorerApp(App):  # type: ignore[misc]
             self._frame = rendered
             ex.start_replay(time.monotonic())  # a replay starts now (else: already running)
         shows = self._move_frame(snap, rendered is not None)
+        with observer.span(OVERLAY):
+            self._draw_overlay(snap)
         if rendered is not None:
             observer.mark(FRAME, rendered=rendered, t=self.now() if ex.clock is not None else None,
                           shows=shows)
@@ -182,28 +196,54 @@ class ExplorerApp(App):  # type: ignore[misc]
             self.info.text = text
 
     def _move_frame(self, snap: Any, fresh: bool) -> Any:
-        """Draw the frame on screen moved in 2-D to ``snap``'s camera when only a pan, zoom or
-        turn about the view axis lies between them (``explorer.preview``), else as rendered.
-        Returns the snapshot the screen now reflects when that is newer, else None (``fresh``: the
-        frame just came)."""
+        """Draw the frame on screen moved in 2-D to ``snap``'s camera: exactly when only a pan,
+        zoom or turn about the view axis lies between them (``explorer.preview``), by the
+        trackball's approximate map when the camera turned otherwise (``explorer.trackball``),
+        else as rendered. Returns the snapshot the screen now reflects when that is newer, else
+        None (``fresh``: the frame just came); a trackball preview reflects no state (marked
+        ``TRACKBALL``)."""
         frame = self._frame
         if frame is None:
             return None
         sim = scene_similarity(frame.snapshot.scene, snap.scene, self.explorer.settings.fov_deg)
         target = snap if sim is not None else frame.snapshot  # back to the frame as it is: no newer state
-        sim = sim if sim is not None else Similarity()
-        if sim != self.preview or self.rect.size != list(Window.size):
-            w, h = Window.size
-            scale, angle, sx, sy = sim.pixels(w, h)
-            m = Matrix().translate(w / 2 + sx, h / 2 + sy, 0)  # a.multiply(b) is a b: b acts first
-            m = m.multiply(Matrix().rotate(math.radians(angle), 0, 0, 1))
-            m = m.multiply(Matrix().scale(scale, scale, 1))
-            self._matrix.matrix = m.multiply(Matrix().translate(-w / 2, -h / 2, 0))
-            self.preview = sim
+        self.preview = sim if sim is not None else Similarity()
+        mapping = self.preview.affine()
+        self.trackball = self._trackball_map(frame.snapshot, snap) if sim is None else None
+        if self.trackball is not None:
+            mapping = self.trackball
+        size = tuple(Window.size)
+        if self._drawn_map != (mapping, size):
+            m, matrix = mapping.pixels(*size), Matrix()  # frame px -> window px
+            matrix.set(flat=[m[0, 0], m[1, 0], 0, 0, m[0, 1], m[1, 1], 0, 0,
+                             0, 0, 1, 0, m[0, 2], m[1, 2], 0, 1])
+            self._matrix.matrix = matrix  # column-major, as GL's
+            self._drawn_map = (mapping, size)
         if target.seq == self.shows_seq or (target is frame.snapshot and not fresh):
             return None
         self.shows_seq = target.seq
         return target
+
+    def _trackball_map(self, shown: Any, snap: Any) -> Affine | None:
+        """The trackball preview's map from the frame's snapshot to ``snap`` (None: no turn
+        off the view axis, or no points yet), fitted once per new pair and timed (``TRACKBALL``)."""
+        if self._trackball_for == (shown.seq, snap.seq):
+            return self.trackball
+        ex = self.explorer
+        with self.options.observer.span(TRACKBALL):
+            mapping = scene_map(shown.scene, snap.scene, ex.settings.fov_deg, ex.worker.trackball_points)
+        self._trackball_for = (shown.seq, snap.seq)
+        if mapping is not None and ex.clock is not None:
+            self.options.observer.mark(TRACKBALL, shows=snap, t=self.now())
+        return mapping
+
+    def _draw_overlay(self, snap: Any) -> None:
+        """The overlay of ``snap`` on top of the (moved) frame, re-uploaded when its shapes
+        changed; its regions marked "≈" while the frame on screen selected approximately."""
+        approximate = bool(self._frame is not None and self._frame.approximate)
+        vertices = self.overlay.vertices(snap, window_size(), approximate)
+        if vertices is not None:
+            self.overlay_canvas.show(vertices, window_size())
 
     def save_snapshot(self, t: float) -> None:
         """The window's pixels as they are now, saved as the picture of source time ``t``."""

@@ -18,6 +18,8 @@ is off by the parallax of perspective, ``f1 |dpan| (1/depth - 1/D)`` view units.
 turn has no such similarity: it waits for the real frame (``similarity`` returns None), as does
 any change of the planes, boxes or spheres.
 
+The trackball's approximate map is ``trackball``'s; the window draws both as an ``Affine``.
+
 Kivy-free: the window turns the similarity into its canvas matrix, the tests check it here.
 """
 
@@ -25,6 +27,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
 
 from touchframe import quaternion as qt
 from touchframe.camera import Projection
@@ -56,6 +60,29 @@ class Similarity:
         """The same map in window pixels (origin bottom-left, y up: kivy's), about the window's
         centre: ``(scale, angle_deg, shift_x_px, shift_y_px)``; a view unit is ``height / 2`` px."""
         return self.scale, math.degrees(self.angle), self.tx * height / 2, self.ty * height / 2
+
+    def affine(self) -> Affine:
+        """The same map as an ``Affine`` (what the window's canvas matrix is made of)."""
+        c, s = self.scale * math.cos(self.angle), self.scale * math.sin(self.angle)
+        return Affine(((c, -s), (s, c)), (self.tx, self.ty))
+
+
+@dataclass(frozen=True)
+class Affine:
+    """``u1 = m u0 + t`` in view units (u right, v up, a unit is half the image height)."""
+
+    m: tuple[tuple[float, float], tuple[float, float]] = ((1.0, 0.0), (0.0, 1.0))
+    t: tuple[float, float] = (0.0, 0.0)
+
+    def pixels(self, width: int, height: int) -> np.ndarray:
+        """(3, 3) the same map in window pixels (origin bottom-left, y up: kivy's): a pixel ``p``
+        of the frame goes to ``M @ (p, 1)``; the view's origin is the window's centre."""
+        c = np.array([width / 2.0, height / 2.0])
+        m = np.array(self.m, dtype=np.float64)
+        out = np.eye(3)
+        out[:2, :2] = m
+        out[:2, 2] = c - m @ c + np.array(self.t) * height / 2.0
+        return out
 
 
 def same_but_camera(a: Scene, b: Scene) -> bool:

@@ -42,6 +42,9 @@ class Rendered:
     """Seconds of the whole frame (selection, render, hints, read-back)."""
     parts: dict[str, float] = field(default_factory=dict)
     """Seconds of its parts: ``select`` (fiber selection), ``render``, ``hints+read``."""
+    approximate: tuple[str, ...] = ()
+    """Fiber sets whose selection in this frame came from a display prefix (a finger moves on a
+    big tractogram): the window's overlay marks the regions "≈" while this frame is up."""
 
 
 @dataclass
@@ -64,6 +67,9 @@ class RenderWorker:
     abandoned: int = 0
     """Full-detail frames given up between passes because a gesture started: a still frame must
     not stand between a finger and its first moving frame."""
+    trackball_points: np.ndarray | None = None
+    """Scene points the window's trackball preview fits its map to (``trackball``), set on the
+    render thread after the first frame (reading them must not delay it); None until then."""
     _pending: Snapshot | None = None
     _pending_size: tuple[int, int] | None = None
     _print_requests: list[tuple[Snapshot, Any, tuple[int, int]]] = field(default_factory=list)
@@ -181,11 +187,25 @@ class RenderWorker:
                 return True
             with self._cond:
                 parts = {k: self.maker.timings[k] for k in PARTS if k in self.maker.timings}
-                self._result = Rendered(snap, image, size, self.maker.detail, now, now - started, parts)
+                self._result = Rendered(snap, image, size, self.maker.detail, now, now - started, parts,
+                                        self.maker.approximate)
                 self._last_drawn = (snap.seq, size, self.maker.detail)
                 self.frames += 1
                 self._cond.notify_all()
+            if self.trackball_points is None:
+                self.trackball_points = self._read_trackball_points()
         return True
+
+    def _read_trackball_points(self) -> np.ndarray:
+        """``trackball.sample_points`` of what the scene shows (empty when that cannot be read:
+        the trackball preview is then left out, the frames are not)."""
+        from touchframe.commands.explorer.trackball import sample_points
+        from touchframe.data.shown import shown_points
+
+        try:
+            return sample_points(shown_points(self.maker.spec))
+        except (OSError, ValueError):
+            return np.empty((0, 3))
 
     def _wanted(self) -> bool:
         snap = self._pending
