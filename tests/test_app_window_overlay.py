@@ -59,7 +59,8 @@ def script(app):
 
     session = ex.driver.session
     c = session.scene.bounds.center
-    boxes = (Box((c[0] - 20.0, c[1], c[2]), (30.0, 30.0, 30.0)), Box((c[0] + 25.0, c[1] + 10.0, c[2]), (20.0, 25.0, 30.0)))
+    boxes = (Box((c[0] - 20.0, c[1], c[2]), (30.0, 30.0, 30.0)),
+             Box((c[0] + 25.0, c[1] + 10.0, c[2]), (20.0, 25.0, 30.0)))
     session.scene = dataclasses.replace(session.scene, boxes=boxes, selection_mode=True)
     yield from still()
     np.save(folder + "/boxes_window.npy", grab())
@@ -84,9 +85,11 @@ def script(app):
             snap = ex.driver.snapshot(app.now())
             out[name].append({"mouse": [x0 + dx * k, y0 + dy * k], "same_frame": app._frame is frame,
                               "similarity": list(app.preview.pixels(*Window.size)),
-                              "trackball": None if app.trackball is None else app.trackball.pixels(*Window.size).tolist(),
+                              "trackball": None if app.trackball is None
+                              else app.trackball.pixels(*Window.size).tolist(),
                               "edge_icon": list(snap.overlay.edge_icon) if snap.overlay.edge_icon else None,
-                              "state": snap.state, "turned": snap.scene.camera != frame.snapshot.scene.camera})
+                              "state": snap.state,
+                              "turned": snap.scene.camera != frame.snapshot.scene.camera})
         Window.dispatch("on_mouse_up", x0 + dx * 10, y0 + dy * 10, "left", {})
         ex.worker.take = take
 
