@@ -14,6 +14,11 @@ about one frame and a bit (the frame in progress when the touch arrives, then th
 shows it); on a software rasterizer the picture is nearly all of it, input next to nothing.
 The goal on a GPU: at most one frame plus 8 ms.
 
+Trackball turns have no exact 2-D preview: the window shows an approximate one
+(``explorer.trackball``), which does not count as a picture of the state; ``trackball_measure``
+says how close it comes to the real frame against the stale one, ``trackball_preview_ms`` what
+its fit costs per tick, ``overlay_ms_median`` what the window's own overlay costs per tick.
+
 How: ``AppBench`` is the explorer's observer (``touchframe.instrument``), told each tick, its
 ``input`` / ``scene`` / ``blit`` stages and each frame on screen; it stops the replay after
 ``--seconds`` and starts it at the first full-detail frame (so the preparation does not count),
@@ -33,6 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from touchframe.commands.bench.trackball_measure import TrackballPairs
 from touchframe.commands.explorer.frames import PARTS
 from touchframe.commands.explorer.hold import FULL_DETAIL
 from touchframe.commands.sizes import DEFAULT_SIZE, add_size_argument
@@ -42,15 +48,18 @@ from touchframe.instrument import (
     FRAME,
     HINTS,
     INPUT,
+    OVERLAY,
     PASS_PREFIX,
     PREVIEW,
     READBACK,
     SCENE,
     START,
     TICK,
+    TRACKBALL,
     WAIT,
     NullObserver,
 )
+from touchframe.settings import Settings
 
 DATA = Path(__file__).resolve().parent / "data"
 PINNED_TOUR = DATA / "tour_pinned.jsonl"
@@ -182,6 +191,10 @@ class AppBench(NullObserver):
         self.ticks: list[float] = []
         """Seconds of ``input`` + ``scene`` (``Driver.advance`` and ``snapshot``) per tick."""
         self.app: Any = None
+        self.trackball = TrackballPairs(Settings().fov_deg)
+        """Consecutive frames of a trackball turn: how close its previews come (``trackball_measure``)."""
+        self.trackball_previews = 0
+        """Trackball previews put on screen (``TRACKBALL`` marks): not pictures of their state."""
         self.last: dict[str, float] = {}
         self.spans: dict[str, list[float]] = {}
         """Seconds of each span, by name, once the replay runs (the preparation does not count)."""
@@ -215,8 +228,11 @@ class AppBench(NullObserver):
             self.app.stop()
         elif name == FRAME and values["t"] is not None:
             self.numbers.add(values["rendered"], values["t"], self.last.get(BLIT, 0.0), values.get("shows"))
+            self.trackball.add(values["rendered"])
         elif name == PREVIEW:
             self.numbers.add_preview(values["shows"], values["t"])
+        elif name == TRACKBALL:  # the latency counts the real frame of a turn, not this
+            self.trackball_previews += 1
 
     @staticmethod
     def _start_replay_at_full_detail(app: Any) -> None:
@@ -269,6 +285,10 @@ def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, sec
         "still_frame_ms": _median_ms(numbers.still_s),
         "breakdown_ms": bench.breakdown_ms(),
         "previews": numbers.previews,
+        "overlay_ms_median": _median_ms(bench.spans.get(OVERLAY, [])),
+        "trackball_previews": bench.trackball_previews,
+        "trackball_preview_ms": _median_ms(bench.spans.get(TRACKBALL, [])),
+        **bench.trackball.measure(app.explorer.worker.trackball_points if app else None),
         "abandoned": app.explorer.worker.abandoned if app else None,
         "load_1min": round(os.getloadavg()[0], 2),
         "frame_ms_median": _median_ms(numbers.frame_s),
@@ -328,6 +348,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"  still frame (full detail, window size, same run) {result['still_frame_ms']} ms; "
           f"{result['previews']} 2-D previews, {result['abandoned']} still frames abandoned for a gesture; "
           f"load {result['load_1min']}")
+    print(f"  window overlay {result['overlay_ms_median']} ms per tick; trackball previews "
+          f"{result['trackball_previews']} (fit {result['trackball_preview_ms']} ms; ink IoU with the real "
+          f"frame {result['trackball_preview_iou']} against {result['trackball_stale_iou']} for the stale "
+          f"frame, mean abs {result['trackball_preview_mae']} / {result['trackball_stale_mae']} levels, "
+          f"{result['trackball_pairs']} pairs; not counted in the latency)")
     stages = ", ".join(f"{k} {v}" for k, v in result["breakdown_ms"].items())
     print(f"  per stage (median ms per use): {stages}")
     print(f"  start: first frame (preview) after {result['first_frame_s']} s, full detail after "

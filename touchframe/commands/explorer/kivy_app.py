@@ -33,7 +33,7 @@ from touchframe.commands.explorer.explorer import Explorer
 from touchframe.commands.explorer.gl_bridge import FrameTexture
 from touchframe.commands.explorer.hold import FULL_DETAIL
 from touchframe.commands.explorer.overlay_canvas import OverlayCanvas
-from touchframe.commands.explorer.preview import Affine, Similarity, scene_similarity
+from touchframe.commands.explorer.preview import Affine, Similarity, same_but_camera, scene_similarity
 from touchframe.commands.explorer.trackball import scene_map
 from touchframe.commands.explorer.window_overlay import WindowOverlay
 from touchframe.events import DOWN, MOVE, UP
@@ -229,10 +229,12 @@ class ExplorerApp(App):  # type: ignore[misc]
         off the view axis, or no points yet), fitted once per new pair and timed (``TRACKBALL``)."""
         if self._trackball_for == (shown.seq, snap.seq):
             return self.trackball
+        self._trackball_for = (shown.seq, snap.seq)
+        if shown.scene.camera == snap.scene.camera or not same_but_camera(shown.scene, snap.scene):
+            return None  # no turn: nothing to fit (and nothing timed)
         ex = self.explorer
         with self.options.observer.span(TRACKBALL):
             mapping = scene_map(shown.scene, snap.scene, ex.settings.fov_deg, ex.worker.trackball_points)
-        self._trackball_for = (shown.seq, snap.seq)
         if mapping is not None and ex.clock is not None:
             self.options.observer.mark(TRACKBALL, shows=snap, t=self.now())
         return mapping

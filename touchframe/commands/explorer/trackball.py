@@ -11,7 +11,13 @@ costs per tick (``trackball_preview_iou``, ``trackball_stale_iou``, ``trackball_
 
 Which points: ``touchframe.data.shown.shown_points`` (on or inside everything drawn, what the
 start view frames), a fixed random subset; of them only the half nearer the eye in the old view,
-since the far half is hidden behind the near one and moves the other way in a turn.
+since the far half is hidden behind the near one and moves the other way in a turn. A
+depth-buffer reprojection would need each frame's depth read back too (and each renderer keeps
+its depth differently); these points cost the frames nothing.
+
+What it can and cannot do: it moves the silhouette and the surface's features with the turn
+(the mean difference and the tone drop), but the hatching's strokes are laid in screen space,
+so the moved frame's strokes cross the real frame's and the ink IoU gains little.
 
 Kivy-free and float64 like ``preview``: the window turns the map into its canvas matrix, the
 bench warps images with ``warp``, the tests check the numbers here.
@@ -27,7 +33,10 @@ from touchframe.commands.explorer.preview import Affine, same_but_camera, scene_
 from touchframe.scene import Scene
 
 POINTS = 2000
-"""Scene points fitted at most: ~0.2 ms a fit; more points move the fit by under a pixel."""
+"""Scene points fitted at most: ~1-2 ms a fit on a loaded 2-core machine. Measured on the tour's
+turns, 5000 or 20000 points (2-6x the time), all points or only the nearest one per screen cell
+(a coarse depth buffer of the points) move the preview's ink IoU and mean difference by less than
+the pairs differ from each other."""
 MIN_POINTS = 12
 """Fewer points in front of both eyes: no fit (the preview keeps the frame as it is)."""
 
@@ -53,17 +62,18 @@ def to_view(projection: Projection, points: np.ndarray) -> tuple[np.ndarray, np.
 
 def fit(old: Projection, new: Projection, points: np.ndarray) -> Affine | None:
     """The affine map from a frame of ``old`` to the picture of ``new`` that moves the near half
-    of ``points`` (module docstring) least far from where ``new`` puts them; None when too few
-    points lie in front of both eyes."""
+    of the ``points`` inside the old frame (module docstring) least far from where ``new`` puts
+    them; None when too few lie in it and in front of both eyes."""
     u0, d0 = to_view(old, points)
     u1, d1 = to_view(new, points)
-    ok = (d0 > 0) & (d1 > 0)
-    if ok.sum() < MIN_POINTS:
+    seen = (np.abs(u0[:, 0]) <= old.aspect) & (np.abs(u0[:, 1]) <= 1.0)  # in the old frame (zoomed in:
+    ok = np.flatnonzero((d0 > 0) & (d1 > 0) & seen)                      # not much of the brain)
+    if len(ok) < MIN_POINTS:
         return None
-    near = ok & (d0 <= np.median(d0[ok]))
-    if near.sum() >= MIN_POINTS:
+    near = ok[d0[ok] <= np.median(d0[ok])]
+    if len(near) >= MIN_POINTS:
         ok = near
-    a = np.hstack([u0[ok], np.ones((int(ok.sum()), 1))])
+    a = np.hstack([u0[ok], np.ones((len(ok), 1))])
     sol, *_ = np.linalg.lstsq(a, u1[ok], rcond=None)  # (3, 2): u1 = [u0, 1] @ sol
     m = sol[:2].T
     return Affine(((float(m[0, 0]), float(m[0, 1])), (float(m[1, 0]), float(m[1, 1]))),
