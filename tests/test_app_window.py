@@ -99,17 +99,20 @@ def test_clean_exit_and_no_leaked_threads(run):
 
 
 def test_the_loop_reports_its_stages_to_the_attached_observer(run):
-    """Window thread (ticks, input, scene, blit, frames on screen) and render thread (the
-    renderer's passes, hints, read-back, waits) all report to the options' one observer."""
+    """Window thread (ticks, input, scene, blit, its own overlay, frames on screen) and render
+    thread (the renderer's passes, read-back, waits; no hints: the window draws them) all report
+    to the options' one observer."""
     from renderers.illustrative import PASSES
     from touchframe import instrument as i
 
     reported = run[0]["reported"]
-    assert {i.INPUT, i.SCENE, i.BLIT, i.HINTS, i.READBACK, i.WAIT} <= set(reported["spans"])
+    assert {i.INPUT, i.SCENE, i.BLIT, i.OVERLAY, i.READBACK, i.WAIT} <= set(reported["spans"])
+    assert i.HINTS not in reported["spans"]  # the window's frames skip the overlay pass
     passes = {s for s in reported["spans"] if s.startswith(i.PASS_PREFIX)}
     planned = {i.pass_stage(p.name) for p in PASSES}
     assert {i.pass_stage("gbuffer"), i.pass_stage("hatching")} <= passes <= planned
-    assert {i.START, i.TICK, i.FRAME} <= set(reported["marks"]) <= {i.START, i.TICK, i.FRAME, i.PREVIEW}
+    assert {i.START, i.TICK, i.FRAME} <= set(reported["marks"]) <= {i.START, i.TICK, i.FRAME, i.PREVIEW,
+                                                                    i.TRACKBALL}
 
 
 def test_the_windows_own_mouse_is_ignored_while_a_device_or_replay_is_the_input(run):

@@ -13,7 +13,8 @@ releases the GIL, so the explorer stays usable while it builds), and a selection
 before it is done waits for that build with ``index_progress`` on the progress line.
 
 One frame (``frame``) is the renderer's picture at 1x plus the gesture hints drawn over it by
-``renderers.overlay`` (the frame band, icons, plane lines, boxes);
+``renderers.overlay`` (the frame band, icons, plane lines, boxes), unless the window draws them
+itself at input rate (``overlay_in_frames``, ``window_overlay``);
 the print image (``print_image``) is ``touchframe render``'s: 2x supersampling, no hints.
 """
 
