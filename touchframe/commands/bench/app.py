@@ -80,6 +80,10 @@ def _median_ms(values: list[float]) -> float | None:
     return round(1000 * statistics.median(values), 2) if values else None
 
 
+def _p90_ms(values: list[float]) -> float | None:
+    return round(1000 * sorted(values)[int(0.9 * (len(values) - 1))], 2) if values else None
+
+
 def scene_state(scene: Any) -> tuple[Any, ...]:
     """What a frame must show to reflect a sample: its camera, planes and regions (an overlay-only
     change is not a new state)."""
@@ -279,13 +283,13 @@ def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, sec
         "seconds": seconds,
         "frames": numbers.frames,
         "latency_ms_median": _median_ms(latencies),
-        "latency_ms_p90": round(1000 * sorted(latencies)[int(0.9 * (len(latencies) - 1))], 2)
-        if latencies else None,
+        "latency_ms_p90": _p90_ms(latencies),
         "fps_median": round(1.0 / median_interval, 2) if median_interval else None,
         "still_frame_ms": _median_ms(numbers.still_s),
         "breakdown_ms": bench.breakdown_ms(),
         "previews": numbers.previews,
         "overlay_ms_median": _median_ms(bench.spans.get(OVERLAY, [])),
+        "overlay_ms_p90": _p90_ms(bench.spans.get(OVERLAY, [])),
         "trackball_previews": bench.trackball_previews,
         "trackball_preview_ms": _median_ms(bench.spans.get(TRACKBALL, [])),
         **bench.trackball.measure(app.explorer.worker.trackball_points if app else None),
@@ -348,7 +352,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  still frame (full detail, window size, same run) {result['still_frame_ms']} ms; "
           f"{result['previews']} 2-D previews, {result['abandoned']} still frames abandoned for a gesture; "
           f"load {result['load_1min']}")
-    print(f"  window overlay {result['overlay_ms_median']} ms per tick; trackball previews "
+    print(f"  window overlay {result['overlay_ms_median']} ms per tick (p90 {result['overlay_ms_p90']}); "
+          f"trackball previews "
           f"{result['trackball_previews']} (fit {result['trackball_preview_ms']} ms; ink IoU with the real "
           f"frame {result['trackball_preview_iou']} against {result['trackball_stale_iou']} for the stale "
           f"frame, mean abs {result['trackball_preview_mae']} / {result['trackball_stale_mae']} levels, "
