@@ -3,6 +3,7 @@ hints drawn over the picture, newest snapshot only, errors in one line, a clean 
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 
 import numpy as np
@@ -202,3 +203,33 @@ def test_the_worker_gives_up_a_still_frame_when_a_gesture_snapshot_waits():
     assert worker._gesture_pending()  # the question the full frame's gate asks before each pass
     worker._pending = still
     assert not worker._gesture_pending()
+
+
+def test_the_windows_worker_draws_no_overlay_and_reuses_a_frame_for_a_hints_only_change():
+    """The window draws the overlay itself (``window_overlay``): its frames carry none, and a
+    snapshot whose scene and look are the last frame's (an undecided touch on the band moves its
+    icon only) gets that frame again, rendered no second time."""
+    spec, bounds, driver = _driver()
+    worker = RenderWorker(FrameMaker(spec, bounds, stages=(2,), overlay_in_frames=False), SIZE)
+    worker.start()
+    try:
+        driver.advance(0.55)  # the left edge touched at 0.5 s, undecided until the pan at 0.88 s
+        snap = driver.snapshot(0.55)
+        edge, kind, x, y = snap.overlay.edge_icon
+        slid = dataclasses.replace(snap, seq=snap.seq + 1,
+                                   overlay=snap.overlay._replace(edge_icon=(edge, kind, x, y + 0.1)))
+        shots = []
+        for each in (snap, slid):  # the second: its icon moved, nothing else
+            worker.submit(each)
+            assert worker.wait_idle(each.seq, timeout=60), worker.error
+            shots.append(worker.take())
+        first, second = shots
+        assert first.snapshot.state == second.snapshot.state == "Border"
+        assert first.snapshot.overlay != second.snapshot.overlay
+        assert first.snapshot.scene == second.snapshot.scene
+        image = first.image.astype(int)
+        assert not (image[..., 2] - image[..., 0] > 60).any()  # no hints drawn into the frame
+        assert not first.reused and second.reused and second.image is first.image
+        assert worker.frames == 1 and second.snapshot.seq > first.snapshot.seq
+    finally:
+        worker.close()

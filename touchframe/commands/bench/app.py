@@ -119,9 +119,15 @@ class FrameNumbers:
 
     def add(self, rendered: Any, shown_t: float, blit_s: float, shows: Any = None) -> None:
         """One frame on screen (``AppBench``'s ``FRAME`` mark): ``rendered`` is not kept;
-        ``shows``: the snapshot the screen reflects (default: the frame's own)."""
-        self.frames += 1
+        ``shows``: the snapshot the screen reflects (default: the frame's own); a reused frame
+        (``Rendered.reused``: only the overlay changed) is no frame, nothing was rendered: only a
+        2-D preview to a newer state that went up with it counts."""
+        if rendered.reused:
+            if shows is not None and shows is not rendered.snapshot:
+                self.add_preview(shows, shown_t)
+            return
         self.shown(shows if shows is not None else rendered.snapshot, shown_t)
+        self.frames += 1
         self.frame_s.append(rendered.render_s)
         if rendered.detail == FULL_DETAIL and rendered.snapshot.state == "Idle" \
                 and (self.size is None or tuple(rendered.size) == tuple(self.size)):

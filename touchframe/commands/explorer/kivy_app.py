@@ -158,9 +158,10 @@ class ExplorerApp(App):  # type: ignore[misc]
             snap = ex.driver.snapshot(t)
         ex.worker.submit(snap, window_size())
         rendered = ex.worker.take()
-        if rendered is not None:
+        if rendered is not None and not rendered.reused:
             with observer.span(BLIT):
                 self._tex.blit(rendered.image)
+        if rendered is not None:
             self.rect.texture = self._tex.texture
             self.rect.size = Window.size
             self.shown_seq = rendered.snapshot.seq

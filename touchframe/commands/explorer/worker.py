@@ -15,6 +15,7 @@ the snapshot it shows, so the window (and ``bench app``) know which time it is o
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import threading
 import time
@@ -45,6 +46,9 @@ class Rendered:
     approximate: tuple[str, ...] = ()
     """Fiber sets whose selection in this frame came from a display prefix (a finger moves on a
     big tractogram): the window's overlay marks the regions "≈" while this frame is up."""
+    reused: bool = False
+    """The last frame's image again, for a snapshot whose picture is the same (only the overlay,
+    which the window draws itself, changed): nothing was rendered, nothing needs a blit."""
 
 
 @dataclass
@@ -75,6 +79,8 @@ class RenderWorker:
     _print_requests: list[tuple[Snapshot, Any, tuple[int, int]]] = field(default_factory=list)
     _result: Rendered | None = None
     _last_drawn: tuple[int, tuple[int, int], str] | None = None
+    _published: Rendered | None = None
+    """The last frame handed to ``take`` (whether taken or not): what ``_same_picture`` compares."""
     _cond: threading.Condition = field(default_factory=threading.Condition)
     _stop: bool = False
     _thread: threading.Thread | None = None
@@ -176,6 +182,10 @@ class RenderWorker:
                 done(self.maker.print_image(psnap, psize), None)
             except Exception as exc:
                 done(None, str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+        if snap is not None and self._same_picture(snap, size):
+            self._publish(dataclasses.replace(self._published, snapshot=snap, done_at=time.perf_counter(),
+                                              reused=True), size)
+            return True
         if snap is not None:
             started = time.perf_counter()
             moving = self._moving(snap)
@@ -185,16 +195,31 @@ class RenderWorker:
             if image is None:  # a gesture started: the moving frame of its snapshot comes next
                 self.abandoned += 1
                 return True
-            with self._cond:
-                parts = {k: self.maker.timings[k] for k in PARTS if k in self.maker.timings}
-                self._result = Rendered(snap, image, size, self.maker.detail, now, now - started, parts,
-                                        self.maker.approximate)
-                self._last_drawn = (snap.seq, size, self.maker.detail)
-                self.frames += 1
-                self._cond.notify_all()
+            parts = {k: self.maker.timings[k] for k in PARTS if k in self.maker.timings}
+            self._publish(Rendered(snap, image, size, self.maker.detail, now, now - started, parts,
+                                   self.maker.approximate), size)
             if self.trackball_points is None:
                 self.trackball_points = self._read_trackball_points()
         return True
+
+    def _publish(self, rendered: Rendered, size: tuple[int, int]) -> None:
+        with self._cond:
+            self._result = self._published = rendered
+            self._last_drawn = (rendered.snapshot.seq, size, self.maker.detail)
+            self.frames += not rendered.reused
+            self._cond.notify_all()
+
+    def _same_picture(self, snap: Snapshot, size: tuple[int, int]) -> bool:
+        """The last frame already is ``snap``'s picture: the frames carry no overlay (the window
+        draws it) and the scene, its moving or still look, the size, the detail and the style are
+        those of that frame. Why: a touch's hints change without the scene (a finger down on the
+        band, an undecided gesture), and a frame drawn for them only delays the frame that moves."""
+        last = self._published
+        if last is None or self.maker.overlay_in_frames or self.maker.pending_style:
+            return False
+        still = (last.snapshot.state == "Idle") == (snap.state == "Idle")
+        return (last.snapshot.scene == snap.scene and still and tuple(last.size) == tuple(size)
+                and last.detail == self.maker.detail)
 
     def _read_trackball_points(self) -> np.ndarray:
         """``trackball.sample_points`` of what the scene shows (empty when that cannot be read:
