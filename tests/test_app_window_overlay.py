@@ -64,6 +64,7 @@ def script(app):
     session.scene = dataclasses.replace(session.scene, boxes=boxes, selection_mode=True)
     yield from still()
     np.save(folder + "/boxes_window.npy", grab())
+    app.save_snapshot(0.0)  # the hold's snapshot: the window's pixels, overlay and all
     np.save(folder + "/boxes_frame.npy", app._frame.image)
     pickle.dump(app._frame.snapshot, open(folder + "/boxes_snap.pkl", "wb"))
     out["boxes_vertices"] = app.overlay_canvas.vertices
@@ -107,7 +108,7 @@ def drive(app):
 
 
 watch = Watch(drive)
-rc = run_window(ExploreOptions(device="mouse", size=(880, 720), observer=watch))
+rc = run_window(ExploreOptions(device="mouse", size=(880, 720), observer=watch, snapshot_dir=folder))
 print(json.dumps({"rc": rc, "marks": sorted(set(watch.names("mark"))), **out}))
 """
 
@@ -164,6 +165,10 @@ def test_the_window_overlay_is_the_renderers_on_a_still_scene(run, gl):
     assert (diff[drawn] <= 40).mean() > 0.97, (diff[drawn] <= 40).mean()
     assert (diff <= 40).mean() > 0.995
     assert (np.abs(window - frame).max(axis=2)[drawn] > 30).mean() > 0.9  # the window drew them too
+    from renderers.png import read_png
+
+    saved, _ = read_png((folder / "snap-000.00.png").read_bytes())  # top row first
+    assert np.array_equal(saved[..., :3], window[::-1].astype(np.uint8))  # a window snapshot shows them
 
 
 def test_the_overlay_follows_the_mouse_before_a_new_frame(run):
