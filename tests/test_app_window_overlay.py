@@ -69,6 +69,12 @@ def script(app):
     pickle.dump(app._frame.snapshot, open(folder + "/boxes_snap.pkl", "wb"))
     out["boxes_vertices"] = app.overlay_canvas.vertices
     out["boxes_approximate"] = list(app._frame.approximate)
+    ex.worker.take = lambda: None  # the frame stays; it says its selection was a display prefix's
+    app._frame = dataclasses.replace(app._frame, approximate=("cst_r",))
+    for _ in range(3):
+        yield
+    np.save(folder + "/approximate_window.npy", grab())
+    ex.worker.take = take
     session.scene = dataclasses.replace(session.scene, selection_mode=False)
 
     for name, x0, y0, dx, dy in (("pan", 20, 360, 14, -5), ("turn", 440, 360, 9, 4)):
@@ -169,6 +175,30 @@ def test_the_window_overlay_is_the_renderers_on_a_still_scene(run, gl):
 
     saved, _ = read_png((folder / "snap-000.00.png").read_bytes())  # top row first
     assert np.array_equal(saved[..., :3], window[::-1].astype(np.uint8))  # a window snapshot shows them
+
+
+def test_an_approximate_frame_gets_the_mark_beside_each_box(run):
+    """While the frame on screen selected on a display prefix (``Rendered.approximate``), the
+    window's overlay draws "≈" right of each box's top-right corner, and nothing else changes."""
+    from renderers.overlay.shapes import APPROX_OFFSET_PX, APPROX_PX, region_outlines
+    from touchframe.commands.explorer.window_overlay import overlay_view
+    from touchframe.settings import Settings
+
+    folder, status = run
+    assert status["boxes_approximate"] == []  # the sample's selection is exact
+    exact = np.load(folder / "boxes_window.npy").astype(np.int16)
+    marked = np.load(folder / "approximate_window.npy").astype(np.int16)
+    snap = pickle.loads((folder / "boxes_snap.pkl").read_bytes())
+    h, w = exact.shape[:2]
+    changed = np.abs(marked - exact).max(axis=2) > 60
+    view = overlay_view(snap, (w, h), snap.scene.bounds, Settings().fov_deg, approximate=True)
+    expected = np.zeros_like(changed)
+    for px in region_outlines(view):
+        x0, y0 = px[:, 0].max() + APPROX_OFFSET_PX, px[:, 1].min() + APPROX_OFFSET_PX
+        rows = slice(int(h - y0 - 9), int(h - y0 + 9))  # image y down -> rows bottom first
+        expected[rows, int(x0 - 5):int(x0 + 2 * APPROX_PX[0] + 5)] = True
+        assert changed[rows, int(x0 - 3):int(x0 + 2 * APPROX_PX[0] + 3)].sum() > 10  # the mark is there
+    assert changed.sum() > 20 and not changed[~expected].any()  # and nothing else changed
 
 
 def test_the_overlay_follows_the_mouse_before_a_new_frame(run):
