@@ -13,7 +13,8 @@ releases the GIL, so the explorer stays usable while it builds), and a selection
 before it is done waits for that build with ``index_progress`` on the progress line.
 
 One frame (``frame``) is the renderer's picture at 1x plus the gesture hints drawn over it by
-``renderers.overlay`` (the frame band, icons, plane lines, boxes);
+``renderers.overlay`` (the frame band, icons, plane lines, boxes), unless the window draws them
+itself at input rate (``overlay_in_frames``, ``window_overlay``);
 the print image (``print_image``) is ``touchframe render``'s: 2x supersampling, no hints.
 """
 
@@ -108,8 +109,11 @@ class FrameMaker:
     _index_threads: dict[str, threading.Thread] = field(default_factory=dict)
     _index_stop: threading.Event = field(default_factory=threading.Event)
     """Set by ``release``: the background index builds give up at their next step (``_build_index``)."""
-    _approximate: bool = False
-    """The last frame's selection came from a display prefix (``select_fibers``)."""
+    approximate: tuple[str, ...] = ()
+    """Fiber sets whose last frame's selection came from a display prefix (``select_fibers``)."""
+    overlay_in_frames: bool = True
+    """Draw the overlay into each frame (``explore --headless``, tests); the window draws it
+    itself at input rate (``window_overlay``), so its frames skip that pass."""
     observer: Observer = NULL
     """Told the frame's stages (``touchframe.instrument``): the renderer's passes (it is the
     renderers' observer too), the hints, the read-back."""
@@ -261,14 +265,15 @@ class FrameMaker:
         selected = select_fibers(snap.scene, self.render_scene, self._indexes, moving, approximate)
         clipped = clip_fibers(snap.scene, self.render_scene, selected)
         self.timings["select"] = time.perf_counter() - t0
-        if self.on_progress is not None and bool(approximate) != self._approximate:
+        if self.on_progress is not None and bool(approximate) != bool(self.approximate):
             # the hint, once per gesture, until the exact answer (said once too)
             self.on_progress(f"selection approximate while moving ({', '.join(approximate)}: the "
                              "first streamlines of the display order); exact on release"
                              if approximate else "selection exact")
-        self._approximate = bool(approximate)
+        self.approximate = tuple(approximate)
         return FrameState.from_scene(snap.scene, overlay=snap.overlay if hints else None, selected=selected,
-                                     moving=hints and moving, clipped=clipped)  # a gesture runs
+                                     moving=hints and moving, clipped=clipped,  # a gesture runs
+                                     approximate=hints and bool(approximate))
 
     def frame(self, snap: Snapshot, size: tuple[int, int], top_first: bool = True, coarse: bool = False,
               abandon: Callable[[], bool] | None = None) -> np.ndarray | None:
@@ -305,7 +310,7 @@ class FrameMaker:
             return self._frame(snap, size, top_first, False)
         t1 = time.perf_counter()
         framebuffer, _ = self._offscreen().resolved(renderer, framebuffer, 1, size)  # one-channel ink -> RGB
-        if self.painter is not None:
+        if self.painter is not None and self.overlay_in_frames:
             with self.observer.span(HINTS):
                 self.painter.draw(view, framebuffer)
         data = bytearray(w * h * 3)  # writable: kivy's blit_buffer takes a writable buffer only
