@@ -135,6 +135,9 @@ def test_worker_draws_the_newest_snapshot_and_stops_cleanly():
         got = worker.take()
         assert got is not None and got.snapshot is snaps[-1] and got.image.shape == (240, 320, 3)
         assert worker.take() is None  # taken once
+        frames = worker.frames
+        worker.submit(snaps[-1])  # the same snapshot again: nothing new to draw, idle at once
+        assert worker.wait_idle(snaps[-1].seq, timeout=5) and worker.frames == frames
         assert worker.frames <= 2  # the first may have been drawn; 1.0 s was replaced before its turn
         printed = threading.Event()
         result = {}

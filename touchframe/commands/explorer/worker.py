@@ -116,8 +116,10 @@ class RenderWorker:
         with self._cond:
             while True:
                 drawn = self._last_drawn
+                # nothing left to draw: no snapshot pending, or the pending one is the drawn one
+                # (the same ``seq`` submitted again stays pending, and is never drawn twice)
                 if self.error or (drawn is not None and drawn[0] >= seq and self.maker.done
-                                  and self._pending is None):
+                                  and not self._wanted()):
                     return self.error is None
                 left = deadline - time.monotonic()
                 if left <= 0:
