@@ -3,7 +3,11 @@
 Why here: the shaded and the illustrative renderer both upload a tractogram once and draw the
 selection of the two boxes (``FrameState.selected``) by rewriting only a small list of
 ``(count, 1, first, 0, 0)`` commands (one line strip per drawn streamline, ``glMultiDraw*Indirect``
-layout) when the mask changes, never the points.
+layout) when the mask changes, never the points. And both draw the same things of a set: its
+lines unless the scene's ``fibers`` mode is ``endpoints`` (``wants_lines``), its end dots in
+``endpoints`` and ``both`` (``wants_dots``) where ``FiberSet.ends`` places them (``end_dots``),
+and in partial selection the frame's pieces instead of the whole lines (``clipped_pieces``):
+one rule here, so the two pictures of a scene show the same fibers and the same dots.
 """
 
 from __future__ import annotations
@@ -14,6 +18,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from renderers.base import FiberSet, RendererError
+from touchframe.fibers.ends import end_points
+from touchframe.fibers.tractogram import Tractogram
 
 if TYPE_CHECKING:
     from renderers.view import View
@@ -79,3 +85,49 @@ def selection_mask(view: View, fiber_set: FiberSet) -> np.ndarray | None:
         raise RendererError(f"selection mask for fiber set {fiber_set.name!r} has {mask.size} "
                             f"entries, the set has {n} streamlines")
     return mask
+
+
+def wants_lines(fiber_set: FiberSet) -> bool:
+    """The set draws its streamlines (the scene's ``fibers`` mode is ``lines`` or ``both``)."""
+    return fiber_set.mode != "endpoints"
+
+
+def wants_dots(fiber_set: FiberSet) -> bool:
+    """The set draws the scene's end dots (``fibers`` mode ``endpoints`` or ``both``)."""
+    return fiber_set.mode in ("endpoints", "both")
+
+
+def end_dots(fiber_set: FiberSet, drawn: Tractogram | None = None,
+             indices: np.ndarray | None = None) -> Tractogram:
+    """The end dots of the streamlines a frame draws, as two-point streamlines (first end, last
+    end; one draw command each, so ``selection_mask`` and a prefix select dots as they select
+    lines): where ``FiberSet.ends`` places them (snapped onto the context surface), else at the
+    end points of ``drawn``.
+
+    ``drawn``: the set's tractogram (default), or a big set's display prefix or selection, its
+    streamlines ``indices`` of the set. Why the indices: ``FiberSet.ends`` holds the placed ends
+    of every streamline of the set (rows ``2 i`` and ``2 i + 1``), so a subset's dots are
+    snapped exactly as the whole set's by an index, with no surface query per frame (snapping
+    is not cheap enough for that: ``touchframe.commands.scene_inputs.placed_ends`` took 0.8 s
+    for 3,000 streamlines on the sample's brain, here, 2 shared cores, and a selection changes
+    at every drag step)."""
+    tractogram = fiber_set.tractogram if drawn is None else drawn
+    placed = fiber_set.ends
+    if placed is None:
+        points = end_points(tractogram.points, tractogram.offsets)
+    else:
+        points = np.asarray(placed, dtype=np.float64).reshape(-1, 3)
+        if indices is not None:
+            rows = 2 * np.asarray(indices, dtype=np.int64).reshape(-1, 1) + np.arange(2)
+            points = points[rows.reshape(-1)]
+    return Tractogram(points, np.arange(0, 2 * tractogram.n_streamlines + 1, 2))
+
+
+def clipped_pieces(view: View, fiber_set: FiberSet) -> Tractogram | None:
+    """The pieces of the set's selected streamlines this frame draws as its lines
+    (``FrameState.clipped``, partial selection: possibly none), or None: the whole streamlines.
+    Only in selection mode: outside it nothing is clipped, whatever a stale state holds."""
+    state = view.state
+    if not state.selection_mode or state.clipped is None:
+        return None
+    return state.clipped.get(fiber_set.name)

@@ -125,14 +125,14 @@ def test_the_shaded_renderer_draws_big_sets_the_same_way(gl):
     frame.render(r, projection(), (SIZE, SIZE), 1)
     f = r._fibers[0]
     k = f.display.count(display.MIN_BUDGET_SEGMENTS)
-    assert f.prefix == k == f.draws.count < 2500 and f.drawn.n_points < big.n_points
+    assert f.prefix == k == f.lines.draws.count < 2500 and f.drawn.n_points < big.n_points
     frame.render(r, projection(), (SIZE, SIZE), 1, state=FrameState(moving=True))
-    assert f.draws.count == int(k * display.MOVING_FRACTION)
+    assert f.lines.draws.count == int(k * display.MOVING_FRACTION)
     mask = np.zeros(2500, bool)
     mask[f.display.order[-30:]] = True
     selected = frame.render(r, projection(), (SIZE, SIZE), 1,
                             state=FrameState(selection_mode=True, selected={"big": mask}))
-    assert f.drawn.n_streamlines == f.draws.count == 30
+    assert f.drawn.n_streamlines == f.lines.draws.count == 30
     alone = ShadedRenderer()
     alone.prepare(gl, scene(fibers=[FiberSet("big", big.subset(np.flatnonzero(mask)), (1, 0, 0, 1))]))
     assert np.array_equal(selected, frame.render(alone, projection(), (SIZE, SIZE), 1))

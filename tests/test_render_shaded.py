@@ -107,8 +107,8 @@ def test_memory_report_is_what_was_allocated(gl):
                 obj = made[e.name.split(":")[1]]
                 assert e.bytes == obj.width * obj.height * 4
         assert [e.bytes for e in entries if e.kind == "buffer"] == [
-            renderer._meshes[0].buffer.vbo.size, renderer._fibers[0].vbo.size,
-            renderer._fibers[0].draws.buffer.size]
+            renderer._meshes[0].buffer.vbo.size, renderer._fibers[0].lines.vbo.size,
+            renderer._fibers[0].lines.draws.buffer.size]
         renderer.release()
         assert renderer.memory() == []
 

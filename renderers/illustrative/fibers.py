@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from renderers.base import FiberSet, MemoryEntry, RendererError, RenderScene, reuse_uploads
-from renderers.fiber_draws import DrawList, selection_mask
+from renderers.fiber_draws import DrawList, clipped_pieces, end_dots, selection_mask, wants_dots, wants_lines
 from renderers.gl import TARGETS
 from renderers.illustrative.context import PassContext
 from renderers.illustrative.fiber_style import CONTEXT_MODES, FiberStyle, fiber_color
@@ -60,7 +60,6 @@ from touchframe.fibers.display_subset import (
     budget_segments,
     drawn_whole,
 )
-from touchframe.fibers.ends import end_points
 from touchframe.fibers.simplify import simplify_tractogram
 from touchframe.fibers.tractogram import Tractogram
 
@@ -153,23 +152,9 @@ ENDPOINT_RIM = 0.35
 the hatching reads as a dot, not as a blot among the strokes."""
 
 
-def _ends(tractogram: Tractogram, placed: np.ndarray | None = None) -> Tractogram:
-    """Each streamline's first and last point (or where ``placed`` puts them: ``FiberSet.ends``),
-    as a two-point streamline."""
-    if placed is not None:
-        return Tractogram(np.asarray(placed, dtype=np.float64).reshape(-1, 3),
-                          np.arange(0, 2 * tractogram.n_streamlines + 1, 2))
-    pts = end_points(tractogram.points, tractogram.offsets)
-    return Tractogram(pts, np.arange(0, 2 * tractogram.n_streamlines + 1, 2))
-
-
-def wants_lines(fiber_set: FiberSet) -> bool:
-    return fiber_set.mode != "endpoints"
-
-
 def wants_ends(style: FiberStyle, fiber_set: FiberSet) -> bool:
     """End dots for this set: the renderer's ``FiberStyle.endpoints``, or the scene's ``fibers``."""
-    return style.endpoints or fiber_set.mode in ("endpoints", "both")
+    return style.endpoints or wants_dots(fiber_set)
 
 
 class FiberLayer:
@@ -271,8 +256,8 @@ class FiberLayer:
         return b.full, min(count, b.uploaded)
 
     def _big_ends(self, b: FiberBuffers, level: _Level, style: FiberStyle) -> _Level | None:
-        """End points of the tractogram a big set draws (rebuilt when that changes), where they
-        are (a big set's subsets are not snapped)."""
+        """End dots of the tractogram a big set draws (rebuilt when that changes), snapped as the
+        whole set's (``renderers.fiber_draws.end_dots``: the subset's rows of ``FiberSet.ends``)."""
         if not wants_ends(style, b.source):
             if b.ends is not None:
                 b.ends.release()
@@ -281,7 +266,10 @@ class FiberLayer:
         if b.ends is None or b.ends_of is not level.tractogram:
             if b.ends is not None:
                 b.ends.release()
-            b.ends = self._upload(_ends(level.tractogram), "fibers_ends.glsl", style)
+            assert b.display is not None
+            chosen = b.selection_mask if level is b.selection else None  # else: a display prefix
+            indices = b.display.order[: b.uploaded] if chosen is None else np.flatnonzero(chosen)
+            b.ends = self._upload(end_dots(b.source, level.tractogram, indices), "fibers_ends.glsl", style)
             b.ends_of = level.tractogram
         return b.ends
 
@@ -289,8 +277,7 @@ class FiberLayer:
         """(clipped, level): whether this frame draws pieces for ``b`` (``FrameState.clipped``),
         and their level (None: no piece); the buffer is replaced only when the pieces are
         another tractogram."""
-        clipped = view.state.clipped if view.state.selection_mode else None
-        pieces = None if clipped is None else clipped.get(b.source.name)
+        pieces = clipped_pieces(view, b.source)
         if b.clipped is not None and (pieces is None or b.clipped.tractogram is not pieces):
             b.clipped.release()
             b.clipped = None
@@ -308,7 +295,7 @@ class FiberLayer:
             b.moving = self._upload(simplify_tractogram(b.source.tractogram, tol), "fibers.glsl", style, tol)
         ends = wants_ends(style, b.source)
         if ends and b.ends is None:
-            b.ends = self._upload(_ends(b.source.tractogram, b.source.ends), "fibers_ends.glsl", style)
+            b.ends = self._upload(end_dots(b.source), "fibers_ends.glsl", style)
         elif not ends and b.ends is not None:
             b.ends.release()
             b.ends = None
