@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import fcntl
 import hashlib
 import json
 import mmap
@@ -57,11 +56,17 @@ import time
 import uuid
 import weakref
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+try:
+    import fcntl
+except ImportError:  # Windows: no flock; the cache is off (``available``)
+    fcntl = None  # type: ignore[assignment]
 
 from touchframe.cache_dir import cache_dir, file_digest
 from touchframe.data import scene_args
@@ -86,6 +91,53 @@ STALE_S = 5.0
 """An empty temporary younger than this is left alone: its writer may not hold its lock yet
 (it locks before it reserves any byte, so a temporary with bytes and no lock is stale)."""
 _HEAD = struct.Struct("<8sQ")
+WRITEBACK_BYTES = 1 << 26
+"""While the points are written, every this many bytes of them are handed to the disk
+(write-back started, not waited for) and the source's pages already read are let go."""
+_datasync = getattr(os, "fdatasync", os.fsync)
+_said_off: list[bool] = []
+
+
+def available() -> bool:
+    """The cache can work here: it needs ``flock`` (an entry in use is never pruned, a live
+    writer's temporary never removed) and ``posix_fallocate`` (a full disk is an error before
+    the read, not a SIGBUS in a mapping). Windows has neither: tractograms are read from their
+    files there, as without a cache (``say_off`` tells it once)."""
+    return fcntl is not None and hasattr(os, "posix_fallocate")
+
+
+def say_off() -> None:
+    """One warning per process that the cache is off on this system."""
+    if not _said_off:
+        _said_off.append(True)
+        warn("tractogram cache: off on this system (no flock/posix_fallocate); tractograms are "
+             "read from their files every time")
+
+
+def _lock(fd: int, exclusive: bool, wait: bool = True) -> bool:
+    """flock ``fd``; False when ``wait`` is off and another process holds it (no fcntl: True)."""
+    if fcntl is None:
+        return True
+    mode = (fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH) | (0 if wait else fcntl.LOCK_NB)
+    try:
+        fcntl.flock(fd, mode)
+    except BlockingIOError:
+        return False
+    return True
+
+
+def _unlock(fd: int) -> None:
+    if fcntl is not None:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+
+
+def _start_writeback(fd: int, start: int, length: int) -> None:
+    """Hand ``length`` bytes of ``fd`` from ``start`` to the disk now, without waiting
+    (Linux: ``POSIX_FADV_DONTNEED`` starts write-back of the dirty range, then drops the clean
+    pages no one maps); elsewhere nothing (the final sync does it all)."""
+    if length > 0 and hasattr(os, "posix_fadvise"):
+        with contextlib.suppress(OSError):
+            os.posix_fadvise(fd, start, length, os.POSIX_FADV_DONTNEED)
 
 
 class CacheFull(Exception):
@@ -282,7 +334,7 @@ def _temporary(final: Path) -> Iterator[tuple[int, Path]]:
     fd, name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
     tmp = Path(name)
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX)
+        _lock(fd, exclusive=True)
         yield fd, tmp
     finally:
         tmp.unlink(missing_ok=True)
@@ -301,7 +353,7 @@ def _write_arrays(final: Path, magic: bytes, meta: dict[str, Any], arrays: dict[
 def _commit(fd: int, tmp: Path, final: Path, magic: bytes, meta: dict[str, Any]) -> None:
     """Write the header, sync the data and rename ``tmp`` to ``final``: the entry appears complete."""
     _write_header(fd, magic, meta)
-    os.fdatasync(fd)
+    _datasync(fd)
     os.chmod(tmp, 0o644)
     os.replace(tmp, final)
 
@@ -313,10 +365,23 @@ def _reserve(fd: int, size: int) -> None:
         os.posix_fallocate(fd, 0, size)
 
 
+def point_bounds(tractogram: Tractogram) -> list[list[float]] | None:
+    """The tractogram's bounds in one compiled pass (``Tractogram.bounds`` makes three, one
+    per column: at 10^7 streamlines, 36 GB of reads over a map the page cache may have let go)."""
+    if not tractogram.n_points:
+        return None
+    from touchframe.fibers.grid_build import extent
+
+    lo, hi = extent(tractogram.points)
+    return [[float(a), float(b)] for a, b in zip(lo, hi, strict=True)]
+
+
 def open_entry(source: str | os.PathLike[str], verify: bool = False,
                identity: Identity | None = None) -> PackedEntry | None:
     """The mapped entry of ``source`` when it is there and is this file's, else None.
     ``identity``: ``Identity.of(source)`` when the caller has just taken it (else taken here)."""
+    if not available():
+        return None
     clean_stale()
     path = folder() / f"{entry_name(source)}.pack"
     try:
@@ -326,7 +391,7 @@ def open_entry(source: str | os.PathLike[str], verify: bool = False,
     except OSError:
         return None
     try:
-        fcntl.flock(f.fileno(), fcntl.LOCK_SH)
+        _lock(f.fileno(), exclusive=False)
         header = _read_header(f, MAGIC)
         if header is None or header.get("identity") != asdict(identity):
             return _close(f)
@@ -375,6 +440,33 @@ class PackWriter:
             raise self._full(exc) from None
         self._mm: mmap.mmap | None = None
         self._points: np.ndarray | None = None
+        self._rows = 0
+        self._handed = POINTS_AT
+        """Bytes of the temporary whose write-back is started (``hearing``)."""
+        self._source_fd = -1
+        with contextlib.suppress(OSError):
+            self._source_fd = os.open(self.source, os.O_RDONLY)
+            self._stack.callback(os.close, self._source_fd)
+
+    def hearing(self, progress: Any) -> Any:
+        """The read's progress callback (``progress`` too, when given), which also starts the
+        write-back of the points written so far every ``WRITEBACK_BYTES`` and lets go of the
+        source's pages read so far. Why: left to the kernel, 12 GB of dirty pages (10^7
+        streamlines) are written when memory runs short, which throttles the read, and then
+        all that is left in ``finish``'s sync (the page cache holding the source and the
+        entry, 24 GB on a 23 GB machine); started as the read goes, the disk writes while the
+        CPU parses, and the final sync waits for the last chunk only."""
+        def hear(fraction: float) -> None:
+            upto = POINTS_AT + int(fraction * self._rows) * 12  # points written <= rows read
+            if self._mm is not None and (upto - self._handed >= WRITEBACK_BYTES
+                                         or (fraction >= 1.0 and upto > self._handed)):
+                _start_writeback(self.fd, self._handed, upto - self._handed)
+                if self._source_fd >= 0:
+                    _start_writeback(self._source_fd, 0, int(fraction * self.identity.size))
+                self._handed = upto
+            if progress is not None:
+                progress(fraction)
+        return hear
 
     def _full(self, exc: BaseException) -> CacheFull:
         self.abandon()
@@ -389,6 +481,7 @@ class PackWriter:
             if not hasattr(os, "posix_fallocate"):
                 raise OSError(errno.EOPNOTSUPP, "no posix_fallocate on this system")
             _reserve(self.fd, POINTS_AT + rows * 12)
+            self._rows = rows
             if not rows:
                 return np.zeros((0, 3), np.float32)
             self._mm = mmap.mmap(self.fd, POINTS_AT + rows * 12, access=mmap.ACCESS_WRITE)
@@ -408,15 +501,17 @@ class PackWriter:
             in_place = self._points is not None and (not tractogram.n_points or (
                 tractogram.points.__array_interface__["data"][0]
                 == self._points.__array_interface__["data"][0]))
-            order = np.zeros(0, np.int64)
-            if not drawn_whole(tractogram):
-                order = display_order(tractogram)
-            cumsum = display_cumsum(tractogram, order)
-            meta: dict[str, Any] = {
-                "version": VERSION, "identity": asdict(self.identity), "full_hash": self.full_hash,
-                "uuid": uuid.uuid4().hex, "n_streamlines": tractogram.n_streamlines,
-                "n_points": tractogram.n_points, "bounds": tractogram.bounds, "warnings": warnings[:50],
-                "written": time.time()}
+            with ThreadPoolExecutor(1) as pool:  # the bounds' pass beside the order's (nogil)
+                bounds = pool.submit(point_bounds, tractogram)
+                order = np.zeros(0, np.int64)
+                if not drawn_whole(tractogram):
+                    order = display_order(tractogram)
+                cumsum = display_cumsum(tractogram, order)
+                meta: dict[str, Any] = {
+                    "version": VERSION, "identity": asdict(self.identity), "full_hash": self.full_hash,
+                    "uuid": uuid.uuid4().hex, "n_streamlines": tractogram.n_streamlines,
+                    "n_points": tractogram.n_points, "bounds": bounds.result(),
+                    "warnings": warnings[:50], "written": time.time()}
             arrays = {"points": tractogram.points, "offsets": tractogram.offsets, "order": order,
                       "cumsum": cumsum}
             total = _layout(meta, arrays, POINTS_AT)
@@ -429,7 +524,7 @@ class PackWriter:
                 _pwrite_array(self.fd, arrays[key], meta["arrays"][key][0])
             _commit(self.fd, self.tmp, self.final, MAGIC, meta)
             # the writable map holds a dup of the fd, and with it the lock: let readers in
-            fcntl.flock(self.fd, fcntl.LOCK_UN)
+            _unlock(self.fd)
         except OSError as exc:
             self._full(exc)
             return None
@@ -465,11 +560,9 @@ class EntryInfo:
 def _locked(path: Path) -> bool:
     try:
         with open(path, "rb") as f:
-            try:
-                fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
+            if not _lock(f.fileno(), exclusive=True, wait=False):
                 return True
-            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+            _unlock(f.fileno())
     except OSError:
         return False
     return False
@@ -523,11 +616,8 @@ def _remove(entry: EntryInfo) -> bool:
     except OSError:
         f = None
     try:
-        if f is not None:
-            try:
-                fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                return False
+        if f is not None and not _lock(f.fileno(), exclusive=True, wait=False):
+            return False
         for path in entry.files:
             path.unlink(missing_ok=True)
         return True

@@ -93,7 +93,9 @@ class TractogramFile:
         A cached file is mapped from its entry instead (its warnings as when it was read); an
         uncached one is read into a new entry where the cache can take it (else into memory)."""
         writer = None
-        if self.cacheable:
+        if self.cacheable and not tractogram_cache.available():
+            tractogram_cache.say_off()
+        elif self.cacheable:
             identity = None  # taken once for the lookup and the conversion (None: each tries again)
             with contextlib.suppress(OSError):
                 identity = tractogram_cache.Identity.of(self.path)
@@ -108,6 +110,8 @@ class TractogramFile:
         verb = "converting" if writer is not None else "reading"
         bar = TerminalBar(f"{verb} {self.path.name}") if self.progress is None else None
         progress = self.progress or bar
+        if writer is not None:
+            progress = writer.hearing(progress)
         try:
             if progress is not None:
                 progress(0.0)

@@ -59,20 +59,28 @@ def drawn_whole(tractogram: Tractogram) -> bool:
     return int(segments(tractogram).sum()) <= MIN_BUDGET_SEGMENTS
 
 
+DENSE_TABLE_MAX = 1 << 26
+"""Cell pairs up to this many get their dense ids from a table (a brain has ~3 x 10^5); a wider
+span (garbage coordinates) falls back to ``np.unique``'s sort."""
+
+
 def strata(tractogram: Tractogram, cell_mm: float = STRATUM_MM) -> np.ndarray:
-    """(S,) int64 stratum id: the unordered pair of end-point cells (dense ids 0..K-1)."""
-    o = tractogram.offsets
+    """(S,) int64 stratum id: the unordered pair of end-point cells (dense ids 0..K-1, in the
+    order of the pair codes). Compiled (``touchframe.fibers.display_build``): no temporaries
+    but the one id per streamline."""
     if tractogram.n_streamlines == 0:
         return np.zeros(0, np.int64)
-    ends = np.concatenate([tractogram.points[o[:-1]], tractogram.points[o[1:] - 1]]).astype(np.float64)
-    lo = ends.min(axis=0)
-    cells = np.floor((ends - lo) / cell_mm).astype(np.int64)
-    dims = cells.max(axis=0) + 1
-    flat = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
-    a, b = flat[: tractogram.n_streamlines], flat[tractogram.n_streamlines:]
-    n_cells = int(dims.prod())
-    pair = np.minimum(a, b) * n_cells + np.maximum(a, b)
-    return np.unique(pair, return_inverse=True)[1].astype(np.int64)
+    from touchframe.fibers.display_build import dense_ids, end_extent, pair_codes
+
+    points, offsets = tractogram.points, np.ascontiguousarray(tractogram.offsets, np.int64)
+    lo, hi = end_extent(points, offsets)
+    dims = np.floor((hi - lo) / cell_mm).astype(np.int64) + 1  # floor is monotone: the max cell
+    codes = pair_codes(points, offsets, lo, float(cell_mm), dims)
+    n_cells = int(np.prod(dims.astype(np.float64)))
+    if float(n_cells) ** 2 <= DENSE_TABLE_MAX:
+        dense_ids(codes, n_cells * n_cells)
+        return codes
+    return np.unique(codes, return_inverse=True)[1].astype(np.int64)
 
 
 def display_order(tractogram: Tractogram, seed: int = 0, cell_mm: float = STRATUM_MM) -> np.ndarray:
@@ -80,16 +88,13 @@ def display_order(tractogram: Tractogram, seed: int = 0, cell_mm: float = STRATU
     n = tractogram.n_streamlines
     if n == 0:
         return np.zeros(0, np.int64)
+    from touchframe.fibers.display_build import stratum_keys
+
     stratum = strata(tractogram, cell_mm)
-    u = np.random.default_rng(seed).random(n)
-    by = np.lexsort((u, stratum))  # by stratum, random within
-    size = np.bincount(stratum)
-    first = np.concatenate(([0], np.cumsum(size)[:-1]))
-    rank = np.empty(n, np.int64)
-    rank[by] = np.arange(n) - np.repeat(first, size)
-    key = (rank + u) / size[stratum]
-    key[rank == 0] = u[rank == 0] - 1.0  # one of each stratum first: keys in [-1, 0)
-    return np.argsort(key, kind="stable").astype(np.int64)
+    key = np.random.default_rng(seed).random(n)
+    stratum_keys(stratum, key)  # the random numbers become the keys, in place
+    del stratum
+    return np.argsort(key, kind="stable").astype(np.int64, copy=False)
 
 
 def prefix_for(order_segments_cumsum: np.ndarray, budget: int) -> int:

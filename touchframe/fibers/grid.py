@@ -186,7 +186,11 @@ class SegmentGrid:
         # commands never build an index
         from touchframe.fibers.grid_build import BUCKET_BITS, extent, sort_buckets, walk
 
-        origin, top = extent(pts)
+        stored = tractogram.sidecar.bounds if tractogram.sidecar is not None else None
+        if stored is not None:  # what ``extent`` gives, saved by the conversion: no pass over the points
+            origin, top = (np.array(side, np.float64) for side in zip(*stored, strict=True))
+        else:
+            origin, top = extent(pts)
         # grow the cells until the grid is of sane size; counted in float64 first, so a span
         # of 10^38 mm (garbage, but finite) cannot overflow the integer cast
         while np.prod(np.floor((top - origin) / cell_mm) + 1.0) > MAX_CELLS:
