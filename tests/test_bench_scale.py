@@ -19,12 +19,17 @@ def test_bench_scale_reports_every_key_at_20000_streamlines(tmp_path):
     (row,) = result["rows"]
     assert set(row) >= KEYS and row["streamlines"] == row["nibabel_streamlines"] == 20_000
     assert all(row[k] > 0 for k in KEYS)
-    assert set(row["goals"]) == set(GOALS) and row["goals"]["query_ms_median"]
+    assert set(row["goals"]) == set(GOALS) == set(row["ratios"])
+    assert row["goals"]["query_ms_median"] and row["goals"]["second_open_first_frame_s"]
+    assert GOALS["query_ms_median"] == 100 and GOALS["moving_query_ms_median"] == 16
+    assert row["ratios"]["first_open_over_nibabel"] == row["load_s"] / row["nibabel_load_s"]
     assert row["drawn_streamlines"] < 20_000  # a display subset, not everything
     assert row["second_open_mapped"] and row["second_open_index_mapped"]  # from the cache, no build
     assert list(tmp_path.iterdir()) == []  # the .tck is removed
     text = format_report(result)
     assert "N = 20000 streamlines" in text and "nibabel" in text and "of our load" in text
+    # ok or MISSED printed for every goal
+    assert text.count("(ok") + text.count("(MISSED") == len(GOALS)
 
 
 def test_sizes_are_checked():

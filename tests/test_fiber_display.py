@@ -46,6 +46,39 @@ def test_the_order_is_a_deterministic_permutation_and_bundles_keep_their_share()
     assert 50 <= np.isin(part, np.arange(600)).sum() <= 60
 
 
+def _numpy_order(tr: Tractogram, seed: int = 0, cell_mm: float = display.STRATUM_MM) -> np.ndarray:
+    """The order as first written, in whole-array numpy (what the compiled build must equal)."""
+    o, n = tr.offsets, tr.n_streamlines
+    ends = np.concatenate([tr.points[o[:-1]], tr.points[o[1:] - 1]]).astype(np.float64)
+    lo = ends.min(axis=0)
+    cells = np.floor((ends - lo) / cell_mm).astype(np.int64)
+    dims = cells.max(axis=0) + 1
+    flat = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
+    pair = np.minimum(flat[:n], flat[n:]) * int(dims.prod()) + np.maximum(flat[:n], flat[n:])
+    stratum = np.unique(pair, return_inverse=True)[1]
+    u = np.random.default_rng(seed).random(n)
+    by = np.lexsort((u, stratum))
+    size = np.bincount(stratum)
+    rank = np.empty(n, np.int64)
+    rank[by] = np.arange(n) - np.repeat(np.concatenate(([0], np.cumsum(size)[:-1])), size)
+    key = (rank + u) / size[stratum]
+    key[rank == 0] = u[rank == 0] - 1.0
+    return np.argsort(key, kind="stable")
+
+
+@pytest.mark.parametrize("n, spread", [(5000, 40.0), (300, 1e6)])
+def test_the_compiled_order_is_the_numpy_order(n, spread):
+    """Same permutation as the whole-array form, with single-point streamlines, and on a span
+    wide enough that the stratum ids fall back from the table to a sort."""
+    rng = np.random.default_rng(2)
+    offsets = np.concatenate(([0], np.cumsum(rng.integers(1, 6, n))))
+    tr = Tractogram((rng.normal(size=(offsets[-1], 3)) * spread).astype(np.float32), offsets)
+    assert np.array_equal(display_order(tr), _numpy_order(tr))
+    assert np.array_equal(display_order(tr, seed=3), _numpy_order(tr, seed=3))
+    if spread > 1e3:
+        assert (np.prod(np.ptp(tr.points, axis=0) / display.STRATUM_MM)) ** 2 > display.DENSE_TABLE_MAX
+
+
 def test_budget_floor_keeps_small_tractograms_whole():
     assert budget_segments(16, 16) == display.MIN_BUDGET_SEGMENTS
     assert budget_segments(880, 720) == int(0.5 * 880 * 720)

@@ -114,7 +114,11 @@ def test_small_files_and_stored_trx_are_not_cached_a_deflated_trx_is(cache, tmp_
     small = write(tmp_path / "small.tck", lines(20))
     assert TractogramFile(small).tractogram.sidecar is None and not packs(cache)
     stored = write_trx(tmp_path, "stored.trx", lines())
-    assert TractogramFile(stored).tractogram.sidecar is None and not packs(cache)
+    mapped = TractogramFile(stored)
+    assert mapped.cache_entry is None and mapped.tractogram.sidecar is not None  # derived only
+    (pack,) = packs(cache)
+    assert pack.stat().st_size < mapped.tractogram.points.nbytes  # no copy of the points
+    pack.unlink()
     deflated = write_trx(tmp_path, "deflated.trx", lines(6000), compression=zipfile.ZIP_DEFLATED)
     assert deflated.stat().st_size >= tractogram_cache.MIN_FILE_BYTES
     first = TractogramFile(deflated).tractogram
@@ -302,3 +306,73 @@ def test_points_gathered_after_the_read_are_written_into_the_entry(cache, tmp_pa
     entry = writer.finish(other, [])
     assert entry is not None and np.array_equal(entry.tractogram.points, other.points)
     assert np.array_equal(tractogram_cache.open_entry(path).tractogram.offsets, other.offsets)
+
+
+NO_FCNTL = """
+import sys
+sys.modules["fcntl"] = None  # as on Windows: importing it fails
+from touchframe.data.tractogram_files import TractogramFile
+for _ in range(2):
+    t = TractogramFile(sys.argv[1]).tractogram
+    print(t.n_streamlines, t.n_points, t.sidecar is None, float(t.points.sum()))
+"""
+
+
+def test_without_fcntl_the_cache_is_off_said_once_and_files_still_read(cache, tmp_path):
+    """Windows has no ``fcntl``: the module imports, the cache is off (one warning per
+    process, however many files), and the points are the file's."""
+    path = write(tmp_path / "a.tck", lines())
+    points, lengths = nibabel_points(path)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run([sys.executable, "-c", NO_FCNTL, str(path)], env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    rows = [line.split() for line in done.stdout.strip().splitlines()]
+    assert rows == [[str(len(lengths)), str(len(points)), "True", repr(float(points.sum()))]] * 2
+    said = [line for line in done.stderr.splitlines() if "cache: off" in line]
+    assert len(said) == 1 and said[0].startswith("touchframe: warning:")
+    assert not packs(cache) and not (cache.is_dir() and list(cache.glob(".*.tmp")))
+
+
+def test_without_fcntl_in_process_nothing_is_written(cache, tmp_path, monkeypatch, capfd):
+    monkeypatch.setattr(tractogram_cache, "fcntl", None)
+    monkeypatch.setattr(tractogram_cache, "_said_off", [])
+    path = write(tmp_path / "a.tck", lines())
+    opened = TractogramFile(path)
+    assert_nibabel(opened.tractogram, path)
+    assert opened.cache_entry is None and not packs(cache)
+    assert tractogram_cache.open_entry(path) is None and not tractogram_cache.available()
+    assert capfd.readouterr().err.count("cache: off") == 1
+
+
+def test_a_stored_trx_keeps_its_order_and_index_in_the_cache_without_its_points(cache, tmp_path):
+    from touchframe.fibers.display_subset import DisplaySubset, display_order
+
+    path = write_trx(tmp_path, "a.trx", lines(6000))
+    first = TractogramFile(path).tractogram
+    assert first.sidecar is not None and not first.points.flags.writeable  # the zip, mapped
+    built = FiberIndex(first).build()
+    assert built.grid.point.flags.writeable  # built the first time, then saved
+    assert [p.suffix for p in sorted(cache.iterdir())] == [".grid", ".pack"]
+    assert sum(p.stat().st_size for p in cache.iterdir()) < first.points.nbytes
+    again = TractogramFile(path).tractogram
+    index = FiberIndex(again)
+    assert not index.grid.point.flags.writeable  # mapped, not rebuilt
+    assert np.array_equal(index.grid.cell_start, built.grid.cell_start)
+    stored = again.sidecar.display()
+    assert stored is not None and not stored[0].flags.writeable
+    assert np.array_equal(DisplaySubset(again).order, display_order(again))
+    assert again.bounds == first.bounds == tuple(
+        (float(again.points[:, k].min()), float(again.points[:, k].max())) for k in range(3))
+    box = Box((-10.0, -10.0, -10.0), (10.0, 10.0, 10.0))
+    assert np.array_equal(index.select([box]), select_bruteforce(again, [box]))
+    # a changed .trx (other points, other count) is a miss: derived and indexed again
+    other = write_trx(tmp_path, "b.trx", lines(5000, seed=4))
+    other.replace(path)
+    changed = TractogramFile(path).tractogram
+    assert changed.n_streamlines == 5000 and changed.sidecar is not None
+    assert changed.sidecar.header["uuid"] != again.sidecar.header["uuid"]
+    fresh = FiberIndex(changed)
+    assert fresh.grid.point.flags.writeable
+    assert np.array_equal(fresh.select([box]), select_bruteforce(changed, [box]))
+    assert np.array_equal(DisplaySubset(changed).order, display_order(changed))

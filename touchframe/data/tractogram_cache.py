@@ -242,6 +242,12 @@ class PackedEntry:
         self.bounds = None if bounds is None else tuple((float(a), float(b)) for a, b in bounds)
         self._tractogram: weakref.ref[Tractogram] | None = None
 
+    def attach(self, tractogram: Tractogram) -> Tractogram:
+        """``tractogram`` (the points this entry was derived from) with this entry as its sidecar."""
+        attached = Tractogram(tractogram.points, tractogram.offsets, True, sidecar=self)
+        self._tractogram = weakref.ref(attached)
+        return attached
+
     @property
     def tractogram(self) -> Tractogram:
         """The tractogram over the map. It holds the entry (and so the map and the lock); the
@@ -377,9 +383,11 @@ def point_bounds(tractogram: Tractogram) -> list[list[float]] | None:
 
 
 def open_entry(source: str | os.PathLike[str], verify: bool = False,
-               identity: Identity | None = None) -> PackedEntry | None:
+               identity: Identity | None = None, over: Tractogram | None = None) -> PackedEntry | None:
     """The mapped entry of ``source`` when it is there and is this file's, else None.
-    ``identity``: ``Identity.of(source)`` when the caller has just taken it (else taken here)."""
+    ``identity``: ``Identity.of(source)`` when the caller has just taken it (else taken here).
+    ``over``: the entry holds no points, only what is derived from these (``mapped_in_place``);
+    without it, an entry without points is a miss, and the other way round."""
     if not available():
         return None
     clean_stale()
@@ -402,8 +410,13 @@ def open_entry(source: str | os.PathLike[str], verify: bool = False,
         mm = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
         arrays = _arrays(mm, header)
         n, p = int(header["n_streamlines"]), int(header["n_points"])
-        if (arrays is None or arrays["points"].shape != (p, 3) or arrays["offsets"].shape != (n + 1,)
-                or arrays["offsets"][0] != 0 or arrays["offsets"][-1] != p):
+        if (arrays is None or ("points" in arrays) != (over is None)
+                or arrays["order"].shape not in ((0,), (n,))):
+            return _close(f)
+        if over is not None and (over.n_streamlines, over.n_points) != (n, p):
+            return _close(f)
+        if over is None and (arrays["points"].shape != (p, 3) or arrays["offsets"].shape != (n + 1,)
+                             or arrays["offsets"][0] != 0 or arrays["offsets"][-1] != p):
             return _close(f)
         entry = PackedEntry(path, f, mm, header, arrays)
     except (OSError, ValueError, KeyError, TypeError):
@@ -419,6 +432,57 @@ def _close(f: Any) -> None:
 
 
 # -- writing --------------------------------------------------------------------------------
+
+
+def _derived(tractogram: Tractogram, identity: Identity, full: str | None,
+             warnings: list[str]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """An entry's header (without the layout) and what is derived from the points: the display
+    order and its running segment counts; the bounds' compiled pass runs beside the order's
+    (both release the GIL)."""
+    from touchframe.fibers.display_subset import display_cumsum, display_order, drawn_whole
+
+    with ThreadPoolExecutor(1) as pool:
+        bounds = pool.submit(point_bounds, tractogram)
+        order = np.zeros(0, np.int64)
+        if not drawn_whole(tractogram):
+            order = display_order(tractogram)
+        cumsum = display_cumsum(tractogram, order)
+        meta: dict[str, Any] = {
+            "version": VERSION, "identity": asdict(identity), "full_hash": full,
+            "uuid": uuid.uuid4().hex, "n_streamlines": tractogram.n_streamlines,
+            "n_points": tractogram.n_points, "bounds": bounds.result(), "warnings": warnings[:50],
+            "written": time.time()}
+    return meta, {"order": order, "cumsum": cumsum}
+
+
+def mapped_in_place(source: str | os.PathLike[str], tractogram: Tractogram, verify: bool = False,
+                    identity: Identity | None = None) -> Tractogram:
+    """``tractogram`` (points mapped from ``source`` as it is: a stored .trx) with an entry of
+    what is derived from it (display order, bounds, and later the index), opened or written
+    now; the tractogram unchanged (one warning) where the cache cannot take it.
+
+    Why an entry without the points: a stored .trx needs no conversion, but its display order
+    (seconds at 10^7) and its index (tens of seconds) would be computed on every open. The
+    entry is keyed and checked like a pack (the source's ``Identity``; its counts must be the
+    tractogram's), so a changed .trx is a miss and is indexed again."""
+    try:
+        identity = Identity.of(source) if identity is None else identity
+    except OSError:
+        return tractogram
+    entry = open_entry(source, verify, identity, over=tractogram)
+    if entry is None:
+        full = full_hash(source) if verify else None
+        meta, arrays = _derived(tractogram, identity, full, [])
+        final = folder() / f"{entry_name(source)}.pack"
+        try:
+            _write_arrays(final, MAGIC, meta, arrays)
+        except OSError as exc:
+            warn(f"tractogram cache: the display order of {source} was not saved "
+                 f"({exc.strerror or exc}); it is computed again next time")
+            return tractogram
+        prune(keep={final.stem})
+        entry = open_entry(source, verify, identity, over=tractogram)
+    return tractogram if entry is None else entry.attach(tractogram)
 
 
 class PackWriter:
@@ -493,27 +557,14 @@ class PackWriter:
     def finish(self, tractogram: Tractogram, warnings: list[str]) -> PackedEntry | None:
         """Write the offsets, order and header, rename, and map the entry read-only; None (one
         warning, nothing left) when that fails."""
-        from touchframe.fibers.display_subset import display_cumsum, display_order, drawn_whole
-
         try:
             # the points are where the reader wrote them, unless the tractogram had to gather
             # them (empty streamlines dropped): then they are written over that
             in_place = self._points is not None and (not tractogram.n_points or (
                 tractogram.points.__array_interface__["data"][0]
                 == self._points.__array_interface__["data"][0]))
-            with ThreadPoolExecutor(1) as pool:  # the bounds' pass beside the order's (nogil)
-                bounds = pool.submit(point_bounds, tractogram)
-                order = np.zeros(0, np.int64)
-                if not drawn_whole(tractogram):
-                    order = display_order(tractogram)
-                cumsum = display_cumsum(tractogram, order)
-                meta: dict[str, Any] = {
-                    "version": VERSION, "identity": asdict(self.identity), "full_hash": self.full_hash,
-                    "uuid": uuid.uuid4().hex, "n_streamlines": tractogram.n_streamlines,
-                    "n_points": tractogram.n_points, "bounds": bounds.result(),
-                    "warnings": warnings[:50], "written": time.time()}
-            arrays = {"points": tractogram.points, "offsets": tractogram.offsets, "order": order,
-                      "cumsum": cumsum}
+            meta, derived = _derived(tractogram, self.identity, self.full_hash, warnings)
+            arrays = {"points": tractogram.points, "offsets": tractogram.offsets, **derived}
             total = _layout(meta, arrays, POINTS_AT)
             if meta["arrays"]["points"][0] != POINTS_AT:
                 raise OSError(errno.EINVAL, "points misplaced")

@@ -143,6 +143,8 @@ class TractogramFile:
                 writer.abandon()
             raise DataError(self.path, f"inconsistent streamline data: {exc}") from None
         self._check(tractogram)
+        if self.mapped_in_place:
+            return tractogram_cache.mapped_in_place(self.path, tractogram, self.verify)
         if writer is not None:
             entry = writer.finish(tractogram, self.warnings[before:])
             if entry is not None:  # the same points, mapped read-only from the renamed entry
@@ -159,6 +161,16 @@ class TractogramFile:
         except OSError:
             return False
         return big and self.reader.cacheable
+
+    @property
+    def mapped_in_place(self) -> bool:
+        """Points mapped from the file as it is (a stored .trx), big enough that what is derived
+        from them (display order, index) is kept in the cache (``tractogram_cache.mapped_in_place``)."""
+        try:
+            big = self.path.stat().st_size >= tractogram_cache.MIN_FILE_BYTES
+        except OSError:
+            return False
+        return big and not self.reader.cacheable and tractogram_cache.available()
 
     @property
     def loaded(self) -> bool:

@@ -31,9 +31,12 @@ written to a real .tck first, so loading is measured, then two fresh processes r
 
 ``baseline_still_ms`` / ``baseline_moving_ms``: the same frames of the sample alone, timed in
 the same process as ours (so on the same machine load). Goals (at 10^6 on a 2-core llvmpipe
-machine): load ≤ 1.5x nibabel's, the index built no slower than our load,
-peak memory ≤ 2x nibabel's, still frame ≤ 3x and
-moving frame ≤ 1.5x the baseline's, query ≤ 16 ms; ``goals`` in the JSON says which hold.
+machine, and issue 24's at 10^7, ``GOALS``): the first open no slower than nibabel's load and under
+2 GB private, the index built no slower than our load, peak memory ≤ 2x nibabel's, still
+frame ≤ 3x and moving frame ≤ 1.5x the baseline's, the exact query ≤ 100 ms and the moving
+one ≤ 16 ms, a second open under 1.5 GB private with its first frame within 5 s (and ≤ 1/4
+of nibabel's time and private memory); ``goals`` in the JSON says which hold, the report
+prints ok or MISSED for each.
 
 Why separate processes: peak RSS is a high-water mark, so each measurement needs a process of
 its own, and one that does not inherit it: Linux keeps ``ru_maxrss`` through fork and exec, so
@@ -64,9 +67,16 @@ from touchframe.console import UserError, print_json
 
 DEFAULT_STREAMLINES = 100_000
 """Modest on purpose (a minute on 2 cores); the issue's 10^6 is ``--streamlines 1000000``."""
-GOALS = {"load_over_nibabel": 1.5, "index_over_load": 1.0, "rss_over_nibabel": 2.0,
-         "still_over_baseline": 3.0, "moving_over_baseline": 1.5, "query_ms_median": 16.0,
+GOALS = {"first_open_over_nibabel": 1.0, "first_open_anon_mb": 2000.0, "index_over_load": 1.0,
+         "rss_over_nibabel": 2.0, "still_over_baseline": 3.0, "moving_over_baseline": 1.5,
+         "query_ms_median": 100.0, "moving_query_ms_median": 16.0,
+         "second_open_anon_mb": 1500.0, "second_open_first_frame_s": 5.0,
          "second_open_over_nibabel_load": 0.25, "second_open_anon_over_nibabel": 0.25}
+"""Upper bounds, one per goal of issue 24 (and the older frame and memory goals): the first open,
+conversion included, no slower than nibabel's load and under 2 GB private; the exact query (on
+release) within 100 ms and the one while the box moves (display prefix) within 16 ms; a
+second open under 1.5 GB private with its first frame within 5 s, and (at 3 x 10^6) at most a
+quarter of nibabel's load time and private memory."""
 SAMPLE_S = 0.02
 """How often the memory sampler reads ``/proc/self/status``."""
 
@@ -297,12 +307,16 @@ def bench_scale(sizes: list[int], size: tuple[int, int] = DEFAULT_SIZE, runs: in
             os.remove(path)
             shutil.rmtree(cache, ignore_errors=True)
             row = {**ours, **second, **theirs}
-            ratios = {"load_over_nibabel": row["load_s"] / row["nibabel_load_s"],
+            ratios = {"first_open_over_nibabel": row["load_s"] / row["nibabel_load_s"],
+                      "first_open_anon_mb": row["first_open_anon_mb"],
                       "index_over_load": row["index_s"] / row["load_s"],
                       "rss_over_nibabel": row["peak_rss_mb"] / row["nibabel_rss_mb"],
                       "still_over_baseline": row["still_frame_ms"] / row["baseline_still_ms"],
                       "moving_over_baseline": row["moving_frame_ms"] / row["baseline_moving_ms"],
                       "query_ms_median": row["query_ms_median"],
+                      "moving_query_ms_median": row["moving_query_ms_median"],
+                      "second_open_anon_mb": row["second_open_anon_mb"],
+                      "second_open_first_frame_s": row["second_open_first_frame_s"],
                       "second_open_over_nibabel_load":
                           row["second_open_first_frame_s"] / row["nibabel_load_s"],
                       "second_open_anon_over_nibabel":
@@ -322,27 +336,30 @@ def format_report(result: dict[str, Any]) -> str:
         lines += [
             f"N = {r['streamlines']} streamlines, {r['points']} points, {r['file_mb']:.0f} MB .tck",
             f"  load      {r['load_s']:7.2f} s   nibabel {r['nibabel_load_s']:7.2f} s   "
-            f"x{q['load_over_nibabel']:.2f} ({ok['load_over_nibabel']})",
+            f"x{q['first_open_over_nibabel']:.2f} ({ok['first_open_over_nibabel']}; conversion included)",
             f"  peak RSS  {r['peak_rss_mb']:7.0f} MB  nibabel {r['nibabel_rss_mb']:7.0f} MB  "
             f"x{q['rss_over_nibabel']:.2f} ({ok['rss_over_nibabel']})",
             f"  index     {r['index_s']:7.2f} s   x{q['index_over_load']:.2f} of our load "
             f"({ok['index_over_load']}), {r['index_mb']:.0f} MB, compiled code loaded in "
             f"{r['index_warmup_s']:.2f} s",
-            f"  query     {r['query_ms_median']:7.2f} ms median ({ok['query_ms_median']}), while moving "
-            f"{r['moving_query_ms_median']:.2f} ms (display prefix where used; its index "
+            f"  query     {r['query_ms_median']:7.2f} ms median, exact on release "
+            f"({ok['query_ms_median']}), while moving {r['moving_query_ms_median']:.2f} ms "
+            f"({ok['moving_query_ms_median']}; display prefix where used, its index "
             f"{r['prefix_index_s']:.2f} s)",
             f"  still     {r['still_frame_ms']:7.1f} ms  baseline {r['baseline_still_ms']:7.1f} ms  "
             f"x{q['still_over_baseline']:.2f} ({ok['still_over_baseline']})",
             f"  moving    {r['moving_frame_ms']:7.1f} ms  baseline {r['baseline_moving_ms']:7.1f} ms  "
             f"x{q['moving_over_baseline']:.2f} ({ok['moving_over_baseline']})",
             f"  GPU       {r['gpu_mb']:7.1f} MB, {r['drawn_streamlines']} streamlines drawn at rest",
-            f"  private   first open {r['first_open_anon_mb']:7.0f} MB (file-backed "
-            f"{r['first_open_file_mb']:.0f} MB), nibabel {r['nibabel_anon_mb']:.0f} MB",
-            f"  second    first frame {r['second_open_first_frame_s']:6.2f} s (open "
+            f"  private   first open {r['first_open_anon_mb']:7.0f} MB ({ok['first_open_anon_mb']}; "
+            f"file-backed {r['first_open_file_mb']:.0f} MB), nibabel {r['nibabel_anon_mb']:.0f} MB",
+            f"  second    first frame {r['second_open_first_frame_s']:6.2f} s "
+            f"({ok['second_open_first_frame_s']}; open "
             f"{r['second_open_load_s']:.2f} s, mapped index {r['second_open_index_s']:.2f} s): "
             f"x{q['second_open_over_nibabel_load']:.2f} of nibabel's load "
             f"({ok['second_open_over_nibabel_load']}); private {r['second_open_anon_mb']:.0f} MB "
-            f"x{q['second_open_anon_over_nibabel']:.2f} ({ok['second_open_anon_over_nibabel']}), "
+            f"({ok['second_open_anon_mb']}) x{q['second_open_anon_over_nibabel']:.2f} "
+            f"({ok['second_open_anon_over_nibabel']}), "
             f"file-backed {r['second_open_file_mb']:.0f} MB",
         ]
     return "\n".join(lines)
