@@ -6,6 +6,7 @@ file, a killed conversion, a full disk (a real 1 MB tmpfs), pruning, the mapped 
 from __future__ import annotations
 
 import gc
+import mmap
 import os
 import subprocess
 import sys
@@ -25,6 +26,7 @@ from touchframe import cache_dir
 from touchframe.data import tractogram_cache
 from touchframe.data.tractogram_files import TractogramFile
 from touchframe.fibers.boxes import Box
+from touchframe.fibers.grid import SegmentGrid
 from touchframe.fibers.index import FiberIndex
 from touchframe.fibers.select import select_bruteforce
 
@@ -244,6 +246,12 @@ def test_prune_keeps_the_cap_least_recent_first_and_never_an_entry_in_use(cache,
 def test_the_index_is_saved_beside_the_entry_and_mapped_next_time(cache, tmp_path):
     path = write(tmp_path / "a.tck", lines())
     first = FiberIndex(TractogramFile(path).tractogram).build()
+    # built into the index's own file (file-backed pages, not private), as the in-memory build
+    assert isinstance(first.grid.point.base.obj, mmap.mmap) and first.grid.point.flags.writeable
+    in_memory = SegmentGrid.build(first.tractogram)
+    for key in ("cell_start", "point", "count", "streamline"):
+        assert np.array_equal(getattr(first.grid, key), getattr(in_memory, key)), key
+    tractogram_cache.wait_commits()  # saved on a background thread
     assert [p.suffix for p in sorted(cache.iterdir())] == [".grid", ".pack"]
     tractogram = TractogramFile(path).tractogram
     index = FiberIndex(tractogram)
@@ -353,6 +361,7 @@ def test_a_stored_trx_keeps_its_order_and_index_in_the_cache_without_its_points(
     assert first.sidecar is not None and not first.points.flags.writeable  # the zip, mapped
     built = FiberIndex(first).build()
     assert built.grid.point.flags.writeable  # built the first time, then saved
+    tractogram_cache.wait_commits()
     assert [p.suffix for p in sorted(cache.iterdir())] == [".grid", ".pack"]
     assert sum(p.stat().st_size for p in cache.iterdir()) < first.points.nbytes
     again = TractogramFile(path).tractogram

@@ -52,6 +52,7 @@ import shutil
 import struct
 import sys
 import tempfile
+import threading
 import time
 import uuid
 import weakref
@@ -95,6 +96,15 @@ WRITEBACK_BYTES = 1 << 26
 """While the points are written, every this many bytes of them are handed to the disk
 (write-back started, not waited for) and the source's pages already read are let go."""
 _datasync = getattr(os, "fdatasync", os.fsync)
+_COMMITS: list[threading.Thread] = []
+"""Index files being synced and renamed in the background (``PackedEntry.build_grid``)."""
+
+
+def wait_commits() -> None:
+    """Until every index this process built is saved (or given up); the interpreter waits for
+    them at exit too (they are not daemon threads)."""
+    while _COMMITS:
+        _COMMITS.pop().join()
 _said_off: list[bool] = []
 
 
@@ -272,6 +282,7 @@ class PackedEntry:
         """The saved ``SegmentGrid`` of this entry, mapped; None when absent or not this pack's."""
         from touchframe.fibers.grid import SegmentGrid
 
+        wait_commits()
         try:
             with open(self.grid_path, "rb") as f:
                 header = _read_header(f, GRID_MAGIC)
@@ -290,6 +301,72 @@ class PackedEntry:
         return SegmentGrid(np.array(header["origin"], np.float64), float(header["cell_mm"]),
                            tuple(header["dims"]), a["cell_start"], a["point"], a["count"], a["streamline"])
 
+    def build_grid(self, tractogram: Tractogram, progress: Any = None) -> Any:
+        """Build the selection grid of ``tractogram`` (this entry's) straight into its index
+        file, and save it there: the build's arrays (~4 GB at 10^7 streamlines) are pages of
+        that file (file-backed, written back and dropped under pressure), not private memory.
+
+        Saved like every entry (write, sync, rename), the sync and the rename on a background
+        thread: the grid is used at once, the process waits for the thread at exit
+        (``wait_commits``; a kill before the rename leaves no index, only a stale temporary).
+        Where the file cannot be made (full disk), the grid is built in memory (one warning)."""
+        from touchframe.fibers.grid import SegmentGrid
+
+        stack = contextlib.ExitStack()
+        meta: dict[str, Any] = {"version": VERSION, "pack": self.header["uuid"]}
+        maps: list[mmap.mmap] = []
+        temporary: list[tuple[int, Path]] = []
+
+        def allocate(cell_start: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
+            spec = {"cell_start": (np.int64, cell_start.shape), "point": (np.int32, (n,)),
+                    "count": (np.uint8, (n,)), "streamline": (np.int32, (n,))}
+            fd, tmp = stack.enter_context(_temporary(self.grid_path))
+            temporary.append((fd, tmp))
+            total = _layout(meta, spec, POINTS_AT)
+            _reserve(fd, total)
+            maps.append(mmap.mmap(fd, total, access=mmap.ACCESS_WRITE))
+            views = {key: np.frombuffer(maps[0], dtype, int(np.prod(shape)), meta["arrays"][key][0])
+                     for key, (dtype, shape) in spec.items()}
+            views["cell_start"][:] = cell_start
+            scratch = stack.enter_context(tempfile.TemporaryFile(dir=self.path.parent))  # noqa: SIM115
+            _reserve(scratch.fileno(), max(n, 1))  # the cell bytes: file-backed too, then gone
+            low = np.frombuffer(mmap.mmap(scratch.fileno(), max(n, 1), access=mmap.ACCESS_WRITE),
+                                np.uint8, n)
+            return views["cell_start"], views["point"], views["count"], views["streamline"], low
+
+        try:
+            grid = SegmentGrid.build(tractogram, progress=progress, allocate=allocate)
+        except OSError as exc:
+            stack.close()
+            self._not_saved(exc)
+            return SegmentGrid.build(tractogram, progress=progress)
+        if not maps:  # no points: nothing was allocated
+            stack.close()
+            self.save_grid(grid)
+            return grid
+        meta.update(origin=[float(v) for v in grid.origin], cell_mm=float(grid.cell_mm),
+                    dims=[int(d) for d in grid.dims])
+        fd, tmp = temporary[0]
+
+        def commit() -> None:
+            try:
+                maps[0].flush()
+                _commit(fd, tmp, self.grid_path, GRID_MAGIC, meta)
+                _unlock(fd)
+            except OSError as exc:
+                self._not_saved(exc)
+            finally:
+                stack.close()
+
+        thread = threading.Thread(target=commit, name="grid-commit")  # not a daemon: waited at exit
+        _COMMITS.append(thread)
+        thread.start()
+        return grid
+
+    def _not_saved(self, exc: OSError) -> None:
+        warn(f"tractogram cache: the selection index of {self.header['identity']['path']} "
+             f"was not saved ({exc.strerror or exc}); it is built again next time")
+
     def save_grid(self, grid: Any) -> bool:
         """Write ``grid`` beside the pack (atomically); False (and one warning) when it cannot."""
         arrays = {"cell_start": grid.cell_start, "point": grid.point, "count": grid.count,
@@ -299,19 +376,20 @@ class PackedEntry:
         try:
             _write_arrays(self.grid_path, GRID_MAGIC, meta, arrays)
         except OSError as exc:
-            warn(f"tractogram cache: the selection index of {self.header['identity']['path']} "
-                      f"was not saved ({exc.strerror or exc}); it is built again next time")
+            self._not_saved(exc)
             return False
         return True
 
 
-def _layout(meta: dict[str, Any], arrays: dict[str, np.ndarray], at: int) -> int:
-    """Fill ``meta['arrays']`` for ``arrays`` placed from byte ``at``; return the total size."""
+def _layout(meta: dict[str, Any], arrays: dict[str, Any], at: int) -> int:
+    """Fill ``meta['arrays']`` for ``arrays`` (arrays, or (dtype, shape) pairs) placed from byte
+    ``at``; return the total size."""
     meta["arrays"] = {}
     for key, a in arrays.items():
+        dtype, shape = (a.dtype, a.shape) if isinstance(a, np.ndarray) else (np.dtype(a[0]), a[1])
         at = _align(at)
-        meta["arrays"][key] = [at, a.dtype.str, list(a.shape)]
-        at += a.nbytes
+        meta["arrays"][key] = [at, dtype.str, [int(n) for n in shape]]
+        at += dtype.itemsize * int(np.prod(shape))
     meta["total_bytes"] = at
     return at
 

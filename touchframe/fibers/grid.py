@@ -30,7 +30,7 @@ the filter is conservative without any epsilon.
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,6 +81,13 @@ def default_cell_mm(tractogram: Tractogram) -> float:
     d = d[d > 0]
     step = float(np.median(d)) if d.size else 1.0
     return float(np.clip(4.0 * step, 0.5, 50.0))
+
+
+Allocate = Callable[[np.ndarray, int], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+"""Given the build's ``cell_start`` and its entry count: (cell_start, point int32, count uint8,
+streamline int32, the scratch cell byte uint8), each of that many entries, the first a copy of
+``cell_start`` where it lives elsewhere (``touchframe.data.tractogram_cache``: over the index's
+file while it is written, so the build's arrays are file-backed, not private)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,15 +168,17 @@ class SegmentGrid:
 
     @classmethod
     def build(cls, tractogram: Tractogram, cell_mm: float | None = None,
-              progress: Progress | None = None) -> SegmentGrid:
+              progress: Progress | None = None, allocate: Allocate | None = None) -> SegmentGrid:
         """Grid over every segment of ``tractogram``; ``cell_mm`` None = ``default_cell_mm``.
         ``progress`` hears the fraction done after each of the build's three walks (count,
-        place, order): a build of 10^8 points takes seconds, a command shows it."""
+        place, order): a build of 10^8 points takes seconds, a command shows it. ``allocate``
+        gives the entry arrays (``Allocate``; default: fresh private ones)."""
         with no_hugepage_advice():
-            return cls._build(tractogram, cell_mm, progress or (lambda fraction: None))
+            return cls._build(tractogram, cell_mm, progress or (lambda fraction: None), allocate)
 
     @classmethod
-    def _build(cls, tractogram: Tractogram, cell_mm: float | None, progress: Progress) -> SegmentGrid:
+    def _build(cls, tractogram: Tractogram, cell_mm: float | None, progress: Progress,
+               allocate: Allocate | None = None) -> SegmentGrid:
         if cell_mm is None:
             cell_mm = default_cell_mm(tractogram)
         if not (np.isfinite(cell_mm) and cell_mm > 0):
@@ -228,10 +237,11 @@ class SegmentGrid:
         bucket_free = (cell_start[np.arange(n_buckets) << BUCKET_BITS]
                        + np.cumsum(in_bucket, axis=0) - in_bucket)
         n_entries = int(cell_start[-1])
-        point = np.empty(n_entries, np.int32)
-        count = np.empty(n_entries, np.uint8)
-        streamline = np.empty(n_entries, np.int32)
-        low = np.empty(n_entries, np.uint8)
+        if allocate is None:
+            point, count = np.empty(n_entries, np.int32), np.empty(n_entries, np.uint8)
+            streamline, low = np.empty(n_entries, np.int32), np.empty(n_entries, np.uint8)
+        else:
+            cell_start, point, count, streamline, low = allocate(cell_start, n_entries)
 
         def place_range(t: int) -> None:
             walk(pts, offsets, ranges[t][0], ranges[t][1], origin32, inv_cell, dims_i, True,

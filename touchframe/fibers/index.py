@@ -92,9 +92,8 @@ class FiberIndex:
         if sidecar is None or self.cell_mm is not None:
             return SegmentGrid.build(self.tractogram, self.cell_mm, self.progress)
         grid = sidecar.load_grid()
-        if grid is None:
-            grid = SegmentGrid.build(self.tractogram, progress=self.progress)
-            sidecar.save_grid(grid)
+        if grid is None:  # built into the index's file, saved there
+            grid = sidecar.build_grid(self.tractogram, self.progress)
         return grid
 
     def build(self) -> FiberIndex:

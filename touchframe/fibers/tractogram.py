@@ -77,6 +77,9 @@ class Sidecar(Protocol):
     def save_grid(self, grid: Any) -> bool:
         """Keep a freshly built grid for the next open."""
 
+    def build_grid(self, tractogram: Any, progress: Any = None) -> Any:
+        """Build the grid of ``tractogram`` where it is kept (file-backed), saved for the next open."""
+
 
 @dataclass(frozen=True, eq=False)
 class Tractogram:
