@@ -17,7 +17,14 @@ Layout, in ``tractograms/`` under the cache root (``touchframe.cache_dir``):
   the points at ``POINTS_AT``, then the offsets, the order and its segment counts, each
   4 KiB-aligned;
 - ``<name>.grid``: the selection index of that pack (its ``uuid``), the same kind of header,
-  then ``cell_start``, ``point``, ``count``, ``streamline``. Written after the first build.
+  then ``cell_start``, ``point``, ``count``, ``streamline``. Built straight into its temporary
+  (``PackedEntry.build_grid``: the build's ~4 GB at 10^7 streamlines are that file's pages,
+  not private memory), then synced and renamed on a background thread the process waits for
+  at exit (``wait_commits``), so the first build does not wait for the disk.
+- a stored .trx is not copied (its points are mapped where they lie), but what is derived from
+  them is kept the same way (``mapped_in_place``): a ``.pack`` with no points, only the order,
+  its counts and the bounds, keyed by the .trx's ``Identity`` and checked against its counts,
+  and its ``.grid`` beside it.
 
 The key (``Identity``): path, size, mtime_ns, inode, and a BLAKE2 of the file's first and
 last ``BLOCK`` bytes. Limit: an edit in the middle of the file that keeps its size and mtime
@@ -36,8 +43,26 @@ touched on every use) above the cap (``TOUCHFRAME_CACHE_MAX_MB``, default the la
 the largest entry and ``FREE_SHARE`` of the free disk plus the cache); an entry mapped by a
 process holds a shared ``flock`` and is never pruned.
 
+Where the first open's time and private memory went (bench scale, 10^7 streamlines, a 12 GB
+.tck, before this layout of the work): the display order's numpy temporaries (~1.5 GB private,
+now ``touchframe.fibers.display_build``: a few int64/float64 arrays of the streamline count),
+three column passes for the bounds over a 12 GB map (now one compiled pass, beside the order,
+and reused by the index build), and the disk: left to the kernel, the 12 GB of dirty points
+are written when memory runs short (the source and the entry do not both fit the page cache),
+which stalls the read, and whatever is left waits in the final sync. So ``PackWriter.hearing``
+starts the write-back of each 64 MiB of points as soon as the read is past it, and lets go of
+the source's pages already read: the disk writes while the CPU parses.
+
 A power cut between the rename and the kernel's write-back could leave a renamed entry with
-holes; the data is ``fdatasync``-ed before the rename, so it cannot.
+holes; the data is ``fdatasync``-ed before the rename, so it cannot. Starting the write-back
+early changes when the bytes reach the disk, not that the sync waits for all of them before
+the rename; an index saved on its background thread is renamed only after its own sync, and a
+process killed before that leaves only a temporary (removed on the next use).
+
+Windows has no ``flock`` (nor ``posix_fallocate``): there the cache is off (``available``), one
+warning says so, and tractograms are read from their files as without a cache. (``msvcrt``
+locks byte ranges, mandatorily, and cannot be shared with a pruner that must not block: not a
+drop-in for the shared-lock-while-mapped rule.)
 """
 
 from __future__ import annotations

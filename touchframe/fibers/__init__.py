@@ -10,7 +10,8 @@
     grid_query.py  a box or sphere query as one compiled loop over the covered cells' runs
     parallel.py    threads for those compiled loops: how many, an even split, run and wait
     index.py       FiberIndex: lazy grid (or built in the background) + cached per-box answers
-    display.py     the display subset of a big tractogram: one stratified order, a budget per image
+    display_subset.py  the display subset of a big tractogram: one stratified order, a budget per image
+    display_build.py   that order's build as compiled loops (numba), no whole-file temporaries
     clip.py        clip: the parts of selected streamlines inside or between the boxes
     synth.py       synthetic whole-brain-like tractograms for benchmarks and tests
     bench.py       ``touchframe bench select``
