@@ -65,6 +65,8 @@ def read_tck_points(path: str | os.PathLike[str], offset: int, dtype: np.dtype,
     Raises ``TckError`` for a truncated file, a missing end marker, data after it, or points
     that are not finite.
     """
+    from touchframe.data.tractogram_formats.tck_parse import parse_rows  # numba: on a full read only
+
     dtype = np.dtype(dtype)
     size = Path(path).stat().st_size - offset
     row_bytes = 3 * dtype.itemsize
@@ -85,6 +87,7 @@ def read_tck_points(path: str | os.PathLike[str], offset: int, dtype: np.dtype,
         chunk = np.empty((max(1, min(CHUNK_ROWS, rows)), 3), dtype=dtype)
         lengths: list[np.ndarray] = []
         n_points = run = done = bad = 0  # run: points since the last delimiter, across chunks
+        scratch = np.empty(len(chunk), np.int64)  # a chunk's streamline lengths
         while done < rows:
             n = min(len(chunk), rows - done)
             view = chunk[:n]
@@ -92,25 +95,10 @@ def read_tck_points(path: str | os.PathLike[str], offset: int, dtype: np.dtype,
                 raise TckError("the file ends too early (truncated?) while reading points")
             if view.dtype != out.dtype:  # big-endian: to native once, then as below
                 view = view.astype(np.float32)
-            finite = finite_rows(view)
-            k = int(np.count_nonzero(finite))
-            if k == n:
-                out[n_points: n_points + n] = view
-                run += n
-            else:
-                np.compress(finite, view, axis=0, out=out[n_points: n_points + k])
-                other = np.flatnonzero(~finite)
-                marks = other[np.isnan(view[other]).all(axis=1)]
-                bad += len(other) - len(marks)
-                if marks.size:
-                    before = np.cumsum(finite)[marks]  # finite rows up to each delimiter
-                    counts = np.diff(np.concatenate(([0], before)))
-                    counts[0] += run
-                    lengths.append(counts[counts > 0])  # empty streamlines skipped, as nibabel
-                    run = k - int(before[-1])
-                else:
-                    run += k
-            n_points += k
+            n_points, run, k, not_finite = parse_rows(view, out, n_points, run, scratch)
+            bad += not_finite
+            if k:
+                lengths.append(scratch[:k].copy())
             done += n
             if progress is not None:
                 progress(done / max(rows, 1))
