@@ -82,7 +82,6 @@ import time
 import uuid
 import weakref
 from collections.abc import Iterator
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -474,17 +473,6 @@ def _reserve(fd: int, size: int) -> None:
         os.posix_fallocate(fd, 0, size)
 
 
-def point_bounds(tractogram: Tractogram) -> list[list[float]] | None:
-    """The tractogram's bounds in one compiled pass (``Tractogram.bounds`` makes three, one
-    per column: at 10^7 streamlines, 36 GB of reads over a map the page cache may have let go)."""
-    if not tractogram.n_points:
-        return None
-    from touchframe.fibers.grid_build import extent
-
-    lo, hi = extent(tractogram.points)
-    return [[float(a), float(b)] for a, b in zip(lo, hi, strict=True)]
-
-
 def open_entry(source: str | os.PathLike[str], verify: bool = False,
                identity: Identity | None = None, over: Tractogram | None = None) -> PackedEntry | None:
     """The mapped entry of ``source`` when it is there and is this file's, else None.
@@ -539,22 +527,22 @@ def _close(f: Any) -> None:
 
 def _derived(tractogram: Tractogram, identity: Identity, full: str | None,
              warnings: list[str]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """An entry's header (without the layout) and what is derived from the points: the display
-    order and its running segment counts; the bounds' compiled pass runs beside the order's
-    (both release the GIL)."""
-    from touchframe.fibers.display_subset import display_cumsum, display_order, drawn_whole
+    """An entry's header (without the layout) and what is derived from the points: the bounds
+    and the display order with its running segment counts. One compiled pass over the points
+    gives the bounds and the end points the order needs (``display_subset.bounds_and_ends``)."""
+    from touchframe.fibers.display_subset import bounds_and_ends, display_cumsum, display_order, drawn_whole
 
-    with ThreadPoolExecutor(1) as pool:
-        bounds = pool.submit(point_bounds, tractogram)
-        order = np.zeros(0, np.int64)
-        if not drawn_whole(tractogram):
-            order = display_order(tractogram)
-        cumsum = display_cumsum(tractogram, order)
-        meta: dict[str, Any] = {
-            "version": VERSION, "identity": asdict(identity), "full_hash": full,
-            "uuid": uuid.uuid4().hex, "n_streamlines": tractogram.n_streamlines,
-            "n_points": tractogram.n_points, "bounds": bounds.result(), "warnings": warnings[:50],
-            "written": time.time()}
+    bounds, ends = bounds_and_ends(tractogram)
+    order = np.zeros(0, np.int64)
+    if not drawn_whole(tractogram):
+        order = display_order(tractogram, ends=ends)
+    del ends
+    cumsum = display_cumsum(tractogram, order)
+    meta: dict[str, Any] = {
+        "version": VERSION, "identity": asdict(identity), "full_hash": full,
+        "uuid": uuid.uuid4().hex, "n_streamlines": tractogram.n_streamlines,
+        "n_points": tractogram.n_points, "bounds": None if bounds is None else [list(b) for b in bounds],
+        "warnings": warnings[:50], "written": time.time()}
     return meta, {"order": order, "cumsum": cumsum}
 
 

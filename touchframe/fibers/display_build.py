@@ -23,38 +23,59 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
-def end_extent(points: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(min, max) per axis, float64, of every streamline's first and last point."""
-    lo = np.full(3, np.inf)
-    hi = np.full(3, -np.inf)
-    for s in range(offsets.shape[0] - 1):
-        for e in range(2):
-            p = offsets[s] if e == 0 else offsets[s + 1] - 1
+def bounds_and_ends(points: np.ndarray, offsets: np.ndarray, s_begin: int, s_end: int,
+                    lo: np.ndarray, hi: np.ndarray, first: np.ndarray, last: np.ndarray) -> None:
+    """Streamlines ``s_begin``..``s_end - 1`` in one sequential pass: every point widens
+    ``lo``/``hi`` (float64, per axis), and each streamline's first and last points are copied to
+    ``first[s]``/``last[s]``. Why together: at 10^7 streamlines the points are 12 GB of a
+    map; the bounds need one pass anyway, and the end points read on their own are two random
+    touches of it per streamline (13 s, against a few for the pass)."""
+    for s in range(s_begin, s_end):
+        p0, p1 = offsets[s], offsets[s + 1]
+        for p in range(p0, p1):
             for k in range(3):
                 v = np.float64(points[p, k])
+                if v < lo[k]:
+                    lo[k] = v
+                if v > hi[k]:
+                    hi[k] = v
+        for k in range(3):
+            first[s, k] = points[p0, k]
+            last[s, k] = points[p1 - 1, k]
+
+
+@njit(cache=True, nogil=True)
+def end_extent(first: np.ndarray, last: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(min, max) per axis, float64, of the end points ``first`` and ``last`` (S, 3)."""
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    for ends in (first, last):
+        for s in range(ends.shape[0]):
+            for k in range(3):
+                v = np.float64(ends[s, k])
                 lo[k] = min(lo[k], v)
                 hi[k] = max(hi[k], v)
     return lo, hi
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _cell(points: np.ndarray, p: int, lo: np.ndarray, cell_mm: float, dims: np.ndarray) -> int:
-    cx = np.int64(np.floor((np.float64(points[p, 0]) - lo[0]) / cell_mm))
-    cy = np.int64(np.floor((np.float64(points[p, 1]) - lo[1]) / cell_mm))
-    cz = np.int64(np.floor((np.float64(points[p, 2]) - lo[2]) / cell_mm))
+def _cell(ends: np.ndarray, s: int, lo: np.ndarray, cell_mm: float, dims: np.ndarray) -> int:
+    cx = np.int64(np.floor((np.float64(ends[s, 0]) - lo[0]) / cell_mm))
+    cy = np.int64(np.floor((np.float64(ends[s, 1]) - lo[1]) / cell_mm))
+    cz = np.int64(np.floor((np.float64(ends[s, 2]) - lo[2]) / cell_mm))
     return (cx * dims[1] + cy) * dims[2] + cz
 
 
 @njit(cache=True, nogil=True)
-def pair_codes(points: np.ndarray, offsets: np.ndarray, lo: np.ndarray, cell_mm: float,
+def pair_codes(first: np.ndarray, last: np.ndarray, lo: np.ndarray, cell_mm: float,
                dims: np.ndarray) -> np.ndarray:
     """(S,) int64: the unordered pair of end-point cells, ``min * n_cells + max``."""
-    n = offsets.shape[0] - 1
+    n = first.shape[0]
     n_cells = dims[0] * dims[1] * dims[2]
     out = np.empty(n, np.int64)
     for s in range(n):
-        a = _cell(points, offsets[s], lo, cell_mm, dims)
-        b = _cell(points, offsets[s + 1] - 1, lo, cell_mm, dims)
+        a = _cell(first, s, lo, cell_mm, dims)
+        b = _cell(last, s, lo, cell_mm, dims)
         out[s] = min(a, b) * n_cells + max(a, b)
     return out
 

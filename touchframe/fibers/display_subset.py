@@ -64,18 +64,52 @@ DENSE_TABLE_MAX = 1 << 26
 span (garbage coordinates) falls back to ``np.unique``'s sort."""
 
 
-def strata(tractogram: Tractogram, cell_mm: float = STRATUM_MM) -> np.ndarray:
+Ends = tuple[np.ndarray, np.ndarray]
+"""(first, last): each streamline's first and last point, (S, 3) float32 each."""
+
+
+def end_points(tractogram: Tractogram) -> Ends:
+    """Each streamline's first and last point (``Ends``)."""
+    o = tractogram.offsets
+    return tractogram.points[o[:-1]], tractogram.points[o[1:] - 1]
+
+
+def bounds_and_ends(tractogram: Tractogram) -> tuple[tuple[tuple[float, float], ...] | None, Ends]:
+    """The bounds (as ``Tractogram.bounds``) and the ``Ends`` in one compiled pass over the
+    points, split over the cores (``display_build.bounds_and_ends``: why together)."""
+    from touchframe.fibers import parallel
+    from touchframe.fibers.display_build import bounds_and_ends as walk
+
+    n = tractogram.n_streamlines
+    first, last = np.empty((n, 3), np.float32), np.empty((n, 3), np.float32)
+    if not tractogram.n_points:
+        return None, (first, last)
+    offsets = np.ascontiguousarray(tractogram.offsets, np.int64)
+    ranges = parallel.even_slices(offsets[1:], parallel.threads(tractogram.n_points, 1 << 20))
+    lo = np.full((len(ranges), 3), np.inf)
+    hi = np.full((len(ranges), 3), -np.inf)
+
+    def job(t: int) -> None:
+        walk(tractogram.points, offsets, ranges[t][0], ranges[t][1], lo[t], hi[t], first, last)
+
+    parallel.run(job, len(ranges), "display-ends")
+    bounds = tuple((float(a), float(b)) for a, b in zip(lo.min(axis=0), hi.max(axis=0), strict=True))
+    return bounds, (first, last)
+
+
+def strata(tractogram: Tractogram, cell_mm: float = STRATUM_MM, ends: Ends | None = None) -> np.ndarray:
     """(S,) int64 stratum id: the unordered pair of end-point cells (dense ids 0..K-1, in the
     order of the pair codes). Compiled (``touchframe.fibers.display_build``): no temporaries
-    but the one id per streamline."""
+    but the end points and one id per streamline. ``ends``: ``end_points`` when the caller has
+    them already (``bounds_and_ends``)."""
     if tractogram.n_streamlines == 0:
         return np.zeros(0, np.int64)
     from touchframe.fibers.display_build import dense_ids, end_extent, pair_codes
 
-    points, offsets = tractogram.points, np.ascontiguousarray(tractogram.offsets, np.int64)
-    lo, hi = end_extent(points, offsets)
+    first, last = end_points(tractogram) if ends is None else ends
+    lo, hi = end_extent(first, last)
     dims = np.floor((hi - lo) / cell_mm).astype(np.int64) + 1  # floor is monotone: the max cell
-    codes = pair_codes(points, offsets, lo, float(cell_mm), dims)
+    codes = pair_codes(first, last, lo, float(cell_mm), dims)
     n_cells = int(np.prod(dims.astype(np.float64)))
     if float(n_cells) ** 2 <= DENSE_TABLE_MAX:
         dense_ids(codes, n_cells * n_cells)
@@ -83,14 +117,16 @@ def strata(tractogram: Tractogram, cell_mm: float = STRATUM_MM) -> np.ndarray:
     return np.unique(codes, return_inverse=True)[1].astype(np.int64)
 
 
-def display_order(tractogram: Tractogram, seed: int = 0, cell_mm: float = STRATUM_MM) -> np.ndarray:
-    """(S,) int64 permutation of the streamlines, most important first (see the module)."""
+def display_order(tractogram: Tractogram, seed: int = 0, cell_mm: float = STRATUM_MM,
+                  ends: Ends | None = None) -> np.ndarray:
+    """(S,) int64 permutation of the streamlines, most important first (see the module).
+    ``ends``: as for ``strata``."""
     n = tractogram.n_streamlines
     if n == 0:
         return np.zeros(0, np.int64)
     from touchframe.fibers.display_build import stratum_keys
 
-    stratum = strata(tractogram, cell_mm)
+    stratum = strata(tractogram, cell_mm, ends)
     key = np.random.default_rng(seed).random(n)
     stratum_keys(stratum, key)  # the random numbers become the keys, in place
     del stratum
