@@ -156,21 +156,21 @@ class TractogramFile:
     def cacheable(self) -> bool:
         """Read through the packed cache: a format that is not mapped in place, a file big
         enough to be worth it (``tractogram_cache.MIN_FILE_BYTES``)."""
-        try:
-            big = self.path.stat().st_size >= tractogram_cache.MIN_FILE_BYTES
-        except OSError:
-            return False
-        return big and self.reader.cacheable
+        return self._big and self.reader.cacheable
 
     @property
     def mapped_in_place(self) -> bool:
         """Points mapped from the file as it is (a stored .trx), big enough that what is derived
         from them (display order, index) is kept in the cache (``tractogram_cache.mapped_in_place``)."""
+        return self._big and not self.reader.cacheable and tractogram_cache.available()
+
+    @property
+    def _big(self) -> bool:
+        """Big enough to be worth a cache entry (``tractogram_cache.MIN_FILE_BYTES``)."""
         try:
-            big = self.path.stat().st_size >= tractogram_cache.MIN_FILE_BYTES
+            return self.path.stat().st_size >= tractogram_cache.MIN_FILE_BYTES
         except OSError:
             return False
-        return big and not self.reader.cacheable and tractogram_cache.available()
 
     @property
     def loaded(self) -> bool:
