@@ -6,6 +6,7 @@ file, a killed conversion, a full disk (a real 1 MB tmpfs), pruning, the mapped 
 from __future__ import annotations
 
 import gc
+import itertools
 import mmap
 import os
 import subprocess
@@ -25,6 +26,7 @@ from test_data_trk_trx_scale import write_trx
 from touchframe import cache_dir
 from touchframe.data import tractogram_cache
 from touchframe.data.tractogram_files import TractogramFile
+from touchframe.data.tractogram_formats import tck as tck_format
 from touchframe.fibers.boxes import Box
 from touchframe.fibers.grid import SegmentGrid
 from touchframe.fibers.index import FiberIndex
@@ -385,3 +387,27 @@ def test_a_stored_trx_keeps_its_order_and_index_in_the_cache_without_its_points(
     assert fresh.grid.point.flags.writeable
     assert np.array_equal(fresh.select([box]), select_bruteforce(changed, [box]))
     assert np.array_equal(DisplaySubset(changed).order, display_order(changed))
+
+
+def test_the_write_back_of_the_points_starts_while_the_file_is_read(cache, tmp_path, monkeypatch):
+    """Each window of written points is handed to the disk as the read passes it (and the
+    source's read pages let go), in order, without gaps, up to the points' end; the entry
+    is the file's all the same."""
+    path = write(tmp_path / "a.tck", lines(6000))
+    calls: list[tuple[int, int, int]] = []
+    monkeypatch.setattr(tractogram_cache, "WRITEBACK_BYTES", 1 << 16)
+    monkeypatch.setattr(tractogram_cache, "_start_writeback", lambda fd, at, n: calls.append((fd, at, n)))
+    monkeypatch.setattr(tck_format, "CHUNK_ROWS", 1 << 12)  # many chunks
+    opened = TractogramFile(path)
+    assert_nibabel(opened.tractogram, path)
+    assert opened.cache_entry is not None
+    fds = sorted({fd for fd, _, _ in calls})
+    assert len(fds) == 2  # the temporary's and the source's
+    entry_fd = calls[0][0]
+    entry = [(at, n) for fd, at, n in calls if fd == entry_fd]
+    source = [(at, n) for fd, at, n in calls if fd != entry_fd]
+    assert len(entry) > 10 and entry[0][0] == tractogram_cache.POINTS_AT
+    assert all(a + n == b for (a, n), (b, _) in itertools.pairwise(entry))  # contiguous, in order
+    rows = (path.stat().st_size - nib.streamlines.load(path, lazy_load=True).header["_offset_data"]) // 12 - 1
+    assert entry[-1][0] + entry[-1][1] == tractogram_cache.POINTS_AT + rows * 12  # to the end
+    assert all(at == 0 for at, _ in source) and source[-1][1] == path.stat().st_size
