@@ -1,9 +1,10 @@
 """The tractogram file formats, one module and one class each, and the registry that lists them.
 
 Modules: ``base`` (``TractogramFormat``, what every format answers), ``trk`` (TrackVis),
-``tck`` (MRtrix), ``trx`` (TRX, stored or deflated zip). ``FORMATS`` below is the one list of
-them: whatever tells tractogram files apart (``TractogramFile``, the command line's data files,
-help texts) asks it, so a new format is one new module and one line here.
+``tck`` (MRtrix; its chunk parse compiled in ``tck_parse``), ``trx`` (TRX, stored or
+deflated zip). ``FORMATS`` below is the one list of them: whatever tells tractogram files
+apart (``TractogramFile``, the command line's data files, help texts) asks it, so a new format
+is one new module and one line here.
 
 Which format a file is (``format_of``): its suffix first, the name the user gave it, as
 nibabel's image classes do; where several formats claim the suffix, or none does (a file named
