@@ -546,13 +546,19 @@ def _derived(tractogram: Tractogram, identity: Identity, full: str | None,
     """An entry's header (without the layout) and what is derived from the points: the bounds
     and the display order with its running segment counts. One compiled pass over the points
     gives the bounds and the end points the order needs (``display_subset.bounds_and_ends``)."""
-    from touchframe.fibers.display_subset import bounds_and_ends, display_cumsum, display_order, drawn_whole
+    from touchframe.fibers.display_subset import (
+        bounds_and_ends,
+        display_cumsum,
+        drawn_whole,
+        order_of_strata,
+        strata,
+    )
 
     bounds, ends = bounds_and_ends(tractogram)
-    order = np.zeros(0, np.int64)
-    if not drawn_whole(tractogram):
-        order = display_order(tractogram, ends=ends)
-    del ends
+    stratum = None if drawn_whole(tractogram) else strata(tractogram, ends=ends)
+    del ends  # before the sort's arrays
+    order = np.zeros(0, np.int64) if stratum is None else order_of_strata(stratum)
+    del stratum
     cumsum = display_cumsum(tractogram, order)
     meta: dict[str, Any] = {
         "version": VERSION, "identity": asdict(identity), "full_hash": full,

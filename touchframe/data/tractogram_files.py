@@ -138,6 +138,7 @@ class TractogramFile:
         try:
             # every reader refused non-finite points while reading: not scanned again
             tractogram = Tractogram.from_packed(data.reshape(-1, 3), starts, lengths, finite=True)
+            del data, starts, lengths, empty  # the offsets replace them (240 MB at 10^7 streamlines)
         except ValueError as exc:
             if writer is not None:
                 writer.abandon()

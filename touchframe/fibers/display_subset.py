@@ -117,17 +117,19 @@ def strata(tractogram: Tractogram, cell_mm: float = STRATUM_MM, ends: Ends | Non
     return np.unique(codes, return_inverse=True)[1].astype(np.int64)
 
 
-def display_order(tractogram: Tractogram, seed: int = 0, cell_mm: float = STRATUM_MM,
-                  ends: Ends | None = None) -> np.ndarray:
-    """(S,) int64 permutation of the streamlines, most important first (see the module).
-    ``ends``: as for ``strata``."""
-    n = tractogram.n_streamlines
-    if n == 0:
+def display_order(tractogram: Tractogram, seed: int = 0, cell_mm: float = STRATUM_MM) -> np.ndarray:
+    """(S,) int64 permutation of the streamlines, most important first (see the module)."""
+    if tractogram.n_streamlines == 0:
         return np.zeros(0, np.int64)
+    return order_of_strata(strata(tractogram, cell_mm), seed)
+
+
+def order_of_strata(stratum: np.ndarray, seed: int = 0) -> np.ndarray:
+    """``display_order`` from the ``strata`` ids (overwritten): for a caller that drops the end
+    points before the sort (the conversion, ``tractogram_cache``: 240 MB at 10^7)."""
     from touchframe.fibers.display_build import stratum_keys
 
-    stratum = strata(tractogram, cell_mm, ends)
-    key = np.random.default_rng(seed).random(n)
+    key = np.random.default_rng(seed).random(len(stratum))
     stratum_keys(stratum, key)  # the random numbers become the keys, in place
     del stratum
     return np.argsort(key, kind="stable").astype(np.int64, copy=False)
