@@ -44,10 +44,13 @@ the largest entry and ``FREE_SHARE`` of the free disk plus the cache); an entry 
 process holds a shared ``flock`` and is never pruned.
 
 Where the first open's time and private memory went (bench scale, 10^7 streamlines, a 12 GB
-.tck, before this layout of the work): the display order's numpy temporaries (~1.5 GB private,
-now ``touchframe.fibers.display_build``: a few int64/float64 arrays of the streamline count),
-three column passes for the bounds over a 12 GB map (now one compiled pass, beside the order,
-and reused by the index build), and the disk: left to the kernel, the 12 GB of dirty points
+.tck: 100 s and 2156 MB before this layout of the work, 18.9 s and 1101 MB after, nibabel's
+load 45-60 s): the .tck parse in numpy (now one compiled pass per chunk,
+``tractogram_formats.tck_parse``), the display order's numpy temporaries (~1.5 GB private, now
+``touchframe.fibers.display_build``: a few int64/float64 arrays of the streamline count), three
+column passes for the bounds over a 12 GB map and two random touches per streamline for the
+end points (now one compiled sequential pass for both, ``display_subset.bounds_and_ends``, its
+bounds reused by the index build), and the disk: left to the kernel, the 12 GB of dirty points
 are written when memory runs short (the source and the entry do not both fit the page cache),
 which stalls the read, and whatever is left waits in the final sync. So ``PackWriter.hearing``
 starts the write-back of each 64 MiB of points as soon as the read is past it, and lets go of
