@@ -17,7 +17,14 @@ Layout, in ``tractograms/`` under the cache root (``touchframe.cache_dir``):
   the points at ``POINTS_AT``, then the offsets, the order and its segment counts, each
   4 KiB-aligned;
 - ``<name>.grid``: the selection index of that pack (its ``uuid``), the same kind of header,
-  then ``cell_start``, ``point``, ``count``, ``streamline``. Written after the first build.
+  then ``cell_start``, ``point``, ``count``, ``streamline``. Built straight into its temporary
+  (``PackedEntry.build_grid``: the build's ~4 GB at 10^7 streamlines are that file's pages,
+  not private memory), then synced and renamed on a background thread the process waits for
+  at exit (``wait_commits``), so the first build does not wait for the disk.
+- a stored .trx is not copied (its points are mapped where they lie), but what is derived from
+  them is kept the same way (``mapped_in_place``): a ``.pack`` with no points, only the order,
+  its counts and the bounds, keyed by the .trx's ``Identity`` and checked against its counts,
+  and its ``.grid`` beside it.
 
 The key (``Identity``): path, size, mtime_ns, inode, and a BLAKE2 of the file's first and
 last ``BLOCK`` bytes. Limit: an edit in the middle of the file that keeps its size and mtime
@@ -36,15 +43,35 @@ touched on every use) above the cap (``TOUCHFRAME_CACHE_MAX_MB``, default the la
 the largest entry and ``FREE_SHARE`` of the free disk plus the cache); an entry mapped by a
 process holds a shared ``flock`` and is never pruned.
 
+Where the first open's time and private memory went (bench scale, 10^7 streamlines, a 12 GB
+.tck: 100 s and 2156 MB before this layout of the work, 18.9 s and 1101 MB after, nibabel's
+load 45-60 s): the .tck parse in numpy (now one compiled pass per chunk,
+``tractogram_formats.tck_parse``), the display order's numpy temporaries (~1.5 GB private, now
+``touchframe.fibers.display_build``: a few int64/float64 arrays of the streamline count), three
+column passes for the bounds over a 12 GB map and two random touches per streamline for the
+end points (now one compiled sequential pass for both, ``display_subset.bounds_and_ends``, its
+bounds reused by the index build), and the disk: left to the kernel, the 12 GB of dirty points
+are written when memory runs short (the source and the entry do not both fit the page cache),
+which stalls the read, and whatever is left waits in the final sync. So ``PackWriter.hearing``
+starts the write-back of each 64 MiB of points as soon as the read is past it, and lets go of
+the source's pages already read: the disk writes while the CPU parses.
+
 A power cut between the rename and the kernel's write-back could leave a renamed entry with
-holes; the data is ``fdatasync``-ed before the rename, so it cannot.
+holes; the data is ``fdatasync``-ed before the rename, so it cannot. Starting the write-back
+early changes when the bytes reach the disk, not that the sync waits for all of them before
+the rename; an index saved on its background thread is renamed only after its own sync, and a
+process killed before that leaves only a temporary (removed on the next use).
+
+Windows has no ``flock`` (nor ``posix_fallocate``): there the cache is off (``available``), one
+warning says so, and tractograms are read from their files as without a cache. (``msvcrt``
+locks byte ranges, mandatorily, and cannot be shared with a pruner that must not block: not a
+drop-in for the shared-lock-while-mapped rule.)
 """
 
 from __future__ import annotations
 
 import contextlib
 import errno
-import fcntl
 import hashlib
 import json
 import mmap
@@ -53,6 +80,7 @@ import shutil
 import struct
 import sys
 import tempfile
+import threading
 import time
 import uuid
 import weakref
@@ -62,6 +90,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+try:
+    import fcntl
+except ImportError:  # Windows: no flock; the cache is off (``available``)
+    fcntl = None  # type: ignore[assignment]
 
 from touchframe.cache_dir import cache_dir, file_digest
 from touchframe.data import scene_args
@@ -86,6 +119,78 @@ STALE_S = 5.0
 """An empty temporary younger than this is left alone: its writer may not hold its lock yet
 (it locks before it reserves any byte, so a temporary with bytes and no lock is stale)."""
 _HEAD = struct.Struct("<8sQ")
+WRITEBACK_BYTES = 1 << 26
+"""While the points are written, every this many bytes of them are handed to the disk
+(write-back started, not waited for) and the source's pages already read are let go."""
+_datasync = getattr(os, "fdatasync", os.fsync)
+_COMMITS: list[threading.Thread] = []
+"""Index files being synced and renamed in the background (``PackedEntry.build_grid``)."""
+
+
+def wait_commits() -> None:
+    """Until every index this process built is saved (or given up); the interpreter waits for
+    them at exit too (they are not daemon threads)."""
+    while _COMMITS:
+        _COMMITS.pop().join()
+_said_off: list[bool] = []
+
+
+def available() -> bool:
+    """The cache can work here: it needs ``flock`` (an entry in use is never pruned, a live
+    writer's temporary never removed) and ``posix_fallocate`` (a full disk is an error before
+    the read, not a SIGBUS in a mapping). Windows has neither: tractograms are read from their
+    files there, as without a cache (``say_off`` tells it once)."""
+    return fcntl is not None and hasattr(os, "posix_fallocate")
+
+
+def say_off() -> None:
+    """One warning per process that the cache is off on this system."""
+    if not _said_off:
+        _said_off.append(True)
+        warn("tractogram cache: off on this system (no flock/posix_fallocate); tractograms are "
+             "read from their files every time")
+
+
+def _lock(fd: int, exclusive: bool, wait: bool = True) -> bool:
+    """flock ``fd``; False when ``wait`` is off and another process holds it (no fcntl: True)."""
+    if fcntl is None:
+        return True
+    mode = (fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH) | (0 if wait else fcntl.LOCK_NB)
+    try:
+        fcntl.flock(fd, mode)
+    except BlockingIOError:
+        return False
+    return True
+
+
+def _unlock(fd: int) -> None:
+    if fcntl is not None:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+
+
+MADV_POPULATE_WRITE = getattr(mmap, "MADV_POPULATE_WRITE", 23)
+"""Linux >= 5.14 (Python's mmap names it from 3.12 only)."""
+
+
+def _populate(mm: mmap.mmap, start: int, end: int) -> None:
+    """Fault the pages of ``mm`` from ``start`` to ``end`` in writable, in one call. Why: a
+    first write to each 4 KiB page of a shared file map is a fault of its own; measured here,
+    2 GB written page by page took 6.4 s, 1.0 s populated first (0.18 s in private memory).
+    Best effort: an older kernel refuses the advice, and the pages fault one by one."""
+    start = start // mmap.PAGESIZE * mmap.PAGESIZE
+    end = min(end, len(mm))
+    if end > start:
+        with contextlib.suppress(OSError, ValueError):
+            mm.madvise(MADV_POPULATE_WRITE, start, end - start)
+
+
+def _start_writeback(fd: int, start: int, length: int) -> None:
+    """Hand ``length`` bytes of ``fd`` from ``start`` to the disk now, without waiting
+    (Linux: ``POSIX_FADV_DONTNEED`` starts write-back of the dirty range, then drops the clean
+    pages no one maps); elsewhere nothing (the final sync does it all)."""
+    if length > 0 and hasattr(os, "posix_fadvise"):
+        with contextlib.suppress(OSError):
+            os.posix_fadvise(fd, start, length, os.POSIX_FADV_DONTNEED)
 
 
 class CacheFull(Exception):
@@ -190,6 +295,12 @@ class PackedEntry:
         self.bounds = None if bounds is None else tuple((float(a), float(b)) for a, b in bounds)
         self._tractogram: weakref.ref[Tractogram] | None = None
 
+    def attach(self, tractogram: Tractogram) -> Tractogram:
+        """``tractogram`` (the points this entry was derived from) with this entry as its sidecar."""
+        attached = Tractogram(tractogram.points, tractogram.offsets, True, sidecar=self)
+        self._tractogram = weakref.ref(attached)
+        return attached
+
     @property
     def tractogram(self) -> Tractogram:
         """The tractogram over the map. It holds the entry (and so the map and the lock); the
@@ -214,6 +325,7 @@ class PackedEntry:
         """The saved ``SegmentGrid`` of this entry, mapped; None when absent or not this pack's."""
         from touchframe.fibers.grid import SegmentGrid
 
+        wait_commits()
         try:
             with open(self.grid_path, "rb") as f:
                 header = _read_header(f, GRID_MAGIC)
@@ -232,6 +344,72 @@ class PackedEntry:
         return SegmentGrid(np.array(header["origin"], np.float64), float(header["cell_mm"]),
                            tuple(header["dims"]), a["cell_start"], a["point"], a["count"], a["streamline"])
 
+    def build_grid(self, tractogram: Tractogram, progress: Any = None) -> Any:
+        """Build the selection grid of ``tractogram`` (this entry's) straight into its index
+        file, and save it there: the build's arrays (~4 GB at 10^7 streamlines) are pages of
+        that file (file-backed, written back and dropped under pressure), not private memory.
+
+        Saved like every entry (write, sync, rename), the sync and the rename on a background
+        thread: the grid is used at once, the process waits for the thread at exit
+        (``wait_commits``; a kill before the rename leaves no index, only a stale temporary).
+        Where the file cannot be made (full disk), the grid is built in memory (one warning)."""
+        from touchframe.fibers.grid import SegmentGrid
+
+        stack = contextlib.ExitStack()
+        meta: dict[str, Any] = {"version": VERSION, "pack": self.header["uuid"]}
+        maps: list[mmap.mmap] = []
+        temporary: list[tuple[int, Path]] = []
+
+        def allocate(cell_start: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
+            spec = {"cell_start": (np.int64, cell_start.shape), "point": (np.int32, (n,)),
+                    "count": (np.uint8, (n,)), "streamline": (np.int32, (n,))}
+            fd, tmp = stack.enter_context(_temporary(self.grid_path))
+            temporary.append((fd, tmp))
+            total = _layout(meta, spec, POINTS_AT)
+            _reserve(fd, total)
+            maps.append(mmap.mmap(fd, total, access=mmap.ACCESS_WRITE))
+            views = {key: np.frombuffer(maps[0], dtype, int(np.prod(shape)), meta["arrays"][key][0])
+                     for key, (dtype, shape) in spec.items()}
+            views["cell_start"][:] = cell_start
+            scratch = stack.enter_context(tempfile.TemporaryFile(dir=self.path.parent))  # noqa: SIM115
+            _reserve(scratch.fileno(), max(n, 1))  # the cell bytes: file-backed too, then gone
+            low = np.frombuffer(mmap.mmap(scratch.fileno(), max(n, 1), access=mmap.ACCESS_WRITE),
+                                np.uint8, n)
+            return views["cell_start"], views["point"], views["count"], views["streamline"], low
+
+        try:
+            grid = SegmentGrid.build(tractogram, progress=progress, allocate=allocate)
+        except OSError as exc:
+            stack.close()
+            self._not_saved(exc)
+            return SegmentGrid.build(tractogram, progress=progress)
+        if not maps:  # no points: nothing was allocated
+            stack.close()
+            self.save_grid(grid)
+            return grid
+        meta.update(origin=[float(v) for v in grid.origin], cell_mm=float(grid.cell_mm),
+                    dims=[int(d) for d in grid.dims])
+        fd, tmp = temporary[0]
+
+        def commit() -> None:
+            try:
+                maps[0].flush()
+                _commit(fd, tmp, self.grid_path, GRID_MAGIC, meta)
+                _unlock(fd)
+            except OSError as exc:
+                self._not_saved(exc)
+            finally:
+                stack.close()
+
+        thread = threading.Thread(target=commit, name="grid-commit")  # not a daemon: waited at exit
+        _COMMITS.append(thread)
+        thread.start()
+        return grid
+
+    def _not_saved(self, exc: OSError) -> None:
+        warn(f"tractogram cache: the selection index of {self.header['identity']['path']} "
+             f"was not saved ({exc.strerror or exc}); it is built again next time")
+
     def save_grid(self, grid: Any) -> bool:
         """Write ``grid`` beside the pack (atomically); False (and one warning) when it cannot."""
         arrays = {"cell_start": grid.cell_start, "point": grid.point, "count": grid.count,
@@ -241,19 +419,20 @@ class PackedEntry:
         try:
             _write_arrays(self.grid_path, GRID_MAGIC, meta, arrays)
         except OSError as exc:
-            warn(f"tractogram cache: the selection index of {self.header['identity']['path']} "
-                      f"was not saved ({exc.strerror or exc}); it is built again next time")
+            self._not_saved(exc)
             return False
         return True
 
 
-def _layout(meta: dict[str, Any], arrays: dict[str, np.ndarray], at: int) -> int:
-    """Fill ``meta['arrays']`` for ``arrays`` placed from byte ``at``; return the total size."""
+def _layout(meta: dict[str, Any], arrays: dict[str, Any], at: int) -> int:
+    """Fill ``meta['arrays']`` for ``arrays`` (arrays, or (dtype, shape) pairs) placed from byte
+    ``at``; return the total size."""
     meta["arrays"] = {}
     for key, a in arrays.items():
+        dtype, shape = (a.dtype, a.shape) if isinstance(a, np.ndarray) else (np.dtype(a[0]), a[1])
         at = _align(at)
-        meta["arrays"][key] = [at, a.dtype.str, list(a.shape)]
-        at += a.nbytes
+        meta["arrays"][key] = [at, dtype.str, [int(n) for n in shape]]
+        at += dtype.itemsize * int(np.prod(shape))
     meta["total_bytes"] = at
     return at
 
@@ -282,7 +461,7 @@ def _temporary(final: Path) -> Iterator[tuple[int, Path]]:
     fd, name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
     tmp = Path(name)
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX)
+        _lock(fd, exclusive=True)
         yield fd, tmp
     finally:
         tmp.unlink(missing_ok=True)
@@ -301,7 +480,7 @@ def _write_arrays(final: Path, magic: bytes, meta: dict[str, Any], arrays: dict[
 def _commit(fd: int, tmp: Path, final: Path, magic: bytes, meta: dict[str, Any]) -> None:
     """Write the header, sync the data and rename ``tmp`` to ``final``: the entry appears complete."""
     _write_header(fd, magic, meta)
-    os.fdatasync(fd)
+    _datasync(fd)
     os.chmod(tmp, 0o644)
     os.replace(tmp, final)
 
@@ -314,9 +493,13 @@ def _reserve(fd: int, size: int) -> None:
 
 
 def open_entry(source: str | os.PathLike[str], verify: bool = False,
-               identity: Identity | None = None) -> PackedEntry | None:
+               identity: Identity | None = None, over: Tractogram | None = None) -> PackedEntry | None:
     """The mapped entry of ``source`` when it is there and is this file's, else None.
-    ``identity``: ``Identity.of(source)`` when the caller has just taken it (else taken here)."""
+    ``identity``: ``Identity.of(source)`` when the caller has just taken it (else taken here).
+    ``over``: the entry holds no points, only what is derived from these (``mapped_in_place``);
+    without it, an entry without points is a miss, and the other way round."""
+    if not available():
+        return None
     clean_stale()
     path = folder() / f"{entry_name(source)}.pack"
     try:
@@ -326,7 +509,7 @@ def open_entry(source: str | os.PathLike[str], verify: bool = False,
     except OSError:
         return None
     try:
-        fcntl.flock(f.fileno(), fcntl.LOCK_SH)
+        _lock(f.fileno(), exclusive=False)
         header = _read_header(f, MAGIC)
         if header is None or header.get("identity") != asdict(identity):
             return _close(f)
@@ -337,8 +520,13 @@ def open_entry(source: str | os.PathLike[str], verify: bool = False,
         mm = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
         arrays = _arrays(mm, header)
         n, p = int(header["n_streamlines"]), int(header["n_points"])
-        if (arrays is None or arrays["points"].shape != (p, 3) or arrays["offsets"].shape != (n + 1,)
-                or arrays["offsets"][0] != 0 or arrays["offsets"][-1] != p):
+        if (arrays is None or ("points" in arrays) != (over is None)
+                or arrays["order"].shape not in ((0,), (n,))):
+            return _close(f)
+        if over is not None and (over.n_streamlines, over.n_points) != (n, p):
+            return _close(f)
+        if over is None and (arrays["points"].shape != (p, 3) or arrays["offsets"].shape != (n + 1,)
+                             or arrays["offsets"][0] != 0 or arrays["offsets"][-1] != p):
             return _close(f)
         entry = PackedEntry(path, f, mm, header, arrays)
     except (OSError, ValueError, KeyError, TypeError):
@@ -354,6 +542,63 @@ def _close(f: Any) -> None:
 
 
 # -- writing --------------------------------------------------------------------------------
+
+
+def _derived(tractogram: Tractogram, identity: Identity, full: str | None,
+             warnings: list[str]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """An entry's header (without the layout) and what is derived from the points: the bounds
+    and the display order with its running segment counts. One compiled pass over the points
+    gives the bounds and the end points the order needs (``display_subset.bounds_and_ends``)."""
+    from touchframe.fibers.display_subset import (
+        bounds_and_ends,
+        display_cumsum,
+        drawn_whole,
+        order_of_strata,
+        strata,
+    )
+
+    bounds, ends = bounds_and_ends(tractogram)
+    stratum = None if drawn_whole(tractogram) else strata(tractogram, ends=ends)
+    del ends  # before the sort's arrays
+    order = np.zeros(0, np.int64) if stratum is None else order_of_strata(stratum)
+    del stratum
+    cumsum = display_cumsum(tractogram, order)
+    meta: dict[str, Any] = {
+        "version": VERSION, "identity": asdict(identity), "full_hash": full,
+        "uuid": uuid.uuid4().hex, "n_streamlines": tractogram.n_streamlines,
+        "n_points": tractogram.n_points, "bounds": None if bounds is None else [list(b) for b in bounds],
+        "warnings": warnings[:50], "written": time.time()}
+    return meta, {"order": order, "cumsum": cumsum}
+
+
+def mapped_in_place(source: str | os.PathLike[str], tractogram: Tractogram, verify: bool = False,
+                    identity: Identity | None = None) -> Tractogram:
+    """``tractogram`` (points mapped from ``source`` as it is: a stored .trx) with an entry of
+    what is derived from it (display order, bounds, and later the index), opened or written
+    now; the tractogram unchanged (one warning) where the cache cannot take it.
+
+    Why an entry without the points: a stored .trx needs no conversion, but its display order
+    (seconds at 10^7) and its index (tens of seconds) would be computed on every open. The
+    entry is keyed and checked like a pack (the source's ``Identity``; its counts must be the
+    tractogram's), so a changed .trx is a miss and is indexed again."""
+    try:
+        identity = Identity.of(source) if identity is None else identity
+    except OSError:
+        return tractogram
+    entry = open_entry(source, verify, identity, over=tractogram)
+    if entry is None:
+        full = full_hash(source) if verify else None
+        meta, arrays = _derived(tractogram, identity, full, [])
+        final = folder() / f"{entry_name(source)}.pack"
+        try:
+            _write_arrays(final, MAGIC, meta, arrays)
+        except OSError as exc:
+            warn(f"tractogram cache: the display order of {source} was not saved "
+                 f"({exc.strerror or exc}); it is computed again next time")
+            return tractogram
+        prune(keep={final.stem})
+        entry = open_entry(source, verify, identity, over=tractogram)
+    return tractogram if entry is None else entry.attach(tractogram)
 
 
 class PackWriter:
@@ -375,6 +620,39 @@ class PackWriter:
             raise self._full(exc) from None
         self._mm: mmap.mmap | None = None
         self._points: np.ndarray | None = None
+        self._rows = 0
+        self._handed = POINTS_AT
+        self._populated = 0
+        """Bytes of the map faulted in ahead of the read (``_populate``)."""
+        """Bytes of the temporary whose write-back is started (``hearing``)."""
+        self._source_fd = -1
+        with contextlib.suppress(OSError):
+            self._source_fd = os.open(self.source, os.O_RDONLY)
+            self._stack.callback(os.close, self._source_fd)
+
+    def hearing(self, progress: Any) -> Any:
+        """The read's progress callback (``progress`` too, when given), which also starts the
+        write-back of the points written so far every ``WRITEBACK_BYTES`` and lets go of the
+        source's pages read so far. Why: left to the kernel, 12 GB of dirty pages (10^7
+        streamlines) are written when memory runs short, which throttles the read, and then
+        all that is left in ``finish``'s sync (the page cache holding the source and the
+        entry, 24 GB on a 23 GB machine); started as the read goes, the disk writes while the
+        CPU parses, and the final sync waits for the last chunk only."""
+        def hear(fraction: float) -> None:
+            upto = POINTS_AT + int(fraction * self._rows) * 12  # points written <= rows read
+            if self._mm is not None and self._populated < upto + WRITEBACK_BYTES:
+                # two windows ahead of the read, not all at once: populated pages are dirty
+                _populate(self._mm, self._populated, upto + 2 * WRITEBACK_BYTES)
+                self._populated = upto + 2 * WRITEBACK_BYTES
+            if self._mm is not None and (upto - self._handed >= WRITEBACK_BYTES
+                                         or (fraction >= 1.0 and upto > self._handed)):
+                _start_writeback(self.fd, self._handed, upto - self._handed)
+                if self._source_fd >= 0:
+                    _start_writeback(self._source_fd, 0, int(fraction * self.identity.size))
+                self._handed = upto
+            if progress is not None:
+                progress(fraction)
+        return hear
 
     def _full(self, exc: BaseException) -> CacheFull:
         self.abandon()
@@ -389,6 +667,7 @@ class PackWriter:
             if not hasattr(os, "posix_fallocate"):
                 raise OSError(errno.EOPNOTSUPP, "no posix_fallocate on this system")
             _reserve(self.fd, POINTS_AT + rows * 12)
+            self._rows = rows
             if not rows:
                 return np.zeros((0, 3), np.float32)
             self._mm = mmap.mmap(self.fd, POINTS_AT + rows * 12, access=mmap.ACCESS_WRITE)
@@ -400,25 +679,14 @@ class PackWriter:
     def finish(self, tractogram: Tractogram, warnings: list[str]) -> PackedEntry | None:
         """Write the offsets, order and header, rename, and map the entry read-only; None (one
         warning, nothing left) when that fails."""
-        from touchframe.fibers.display_subset import display_cumsum, display_order, drawn_whole
-
         try:
             # the points are where the reader wrote them, unless the tractogram had to gather
             # them (empty streamlines dropped): then they are written over that
             in_place = self._points is not None and (not tractogram.n_points or (
                 tractogram.points.__array_interface__["data"][0]
                 == self._points.__array_interface__["data"][0]))
-            order = np.zeros(0, np.int64)
-            if not drawn_whole(tractogram):
-                order = display_order(tractogram)
-            cumsum = display_cumsum(tractogram, order)
-            meta: dict[str, Any] = {
-                "version": VERSION, "identity": asdict(self.identity), "full_hash": self.full_hash,
-                "uuid": uuid.uuid4().hex, "n_streamlines": tractogram.n_streamlines,
-                "n_points": tractogram.n_points, "bounds": tractogram.bounds, "warnings": warnings[:50],
-                "written": time.time()}
-            arrays = {"points": tractogram.points, "offsets": tractogram.offsets, "order": order,
-                      "cumsum": cumsum}
+            meta, derived = _derived(tractogram, self.identity, self.full_hash, warnings)
+            arrays = {"points": tractogram.points, "offsets": tractogram.offsets, **derived}
             total = _layout(meta, arrays, POINTS_AT)
             if meta["arrays"]["points"][0] != POINTS_AT:
                 raise OSError(errno.EINVAL, "points misplaced")
@@ -429,7 +697,7 @@ class PackWriter:
                 _pwrite_array(self.fd, arrays[key], meta["arrays"][key][0])
             _commit(self.fd, self.tmp, self.final, MAGIC, meta)
             # the writable map holds a dup of the fd, and with it the lock: let readers in
-            fcntl.flock(self.fd, fcntl.LOCK_UN)
+            _unlock(self.fd)
         except OSError as exc:
             self._full(exc)
             return None
@@ -465,11 +733,9 @@ class EntryInfo:
 def _locked(path: Path) -> bool:
     try:
         with open(path, "rb") as f:
-            try:
-                fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
+            if not _lock(f.fileno(), exclusive=True, wait=False):
                 return True
-            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+            _unlock(f.fileno())
     except OSError:
         return False
     return False
@@ -523,11 +789,8 @@ def _remove(entry: EntryInfo) -> bool:
     except OSError:
         f = None
     try:
-        if f is not None:
-            try:
-                fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                return False
+        if f is not None and not _lock(f.fileno(), exclusive=True, wait=False):
+            return False
         for path in entry.files:
             path.unlink(missing_ok=True)
         return True

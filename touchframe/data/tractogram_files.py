@@ -93,7 +93,9 @@ class TractogramFile:
         A cached file is mapped from its entry instead (its warnings as when it was read); an
         uncached one is read into a new entry where the cache can take it (else into memory)."""
         writer = None
-        if self.cacheable:
+        if self.cacheable and not tractogram_cache.available():
+            tractogram_cache.say_off()
+        elif self.cacheable:
             identity = None  # taken once for the lookup and the conversion (None: each tries again)
             with contextlib.suppress(OSError):
                 identity = tractogram_cache.Identity.of(self.path)
@@ -108,6 +110,8 @@ class TractogramFile:
         verb = "converting" if writer is not None else "reading"
         bar = TerminalBar(f"{verb} {self.path.name}") if self.progress is None else None
         progress = self.progress or bar
+        if writer is not None:
+            progress = writer.hearing(progress)
         try:
             if progress is not None:
                 progress(0.0)
@@ -134,11 +138,14 @@ class TractogramFile:
         try:
             # every reader refused non-finite points while reading: not scanned again
             tractogram = Tractogram.from_packed(data.reshape(-1, 3), starts, lengths, finite=True)
+            del data, starts, lengths, empty  # the offsets replace them (240 MB at 10^7 streamlines)
         except ValueError as exc:
             if writer is not None:
                 writer.abandon()
             raise DataError(self.path, f"inconsistent streamline data: {exc}") from None
         self._check(tractogram)
+        if self.mapped_in_place:
+            return tractogram_cache.mapped_in_place(self.path, tractogram, self.verify)
         if writer is not None:
             entry = writer.finish(tractogram, self.warnings[before:])
             if entry is not None:  # the same points, mapped read-only from the renamed entry
@@ -150,11 +157,21 @@ class TractogramFile:
     def cacheable(self) -> bool:
         """Read through the packed cache: a format that is not mapped in place, a file big
         enough to be worth it (``tractogram_cache.MIN_FILE_BYTES``)."""
+        return self._big and self.reader.cacheable
+
+    @property
+    def mapped_in_place(self) -> bool:
+        """Points mapped from the file as it is (a stored .trx), big enough that what is derived
+        from them (display order, index) is kept in the cache (``tractogram_cache.mapped_in_place``)."""
+        return self._big and not self.reader.cacheable and tractogram_cache.available()
+
+    @property
+    def _big(self) -> bool:
+        """Big enough to be worth a cache entry (``tractogram_cache.MIN_FILE_BYTES``)."""
         try:
-            big = self.path.stat().st_size >= tractogram_cache.MIN_FILE_BYTES
+            return self.path.stat().st_size >= tractogram_cache.MIN_FILE_BYTES
         except OSError:
             return False
-        return big and self.reader.cacheable
 
     @property
     def loaded(self) -> bool:

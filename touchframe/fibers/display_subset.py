@@ -59,37 +59,80 @@ def drawn_whole(tractogram: Tractogram) -> bool:
     return int(segments(tractogram).sum()) <= MIN_BUDGET_SEGMENTS
 
 
-def strata(tractogram: Tractogram, cell_mm: float = STRATUM_MM) -> np.ndarray:
-    """(S,) int64 stratum id: the unordered pair of end-point cells (dense ids 0..K-1)."""
+DENSE_TABLE_MAX = 1 << 26
+"""Cell pairs up to this many get their dense ids from a table (a brain has ~3 x 10^5); a wider
+span (garbage coordinates) falls back to ``np.unique``'s sort."""
+
+
+Ends = tuple[np.ndarray, np.ndarray]
+"""(first, last): each streamline's first and last point, (S, 3) float32 each."""
+
+
+def end_points(tractogram: Tractogram) -> Ends:
+    """Each streamline's first and last point (``Ends``)."""
     o = tractogram.offsets
+    return tractogram.points[o[:-1]], tractogram.points[o[1:] - 1]
+
+
+def bounds_and_ends(tractogram: Tractogram) -> tuple[tuple[tuple[float, float], ...] | None, Ends]:
+    """The bounds (as ``Tractogram.bounds``) and the ``Ends`` in one compiled pass over the
+    points, split over the cores (``display_build.bounds_and_ends``: why together)."""
+    from touchframe.fibers import parallel
+    from touchframe.fibers.display_build import bounds_and_ends as walk
+
+    n = tractogram.n_streamlines
+    first, last = np.empty((n, 3), np.float32), np.empty((n, 3), np.float32)
+    if not tractogram.n_points:
+        return None, (first, last)
+    offsets = np.ascontiguousarray(tractogram.offsets, np.int64)
+    ranges = parallel.even_slices(offsets[1:], parallel.threads(tractogram.n_points, 1 << 20))
+    lo = np.full((len(ranges), 3), np.inf)
+    hi = np.full((len(ranges), 3), -np.inf)
+
+    def job(t: int) -> None:
+        walk(tractogram.points, offsets, ranges[t][0], ranges[t][1], lo[t], hi[t], first, last)
+
+    parallel.run(job, len(ranges), "display-ends")
+    bounds = tuple((float(a), float(b)) for a, b in zip(lo.min(axis=0), hi.max(axis=0), strict=True))
+    return bounds, (first, last)
+
+
+def strata(tractogram: Tractogram, cell_mm: float = STRATUM_MM, ends: Ends | None = None) -> np.ndarray:
+    """(S,) int64 stratum id: the unordered pair of end-point cells (dense ids 0..K-1, in the
+    order of the pair codes). Compiled (``touchframe.fibers.display_build``): no temporaries
+    but the end points and one id per streamline. ``ends``: ``end_points`` when the caller has
+    them already (``bounds_and_ends``)."""
     if tractogram.n_streamlines == 0:
         return np.zeros(0, np.int64)
-    ends = np.concatenate([tractogram.points[o[:-1]], tractogram.points[o[1:] - 1]]).astype(np.float64)
-    lo = ends.min(axis=0)
-    cells = np.floor((ends - lo) / cell_mm).astype(np.int64)
-    dims = cells.max(axis=0) + 1
-    flat = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
-    a, b = flat[: tractogram.n_streamlines], flat[tractogram.n_streamlines:]
-    n_cells = int(dims.prod())
-    pair = np.minimum(a, b) * n_cells + np.maximum(a, b)
-    return np.unique(pair, return_inverse=True)[1].astype(np.int64)
+    from touchframe.fibers.display_build import dense_ids, end_extent, pair_codes
+
+    first, last = end_points(tractogram) if ends is None else ends
+    lo, hi = end_extent(first, last)
+    dims = np.floor((hi - lo) / cell_mm).astype(np.int64) + 1  # floor is monotone: the max cell
+    codes = pair_codes(first, last, lo, float(cell_mm), dims)
+    n_cells = int(np.prod(dims.astype(np.float64)))
+    if float(n_cells) ** 2 <= DENSE_TABLE_MAX:
+        dense_ids(codes, n_cells * n_cells)
+        return codes
+    return np.unique(codes, return_inverse=True)[1].astype(np.int64)
 
 
 def display_order(tractogram: Tractogram, seed: int = 0, cell_mm: float = STRATUM_MM) -> np.ndarray:
     """(S,) int64 permutation of the streamlines, most important first (see the module)."""
-    n = tractogram.n_streamlines
-    if n == 0:
+    if tractogram.n_streamlines == 0:
         return np.zeros(0, np.int64)
-    stratum = strata(tractogram, cell_mm)
-    u = np.random.default_rng(seed).random(n)
-    by = np.lexsort((u, stratum))  # by stratum, random within
-    size = np.bincount(stratum)
-    first = np.concatenate(([0], np.cumsum(size)[:-1]))
-    rank = np.empty(n, np.int64)
-    rank[by] = np.arange(n) - np.repeat(first, size)
-    key = (rank + u) / size[stratum]
-    key[rank == 0] = u[rank == 0] - 1.0  # one of each stratum first: keys in [-1, 0)
-    return np.argsort(key, kind="stable").astype(np.int64)
+    return order_of_strata(strata(tractogram, cell_mm), seed)
+
+
+def order_of_strata(stratum: np.ndarray, seed: int = 0) -> np.ndarray:
+    """``display_order`` from the ``strata`` ids (overwritten): for a caller that drops the end
+    points before the sort (the conversion, ``tractogram_cache``: 240 MB at 10^7)."""
+    from touchframe.fibers.display_build import stratum_keys
+
+    key = np.random.default_rng(seed).random(len(stratum))
+    stratum_keys(stratum, key)  # the random numbers become the keys, in place
+    del stratum
+    return np.argsort(key, kind="stable").astype(np.int64, copy=False)
 
 
 def prefix_for(order_segments_cumsum: np.ndarray, budget: int) -> int:
