@@ -78,3 +78,16 @@ def unpack_vertices(data: bytes) -> tuple[np.ndarray, np.ndarray]:
     """Vbo bytes in ``MESH_LAYOUT`` -> ``(positions, unit normals)``, each (N, 3) float64."""
     records = np.frombuffer(data, VERTEX_DTYPE)
     return records["position"].astype(np.float64), decode_normals(records["normal"])
+
+
+def distinct_vertices(data: bytes) -> tuple[bytes, np.ndarray]:
+    """Vbo bytes in ``MESH_LAYOUT``, three vertices a triangle (a marching-cubes mesh repeats each
+    vertex for every triangle around it, ~6 times) -> (the distinct vertices in the order they
+    first occur, the (N,) uint32 index of each original vertex among them). Drawn through the
+    index, every triangle has the same three vertices in the same order: the same pixels."""
+    rows = np.frombuffer(data, np.dtype((np.void, VERTEX_BYTES)))
+    _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+    order = np.argsort(first)  # first occurrence: the vertex order, so the cache locality, kept
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return rows[first[order]].tobytes(), rank[inverse.reshape(-1)].astype(np.uint32)

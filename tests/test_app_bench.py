@@ -14,7 +14,7 @@ import pytest
 from conftest import ROOT
 
 from touchframe.camera import Camera
-from touchframe.commands.bench.app import FrameNumbers
+from touchframe.commands.bench.app import FrameNumbers, TickGaps
 from touchframe.commands.explorer.loop import Snapshot
 from touchframe.commands.explorer.worker import Rendered
 from touchframe.gestures.overlay import Overlay
@@ -60,6 +60,23 @@ def test_a_preview_counts_for_its_state_an_overlay_change_does_not():
     assert numbers.latencies == pytest.approx([0.02]) and numbers.frames == 2
 
 
+def test_tick_gaps_count_a_gap_as_busy_only_when_the_render_thread_draws_at_both_ends():
+    gaps = TickGaps()
+    for wall, busy in ((0.0, False), (0.016, False), (0.032, True), (0.082, True), (0.182, True),
+                       (0.199, False)):
+        gaps.render_busy = busy
+        gaps.tick(wall)
+    assert gaps.idle == pytest.approx([0.016, 0.016, 0.017])  # a gap with a waiting end is idle
+    assert gaps.busy == pytest.approx([0.05, 0.1])
+    numbers = gaps.numbers()
+    assert numbers["tick_hz_median"] == pytest.approx(13.3)  # 1 / median(50, 100 ms)
+    assert numbers["tick_gap_ms_median"] == pytest.approx(75.0)
+    assert numbers["tick_gap_ms_p90"] == pytest.approx(50.0)  # index int(0.9 * 1) of the sorted gaps
+    assert numbers["tick_hz_idle"] == pytest.approx(62.5)
+    assert TickGaps().numbers() == {"tick_hz_median": None, "tick_gap_ms_median": None,
+                                    "tick_gap_ms_p90": None, "tick_hz_idle": None}
+
+
 @pytest.mark.display
 @pytest.mark.gl
 def test_bench_app_json_has_latency_fps_and_where_the_time_goes():
@@ -83,3 +100,6 @@ def test_bench_app_json_has_latency_fps_and_where_the_time_goes():
     breakdown = out["breakdown_ms"]
     assert {"input", "scene", "readback", "hints", "blit", "wait", "pass:gbuffer"} <= set(breakdown)
     assert out["still_frame_ms"] is None or out["still_frame_ms"] > 0
+    # the window's ticks while the render thread draws (the GIL): a rate and its gaps
+    assert 0 < out["tick_hz_median"] <= 1000 / out["tick_gap_ms_median"] + 0.1
+    assert out["tick_gap_ms_median"] <= out["tick_gap_ms_p90"]

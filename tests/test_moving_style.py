@@ -69,3 +69,40 @@ def test_compare_counts_shared_ink():
     assert moving_trade.compare(ink, ink) == {"mae": 0.0, "ink_iou": 1.0}
     assert moving_trade.compare(more, ink) == {"mae": round(255 / 4, 3), "ink_iou": 0.5}
     assert moving_trade.compare(paper, paper)["ink_iou"] == 1.0
+
+
+def test_indexed_meshes_draw_the_same_pixels_with_a_sixth_of_the_vertices(gl, sample):
+    """``index_meshes`` (the explorer's moving renderer): the same triangles through an index
+    buffer of the distinct vertices, so the same frame, cut by the planes (the ``CUT`` variant's
+    vertex arrays) and not, moving and still."""
+    scene, projection = sample
+    renderer = IllustrativeRenderer()
+    renderer.prepare(gl, scene)
+    frame = OffscreenFrame(gl)
+    states = [FrameState(moving=True), FrameState(planes=tuple(float(c) for c in scene.bounds.center))]
+    try:
+        before = [frame.render(renderer, projection, SIZE, 1, state=s, overlays=False) for s in states]
+        counts = [m.buffer.vertex_count for m in renderer._meshes]
+        renderer.index_meshes()
+        assert [m.buffer.vertex_count for m in renderer._meshes] == counts  # now the index's count
+        distinct = [m.buffer.vbo.size // 16 for m in renderer._meshes]
+        assert all(4 * d < c for d, c in zip(distinct, counts, strict=True))  # marching cubes: ~6x
+        after = [frame.render(renderer, projection, SIZE, 1, state=s, overlays=False) for s in states]
+        assert all(np.array_equal(a, b) for a, b in zip(before, after, strict=True))
+        assert renderer.memory()[0].bytes < counts[0] * 16  # the vertices and the index, not 3 per triangle
+    finally:
+        frame.release()
+        renderer.release()
+        gl.targets.release()
+
+
+def test_distinct_vertices_index_the_first_occurrences_in_order():
+    from renderers.mesh_normal import VERTEX_DTYPE, distinct_vertices
+
+    rows = np.zeros(6, VERTEX_DTYPE)
+    rows["position"] = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 1, 0], [1, 0, 0], [1, 1, 0]]
+    rows["normal"] = [7, 7, 7, 7, 7, 7]
+    rows["normal"][5] = 8
+    vertices, index = distinct_vertices(rows.tobytes())
+    assert index.dtype == np.uint32 and index.tolist() == [0, 1, 2, 2, 1, 3]
+    assert np.array_equal(np.frombuffer(vertices, VERTEX_DTYPE)[index], rows)

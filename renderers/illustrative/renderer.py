@@ -109,7 +109,7 @@ from renderers.illustrative.styles import (
     stroke_radii,
     surface_styles,
 )
-from renderers.mesh_normal import LAYOUT_DESCRIPTION
+from renderers.mesh_normal import LAYOUT_DESCRIPTION, VERTEX_BYTES
 from renderers.passes import ANY_COUNT, PassSpec, plan
 from renderers.shaders import GLSL_DIR, ShaderSource
 from renderers.surfaces import surface_buffer
@@ -235,6 +235,16 @@ class _Mesh:
     buffer: SimpleMeshBuffer
     vao: Any
     object_id: int
+    index: Any = None
+    """The index buffer when the mesh is drawn indexed (``IllustrativeRenderer.index_meshes``):
+    ``buffer`` then holds the distinct vertices and its ``vertex_count`` is the index count."""
+
+    def vertex_array(self, ctx: Any, program: Any) -> Any:
+        """A vertex array of the mesh for ``program`` (the G-buffer's, or its ``CUT`` variant)."""
+        content = [(self.buffer.vbo, self.buffer.layout, "in_position", "in_normal")]
+        if self.index is None:
+            return ctx.vertex_array(program, content)
+        return ctx.vertex_array(program, content, index_buffer=self.index, index_element_size=4)
 
 
 @dataclass
@@ -417,15 +427,44 @@ class IllustrativeRenderer:
         buffer = surface_buffer(self.gl, surface, self.warnings)
         if buffer is None:
             return None
-        vao = self.gl.ctx.vertex_array(self._gbuffer_program(),
-                                       [(buffer.vbo, buffer.layout, "in_position", "in_normal")])
-        return _Mesh(surface, buffer, vao, 0)
+        mesh = _Mesh(surface, buffer, None, 0)
+        mesh.vao = mesh.vertex_array(self.gl.ctx, self._gbuffer_program())
+        return mesh
+
+    def index_meshes(self) -> None:
+        """Draw every mesh through an index buffer of its distinct vertices from now on.
+
+        Why: on llvmpipe the G-buffer pass of the coarse meshes is the biggest part of a moving
+        frame (~25 of ~50 ms at 440x360), and it is CPU work on the render thread, with the GIL
+        held: a non-indexed mesh shades each vertex once for every triangle around it (~6
+        times), an indexed one about once (the coarse sample: 287k -> 48k vertices, the pass
+        26 -> 14 ms). The same triangles in the same order: the same pixels. Why not always: the
+        de-duplication costs ~0.1 s for the coarse sample and ~0.5 s for the full one, so the
+        explorer calls it for the renderer of its moving frames once the first frames are up
+        (``FrameMaker.prepare_next``), and the print path never does."""
+        from renderers.mesh_normal import distinct_vertices
+
+        assert self.gl is not None
+        ctx = self.gl.ctx
+        for mesh in self._meshes:
+            if mesh.index is not None:
+                continue
+            old = mesh.buffer
+            vertices, index = distinct_vertices(old.vbo.read(old.vertex_count * VERTEX_BYTES))
+            self._release_mesh(mesh)
+            mesh.buffer = SimpleMeshBuffer(ctx.buffer(vertices), old.vertex_count,
+                                           len(vertices) + index.nbytes, old.bounds, old.layout)
+            mesh.index = ctx.buffer(index.tobytes())
+            mesh.vao = mesh.vertex_array(ctx, self._gbuffer_program())
 
     @staticmethod
     def _release_mesh(mesh: _Mesh) -> None:
         mesh.vao.release()
         if mesh.buffer.owned:
             mesh.buffer.vbo.release()
+        if mesh.index is not None:
+            mesh.index.release()
+            mesh.index = None
 
     # -- passes -----------------------------------------------------------------------------
 

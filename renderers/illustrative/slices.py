@@ -337,9 +337,9 @@ class SliceLayer:
     def gbuffer_program(self, meshes: Sequence[Any], plain: Any) -> tuple[Any, Any]:
         """(program, vao_of(mesh)) for the G-buffer pass: the ``CUT`` variant with its uniforms set
         when this frame cuts, else ``plain`` and the meshes' own vertex arrays. ``meshes``: the
-        renderer's uploaded meshes (``vao``, ``buffer``, ``source``); vertex arrays of meshes no
-        longer among them are released."""
-        live = {id(m) for m in meshes}
+        renderer's uploaded meshes (``vao``, ``buffer``, ``source``, ``vertex_array(ctx,
+        program)``); vertex arrays of buffers no longer among them are released."""
+        live = {id(m.buffer) for m in meshes}  # a mesh given an index buffer has a new one
         for key in [k for k in self._cut_vaos if k not in live]:
             self._cut_vaos.pop(key)[1].release()
         if self.cut is None:
@@ -350,12 +350,10 @@ class SliceLayer:
                         u_cut_side=tuple(float(c) for c in side))
 
         def vao_of(mesh: Any) -> Any:
-            if id(mesh) not in self._cut_vaos:
-                vao = self.passes.ctx.vertex_array(prog, [(mesh.buffer.vbo, mesh.buffer.layout, "in_position",
-                                                           "in_normal")])
-                self._cut_vaos[id(mesh)] = (mesh, vao)
+            if id(mesh.buffer) not in self._cut_vaos:
+                self._cut_vaos[id(mesh.buffer)] = (mesh.buffer, mesh.vertex_array(self.passes.ctx, prog))
             self.passes.set(prog, u_cut=1.0 if mesh.source.role == "context" else 0.0)
-            return self._cut_vaos[id(mesh)][1]
+            return self._cut_vaos[id(mesh.buffer)][1]
 
         return prog, vao_of
 

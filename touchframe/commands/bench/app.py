@@ -172,15 +172,63 @@ def _flood_comparison(args: argparse.Namespace) -> int:
     return 0 if result["rc"] == 0 else 1
 
 
+class _WaitWatch(_Stopwatch):
+    """The render thread's ``wait`` span: also tells ``AppBench`` whether that thread draws now
+    (the window's ticks are timed against it, ``TickGaps``)."""
+
+    __slots__ = ()
+
+    def __enter__(self) -> None:
+        self.bench.ticks_gap.render_busy = False
+        super().__enter__()
+
+    def __exit__(self, *_: object) -> None:
+        super().__exit__()
+        self.bench.ticks_gap.render_busy = True
+
+
+@dataclass
+class TickGaps:
+    """The window thread's tick-to-tick gaps (``TICK`` marks, wall seconds) while the replay runs,
+    split by what the render thread did meanwhile.
+
+    Why: moderngl holds the GIL through every GL call, and on llvmpipe a call can run for tens of
+    ms (a mesh's vertex work, a wait for the rasterizer), so the window thread (60 Hz Clock:
+    input, 2-D previews, the blit) may tick slower while the render thread draws. A gap counts as
+    ``busy`` when the render thread drew at both of its ends (out of its ``wait`` span)."""
+
+    render_busy: bool = True
+    """The render thread is out of its ``wait`` span (set by ``_WaitWatch``)."""
+    busy: list[float] = field(default_factory=list)
+    idle: list[float] = field(default_factory=list)
+    _last: tuple[float, bool] | None = None
+
+    def tick(self, wall: float) -> None:
+        busy = self.render_busy
+        if self._last is not None:
+            (self.busy if busy and self._last[1] else self.idle).append(wall - self._last[0])
+        self._last = (wall, busy)
+
+    def numbers(self) -> dict[str, float | None]:
+        """``tick_hz_median`` (ticks a second, from the median gap while the render thread draws),
+        ``tick_gap_ms_median`` / ``_p90`` of those gaps, ``tick_hz_idle`` (while it waits)."""
+        busy, idle = sorted(self.busy), self.idle
+        return {"tick_hz_median": round(1.0 / statistics.median(busy), 1) if busy else None,
+                "tick_gap_ms_median": _median_ms(busy),
+                "tick_gap_ms_p90": round(1000 * busy[int(0.9 * (len(busy) - 1))], 2) if busy else None,
+                "tick_hz_idle": round(1.0 / statistics.median(idle), 1) if idle else None}
+
+
 class AppBench(NullObserver):
     """The observer ``measure`` attaches to the explorer (see the module docstring): every span
-    of both threads (``breakdown_ms``), the frames and previews on screen."""
+    of both threads (``breakdown_ms``), the frames and previews on screen, the window's ticks."""
 
     def __init__(self, seconds: float, size: tuple[int, int] | None = None) -> None:
         self.seconds = seconds
         self.numbers = FrameNumbers(size)
         self.ticks: list[float] = []
         """Seconds of ``input`` + ``scene`` (``Driver.advance`` and ``snapshot``) per tick."""
+        self.ticks_gap = TickGaps()
         self.app: Any = None
         self.last: dict[str, float] = {}
         self.spans: dict[str, list[float]] = {}
@@ -188,7 +236,7 @@ class AppBench(NullObserver):
         self._lock = threading.Lock()
 
     def span(self, name: str) -> AbstractContextManager[Any]:
-        return _Stopwatch(self, name)
+        return _WaitWatch(self, name) if name == WAIT else _Stopwatch(self, name)
 
     def record(self, name: str, seconds: float) -> None:
         with self._lock:
@@ -213,6 +261,8 @@ class AppBench(NullObserver):
             self._start_replay_at_full_detail(self.app)
         elif name == TICK and values["t"] >= self.seconds:
             self.app.stop()
+        elif name == TICK and self.app.explorer.clock is not None:
+            self.ticks_gap.tick(time.perf_counter())
         elif name == FRAME and values["t"] is not None:
             self.numbers.add(values["rendered"], values["t"], self.last.get(BLIT, 0.0), values.get("shows"))
         elif name == PREVIEW:
@@ -279,7 +329,9 @@ def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, sec
         "blit_ms_median": _median_ms(numbers.blit_s),
         "first_frame_s": round(app.first_frame_s, 2) if app and app.first_frame_s else None,
         "full_detail_s": round(app.full_detail_s, 2) if app and app.full_detail_s else None,
-        "samples": {"latency": len(latencies), "fps_intervals": len(numbers.intervals), "ticks": len(ticks)},
+        **bench.ticks_gap.numbers(),
+        "samples": {"latency": len(latencies), "fps_intervals": len(numbers.intervals), "ticks": len(ticks),
+                    "tick_gaps_busy": len(bench.ticks_gap.busy)},
         **({"tuio": tuio} if tuio else {}),
     }
 
@@ -330,6 +382,9 @@ def run(args: argparse.Namespace) -> int:
           f"load {result['load_1min']}")
     stages = ", ".join(f"{k} {v}" for k, v in result["breakdown_ms"].items())
     print(f"  per stage (median ms per use): {stages}")
+    print(f"  window ticks while the render thread draws: {result['tick_hz_median']} Hz (gap median "
+          f"{result['tick_gap_ms_median']} ms, p90 {result['tick_gap_ms_p90']} ms); while it waits "
+          f"{result['tick_hz_idle']} Hz")
     print(f"  start: first frame (preview) after {result['first_frame_s']} s, full detail after "
           f"{result['full_detail_s']} s")
     print("  baseline: latency >= one frame + half a 60 Hz tick "

@@ -149,6 +149,8 @@ class FrameMaker:
             # the coarse level stays for frames during a gesture; the full one is a second renderer
             self.preview, self.renderer = self.renderer, self._create_renderer()
         self.renderer.prepare(self.gl, scene)
+        if self.preview is not None and self.stage == 1 and hasattr(self.preview, "index_meshes"):
+            self.preview.index_meshes()  # its frames are the moving ones: the G-buffer's vertex work / ~2
         self.gl.ctx.finish()
         self.render_scene = scene
         self.stage += 1
