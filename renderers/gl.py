@@ -243,9 +243,50 @@ class GLContext:
         and released). Costs ~1.3 us when it already is current."""
         self.ctx.__enter__()
 
+    def finish_released(self) -> None:
+        """``glFinish`` that lets go of the GIL while it waits (``finish_without_gil``)."""
+        finish_without_gil(self.ctx)
+
     def release(self) -> None:
         self.targets.release()
         self.ctx.release()
+
+
+_GL_FINISH: list[object] = []
+"""The C ``glFinish`` (ctypes), looked up once; ``[None]`` where no GL library loads."""
+
+
+def finish_without_gil(ctx: moderngl.Context) -> None:
+    """Wait for the GL work queued on the calling thread's current context (``ctx``'s), with the
+    GIL released.
+
+    Why: moderngl keeps the GIL through every call, and on llvmpipe the call that needs a pass's
+    pixels (the next pass that samples them, a read-back) waits inside it for the rasterizer
+    threads, tens of ms on 2 cores, while no other Python thread runs: the explorer's window
+    thread ticked at ~10 Hz while its render thread drew. ctypes releases the GIL around a
+    foreign call, so the same wait through the C ``glFinish`` (GLVND dispatches it to the
+    thread's current context, EGL's too) lets the window thread tick (measured in
+    /tmp: a 10-frame loop's other thread went from 350-390 ms gaps to 2-4 ms). Falls back to
+    ``ctx.finish()`` where no GL library loads."""
+    if not _GL_FINISH:
+        import ctypes
+        import ctypes.util
+
+        found = None
+        for name in ("libOpenGL.so.0", "libGL.so.1", ctypes.util.find_library("GL")):
+            try:
+                found = ctypes.CDLL(name).glFinish if name else None
+            except (OSError, AttributeError):
+                continue
+            if found is not None:
+                found.restype, found.argtypes = None, []
+                break
+        _GL_FINISH.append(found)
+    finish = _GL_FINISH[0]
+    if finish is None:
+        ctx.finish()
+    else:
+        finish()  # type: ignore[operator]
 
 
 def memory_report(gl: GLContext, renderer: Renderer) -> list[MemoryEntry]:

@@ -229,6 +229,8 @@ class AppBench(NullObserver):
         self.ticks: list[float] = []
         """Seconds of ``input`` + ``scene`` (``Driver.advance`` and ``snapshot``) per tick."""
         self.ticks_gap = TickGaps()
+        self.first_render_s: float | None = None
+        """The render thread's seconds for the first frame on screen (``start_ms``)."""
         self.app: Any = None
         self.last: dict[str, float] = {}
         self.spans: dict[str, list[float]] = {}
@@ -263,6 +265,8 @@ class AppBench(NullObserver):
             self.app.stop()
         elif name == TICK and self.app.explorer.clock is not None:
             self.ticks_gap.tick(time.perf_counter())
+        elif name == FRAME and self.first_render_s is None:
+            self.first_render_s = values["rendered"].render_s
         elif name == FRAME and values["t"] is not None:
             self.numbers.add(values["rendered"], values["t"], self.last.get(BLIT, 0.0), values.get("shows"))
         elif name == PREVIEW:
@@ -279,6 +283,40 @@ class AppBench(NullObserver):
                 start(wall)
 
         explorer.start_replay = at_full_detail
+
+
+def start_ms(app: Any, first_render_s: float | None) -> dict[str, float | None]:
+    """Where the first frame's time went on the render thread (ms): reading the coarse level's
+    inputs (``load``), preparing it (``prepare``: meshes, uploads) and drawing the first frame
+    (``render``: its shaders compiled on first use, the slices' volumes uploaded); the rest of
+    ``first_frame_s`` is opening EGL and the renderer, and the window's tick that shows it."""
+    if app is None:
+        return {}
+    maker = app.explorer.worker.maker
+    stride = maker.stages[0]
+    parts = {"load": maker.timings.get(f"load:stride{stride}"),
+             "prepare": maker.timings.get(f"prepare:stride{stride}"), "render": first_render_s}
+    return {k: round(1000 * v, 1) if v is not None else None for k, v in parts.items()}
+
+
+def shader_cache_dir() -> str | None:
+    """Where Mesa keeps compiled shaders between runs, or None when it keeps none.
+
+    Why the bench says it: on llvmpipe a program is compiled to machine code at its first draw,
+    and with Mesa's disk cache cold or off (``MESA_SHADER_CACHE_DISABLE``, or no writable
+    ``MESA_SHADER_CACHE_DIR`` / ``XDG_CACHE_HOME`` / ``~/.cache``: a read-only or missing home) the
+    explorer's first frame compiles about a dozen programs, ~0.4-0.7 s more on 2 cores (README)."""
+    for key in ("MESA_SHADER_CACHE_DISABLE", "MESA_GLSL_CACHE_DISABLE"):
+        if os.environ.get(key, "").strip().lower() in ("1", "true", "yes"):
+            return None
+    base = os.environ.get("MESA_SHADER_CACHE_DIR") or os.environ.get("MESA_GLSL_CACHE_DIR")
+    if not base:
+        cache = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        base = os.path.join(cache, "mesa_shader_cache")
+    probe = base
+    while not os.path.exists(probe) and os.path.dirname(probe) != probe:
+        probe = os.path.dirname(probe)  # Mesa makes the folder: a writable parent will do
+    return base if os.access(probe, os.W_OK) else None
 
 
 def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, seconds: float = 14.0,
@@ -328,6 +366,8 @@ def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, sec
         "hints_read_ms_median": _median_ms(numbers.parts["hints+read"]),
         "blit_ms_median": _median_ms(numbers.blit_s),
         "first_frame_s": round(app.first_frame_s, 2) if app and app.first_frame_s else None,
+        "start_ms": start_ms(app, bench.first_render_s),
+        "mesa_shader_cache": shader_cache_dir(),
         "full_detail_s": round(app.full_detail_s, 2) if app and app.full_detail_s else None,
         **bench.ticks_gap.numbers(),
         "samples": {"latency": len(latencies), "fps_intervals": len(numbers.intervals), "ticks": len(ticks),
@@ -385,7 +425,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  window ticks while the render thread draws: {result['tick_hz_median']} Hz (gap median "
           f"{result['tick_gap_ms_median']} ms, p90 {result['tick_gap_ms_p90']} ms); while it waits "
           f"{result['tick_hz_idle']} Hz")
-    print(f"  start: first frame (preview) after {result['first_frame_s']} s, full detail after "
+    print(f"  start: first frame (preview) after {result['first_frame_s']} s ({result['start_ms']} ms on "
+          f"the render thread; Mesa shader cache {result['mesa_shader_cache'] or 'off'}), full detail after "
           f"{result['full_detail_s']} s")
     print("  baseline: latency >= one frame + half a 60 Hz tick "
           f"= {(result['frame_ms_median'] or 0) + 8.3:.1f} ms")

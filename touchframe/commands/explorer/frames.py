@@ -8,9 +8,13 @@ it (the render thread, the headless replay) draws frames in between.
 
 Big tractograms: their points are read during the first stage with the read's
 progress in ``on_progress`` (the window's progress line); the selection index of each fiber set
-is built in a background thread started after the first frame (``start_indexes``; numpy
-releases the GIL, so the explorer stays usable while it builds), and a selection asked for
-before it is done waits for that build with ``index_progress`` on the progress line.
+is built in a background thread started after the first full-detail frame (``start_indexes``;
+numpy and the compiled walks release the GIL, so the explorer stays usable while it builds), and
+a selection asked for before it is done waits for that build with ``index_progress`` on the
+progress line. Why not after the first frame: the build's start (importing numba, loading or
+compiling its walks) holds the GIL for ~0.3-1 s, and on 2 cores it stretched the full-detail
+preparation and frame that follow the first one from ~0.8 to ~2 s (``bench app``'s
+``full_detail_s``, measured on a loaded machine).
 
 One frame (``frame``) is the renderer's picture at 1x plus the gesture hints drawn over it by
 ``renderers.overlay`` (the frame band, icons, plane lines, boxes);
@@ -21,7 +25,8 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -66,11 +71,14 @@ class _PassGate:
     def __init__(self, maker: FrameMaker) -> None:
         self.maker = maker
 
-    def span(self, name: str) -> Any:
+    @contextmanager
+    def span(self, name: str) -> Iterator[None]:
         abandon = self.maker.abandon
         if abandon is not None and abandon():
             raise Abandoned(name)
-        return self.maker.observer.span(name)
+        with self.maker.observer.span(name):
+            yield
+            self.maker.settle()  # the pass's pixels done, the GIL free meanwhile
 
     def mark(self, name: str, **values: Any) -> None:
         self.maker.observer.mark(name, **values)
@@ -102,6 +110,8 @@ class FrameMaker:
     """Told what a long step is doing (reading a tractogram: its percentage); the worker puts it
     on the progress line."""
     _index_threads: dict[str, threading.Thread] = field(default_factory=dict)
+    software: bool = False
+    """The context is a software rasterizer (llvmpipe): ``settle`` waits with the GIL released."""
     _approximate: bool = False
     """The last frame's selection came from a display prefix (``select_fibers``)."""
     observer: Observer = NULL
@@ -122,9 +132,21 @@ class FrameMaker:
 
     def open(self) -> None:
         """The context and the renderer (an unknown name is a one-line ``RendererError``)."""
+        from renderers.isosurface.cpu import software_rasterizer
+
         self.renderer = self._create_renderer()
         self.gl = GLContext.create()
         self.painter = OverlayPainter(self.gl)
+        self.software = software_rasterizer(self.gl.ctx.info.get("GL_RENDERER", ""))
+
+    def settle(self) -> None:
+        """On a software rasterizer, wait for the GL work queued so far with the GIL released
+        (``renderers.gl.finish_without_gil``): after each pass and before the read-back, so that
+        the wait for the rasterizer threads, which the next pass's first call or the read-back
+        would sit out holding the GIL, lets the window thread tick. The same work in the same
+        order: the same pixels. On a GPU nothing (a finish per pass would stall its pipeline)."""
+        if self.software and self.gl is not None:
+            self.gl.finish_released()
 
     @property
     def detail(self) -> str:
@@ -280,11 +302,13 @@ class FrameMaker:
                 self.painter.draw(view, framebuffer)
         data = bytearray(w * h * 3)  # writable: kivy's blit_buffer takes a writable buffer only
         with self.observer.span(READBACK):
+            self.settle()
             framebuffer.read_into(data, viewport=(0, 0, w, h), components=3, alignment=1)
         t2 = time.perf_counter()
         self.timings["render"] = t1 - t0
         self.timings["hints+read"] = t2 - t1
-        self.start_indexes()  # after the first frame: the index never delays it
+        if self.done:  # behind the first full-detail frame: the index delays neither it nor the first
+            self.start_indexes()
         image = np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)
         return image[::-1] if top_first else image
 
