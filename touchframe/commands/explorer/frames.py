@@ -8,13 +8,9 @@ it (the render thread, the headless replay) draws frames in between.
 
 Big tractograms: their points are read during the first stage with the read's
 progress in ``on_progress`` (the window's progress line); the selection index of each fiber set
-is built in a background thread started after the first full-detail frame (``start_indexes``;
-numpy and the compiled walks release the GIL, so the explorer stays usable while it builds), and
-a selection asked for before it is done waits for that build with ``index_progress`` on the
-progress line. Why not after the first frame: the build's start (importing numba, loading or
-compiling its walks) holds the GIL for ~0.3-1 s, and on 2 cores it stretched the full-detail
-preparation and frame that follow the first one from ~0.8 to ~2 s (``bench app``'s
-``full_detail_s``, measured on a loaded machine).
+is built in a background thread started after the first frame (``start_indexes``; numpy
+releases the GIL, so the explorer stays usable while it builds), and a selection asked for
+before it is done waits for that build with ``index_progress`` on the progress line.
 
 One frame (``frame``) is the renderer's picture at 1x plus the gesture hints drawn over it by
 ``renderers.overlay`` (the frame band, icons, plane lines, boxes);
@@ -112,6 +108,8 @@ class FrameMaker:
     _index_threads: dict[str, threading.Thread] = field(default_factory=dict)
     software: bool = False
     """The context is a software rasterizer (llvmpipe): ``settle`` waits with the GIL released."""
+    _settling: bool = False
+    """The frame being drawn is a moving one on a software rasterizer (``settle``)."""
     _approximate: bool = False
     """The last frame's selection came from a display prefix (``select_fibers``)."""
     observer: Observer = NULL
@@ -140,12 +138,19 @@ class FrameMaker:
         self.software = software_rasterizer(self.gl.ctx.info.get("GL_RENDERER", ""))
 
     def settle(self) -> None:
-        """On a software rasterizer, wait for the GL work queued so far with the GIL released
-        (``renderers.gl.finish_without_gil``): after each pass and before the read-back, so that
-        the wait for the rasterizer threads, which the next pass's first call or the read-back
-        would sit out holding the GIL, lets the window thread tick. The same work in the same
-        order: the same pixels. On a GPU nothing (a finish per pass would stall its pipeline)."""
-        if self.software and self.gl is not None:
+        """In a moving frame on a software rasterizer, wait for the GL work queued so far with
+        the GIL released (``renderers.gl.finish_without_gil``): after each pass and before the
+        read-back, so that the wait for the rasterizer threads, which the next pass's first call
+        or the read-back would sit out holding the GIL, lets the window thread tick (its 2-D
+        previews, the input). The same work in the same order: the same pixels.
+
+        Why moving frames only: a finish per pass gives up the overlap of one pass's CPU work
+        with the previous one's rasterization. Measured beside a 60 Hz ticking thread (load
+        3-4): a moving frame (440x360, coarse) 61-71 ms either way, the ticks' median gap 25 ->
+        17 ms; a full-detail frame (880x720) 1-5 % slower (215 -> 218, 398 -> 416 ms), and
+        ``still_frame_ms`` must not grow, so still frames wait as before. On a GPU nothing (a
+        finish per pass would stall its pipeline)."""
+        if self._settling and self.gl is not None:
             self.gl.finish_released()
 
     @property
@@ -269,12 +274,13 @@ class FrameMaker:
         ``coarse``: draw the preview level when there is one (during a gesture). ``abandon``:
         asked before each pass; when it says so the frame is given up and None comes back."""
         self.abandon = abandon
+        self._settling = self.software and coarse
         try:
             return self._frame(snap, size, top_first, coarse)
         except Abandoned:
             return None
         finally:
-            self.abandon = None
+            self.abandon, self._settling = None, False
 
     def _frame(self, snap: Snapshot, size: tuple[int, int], top_first: bool, coarse: bool) -> np.ndarray:
         assert self.gl is not None and self.render_scene is not None, "prepare_next() first"
@@ -307,8 +313,7 @@ class FrameMaker:
         t2 = time.perf_counter()
         self.timings["render"] = t1 - t0
         self.timings["hints+read"] = t2 - t1
-        if self.done:  # behind the first full-detail frame: the index delays neither it nor the first
-            self.start_indexes()
+        self.start_indexes()  # after the first frame: the index never delays it
         image = np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)
         return image[::-1] if top_first else image
 
