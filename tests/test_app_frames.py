@@ -202,3 +202,35 @@ def test_the_worker_gives_up_a_still_frame_when_a_gesture_snapshot_waits():
     assert worker._gesture_pending()  # the question the full frame's gate asks before each pass
     worker._pending = still
     assert not worker._gesture_pending()
+
+
+def test_a_moving_frame_waits_for_each_pass_without_the_gil_a_still_frame_as_before(maker, monkeypatch):
+    """``FrameMaker.settle``: on llvmpipe a moving frame waits for each pass and before its
+    read-back through the C ``glFinish`` (the GIL let go: the window thread ticks meanwhile); a
+    still frame (and a print) never does, and the pictures are the same either way."""
+    import renderers.gl as gl_module
+    from touchframe.instrument import EventLog
+
+    while not maker.done:
+        maker.prepare_next()
+    _, _, driver = _driver()
+    driver.advance(0.3)
+    snap = driver.snapshot(0.3)
+    assert maker.software  # llvmpipe here
+    plain = maker.frame(snap, SIZE, coarse=True)
+    waits: list[int] = []
+    monkeypatch.setattr(maker.gl, "finish_released", lambda: waits.append(1))
+    before, maker.observer = maker.observer, EventLog()
+    try:
+        moving = maker.frame(snap, SIZE, coarse=True)
+        passes = [n for n in maker.observer.names("span") if n.startswith("pass:")]
+        assert len(waits) == len(passes) + 1 > 2  # each pass and the read-back
+        waits.clear()
+        maker.frame(snap, SIZE)
+        maker.print_image(snap, SIZE, 1)
+        assert waits == []
+    finally:
+        maker.observer = before
+    assert np.array_equal(moving, plain)
+    gl_module.finish_without_gil(maker.gl.ctx)  # the real one: the C glFinish is found here
+    assert gl_module._GL_FINISH and gl_module._GL_FINISH[0] is not None
