@@ -14,7 +14,7 @@ import pytest
 from conftest import ROOT
 
 from touchframe.camera import Camera
-from touchframe.commands.bench.app import FrameNumbers, TickGaps
+from touchframe.commands.bench.app import FrameNumbers, TickGaps, shader_cache_dir
 from touchframe.commands.explorer.loop import Snapshot
 from touchframe.commands.explorer.worker import Rendered
 from touchframe.gestures.overlay import Overlay
@@ -77,6 +77,18 @@ def test_tick_gaps_count_a_gap_as_busy_only_when_the_render_thread_draws_at_both
                                     "tick_gap_ms_p90": None, "tick_hz_idle": None}
 
 
+def test_the_bench_says_where_mesa_keeps_its_shaders_or_that_it_keeps_none(tmp_path, monkeypatch):
+    for key in ("MESA_SHADER_CACHE_DISABLE", "MESA_GLSL_CACHE_DISABLE", "MESA_GLSL_CACHE_DIR"):
+        monkeypatch.delenv(key, raising=False)
+    monkeypatch.setenv("MESA_SHADER_CACHE_DIR", str(tmp_path / "mesa"))
+    assert shader_cache_dir() == str(tmp_path / "mesa")  # not made yet: its writable parent will do
+    monkeypatch.delenv("MESA_SHADER_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert shader_cache_dir() == str(tmp_path / "mesa_shader_cache")
+    monkeypatch.setenv("MESA_SHADER_CACHE_DISABLE", "true")
+    assert shader_cache_dir() is None
+
+
 @pytest.mark.display
 @pytest.mark.gl
 def test_bench_app_json_has_latency_fps_and_where_the_time_goes():
@@ -101,5 +113,7 @@ def test_bench_app_json_has_latency_fps_and_where_the_time_goes():
     assert {"input", "scene", "readback", "hints", "blit", "wait", "pass:gbuffer"} <= set(breakdown)
     assert out["still_frame_ms"] is None or out["still_frame_ms"] > 0
     # the window's ticks while the render thread draws (the GIL): a rate and its gaps
-    assert 0 < out["tick_hz_median"] <= 1000 / out["tick_gap_ms_median"] + 0.1
-    assert out["tick_gap_ms_median"] <= out["tick_gap_ms_p90"]
+    assert out["samples"]["tick_gaps_busy"] >= 3  # the tour's first gesture is drawn in 2.5 s
+    assert out["tick_hz_median"] == pytest.approx(1000 / out["tick_gap_ms_median"], abs=0.1)
+    assert 0 < out["tick_gap_ms_median"] < 10_000 and 0 < out["tick_gap_ms_p90"] < 10_000
+    assert out["start_ms"]["render"] > 0 and set(out["start_ms"]) == {"load", "prepare", "render"}
