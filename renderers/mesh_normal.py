@@ -85,9 +85,21 @@ def distinct_vertices(data: bytes) -> tuple[bytes, np.ndarray]:
     vertex for every triangle around it, ~6 times) -> (the distinct vertices in the order they
     first occur, the (N,) uint32 index of each original vertex among them). Drawn through the
     index, every triangle has the same three vertices in the same order: the same pixels."""
-    rows = np.frombuffer(data, np.dtype((np.void, VERTEX_BYTES)))
-    _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-    order = np.argsort(first)  # first occurrence: the vertex order, so the cache locality, kept
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    return rows[first[order]].tobytes(), rank[inverse.reshape(-1)].astype(np.uint32)
+    rows = np.frombuffer(data, np.uint64).reshape(-1, VERTEX_BYTES // 8)  # a vertex: two 8-byte words
+    if not len(rows):
+        return b"", np.zeros(0, np.uint32)
+    # a stable sort on the second word (z and the normal's code; not x, y: a marching-cubes grid
+    # column shares them): equal vertices end up in one run, in their order; a vertex whose word
+    # another one shares may be split into two runs, so a few vertices are kept twice (never two
+    # different ones merged). ~2x faster than np.unique on the 16-byte records.
+    order = np.argsort(rows[:, 1], kind="stable")
+    ordered = rows[order]
+    starts = np.ones(len(rows), bool)
+    starts[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
+    first = order[starts]  # each distinct vertex's first occurrence, in sorted order
+    by_occurrence = np.argsort(first)  # first occurrence: the vertex order, so the cache locality, kept
+    rank = np.empty(len(first), np.int64)
+    rank[by_occurrence] = np.arange(len(first))
+    index = np.empty(len(rows), np.uint32)
+    index[order] = rank[np.cumsum(starts) - 1]
+    return rows[first[by_occurrence]].tobytes(), index

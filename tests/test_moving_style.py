@@ -100,9 +100,16 @@ def test_distinct_vertices_index_the_first_occurrences_in_order():
     from renderers.mesh_normal import VERTEX_DTYPE, distinct_vertices
 
     rows = np.zeros(6, VERTEX_DTYPE)
-    rows["position"] = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 1, 0], [1, 0, 0], [1, 1, 0]]
-    rows["normal"] = [7, 7, 7, 7, 7, 7]
-    rows["normal"][5] = 8
+    rows["position"] = [[0, 0, 0], [1, 0, 1], [0, 1, 2], [0, 1, 2], [1, 0, 1], [1, 1, 3]]
+    rows["normal"] = [7, 7, 7, 7, 7, 8]
     vertices, index = distinct_vertices(rows.tobytes())
     assert index.dtype == np.uint32 and index.tolist() == [0, 1, 2, 2, 1, 3]
     assert np.array_equal(np.frombuffer(vertices, VERTEX_DTYPE)[index], rows)
+    # vertices that share z and the normal (the sort's word) but not x, y: never merged, at worst
+    # one kept twice
+    rows["position"][:, 2] = 0
+    rows["normal"] = 7
+    vertices, index = distinct_vertices(rows.tobytes())
+    assert np.array_equal(np.frombuffer(vertices, VERTEX_DTYPE)[index], rows)
+    assert 4 <= len(vertices) // 16 <= 5
+    assert distinct_vertices(b"")[1].size == 0

@@ -439,7 +439,7 @@ class IllustrativeRenderer:
         held: a non-indexed mesh shades each vertex once for every triangle around it (~6
         times), an indexed one about once (the coarse sample: 287k -> 48k vertices, the pass
         26 -> 14 ms). The same triangles in the same order: the same pixels. Why not always: the
-        de-duplication costs ~0.1 s for the coarse sample and ~0.5 s for the full one, so the
+        de-duplication costs ~0.05-0.1 s for the coarse sample and ~4x that for the full one, so the
         explorer calls it for the renderer of its moving frames once the first frames are up
         (``FrameMaker.prepare_next``), and the print path never does."""
         from renderers.mesh_normal import distinct_vertices
