@@ -265,9 +265,10 @@ def finish_without_gil(ctx: moderngl.Context) -> None:
     threads, tens of ms on 2 cores, while no other Python thread runs: the explorer's window
     thread ticked at ~10 Hz while its render thread drew. ctypes releases the GIL around a
     foreign call, so the same wait through the C ``glFinish`` (GLVND dispatches it to the
-    thread's current context, EGL's too) lets the window thread tick (measured in
-    /tmp: a 10-frame loop's other thread went from 350-390 ms gaps to 2-4 ms). Falls back to
-    ``ctx.finish()`` where no GL library loads."""
+    thread's current context, EGL's too) lets the window thread tick (measured on
+    llvmpipe: a thread beside ten heavy 880x720 draws, each read back, saw 350-390 ms between its
+    turns through moderngl's wait, 2-4 ms through this one). Falls back to ``ctx.finish()`` where
+    no GL library loads."""
     if not _GL_FINISH:
         import ctypes
         import ctypes.util
