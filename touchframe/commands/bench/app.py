@@ -191,15 +191,65 @@ def _flood_comparison(args: argparse.Namespace) -> int:
     return 0 if result["rc"] == 0 else 1
 
 
+class _WaitWatch(_Stopwatch):
+    """The render thread's ``wait`` span: also tells ``AppBench`` whether that thread draws now
+    (the window's ticks are timed against it, ``TickGaps``)."""
+
+    __slots__ = ()
+
+    def __enter__(self) -> None:
+        self.bench.ticks_gap.render_busy = False
+        super().__enter__()
+
+    def __exit__(self, *_: object) -> None:
+        super().__exit__()
+        self.bench.ticks_gap.render_busy = True
+
+
+@dataclass
+class TickGaps:
+    """The window thread's tick-to-tick gaps (``TICK`` marks, wall seconds) while the replay runs,
+    split by what the render thread did meanwhile.
+
+    Why: moderngl holds the GIL through every GL call, and on llvmpipe a call can run for tens of
+    ms (a mesh's vertex work, a wait for the rasterizer), so the window thread (60 Hz Clock:
+    input, 2-D previews, the blit) may tick slower while the render thread draws. A gap counts as
+    ``busy`` when the render thread drew at both of its ends (out of its ``wait`` span)."""
+
+    render_busy: bool = True
+    """The render thread is out of its ``wait`` span (set by ``_WaitWatch``)."""
+    busy: list[float] = field(default_factory=list)
+    idle: list[float] = field(default_factory=list)
+    _last: tuple[float, bool] | None = None
+
+    def tick(self, wall: float) -> None:
+        busy = self.render_busy
+        if self._last is not None:
+            (self.busy if busy and self._last[1] else self.idle).append(wall - self._last[0])
+        self._last = (wall, busy)
+
+    def numbers(self) -> dict[str, float | None]:
+        """``tick_hz_median`` (ticks a second, from the median gap while the render thread draws),
+        ``tick_gap_ms_median`` / ``_p90`` of those gaps, ``tick_hz_idle`` (while it waits)."""
+        busy, idle = sorted(self.busy), self.idle
+        return {"tick_hz_median": round(1.0 / statistics.median(busy), 1) if busy else None,
+                "tick_gap_ms_median": _median_ms(busy),
+                "tick_gap_ms_p90": round(1000 * busy[int(0.9 * (len(busy) - 1))], 2) if busy else None,
+                "tick_hz_idle": round(1.0 / statistics.median(idle), 1) if idle else None}
+
+
 class AppBench(NullObserver):
     """The observer ``measure`` attaches to the explorer (see the module docstring): every span
-    of both threads (``breakdown_ms``), the frames and previews on screen."""
+    of both threads (``breakdown_ms``), the frames and previews on screen, the window's ticks."""
 
     def __init__(self, seconds: float, size: tuple[int, int] | None = None) -> None:
         self.seconds = seconds
         self.numbers = FrameNumbers(size)
         self.ticks: list[float] = []
         """Seconds of ``input`` + ``scene`` (``Driver.advance`` and ``snapshot``) per tick."""
+        self.ticks_gap = TickGaps()
+        self.first_render_s: float | None = None
+        """The render thread's seconds for the first frame on screen (``start_ms``)."""
         self.app: Any = None
         self.trackball = TrackballPairs(Settings().fov_deg)
         """Consecutive frames of a trackball turn: how close its previews come (``trackball_measure``)."""
@@ -211,7 +261,7 @@ class AppBench(NullObserver):
         self._lock = threading.Lock()
 
     def span(self, name: str) -> AbstractContextManager[Any]:
-        return _Stopwatch(self, name)
+        return _WaitWatch(self, name) if name == WAIT else _Stopwatch(self, name)
 
     def record(self, name: str, seconds: float) -> None:
         with self._lock:
@@ -236,6 +286,10 @@ class AppBench(NullObserver):
             self._start_replay_at_full_detail(self.app)
         elif name == TICK and values["t"] >= self.seconds:
             self.app.stop()
+        elif name == TICK and self.app.explorer.clock is not None:
+            self.ticks_gap.tick(time.perf_counter())
+        elif name == FRAME and self.first_render_s is None:
+            self.first_render_s = values["rendered"].render_s
         elif name == FRAME and values["t"] is not None:
             self.numbers.add(values["rendered"], values["t"], self.last.get(BLIT, 0.0), values.get("shows"))
             self.trackball.add(values["rendered"])
@@ -255,6 +309,40 @@ class AppBench(NullObserver):
                 start(wall)
 
         explorer.start_replay = at_full_detail
+
+
+def start_ms(app: Any, first_render_s: float | None) -> dict[str, float | None]:
+    """Where the first frame's time went on the render thread (ms): reading the coarse level's
+    inputs (``load``), preparing it (``prepare``: meshes, uploads) and drawing the first frame
+    (``render``: its shaders compiled on first use, the slices' volumes uploaded); the rest of
+    ``first_frame_s`` is opening EGL and the renderer, and the window's tick that shows it."""
+    if app is None:
+        return {}
+    maker = app.explorer.worker.maker
+    stride = maker.stages[0]
+    parts = {"load": maker.timings.get(f"load:stride{stride}"),
+             "prepare": maker.timings.get(f"prepare:stride{stride}"), "render": first_render_s}
+    return {k: round(1000 * v, 1) if v is not None else None for k, v in parts.items()}
+
+
+def shader_cache_dir() -> str | None:
+    """Where Mesa keeps compiled shaders between runs, or None when it keeps none.
+
+    Why the bench says it: on llvmpipe a program is compiled to machine code at its first draw,
+    and with Mesa's disk cache cold or off (``MESA_SHADER_CACHE_DISABLE``, or no writable
+    ``MESA_SHADER_CACHE_DIR`` / ``XDG_CACHE_HOME`` / ``~/.cache``: a read-only or missing home) the
+    explorer's first frame compiles about a dozen programs, ~0.4-0.7 s more on 2 cores (README)."""
+    for key in ("MESA_SHADER_CACHE_DISABLE", "MESA_GLSL_CACHE_DISABLE"):
+        if os.environ.get(key, "").strip().lower() in ("1", "true", "yes"):
+            return None
+    base = os.environ.get("MESA_SHADER_CACHE_DIR") or os.environ.get("MESA_GLSL_CACHE_DIR")
+    if not base:
+        cache = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        base = os.path.join(cache, "mesa_shader_cache")
+    probe = base
+    while not os.path.exists(probe) and os.path.dirname(probe) != probe:
+        probe = os.path.dirname(probe)  # Mesa makes the folder: a writable parent will do
+    return base if os.access(probe, os.W_OK) else None
 
 
 def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, seconds: float = 14.0,
@@ -308,8 +396,12 @@ def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, sec
         "hints_read_ms_median": _median_ms(numbers.parts["hints+read"]),
         "blit_ms_median": _median_ms(numbers.blit_s),
         "first_frame_s": round(app.first_frame_s, 2) if app and app.first_frame_s else None,
+        "start_ms": start_ms(app, bench.first_render_s),
+        "mesa_shader_cache": shader_cache_dir(),
         "full_detail_s": round(app.full_detail_s, 2) if app and app.full_detail_s else None,
-        "samples": {"latency": len(latencies), "fps_intervals": len(numbers.intervals), "ticks": len(ticks)},
+        **bench.ticks_gap.numbers(),
+        "samples": {"latency": len(latencies), "fps_intervals": len(numbers.intervals), "ticks": len(ticks),
+                    "tick_gaps_busy": len(bench.ticks_gap.busy)},
         **({"tuio": tuio} if tuio else {}),
     }
 
@@ -366,7 +458,11 @@ def run(args: argparse.Namespace) -> int:
           f"{result['trackball_pairs']} pairs; not counted in the latency)")
     stages = ", ".join(f"{k} {v}" for k, v in result["breakdown_ms"].items())
     print(f"  per stage (median ms per use): {stages}")
-    print(f"  start: first frame (preview) after {result['first_frame_s']} s, full detail after "
+    print(f"  window ticks while the render thread draws: {result['tick_hz_median']} Hz (gap median "
+          f"{result['tick_gap_ms_median']} ms, p90 {result['tick_gap_ms_p90']} ms); while it waits "
+          f"{result['tick_hz_idle']} Hz")
+    print(f"  start: first frame (preview) after {result['first_frame_s']} s ({result['start_ms']} ms on "
+          f"the render thread; Mesa shader cache {result['mesa_shader_cache'] or 'off'}), full detail after "
           f"{result['full_detail_s']} s")
     print("  baseline: latency >= one frame + half a 60 Hz tick "
           f"= {(result['frame_ms_median'] or 0) + 8.3:.1f} ms")

@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -67,11 +68,14 @@ class _PassGate:
     def __init__(self, maker: FrameMaker) -> None:
         self.maker = maker
 
-    def span(self, name: str) -> Any:
+    @contextmanager
+    def span(self, name: str) -> Iterator[None]:
         abandon = self.maker.abandon
         if abandon is not None and abandon():
             raise Abandoned(name)
-        return self.maker.observer.span(name)
+        with self.maker.observer.span(name):
+            yield
+            self.maker.settle()  # the pass's pixels done, the GIL free meanwhile
 
     def mark(self, name: str, **values: Any) -> None:
         self.maker.observer.mark(name, **values)
@@ -114,6 +118,10 @@ class FrameMaker:
     overlay_in_frames: bool = True
     """Draw the overlay into each frame (``explore --headless``, tests); the window draws it
     itself at input rate (``window_overlay``), so its frames skip that pass."""
+    software: bool = False
+    """The context is a software rasterizer (llvmpipe): ``settle`` waits with the GIL released."""
+    _settling: bool = False
+    """The frame being drawn is a moving one on a software rasterizer (``settle``)."""
     observer: Observer = NULL
     """Told the frame's stages (``touchframe.instrument``): the renderer's passes (it is the
     renderers' observer too), the hints, the read-back."""
@@ -132,9 +140,28 @@ class FrameMaker:
 
     def open(self) -> None:
         """The context and the renderer (an unknown name is a one-line ``RendererError``)."""
+        from renderers.isosurface.cpu import software_rasterizer
+
         self.renderer = self._create_renderer()
         self.gl = GLContext.create()
         self.painter = OverlayPainter(self.gl)
+        self.software = software_rasterizer(self.gl.ctx.info.get("GL_RENDERER", ""))
+
+    def settle(self) -> None:
+        """In a moving frame on a software rasterizer, wait for the GL work queued so far with
+        the GIL released (``renderers.gl.finish_without_gil``): after each pass and before the
+        read-back, so that the wait for the rasterizer threads, which the next pass's first call
+        or the read-back would sit out holding the GIL, lets the window thread tick (its 2-D
+        previews, the input). The same work in the same order: the same pixels.
+
+        Why moving frames only: a finish per pass gives up the overlap of one pass's CPU work
+        with the previous one's rasterization. Measured beside a 60 Hz ticking thread (load
+        3-4): a moving frame (440x360, coarse) 61-71 ms either way, the ticks' median gap 25 ->
+        17 ms; a full-detail frame (880x720) 1-5 % slower (215 -> 218, 398 -> 416 ms), and
+        ``still_frame_ms`` must not grow, so still frames wait as before. On a GPU nothing (a
+        finish per pass would stall its pipeline)."""
+        if self._settling and self.gl is not None:
+            self.gl.finish_released()
 
     @property
     def detail(self) -> str:
@@ -159,6 +186,8 @@ class FrameMaker:
             # the coarse level stays for frames during a gesture; the full one is a second renderer
             self.preview, self.renderer = self.renderer, self._create_renderer()
         self.renderer.prepare(self.gl, scene)
+        if self.preview is not None and self.stage == 1 and hasattr(self.preview, "index_meshes"):
+            self.preview.index_meshes()  # its frames are the moving ones: the G-buffer's vertex work / ~2
         self.gl.ctx.finish()
         self.render_scene = scene
         self.stage += 1
@@ -282,12 +311,13 @@ class FrameMaker:
         ``coarse``: draw the preview level when there is one (during a gesture). ``abandon``:
         asked before each pass; when it says so the frame is given up and None comes back."""
         self.abandon = abandon
+        self._settling = self.software and coarse
         try:
             return self._frame(snap, size, top_first, coarse)
         except Abandoned:
             return None
         finally:
-            self.abandon = None
+            self.abandon, self._settling = None, False
 
     def _frame(self, snap: Snapshot, size: tuple[int, int], top_first: bool, coarse: bool) -> np.ndarray:
         assert self.gl is not None and self.render_scene is not None, "prepare_next() first"
@@ -315,6 +345,7 @@ class FrameMaker:
                 self.painter.draw(view, framebuffer)
         data = bytearray(w * h * 3)  # writable: kivy's blit_buffer takes a writable buffer only
         with self.observer.span(READBACK):
+            self.settle()
             framebuffer.read_into(data, viewport=(0, 0, w, h), components=3, alignment=1)
         t2 = time.perf_counter()
         self.timings["render"] = t1 - t0
