@@ -179,6 +179,7 @@ def test_replay_explorer_ignores_the_window_and_pauses(sample, tmp_path):
     assert ex.info_text(20.0).endswith("replay 0.5 s x2 (paused)")
     ex.toggle_pause(11.0)
     assert ex.clock.paused_at is None and ex.now(11.0) == pytest.approx(0.5)
+    assert ex.info_text(11.4).endswith("replay 1 s x2")  # running: whole seconds (fewer redraws)
     ex.hold.source_time(1.2)
     ex.clock.pause(11.3)
     assert ex.info_text(11.3).endswith("replay 1.0 s x2")  # held for a snapshot: its time, no "paused"

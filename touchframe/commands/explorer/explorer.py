@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -211,8 +212,13 @@ class Explorer:
         if self.is_replay and self.clock is not None:
             held = self.hold.held
             paused = " (paused)" if self.clock.paused_at is not None and held is None else ""
+            # Running, the time in whole seconds: a label whose text changes is a re-rendered
+            # texture and a redraw of the whole window, which on a software rasterizer costs the
+            # renderer 9-14 ms of its cores each (ten a second at 0.1 s). Held or paused, the
+            # exact time of the picture on screen.
             shown = held if held is not None else self.now(wall)
-            lines.append(f"replay {shown:.1f} s x{self.options.speed:g}{paused}")
+            when = f"{shown:.1f}" if held is not None or paused else f"{math.floor(shown):d}"
+            lines.append(f"replay {when} s x{self.options.speed:g}{paused}")
         crowd = self.driver.session.crowd
         people = crowd.activity_line() if crowd is not None else ""
         if people:
