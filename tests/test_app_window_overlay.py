@@ -85,7 +85,21 @@ def script(app):
         Window.dispatch("on_mouse_down", x0, y0, "left", {})
         for k in range(1, 11):
             Window.dispatch("on_mouse_move", x0 + dx * k, y0 + dy * k, {})
-            for _ in range(3):  # the preview and the overlay are drawn in the next tick; read two later
+            # The app's own tick (60 Hz) takes the sample and sets the preview (a held touch may
+            # decide in a later tick); the window draws it at the next redraw, after this
+            # callback, and a read may see the buffer of the redraw before (double buffering).
+            # So read once two of the app's ticks have run and what the window draws with
+            # (preview, trackball map, overlay) stood still over the last two redraws.
+            def drawn_with():
+                m = app.trackball
+                return (app.preview, None if m is None else m.pixels(*Window.size).tolist(),
+                        tuple(id(mesh) for mesh in app.overlay_canvas.meshes))
+            ticked, seen = watch.names("mark").count("tick") + 2, []
+            for _ in range(120):
+                seen = [*seen[-2:], drawn_with()]
+                if watch.names("mark").count("tick") >= ticked and len(seen) == 3 \
+                        and seen[0] == seen[1] == seen[2]:
+                    break
                 yield
             i = len(out[name])
             np.save(folder + f"/{name}{i}.npy", grab())

@@ -59,7 +59,11 @@ class FrameTexture:
         tex = self.slots[turn]
         if tex is None or tuple(tex.size) != (w, h):
             tex = Texture.create(size=(w, h), colorfmt="rgb")
-            tex.mag_filter = "nearest"  # a smaller frame while moving: crisp ink, no gray
+            # Nearest both ways: a smaller frame while moving is magnified, a preview that zooms
+            # out or a trackball map that shortens an axis minifies, and a linear filter there
+            # would gray the 1-px ink (and make the preview differ from ``trackball.warp``'s).
+            tex.mag_filter = "nearest"
+            tex.min_filter = "nearest"
             self.slots[turn] = tex
         tex.blit_buffer(np.ascontiguousarray(image_bottom_first).reshape(-1), colorfmt="rgb",
                         bufferfmt="ubyte")
