@@ -56,6 +56,43 @@ def data_rows(path: str | os.PathLike[str], offset: int, itemsize: int = 4) -> i
     return max(0, (Path(path).stat().st_size - offset) // (3 * itemsize))
 
 
+COMPILED_FROM_BYTES = 32 << 20
+"""Data sections this big are parsed by the compiled loop (``tck_parse``); smaller ones by
+``parse_rows_numpy``. Why two: loading numba and its cached loop costs ~1 s of a process's
+start (its registries, BLAS lookup), ten times the numpy parse of the sample's bundles, and it
+would sit in front of the explorer's first frame; from tens of MB on, the one compiled pass wins
+(the numpy form makes ~10 passes over each chunk: 9.4 s against 1.8 s at 10^6 streamlines)."""
+
+
+def parse_rows_numpy(rows: np.ndarray, out: np.ndarray, at: int, run: int,
+                     lengths: np.ndarray) -> tuple[int, int, int, int]:
+    """``tck_parse.parse_rows`` in numpy, the same rules row for row and the same returns:
+    finite rows (``finite_rows``) are points, copied to ``out[at:]``; a row NaN in all three
+    columns ends a streamline (empty ones skipped, as nibabel); any other row is a point that is
+    not finite (counted). ``run``: points since the last delimiter, carried across chunks."""
+    finite = finite_rows(rows)
+    k = int(np.count_nonzero(finite))
+    if k == len(rows):
+        out[at: at + k] = rows
+        return at + k, run + k, 0, 0
+    np.compress(finite, rows, axis=0, out=out[at: at + k])
+    other = np.flatnonzero(~finite)
+    marks = other[np.isnan(rows[other]).all(axis=1)]
+    bad = len(other) - len(marks)
+    n_lengths = 0
+    if marks.size:
+        before = np.cumsum(finite)[marks]  # finite rows up to each delimiter
+        counts = np.diff(np.concatenate(([0], before)))
+        counts[0] += run
+        counts = counts[counts > 0]
+        n_lengths = len(counts)
+        lengths[:n_lengths] = counts
+        run = k - int(before[-1])
+    else:
+        run += k
+    return at + k, run, n_lengths, bad
+
+
 def read_tck_points(path: str | os.PathLike[str], offset: int, dtype: np.dtype,
                     progress: Progress | None = None,
                     allocate: Allocate = allocate_in_memory) -> tuple[np.ndarray, np.ndarray]:
@@ -65,10 +102,12 @@ def read_tck_points(path: str | os.PathLike[str], offset: int, dtype: np.dtype,
     Raises ``TckError`` for a truncated file, a missing end marker, data after it, or points
     that are not finite.
     """
-    from touchframe.data.tractogram_formats.tck_parse import parse_rows  # numba: on a full read only
-
     dtype = np.dtype(dtype)
     size = Path(path).stat().st_size - offset
+    if size >= COMPILED_FROM_BYTES:
+        from touchframe.data.tractogram_formats.tck_parse import parse_rows  # numba: big reads only
+    else:
+        parse_rows = parse_rows_numpy
     row_bytes = 3 * dtype.itemsize
     if size < 0:
         raise TckError("the file ends before its header's data offset (truncated?)")
