@@ -117,3 +117,21 @@ def test_bench_app_json_has_latency_fps_and_where_the_time_goes():
     assert out["tick_hz_median"] == pytest.approx(1000 / out["tick_gap_ms_median"], abs=0.1)
     assert 0 < out["tick_gap_ms_median"] < 10_000 and 0 < out["tick_gap_ms_p90"] < 10_000
     assert out["start_ms"]["render"] > 0 and set(out["start_ms"]) == {"load", "prepare", "render"}
+
+
+def test_the_bench_states_issue_23s_goals_against_its_own_still_frame():
+    from touchframe.commands.bench.app import goals
+
+    met = goals({"still_frame_ms": 200.0, "latency_ms_median": 40.0, "latency_ms_p90": 190.0,
+                 "fps_median": 25.0, "first_frame_s": 0.6})
+    assert {k: g["met"] for k, g in met.items()} == dict.fromkeys(met, True)
+    assert met["latency_median_over_still"]["value"] == 0.2 and met["fps_over_still_rate"]["value"] == 5.0
+    missed = goals({"still_frame_ms": 100.0, "latency_ms_median": 60.0, "latency_ms_p90": 120.0,
+                    "fps_median": 15.0, "first_frame_s": 1.5})
+    assert {k: g["met"] for k, g in missed.items()} == {
+        "latency_median_over_still": False, "latency_p90_over_still": False,
+        "fps_over_still_rate": False, "latency_ms_median": False, "fps_median": False,
+        "first_frame_s": False}
+    unknown = goals({"still_frame_ms": None, "latency_ms_median": 5.0, "latency_ms_p90": None,
+                     "fps_median": None, "first_frame_s": None})
+    assert unknown["latency_median_over_still"]["met"] is None and unknown["latency_ms_median"]["met"] is True

@@ -406,6 +406,43 @@ def measure(replay: str | None = None, size: tuple[int, int] = DEFAULT_SIZE, sec
     }
 
 
+GOALS = {
+    "latency_median_over_still": 0.5,
+    "latency_p90_over_still": 1.0,
+    "fps_over_still_rate": 2.0,
+    "latency_ms_median": 50.0,
+    "fps_median": 20.0,
+    "first_frame_s": 1.0,
+}
+"""Issue 23's goals on a software rasterizer: the latency median at most half a still frame and
+the p90 at most one, frames while moving at least twice the still-frame rate; in absolute
+terms a median of 50 ms or less, 20 fps or more, and the first frame within 1 s (warm caches).
+``fps_median`` and ``fps_over_still_rate`` are floors, the others ceilings."""
+
+FLOORS = frozenset({"fps_over_still_rate", "fps_median"})
+
+
+def goals(result: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Each goal of ``GOALS``: its value in ``result`` (ratios against ``still_frame_ms`` of the
+    same run), the bound, and whether it is met (None when a number is missing)."""
+    still = result.get("still_frame_ms")
+    median, p90, fps = result.get("latency_ms_median"), result.get("latency_ms_p90"), result.get("fps_median")
+    values = {
+        "latency_median_over_still": median / still if median is not None and still else None,
+        "latency_p90_over_still": p90 / still if p90 is not None and still else None,
+        "fps_over_still_rate": fps * still / 1000.0 if fps is not None and still else None,
+        "latency_ms_median": median,
+        "fps_median": fps,
+        "first_frame_s": result.get("first_frame_s"),
+    }
+    out = {}
+    for key, bound in GOALS.items():
+        value = values[key]
+        met = None if value is None else (value >= bound if key in FLOORS else value <= bound)
+        out[key] = {"value": None if value is None else round(value, 3), "goal": bound, "met": met}
+    return out
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--replay", default=None, help="touch log to replay (default: the bundled tour)")
     add_size_argument(parser, "window size")
@@ -433,6 +470,7 @@ def run(args: argparse.Namespace) -> int:
         return _flood_comparison(args)
     result = measure(args.replay, parse_size(args.size), args.seconds, moving_scale=args.moving_scale,
                      flood=args.tuio_flood_phase or 0.0)
+    result["goals"] = goals(result)
     if args.json:
         print_json(result)
         return 0 if result["rc"] == 0 else 1
@@ -464,6 +502,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"  start: first frame (preview) after {result['first_frame_s']} s ({result['start_ms']} ms on "
           f"the render thread; Mesa shader cache {result['mesa_shader_cache'] or 'off'}), full detail after "
           f"{result['full_detail_s']} s")
+    said = ", ".join(f"{k} {g['value']} ({'ok' if g['met'] else 'MISSED' if g['met'] is False else 'n/a'})"
+                     for k, g in result["goals"].items())
+    print(f"  goals: {said}")
     print("  baseline: latency >= one frame + half a 60 Hz tick "
           f"= {(result['frame_ms_median'] or 0) + 8.3:.1f} ms")
     return 0 if result["rc"] == 0 else 1
