@@ -13,6 +13,26 @@ do not fit the cache. Both walks visit the points in the same order and every st
 so a cell's entries come out in ascending first segment (a run is written when it ends, before
 any later run or crossing).
 
+Why the build into the index file (``tractogram_cache.PackedEntry.build_grid``, so its arrays
+are file pages, not private memory) is slower than into private arrays, measured at 3*10^6
+streamlines (1.2 GB of entries, 2 threads on 2 cores shared with other work, so compared in CPU
+seconds from ``/proc/self/stat``, file and private builds interleaved in one process): the
+count walk and the sort are the same; the write walk costs ~1 s more CPU (system 1.3-1.9 s
+against 0.6-0.7 s, user 3.6-4.6 s either way). Every page's first write through a shared file map
+is a page-cache fault (ext4 reads the fallocated, unwritten page as zeros, adds it to the page
+cache, charges it, then ``page_mkwrite``), ~3*10^5 of them as for private pages, each ~2.5x
+dearer. Measured not to help: ``MADV_POPULATE_WRITE`` of the arrays first (the same work, done
+up front: system 1.5-2.8 s, no faster in all); ``MADV_HUGEPAGE`` (large folios: 4*10^3 faults
+instead of 3*10^5, the same system time, so the cost is per byte, not per fault); the scratch
+cell bytes private (within the noise). Where the kernel writes dirty pages back during the
+build (another writer's dirty data, or the index's own at 10^7: 4 GB, over the background
+threshold), the sort re-faults the pages cleaned under it (4-11*10^4 faults at 3*10^6 during a
+concurrent 12 GB write, none without). A private buffer per range of buckets, written out with
+``pwrite``, would avoid the faults but costs one write walk over all points per range (a walk
+is ~3.5 CPU s at 3*10^6, more than the faults). What was lost outside the walks: the commit's
+``mmap.flush`` held the GIL through the whole sync (0.5-1.1 s at 3*10^6 of the caller's build
+time), now a GIL-free ``fdatasync`` in the background (``tractogram_cache.MAPS_SYNC_WITH_FILE``).
+
 The arithmetic is the query's (``SegmentGrid.cells_of``): float32 ``(p - origin) * (1 /
 cell)`` floored, so the filter stays conservative. ``fastmath`` stays off: reassociation would
 break that equality. Compiled once per install (``cache=True``: next to this file, or numba's
