@@ -27,7 +27,11 @@ instead of 3*10^5, the same system time, so the cost is per byte, not per fault)
 cell bytes private (within the noise). Where the kernel writes dirty pages back during the
 build (another writer's dirty data, or the index's own at 10^7: 4 GB, over the background
 threshold), the sort re-faults the pages cleaned under it (4-11*10^4 faults at 3*10^6 during a
-concurrent 12 GB write, none without). A private buffer per range of buckets, written out with
+concurrent 12 GB write, none without). At 10^7 (4 GB of entries; two runs each, seconds of the
+build: private 25.2 and 27.0, file-backed 36.0 and 38.0): the count walk the same (~10 s), the
+write walk 5-7 s longer (system 5.9-6.8 s against 1.9-2.3 s; 3*10^5 of its faults major, the
+page not in the cache), the sort ~4 s longer (5.7-6.7*10^5 faults on pages written back under
+it, against none). A private buffer per range of buckets, written out with
 ``pwrite``, would avoid the faults but costs one write walk over all points per range (a walk
 is ~3.5 CPU s at 3*10^6, more than the faults). What was lost outside the walks: the commit's
 ``mmap.flush`` held the GIL through the whole sync (0.5-1.1 s at 3*10^6 of the caller's build
