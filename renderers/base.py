@@ -44,6 +44,7 @@ if TYPE_CHECKING:
 
     from renderers.gl import GLContext
     from renderers.view import View
+    from touchframe.fibers.ends import PlacedEnds
     from touchframe.fibers.tractogram import Tractogram
     from touchframe.gestures.overlay import Overlay
     from touchframe.scene import Bounds, Box, Scene, Sphere
@@ -164,10 +165,10 @@ class FiberSet:
     color: Color = (0.8, 0.1, 0.1, 1.0)
     mode: str = "lines"
     """``lines``, ``endpoints`` (the end dots only) or ``both`` (the scene's ``[style] fibers``)."""
-    ends: np.ndarray | None = None
+    ends: np.ndarray | PlacedEnds | None = None
     """Where each streamline's two end dots go, (2 S, 3) RAS+ mm, first and last point of each in
-    turn: on the context surface where it is near (``touchframe.fibers.ends``); None: at the
-    end points themselves."""
+    turn: on the context surface where it is near (``touchframe.fibers.ends``; a ``PlacedEnds``
+    places them as frames first draw them); None: at the end points themselves."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from renderers.base import FiberSet, RendererError
-from touchframe.fibers.ends import end_points
+from touchframe.fibers.ends import PlacedEnds, end_points
 from touchframe.fibers.tractogram import Tractogram
 
 if TYPE_CHECKING:
@@ -105,16 +105,17 @@ def end_dots(fiber_set: FiberSet, drawn: Tractogram | None = None,
     end points of ``drawn``.
 
     ``drawn``: the set's tractogram (default), or a big set's display prefix or selection, its
-    streamlines ``indices`` of the set. Why the indices: ``FiberSet.ends`` holds the placed ends
-    of every streamline of the set (rows ``2 i`` and ``2 i + 1``), so a subset's dots are
-    snapped exactly as the whole set's by an index, with no surface query per frame (snapping
-    is not cheap enough for that: ``touchframe.commands.scene_inputs.placed_ends`` took 0.8 s
-    for 3,000 streamlines on the sample's brain, here, 2 shared cores, and a selection changes
-    at every drag step)."""
+    streamlines ``indices`` of the set. Why the indices: ``FiberSet.ends`` places the ends of
+    every streamline of the set (rows ``2 i`` and ``2 i + 1``), so a subset's dots are snapped
+    exactly as the whole set's by an index; a ``PlacedEnds`` snaps each streamline's ends the
+    first time a frame draws them and keeps them (snapping costs ~60 us a streamline, a minute
+    for 10^6, so the whole set is never snapped up front)."""
     tractogram = fiber_set.tractogram if drawn is None else drawn
     placed = fiber_set.ends
     if placed is None:
         points = end_points(tractogram.points, tractogram.offsets)
+    elif isinstance(placed, PlacedEnds):  # placed as they are first drawn
+        points = placed.rows(indices)
     else:
         points = np.asarray(placed, dtype=np.float64).reshape(-1, 3)
         if indices is not None:

@@ -23,6 +23,8 @@ A scene without gray matter stipples its first continuous volume on the cuts by 
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from renderers import voxel_cache
@@ -46,6 +48,7 @@ from touchframe.data.smooth import ISO as SMOOTH_ISO
 from touchframe.data.smooth import smooth_mask
 from touchframe.data.spec import ContextSpec, SceneSpec
 from touchframe.data.voxelize import surfaces_mask
+from touchframe.fibers.ends import PlacedEnds, snap_to_mesh, snap_to_volume
 from touchframe.scene import Bounds
 
 MASK_SMOOTH_VOXELS = 1.0
@@ -158,24 +161,23 @@ def iso_notes(spec: SceneSpec) -> list[str]:
             for c in spec.contexts if c.show and not c.surface and c.label is None and c.iso is None]
 
 
-def placed_ends(tractogram, surfaces, snap_mm: float) -> np.ndarray | None:
+def placed_ends(tractogram, surfaces, snap_mm: float) -> PlacedEnds | None:
     """Where the end dots of ``tractogram`` go: each end on the nearest shown context surface
-    within ``snap_mm`` (``touchframe.fibers.ends``), else at the end point; None when no
-    surface is near any of them (the renderer then takes the end points)."""
-    from touchframe.fibers.ends import end_points, nearest_of, snap_to_mesh, snap_to_volume
-
+    within ``snap_mm`` (``touchframe.fibers.ends``), else at the end point, placed when a frame
+    first draws it (``PlacedEnds``); None when no context surface is shown (the renderer then
+    takes the end points)."""
     if not tractogram.n_streamlines or snap_mm <= 0:
         return None
-    ends = end_points(tractogram.points, tractogram.offsets)
-    candidates = []
+    snappers = []
     for surface in surfaces:
         if surface.role != "context":
             continue
         if isinstance(surface, TriangleMesh):
-            candidates.append(snap_to_mesh(ends, surface.vertices, snap_mm))
+            snappers.append(partial(snap_to_mesh, vertices=surface.vertices, snap_mm=snap_mm))
         else:
-            candidates.append(snap_to_volume(ends, surface.data, surface.affine, float(surface.iso), snap_mm))
-    return nearest_of(ends, candidates) if candidates else None
+            snappers.append(partial(snap_to_volume, data=surface.data, affine=surface.affine,
+                                    iso=float(surface.iso), snap_mm=snap_mm))
+    return PlacedEnds(tractogram.points, tractogram.offsets, snappers) if snappers else None
 
 
 def fiber_sets(spec: SceneSpec, surfaces) -> list[FiberSet]:

@@ -16,6 +16,9 @@ within half an edge of the nearest point of the surface.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 
 NEWTON_STEPS = 12
@@ -87,3 +90,50 @@ def nearest_of(ends: np.ndarray, candidates: list[tuple[np.ndarray, np.ndarray]]
         out[closer] = moved[closer]
         best = np.minimum(best, distance)
     return out
+
+
+Snapper = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+"""One surface's snap of (N, 3) ends: (snapped points, distance moved; inf: not near)."""
+
+
+class PlacedEnds:
+    """Where each streamline's two end dots go, placed when first asked for: rows ``2 i`` and
+    ``2 i + 1`` for streamline ``i``, on the nearest surface within the snap distance
+    (``nearest_of``), else at the end point.
+
+    Why on demand: snapping costs ~60 us a streamline (Newton steps on the volume), a minute at
+    10^6 streamlines, while a big set draws a display prefix of a few thousand and a selection of
+    it; each snap is pointwise (the field's range, the only global, is the surface's), so placing
+    a subset first gives exactly the rows placing the whole set would. Placed rows are kept."""
+
+    def __init__(self, points: np.ndarray, offsets: np.ndarray, snappers: list[Snapper]) -> None:
+        self.points, self.offsets, self.snappers = points, offsets, snappers
+        n = len(offsets) - 1
+        self._placed = np.empty((2 * n, 3), dtype=np.float64)  # pages touched as rows are placed
+        self._done = np.zeros(n, dtype=bool)
+
+    def __len__(self) -> int:
+        return len(self._placed)
+
+    @property
+    def placed(self) -> int:
+        """Streamlines placed so far."""
+        return int(np.count_nonzero(self._done))
+
+    def rows(self, indices: np.ndarray | None = None) -> np.ndarray:
+        """(2 k, 3) float64: the end dots of streamlines ``indices`` (all when None), in order."""
+        if indices is None:
+            indices = np.arange(len(self._done))
+        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
+        todo = np.unique(indices[~self._done[indices]])
+        if len(todo):
+            ends = np.stack([self.points[self.offsets[todo]], self.points[self.offsets[todo + 1] - 1]],
+                            axis=1).reshape(-1, 3)
+            rows = (2 * todo[:, None] + np.arange(2)).reshape(-1)
+            self._placed[rows] = nearest_of(ends, [snap(ends) for snap in self.snappers])
+            self._done[todo] = True
+        return self._placed[(2 * indices[:, None] + np.arange(2)).reshape(-1)]
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        whole = self.rows()
+        return whole if dtype is None else whole.astype(dtype)
