@@ -3,15 +3,11 @@
 from __future__ import annotations
 
 import gc
-import json
-import os
-import subprocess
-import sys
 import weakref
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from window_rig import last_json, run_offscreen
 
 from touchframe.camera import Camera
 from touchframe.commands.bench.app import FrameNumbers, TickGaps, shader_cache_dir
@@ -92,12 +88,8 @@ def test_the_bench_says_where_mesa_keeps_its_shaders_or_that_it_keeps_none(tmp_p
 @pytest.mark.display
 @pytest.mark.gl
 def test_bench_app_json_has_latency_fps_and_where_the_time_goes():
-    env = dict(os.environ, SDL_VIDEODRIVER="offscreen")
-    result = subprocess.run([sys.executable, "-m", "touchframe", "bench", "app", "--json", "--seconds", "2.5",
-                             "--size", "440x360"], cwd=ROOT, env=env, capture_output=True, text=True,
-                            timeout=120)
-    assert result.returncode == 0, result.stderr[-2000:]
-    out = json.loads(result.stdout.strip().splitlines()[-1])
+    out = last_json(run_offscreen(["-m", "touchframe", "bench", "app", "--json", "--seconds", "2.5",
+                                   "--size", "440x360"], timeout=120))
     assert out["rc"] == 0 and out["size"] == [440, 360] and out["moving_scale"] == 0.5
     # the tour's first touch (0.5 s) and its translate (0.88 s) fall inside 2.5 s: frames show them
     assert out["samples"]["latency"] >= 1 and out["frames"] >= 2

@@ -11,13 +11,11 @@ at 8.91-9.59 s), a trackball from 10.67 s.
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import RECORDINGS, ROOT
+from conftest import RECORDINGS
+from window_rig import run_offscreen
 
 from renderers.png import read_png
 from touchframe.data.from_toml import load_scene
@@ -81,10 +79,8 @@ print(json.dumps({{"rc": rc, "threads": leaked_threads(), "mouse_events": apps[0
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("app")
-    env = dict(os.environ, SDL_VIDEODRIVER="offscreen")
-    result = subprocess.run([sys.executable, "-c", CHILD.format(times=TIMES), str(RECORDINGS / "tour.jsonl"),
-                             str(folder)], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stderr[-2000:]
+    result = run_offscreen(["-c", CHILD.format(times=TIMES), str(RECORDINGS / "tour.jsonl"), str(folder)],
+                           timeout=120)
     shots = {}
     for t in TIMES:
         image, _ = read_png((folder / f"snap-{t:06.2f}.png").read_bytes())
@@ -237,10 +233,7 @@ print(json.dumps({"rc": rc, "threads": leaked_threads(), "states": seen, "keys":
 @pytest.fixture(scope="module")
 def mouse_run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("mouse")
-    env = dict(os.environ, SDL_VIDEODRIVER="offscreen")
-    result = subprocess.run([sys.executable, "-c", MOUSE_CHILD, str(folder)], cwd=ROOT, env=env,
-                            capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stderr[-2000:]
+    result = run_offscreen(["-c", MOUSE_CHILD, str(folder)], timeout=120)
     shots = {}
     for t, name in ((1.0, "before"), (2.0, "drag"), (3.0, "after")):
         image, _ = read_png((folder / f"snap-{t:06.2f}.png").read_bytes())

@@ -9,17 +9,13 @@ on top of the old frame moved in 2-D), and a trackball drag the same way (the ol
 
 from __future__ import annotations
 
-import json
-import os
 import pickle
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT
 from render_rig import gl_context
 from test_app_window import WATCH
+from window_rig import last_json, run_offscreen
 
 pytestmark = [pytest.mark.display, pytest.mark.gl]
 
@@ -141,11 +137,7 @@ ACCENT_BLUE = (0, 84, 217)
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("overlay")
-    env = dict(os.environ, SDL_VIDEODRIVER="offscreen")
-    result = subprocess.run([sys.executable, "-c", CHILD, str(folder)], cwd=ROOT, env=env,
-                            capture_output=True, text=True, timeout=240)
-    assert result.returncode == 0, result.stderr[-3000:]
-    status = json.loads(result.stdout.strip().splitlines()[-1])
+    status = last_json(run_offscreen(["-c", CHILD, str(folder)], timeout=240))
     assert status["rc"] == 0
     return folder, status
 

@@ -13,15 +13,13 @@ is on the pixels at the fingers, not on numbers copied here.
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import RECORDINGS, ROOT
+from conftest import RECORDINGS
 from test_app_window import WATCH
 from test_overlay_people import CONFLICT, ink_of, pattern_seen, replay_to, ring_stats, struck
+from window_rig import run_offscreen
 
 from renderers.png import read_png
 
@@ -40,10 +38,7 @@ print(json.dumps({{"rc": rc}}))
 @pytest.fixture(scope="module")
 def shot(tmp_path_factory):
     folder = tmp_path_factory.mktemp("people")
-    env = dict(os.environ, SDL_VIDEODRIVER="offscreen")
-    result = subprocess.run([sys.executable, "-c", CHILD.format(w=W, h=H, t=T), str(CONFLICT), str(folder)],
-                            cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stderr[-2000:]
+    result = run_offscreen(["-c", CHILD.format(w=W, h=H, t=T), str(CONFLICT), str(folder)], timeout=120)
     image, _ = read_png((folder / f"snap-{T:06.2f}.png").read_bytes())
     scene = json.loads((folder / f"snap-{T:06.2f}.json").read_text())
     return json.loads(result.stdout.strip().splitlines()[-1]), image, scene

@@ -7,15 +7,10 @@ still frame shifted by the preview's own map, and the scene's camera must have m
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-
 import numpy as np
 import pytest
-from conftest import ROOT
 from test_app_window import WATCH
+from window_rig import last_json, run_offscreen
 
 pytestmark = [pytest.mark.display, pytest.mark.gl]
 
@@ -76,11 +71,7 @@ print(json.dumps({"rc": rc, "marks": sorted(set(watch.names("mark"))), **out}))
 
 
 def test_a_mouse_drag_shows_the_last_frame_moved_before_a_new_frame(tmp_path):
-    env = dict(os.environ, SDL_VIDEODRIVER="offscreen")
-    result = subprocess.run([sys.executable, "-c", CHILD, str(tmp_path)], cwd=ROOT, env=env,
-                            capture_output=True, text=True, timeout=180)
-    assert result.returncode == 0, result.stderr[-2000:]
-    status = json.loads(result.stdout.strip().splitlines()[-1])
+    status = last_json(run_offscreen(["-c", CHILD, str(tmp_path)], timeout=180))
     assert status["rc"] == 0 and "preview" in status["marks"]
     assert len(status["shots"]) >= 3
     still = np.load(tmp_path / "still.npy").astype(np.int16)  # rows bottom first, as GL reads
