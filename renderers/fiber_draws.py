@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from renderers.base import FiberSet, RendererError
-from touchframe.fibers.ends import PlacedEnds, end_points
+from touchframe.fibers.ends import PlacedEnds, end_points, end_rows
 from touchframe.fibers.tractogram import Tractogram
 
 if TYPE_CHECKING:
@@ -119,8 +119,7 @@ def end_dots(fiber_set: FiberSet, drawn: Tractogram | None = None,
     else:
         points = np.asarray(placed, dtype=np.float64).reshape(-1, 3)
         if indices is not None:
-            rows = 2 * np.asarray(indices, dtype=np.int64).reshape(-1, 1) + np.arange(2)
-            points = points[rows.reshape(-1)]
+            points = points[end_rows(indices)]
     return Tractogram(points, np.arange(0, 2 * tractogram.n_streamlines + 1, 2))
 
 

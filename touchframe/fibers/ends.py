@@ -30,9 +30,19 @@ CONVERGED = 0.02
 """Converged where |f - iso| is below this share of the field's range at the points."""
 
 
-def end_points(points: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """(2 S, 3) each streamline's first and last point in turn."""
-    return np.stack([points[offsets[:-1]], points[offsets[1:] - 1]], axis=1).reshape(-1, 3)
+def end_points(points: np.ndarray, offsets: np.ndarray, indices: np.ndarray | None = None) -> np.ndarray:
+    """(2 S, 3) each streamline's first and last point in turn (of streamlines ``indices`` only,
+    in that order, when given)."""
+    if indices is None:
+        first, last = offsets[:-1], offsets[1:] - 1
+    else:
+        first, last = offsets[indices], offsets[indices + 1] - 1
+    return np.stack([points[first], points[last]], axis=1).reshape(-1, 3)
+
+
+def end_rows(indices: np.ndarray) -> np.ndarray:
+    """The rows ``2 i`` and ``2 i + 1`` of streamlines ``indices`` in an ``end_points`` array."""
+    return (2 * np.asarray(indices, dtype=np.int64).reshape(-1, 1) + np.arange(2)).reshape(-1)
 
 
 def _sample(data: np.ndarray, ijk: np.ndarray) -> np.ndarray:
@@ -127,12 +137,10 @@ class PlacedEnds:
         indices = np.asarray(indices, dtype=np.int64).reshape(-1)
         todo = np.unique(indices[~self._done[indices]])
         if len(todo):
-            ends = np.stack([self.points[self.offsets[todo]], self.points[self.offsets[todo + 1] - 1]],
-                            axis=1).reshape(-1, 3)
-            rows = (2 * todo[:, None] + np.arange(2)).reshape(-1)
-            self._placed[rows] = nearest_of(ends, [snap(ends) for snap in self.snappers])
+            ends = end_points(self.points, self.offsets, todo)
+            self._placed[end_rows(todo)] = nearest_of(ends, [snap(ends) for snap in self.snappers])
             self._done[todo] = True
-        return self._placed[(2 * indices[:, None] + np.arange(2)).reshape(-1)]
+        return self._placed[end_rows(indices)]
 
     def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
         whole = self.rows()
