@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from touchframe import quaternion as qt
+from renderers.view import rotation_matrix
 from touchframe.camera import Projection
 from touchframe.commands.explorer.preview import Affine, same_but_camera, scene_similarity
 from touchframe.scene import Scene
@@ -51,7 +51,7 @@ def sample_points(points: np.ndarray, n: int = POINTS, seed: int = 0) -> np.ndar
 
 def to_view(projection: Projection, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(N, 2) view units and (N,) depths of world points: ``Projection.world_to_view`` for many."""
-    rot = np.array([qt.rotate(projection.camera.rotation, e) for e in np.eye(3)]).T  # columns: R e_i
+    rot = rotation_matrix(projection.camera.rotation)
     v = (points - np.asarray(projection.center, dtype=np.float64)) @ rot.T
     v[:, :2] += np.asarray(projection.camera.pan, dtype=np.float64)
     depth = projection.distance - v[:, 2]
